@@ -1,0 +1,21 @@
+//! The handsync wire contract: every message on the bus, generated from `proto/handsync/v1`.
+//!
+//! Plain proto3 (package `handsync.v1`), so any protobuf toolchain can use the same files; the
+//! Python example in `examples/python/` generates its code from them with `grpcio-tools`.
+
+#[allow(clippy::all, missing_docs)]
+pub mod v1 {
+    include!(concat!(env!("OUT_DIR"), "/handsync.v1.rs"));
+}
+
+/// The serialized `FileDescriptorSet` of every handsync message (the schema recordings carry).
+pub const FILE_DESCRIPTOR_SET: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/handsync_descriptor.bin"));
+
+/// Number of joints of the Allegro hand (4 fingers × 4 joints).
+pub const NUM_JOINTS: usize = 16;
+/// Number of fingers.
+pub const NUM_FINGERS: usize = 4;
+/// BioTac electrodes per fingertip.
+pub const NUM_ELECTRODES: usize = 19;
+
+pub use v1::*;

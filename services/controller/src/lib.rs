@@ -1,0 +1,1 @@
+//! handsync-controller (work in progress)

@@ -1,0 +1,1 @@
+//! handsync-grasp (work in progress)

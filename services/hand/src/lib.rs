@@ -1,0 +1,1 @@
+//! handsync-hand (work in progress)

@@ -1,0 +1,1 @@
+//! handsync-segmenter (work in progress)

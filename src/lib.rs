@@ -1,0 +1,1 @@
+//! handsync launcher
