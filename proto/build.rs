@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 
 fn main() {
-    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let root =
+        PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let dir = root.join("handsync/v1");
     let mut protos: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("proto/handsync/v1 exists")

@@ -9,7 +9,8 @@ pub mod v1 {
 }
 
 /// The serialized `FileDescriptorSet` of every handsync message (the schema recordings carry).
-pub const FILE_DESCRIPTOR_SET: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/handsync_descriptor.bin"));
+pub const FILE_DESCRIPTOR_SET: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/handsync_descriptor.bin"));
 
 /// Number of joints of the Allegro hand (4 fingers × 4 joints).
 pub const NUM_JOINTS: usize = 16;

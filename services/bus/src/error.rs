@@ -1,0 +1,40 @@
+//! Errors of the bus layer.
+
+/// Everything that can go wrong opening sessions, declaring entities or handling payloads.
+#[derive(Debug, thiserror::Error)]
+pub enum BusError {
+    /// zenoh refused an operation (open, declare, put, query).
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    /// The layered configuration (file → env → CLI) is inconsistent or unreadable.
+    #[error("configuration: {0}")]
+    Config(String),
+    /// A key expression part (hand, service, instance, job id) is not a single plain chunk.
+    #[error("invalid key part {part:?}: {why}")]
+    InvalidKeyPart { part: String, why: &'static str },
+    /// A payload could not be decoded as the expected protobuf message.
+    #[error("decode {type_name}: {source}")]
+    Decode {
+        type_name: &'static str,
+        #[source]
+        source: prost::DecodeError,
+    },
+    /// A payload decoded but its content breaks the message's contract.
+    #[error("invalid {type_name}: {why}")]
+    Invalid {
+        type_name: &'static str,
+        why: String,
+    },
+    /// A bounded wait ran out.
+    #[error("timed out after {0:?}")]
+    Timeout(std::time::Duration),
+}
+
+impl BusError {
+    pub(crate) fn zenoh(e: impl std::fmt::Display) -> Self {
+        BusError::Zenoh(e.to_string())
+    }
+}
+
+/// Result alias of the bus layer.
+pub type BusResult<T> = Result<T, BusError>;

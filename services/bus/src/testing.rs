@@ -1,0 +1,99 @@
+//! Isolated loopback sessions for tests: explicit `tcp/127.0.0.1` endpoints on ports the OS
+//! picks, multicast and gossip scouting off, every wait bounded.
+
+use crate::config::{BusConfig, BusLayer, Mode};
+use crate::error::{BusError, BusResult};
+use std::future::Future;
+use std::time::Duration;
+
+/// The bound used by the helpers here.
+pub const DEFAULT_WAIT: Duration = Duration::from_secs(10);
+
+/// Runs `fut`, failing with [`BusError::Timeout`] after `limit`.
+pub async fn within<T>(limit: Duration, fut: impl Future<Output = T>) -> BusResult<T> {
+    tokio::time::timeout(limit, fut)
+        .await
+        .map_err(|_| BusError::Timeout(limit))
+}
+
+fn isolated(listen: &[String], connect: &[String]) -> BusResult<zenoh::Config> {
+    let cfg = BusConfig::from_layers(
+        BusLayer::default(),
+        BusLayer::default(),
+        BusLayer {
+            mode: Some(Mode::Peer),
+            connect: Some(connect.to_vec()),
+            listen: Some(listen.to_vec()),
+            multicast_scouting: Some(false),
+            ..Default::default()
+        },
+    )?;
+    let mut z = cfg.to_zenoh()?;
+    z.insert_json5("scouting/gossip/enabled", "false")
+        .map_err(|e| BusError::Config(e.to_string()))?;
+    Ok(z)
+}
+
+/// A loopback TCP port that was free a moment ago (the OS picked it).
+pub fn free_port() -> BusResult<u16> {
+    let l =
+        std::net::TcpListener::bind("127.0.0.1:0").map_err(|e| BusError::Zenoh(e.to_string()))?;
+    l.local_addr()
+        .map(|a| a.port())
+        .map_err(|e| BusError::Zenoh(e.to_string()))
+}
+
+/// A peer listening on a free loopback port, and the endpoint others connect to. Retries with
+/// another port if the one picked was taken in between.
+pub async fn listening_peer() -> BusResult<(zenoh::Session, String)> {
+    let mut last = None;
+    for _ in 0..5 {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+        match zenoh::open(isolated(std::slice::from_ref(&endpoint), &[])?).await {
+            Ok(s) => return Ok((s, endpoint)),
+            Err(e) => last = Some(e.to_string()),
+        }
+    }
+    Err(BusError::Zenoh(format!(
+        "could not listen on a loopback port: {}",
+        last.unwrap_or_default()
+    )))
+}
+
+/// A peer connected to `endpoint` (and listening nowhere).
+pub async fn connected_peer(endpoint: &str) -> BusResult<zenoh::Session> {
+    zenoh::open(isolated(&[], &[endpoint.to_string()])?)
+        .await
+        .map_err(BusError::zenoh)
+}
+
+/// `n` sessions in one isolated loopback mesh: the first listens, the others connect to it.
+pub async fn loopback_sessions(n: usize) -> BusResult<(Vec<zenoh::Session>, String)> {
+    let (first, endpoint) = listening_peer().await?;
+    let mut all = vec![first];
+    for _ in 1..n {
+        all.push(connected_peer(&endpoint).await?);
+    }
+    Ok((all, endpoint))
+}
+
+/// A [`BusLayer`] (for a child process' CLI/env) that connects to `endpoint` only.
+pub fn layer_connecting_to(endpoint: &str) -> BusLayer {
+    BusLayer {
+        mode: Some(Mode::Peer),
+        connect: Some(vec![endpoint.to_string()]),
+        listen: Some(vec![]),
+        multicast_scouting: Some(false),
+        ..Default::default()
+    }
+}
+
+/// Polls `cond` every 10 ms until it holds or `limit` passes.
+pub async fn wait_until(limit: Duration, mut cond: impl AsyncFnMut() -> bool) -> BusResult<()> {
+    within(limit, async {
+        while !cond().await {
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+    })
+    .await
+}
