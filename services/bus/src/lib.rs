@@ -11,9 +11,12 @@
 //! - [`latest_slot`]: the wait-free latest-value hand-over to a real-time loop.
 //! - [`testing`]: isolated loopback sessions for tests, every wait bounded.
 
+#[cfg(feature = "cli")]
+pub mod cli;
 mod config;
 mod error;
 mod keys;
+mod latency;
 mod message;
 mod node;
 mod publisher;
@@ -27,6 +30,7 @@ pub use error::{BusError, BusResult};
 pub use keys::{
     FINGERS, Keys, ROOT, check_part, finger_chunk, message_type_of, parse_finger, segmenter,
 };
+pub use latency::Percentiles;
 pub use message::BusMessage;
 pub use node::{Node, NodeOptions, alive_services, decode_health};
 pub use publisher::{Qos, TypedPublisher, wall_clock_ns};
