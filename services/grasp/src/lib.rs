@@ -1,1 +1,33 @@
-//! handsync-grasp (work in progress)
+//! handsync-grasp: grasp optimisation of Section VI-A/B of Khadivar & Billard.
+//!
+//! - [`ContactFrame`]: {n̂, t̂, ô} per contact (Section VI-A6);
+//! - [`VirtualFrame`]: the contact-centroid frame of ref. [47];
+//! - [`grasp_matrix_block`]: the hard-finger grasp matrix through that frame (Section VI-A4);
+//! - [`Friction`], [`FrictionPyramid`]: μ = μ_n − tan(ε_nm) and the friction-cone matrix F
+//!   (Section VI-A5);
+//! - [`ForceClosureSolver`], [`solve_force_closure`]: the force-closure LP of Eq 15 with
+//!   clarabel, planar or spatial, returning an explicit [`GraspOutcome`];
+//! - [`grasp_attractor`], [`manipulation_attractor`]: Eq 16 and Eq 17.
+//!
+//! No bus here: the service binary wraps this library.
+
+mod attractor;
+mod contact_frame;
+mod error;
+mod friction;
+mod grasp_matrix;
+mod lp;
+mod outcome;
+mod problem;
+mod solver;
+mod virtual_frame;
+
+pub use attractor::{ObjectTwist, Stiffness, grasp_attractor, manipulation_attractor};
+pub use contact_frame::{ContactFrame, FRAME_TOLERANCE};
+pub use error::GraspError;
+pub use friction::{Friction, FrictionPyramid, TABLE_IV_NORMAL_ERROR_DEG};
+pub use grasp_matrix::{grasp_matrix_block, planar_grasp_matrix_block, skew};
+pub use outcome::{GraspOutcome, GraspSolution, NoForceClosureReason, SolveTiming, SolverStatus};
+pub use problem::{DEFAULT_MIN_CONTACT_SEPARATION, GraspProblem, GraspProblemBuilder, MAX_CONTACTS, MotionModel};
+pub use solver::{ForceClosureSolver, SolverOptions, SolverReuse, solve_force_closure};
+pub use virtual_frame::VirtualFrame;
