@@ -178,7 +178,7 @@ mod tests {
 
     #[test]
     fn collinear_contacts_need_a_plane_normal() {
-        let ps = [Vector3::new(-1.0, 0.0, 0.0), Vector3::new(1.0, 0.0, 0.0)];
+        let ps = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(-1.0, 0.0, 0.0)];
         let v = VirtualFrame::from_contacts(&ps).unwrap();
         assert!(!v.has_plane());
         let r = v.rotation();
