@@ -1,1 +1,168 @@
-fn main() {}
+//! Setup + solve time of the force-closure LP (Eq 15), per problem class, fresh vs reused
+//! clarabel solver. Prints median and p99 over many solves of slightly perturbed grasps
+//! (synthetic: a thumb-index-middle(-ring) grasp with its contacts jittered by up to ±1 mm and
+//! its normals by a few degrees, as successive tactile updates would).
+//!
+//! Run: `cargo bench -p handsync-grasp` (optionally `-- <iterations>`).
+
+use std::time::{Duration, Instant};
+
+use handsync_grasp::{
+    ContactFrame, ForceClosureSolver, Friction, GraspProblem, SolverOptions, SolverReuse,
+    solve_force_closure,
+};
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const BASE_POSITIONS: [[f64; 3]; 4] = [
+    [0.035, 0.0, 0.0],
+    [-0.02, 0.025, 0.004],
+    [-0.025, -0.018, -0.003],
+    [-0.005, 0.0, 0.03],
+];
+const BASE_NORMALS: [[f64; 3]; 4] = [
+    [-1.0, 0.1, 0.0],
+    [0.6, -1.0, 0.0],
+    [0.7, 0.8, 0.0],
+    [0.0, 0.0, -1.0],
+];
+/// Planar fourth finger (the spatial one sits above the plane).
+const PLANAR_FOURTH: ([f64; 3], [f64; 3]) = ([0.01, -0.03, 0.0], [-0.2, 1.0, 0.0]);
+
+fn problem(rng: &mut ChaCha8Rng, n: usize, planar: bool) -> GraspProblem {
+    let contacts: Vec<ContactFrame> = (0..n)
+        .map(|i| {
+            let (p0, n0) = if planar && i == 3 {
+                PLANAR_FOURTH
+            } else {
+                (BASE_POSITIONS[i], BASE_NORMALS[i])
+            };
+            let mut p = Vector3::from(p0);
+            let mut nn = Vector3::from(n0).normalize();
+            for k in 0..3 {
+                p[k] += rng.random_range(-0.001..0.001);
+                nn[k] += rng.random_range(-0.05..0.05);
+            }
+            if planar {
+                p.z = 0.0;
+                nn.z = 0.0;
+                ContactFrame::from_normal_in_plane(p, nn, Vector3::z()).unwrap()
+            } else {
+                ContactFrame::from_normal(p, nn).unwrap()
+            }
+        })
+        .collect();
+    let mu = Friction::new(0.8, 5.7f64.to_radians()).unwrap();
+    let b = if planar {
+        GraspProblem::planar(contacts, Vector3::zeros(), mu).plane_normal(Vector3::z())
+    } else {
+        GraspProblem::spatial(contacts, Vector3::zeros(), mu)
+    };
+    b.build().unwrap()
+}
+
+struct Stats {
+    total: Vec<Duration>,
+    setup: Vec<Duration>,
+    solve: Vec<Duration>,
+    iterations: Vec<u32>,
+    force_closure: usize,
+}
+
+fn pct<T: Copy + Ord>(v: &mut [T], q: f64) -> T {
+    v.sort_unstable();
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+fn us(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e6
+}
+
+enum Mode {
+    Stateless,
+    Fresh,
+    InPlace,
+}
+
+fn run(mode: &Mode, n: usize, planar: bool, iters: usize) -> Stats {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut solver = ForceClosureSolver::new(SolverOptions {
+        reuse: if matches!(mode, Mode::InPlace) {
+            SolverReuse::InPlace
+        } else {
+            SolverReuse::Fresh
+        },
+        ..Default::default()
+    })
+    .unwrap();
+    let warmup = 200;
+    let mut s = Stats {
+        total: Vec::with_capacity(iters),
+        setup: Vec::with_capacity(iters),
+        solve: Vec::with_capacity(iters),
+        iterations: Vec::with_capacity(iters),
+        force_closure: 0,
+    };
+    for k in 0..warmup + iters {
+        let p = problem(&mut rng, n, planar);
+        let t0 = Instant::now();
+        let (fc, timing, it) = match mode {
+            Mode::Stateless => {
+                let sol = solve_force_closure(&p).unwrap();
+                (sol.outcome.is_force_closure(), sol.timing, sol.iterations)
+            }
+            _ => {
+                let sol = solver.solve(&p).unwrap();
+                (sol.outcome.is_force_closure(), sol.timing, sol.iterations)
+            }
+        };
+        let total = t0.elapsed();
+        if k >= warmup {
+            s.total.push(total);
+            s.setup.push(timing.setup);
+            s.solve.push(timing.solve);
+            s.iterations.push(it);
+            s.force_closure += fc as usize;
+        }
+    }
+    s
+}
+
+fn main() {
+    let iters: usize = std::env::args()
+        .skip(1)
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(3000);
+    println!("force-closure LP (Eq 15), {iters} solves each after 200 warm-up; times in µs");
+    println!(
+        "{:<22} {:<10} {:>9} {:>9} {:>11} {:>11} {:>6} {:>5}",
+        "problem", "solver", "p50", "p99", "setup p50", "solve p50", "iters", "FC%"
+    );
+    for (n, planar) in [(3, true), (4, true), (3, false), (4, false)] {
+        let name = format!(
+            "{} n_f={n} ({}x{})",
+            if planar { "planar" } else { "spatial" },
+            if planar { 3 } else { 6 },
+            3 * n + 1
+        );
+        for (mode, label) in [
+            (Mode::Stateless, "stateless"),
+            (Mode::Fresh, "fresh"),
+            (Mode::InPlace, "in-place"),
+        ] {
+            let mut s = run(&mode, n, planar, iters);
+            println!(
+                "{:<22} {:<10} {:>9.1} {:>9.1} {:>11.1} {:>11.1} {:>6} {:>5.0}",
+                name,
+                label,
+                us(pct(&mut s.total, 0.5)),
+                us(pct(&mut s.total, 0.99)),
+                us(pct(&mut s.setup, 0.5)),
+                us(pct(&mut s.solve, 0.5)),
+                pct(&mut s.iterations, 0.5),
+                100.0 * s.force_closure as f64 / iters as f64
+            );
+        }
+    }
+}

@@ -1,20 +1,4 @@
 //! Attractors of DS (9) from the contact forces (Section VI-B).
-//!
-//! Reading of G_i in Eq 16 and Eq 17. λ_i ∈ R³ is a force in contact frame {C_i}; x^(1), x^(2)
-//! are fingertip positions in the hand frame {N}. With the spatial grasp-matrix block
-//! G_i = [R_vᵀ R_i ; R_vᵀ [p_i − c]_× R_i] ([`crate::grasp_matrix_block`]):
-//!
-//! - Eq 16, x_i^(2) = K_x⁻¹ G_i λ_i + x_i^(1): the 3-D quantity added to a position is the
-//!   force part of G_i λ_i (its first three rows, R_vᵀ R_i λ_i) rotated back into the hand
-//!   frame, i.e. f_i = R_i λ_i, the contact force in the hand frame. K_x (3×3, symmetric
-//!   positive definite, hand frame) turns it into the fingertip's offset into the object.
-//! - Eq 17, x_i^(2) = G_iᵀ ζ̇_o^d δ + K_x⁻¹ G_i λ_i + x_i^(1): with ζ̇_o^d = [v; ω] the desired
-//!   object twist about the centre of mass c in virtual-frame axes, G_iᵀ ζ̇_o^d =
-//!   R_iᵀ (R_v v + (R_v ω) × (p_i − c)) is the velocity of the object point at contact i in
-//!   {C_i}; rotated into the hand frame (R_i ·) and multiplied by the time step δ it is the
-//!   contact displacement R_v v δ + (R_v ω δ) × (p_i − c). For planar motion
-//!   ζ̇_o^d = [ẋ_o, ẏ_o, θ̇_z] embeds as v = (ẋ_o, ẏ_o, 0), ω = (0, 0, θ̇_z), matching the
-//!   planar G_i = rows (f_x, f_y, m_z) of the block.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -37,7 +21,9 @@ impl Stiffness {
         if (k - k.transpose()).norm() > 1e-9 * scale {
             return Err(GraspError::StiffnessNotPositiveDefinite);
         }
-        let chol = k.cholesky().ok_or(GraspError::StiffnessNotPositiveDefinite)?;
+        let chol = k
+            .cholesky()
+            .ok_or(GraspError::StiffnessNotPositiveDefinite)?;
         let compliance = chol.inverse();
         check_finite(compliance.as_slice(), || "compliance K_x^-1".into())?;
         Ok(Self {
@@ -86,14 +72,35 @@ impl ObjectTwist {
     }
 }
 
-/// Eq 16: x_i^(2) = K_x⁻¹ G_i λ_i + x_i^(1), read as K_x⁻¹ R_i λ_i + p_i (module docs).
-pub fn grasp_attractor(contact: &ContactFrame, lambda_i: &Vector3<f64>, k_x: &Stiffness) -> Result<Vector3<f64>, GraspError> {
+/// Eq 16: x_i^(2) = K_x⁻¹ G_i λ_i + x_i^(1), read as K_x⁻¹ R_i λ_i + p_i; the grasp attractor
+/// of DS (9) (Section VI-B1).
+///
+/// Reading of G_i in Eq 16 and Eq 17. λ_i ∈ R³ is a force in contact frame {C_i}; x^(1), x^(2)
+/// are fingertip positions in the hand frame {N}. With the spatial grasp-matrix block
+/// G_i = [R_vᵀ R_i ; R_vᵀ \[p_i − c\]_× R_i] ([`crate::grasp_matrix_block`]):
+///
+/// - Eq 16, x_i^(2) = K_x⁻¹ G_i λ_i + x_i^(1): the 3-D quantity added to a position is the
+///   force part of G_i λ_i (its first three rows, R_vᵀ R_i λ_i) rotated back into the hand
+///   frame, i.e. f_i = R_i λ_i, the contact force in the hand frame. K_x (3×3, symmetric
+///   positive definite, hand frame) turns it into the fingertip's offset into the object.
+/// - Eq 17, x_i^(2) = G_iᵀ ζ̇_o^d δ + K_x⁻¹ G_i λ_i + x_i^(1): with ζ̇_o^d = [v; ω] the desired
+///   object twist about the centre of mass c in virtual-frame axes, G_iᵀ ζ̇_o^d =
+///   R_iᵀ (R_v v + (R_v ω) × (p_i − c)) is the velocity of the object point at contact i in
+///   {C_i}; rotated into the hand frame (R_i ·) and multiplied by the time step δ it is the
+///   contact displacement R_v v δ + (R_v ω δ) × (p_i − c). For planar motion
+///   ζ̇_o^d = [ẋ_o, ẏ_o, θ̇_z] embeds as v = (ẋ_o, ẏ_o, 0), ω = (0, 0, θ̇_z), matching the
+///   planar G_i = rows (f_x, f_y, m_z) of the block.
+pub fn grasp_attractor(
+    contact: &ContactFrame,
+    lambda_i: &Vector3<f64>,
+    k_x: &Stiffness,
+) -> Result<Vector3<f64>, GraspError> {
     check_finite(lambda_i.as_slice(), || "contact force lambda_i".into())?;
     Ok(k_x.compliance() * (contact.rotation() * lambda_i) + contact.position())
 }
 
 /// Eq 17: x_i^(2) = G_iᵀ ζ̇_o^d δ + K_x⁻¹ G_i λ_i + x_i^(1) for contact `i` of `problem`, with
-/// the displacement term read as R_v v δ + (R_v ω δ) × (p_i − c) (module docs). δ > 0.
+/// the displacement term read as R_v v δ + (R_v ω δ) × (p_i − c) (see [`grasp_attractor`] for the reading of G_i). δ > 0.
 pub fn manipulation_attractor(
     problem: &GraspProblem,
     i: usize,
@@ -102,10 +109,13 @@ pub fn manipulation_attractor(
     object_velocity: &ObjectTwist,
     delta: f64,
 ) -> Result<Vector3<f64>, GraspError> {
-    let contact = problem.contacts().get(i).ok_or(GraspError::ContactIndexOutOfRange {
-        index: i,
-        count: problem.n_contacts(),
-    })?;
+    let contact = problem
+        .contacts()
+        .get(i)
+        .ok_or(GraspError::ContactIndexOutOfRange {
+            index: i,
+            count: problem.n_contacts(),
+        })?;
     check_positive(delta, "time step delta")?;
     let (v, w) = object_velocity.linear_angular();
     check_finite(v.as_slice(), || "object linear velocity".into())?;
@@ -123,13 +133,26 @@ mod tests {
 
     fn problem() -> GraspProblem {
         let cs = vec![
-            ContactFrame::from_normal(Vector3::new(0.03, 0.0, 0.0), Vector3::new(-1.0, 0.1, 0.2)).unwrap(),
-            ContactFrame::from_normal(Vector3::new(-0.02, 0.02, 0.01), Vector3::new(1.0, -0.8, 0.0)).unwrap(),
-            ContactFrame::from_normal(Vector3::new(-0.02, -0.02, -0.01), Vector3::new(1.0, 1.0, 0.1)).unwrap(),
+            ContactFrame::from_normal(Vector3::new(0.03, 0.0, 0.0), Vector3::new(-1.0, 0.1, 0.2))
+                .unwrap(),
+            ContactFrame::from_normal(
+                Vector3::new(-0.02, 0.02, 0.01),
+                Vector3::new(1.0, -0.8, 0.0),
+            )
+            .unwrap(),
+            ContactFrame::from_normal(
+                Vector3::new(-0.02, -0.02, -0.01),
+                Vector3::new(1.0, 1.0, 0.1),
+            )
+            .unwrap(),
         ];
-        GraspProblem::spatial(cs, Vector3::new(0.001, 0.0, 0.002), Friction::exact(0.6).unwrap())
-            .build()
-            .unwrap()
+        GraspProblem::spatial(
+            cs,
+            Vector3::new(0.001, 0.0, 0.002),
+            Friction::exact(0.6).unwrap(),
+        )
+        .build()
+        .unwrap()
     }
 
     #[test]
@@ -137,8 +160,14 @@ mod tests {
         let p = problem();
         let k = Stiffness::isotropic(200.0).unwrap();
         let lambda = Vector3::new(1.0, 0.1, -0.2);
-        let (v, w) = (Vector3::new(0.01, -0.02, 0.005), Vector3::new(0.3, -0.1, 0.7));
-        let twist = ObjectTwist::Spatial { linear: v, angular: w };
+        let (v, w) = (
+            Vector3::new(0.01, -0.02, 0.005),
+            Vector3::new(0.3, -0.1, 0.7),
+        );
+        let twist = ObjectTwist::Spatial {
+            linear: v,
+            angular: w,
+        };
         let delta = 0.002;
         for i in 0..3 {
             let g = p.grasp_matrix_block(i).unwrap();

@@ -187,8 +187,9 @@ mod tests {
     #[test]
     fn in_plane_completion_puts_tangent_in_the_plane() {
         let z = Vector3::z();
-        let c = ContactFrame::from_normal_in_plane(Vector3::zeros(), Vector3::new(0.6, 0.8, 0.0), z)
-            .unwrap();
+        let c =
+            ContactFrame::from_normal_in_plane(Vector3::zeros(), Vector3::new(0.6, 0.8, 0.0), z)
+                .unwrap();
         assert_orthonormal_right_handed(&c);
         assert!(c.tangent().z.abs() < 1e-12);
         assert!((c.other_tangent() - z).norm() < 1e-12);

@@ -133,7 +133,10 @@ pub enum GraspError {
 }
 
 /// Reject NaN/inf in a slice of numbers.
-pub(crate) fn check_finite(values: &[f64], what: impl FnOnce() -> String) -> Result<(), GraspError> {
+pub(crate) fn check_finite(
+    values: &[f64],
+    what: impl FnOnce() -> String,
+) -> Result<(), GraspError> {
     if values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {

@@ -72,7 +72,7 @@ impl Friction {
 /// Facet k (between vertices k and k+1) has outward tangential normal d_k = (cos φ_k, sin φ_k),
 /// φ_k = (2k+1)π/m, and its row in F_i is
 ///
-/// `F_i[k] = [ μ cos(π/m), −cos φ_k, −sin φ_k ]`, so F_i λ_i ≥ 0 ⇔ d_k·(f_t, f_o) ≤ μ cos(π/m) f_n.
+/// `F_i\[k\] = [ μ cos(π/m), −cos φ_k, −sin φ_k ]`, so F_i λ_i ≥ 0 ⇔ d_k·(f_t, f_o) ≤ μ cos(π/m) f_n.
 ///
 /// Each row has a unit tangential part, so F_i λ_i is the distance (in force units, measured
 /// tangentially) of λ_i from each facet and η in Eq 15 is the smallest such distance. Inscribed
@@ -126,7 +126,7 @@ impl FrictionPyramid {
 
     /// The largest η any grasp can reach with e λ ≤ n_f: μ cos(π/m), attained when every
     /// contact pushes purely along its normal with f_n = 1 (the facet rows average to
-    /// [μ cos(π/m), 0, 0], so min_k F_i[k]λ_i ≤ μ cos(π/m) f_n,i).
+    /// [μ cos(π/m), 0, 0], so min_k F_i\[k\]λ_i ≤ μ cos(π/m) f_n,i).
     pub fn margin_bound(&self, mu: f64) -> f64 {
         mu * (PI / self.facets as f64).cos()
     }
@@ -201,7 +201,9 @@ mod tests {
         let expect = DMatrix::from_row_slice(
             4,
             3,
-            &[0.5, -1.0, -1.0, 0.5, 1.0, -1.0, 0.5, 1.0, 1.0, 0.5, -1.0, 1.0],
+            &[
+                0.5, -1.0, -1.0, 0.5, 1.0, -1.0, 0.5, 1.0, 1.0, 0.5, -1.0, 1.0,
+            ],
         );
         assert!((f - expect).norm() < 1e-12);
     }

@@ -1,7 +1,7 @@
 //! handsync-grasp: grasp optimisation of Section VI-A/B of Khadivar & Billard.
 //!
 //! - [`ContactFrame`]: {n̂, t̂, ô} per contact (Section VI-A6);
-//! - [`VirtualFrame`]: the contact-centroid frame of ref. [47];
+//! - [`VirtualFrame`]: the contact-centroid frame of ref. \[47\];
 //! - [`grasp_matrix_block`]: the hard-finger grasp matrix through that frame (Section VI-A4);
 //! - [`Friction`], [`FrictionPyramid`]: μ = μ_n − tan(ε_nm) and the friction-cone matrix F
 //!   (Section VI-A5);
@@ -28,6 +28,8 @@ pub use error::GraspError;
 pub use friction::{Friction, FrictionPyramid, TABLE_IV_NORMAL_ERROR_DEG};
 pub use grasp_matrix::{grasp_matrix_block, planar_grasp_matrix_block, skew};
 pub use outcome::{GraspOutcome, GraspSolution, NoForceClosureReason, SolveTiming, SolverStatus};
-pub use problem::{DEFAULT_MIN_CONTACT_SEPARATION, GraspProblem, GraspProblemBuilder, MAX_CONTACTS, MotionModel};
+pub use problem::{
+    DEFAULT_MIN_CONTACT_SEPARATION, GraspProblem, GraspProblemBuilder, MAX_CONTACTS, MotionModel,
+};
 pub use solver::{ForceClosureSolver, SolverOptions, SolverReuse, solve_force_closure};
 pub use virtual_frame::VirtualFrame;

@@ -1,24 +1,26 @@
 //! The force-closure LP of Eq 15 in clarabel's standard form.
-//!
-//! Eq 15: maximize η s.t. Gλ = 0, Fλ − 1η ≥ 0, η ≥ 0, eλ ≤ n_f, with e = [e_1 … e_{n_f}],
-//! e_i = [1, 0, 0] (sum of normal forces). clarabel solves min ½xᵀPx + qᵀx s.t. Ax + s = b,
-//! s ∈ K. Here x = [λ_1; …; λ_{n_f}; η] (3n_f + 1), P = 0, q = [0; −1], and the rows of A are
-//!
-//! | rows              | A            | b   | cone         | meaning            |
-//! |-------------------|--------------|-----|--------------|--------------------|
-//! | d (3 or 6)        | [G, 0]       | 0   | zero         | Gλ = 0             |
-//! | m n_f             | [−F, 1]      | 0   | non-negative | Fλ − 1η ≥ 0        |
-//! | 1                 | [0, −1]      | 0   | non-negative | η ≥ 0              |
-//! | 1                 | [e, 0]       | n_f | non-negative | eλ ≤ n_f           |
-//!
-//! The sparsity pattern depends only on (n_f, d, m) and keeps every entry of G and of the
-//! F_i blocks as a structural entry (even when its value is 0), so a new grasp of the same
-//! shape is a pure value update of A (`DefaultSolver::update_A`).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use nalgebra::DMatrix;
 
+/// The force-closure LP of Eq 15 in clarabel's standard form.
+///
+/// Eq 15: maximize η s.t. Gλ = 0, Fλ − 1η ≥ 0, η ≥ 0, eλ ≤ n_f, with e = [e_1 … e_{n_f}],
+/// e_i = [1, 0, 0] (sum of normal forces). clarabel solves min ½xᵀPx + qᵀx s.t. Ax + s = b,
+/// s ∈ K. Here x = [λ_1; …; λ_{n_f}; η] (3n_f + 1), P = 0, q = [0; −1], and the rows of A are
+///
+/// | rows              | A            | b   | cone         | meaning            |
+/// |-------------------|--------------|-----|--------------|--------------------|
+/// | d (3 or 6)        | [G, 0]       | 0   | zero         | Gλ = 0             |
+/// | m n_f             | [−F, 1]      | 0   | non-negative | Fλ − 1η ≥ 0        |
+/// | 1                 | [0, −1]      | 0   | non-negative | η ≥ 0              |
+/// | 1                 | [e, 0]       | n_f | non-negative | eλ ≤ n_f           |
+///
+/// The sparsity pattern depends only on (n_f, d, m) and keeps every entry of G and of the
+/// F_i blocks as a structural entry (even when its value is 0), so a new grasp of the same
+/// shape is a pure value update of A (`DefaultSolver::update_A`).
+///
 /// Shape of one LP: contacts, wrench rows, facets per contact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct LpLayout {
@@ -119,7 +121,13 @@ mod tests {
     fn values_reproduce_the_constraint_rows() {
         let layout = LpLayout { n: 2, d: 3, m: 4 };
         let g = DMatrix::from_fn(3, 6, |r, c| (r * 6 + c) as f64 + 1.0);
-        let f = DMatrix::from_fn(8, 6, |r, c| if r / 4 == c / 3 { (r + 10 * c) as f64 } else { 0.0 });
+        let f = DMatrix::from_fn(8, 6, |r, c| {
+            if r / 4 == c / 3 {
+                (r + 10 * c) as f64
+            } else {
+                0.0
+            }
+        });
         let mut a = layout.pattern();
         assert!(a.check_format().is_ok());
         layout.write_values(&g, &f, &mut a.nzval);

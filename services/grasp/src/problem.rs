@@ -60,12 +60,20 @@ pub struct GraspProblemBuilder {
 
 impl GraspProblem {
     /// Start a planar problem (object motion in a plane, 3 wrench components).
-    pub fn planar(contacts: Vec<ContactFrame>, com: Vector3<f64>, friction: Friction) -> GraspProblemBuilder {
+    pub fn planar(
+        contacts: Vec<ContactFrame>,
+        com: Vector3<f64>,
+        friction: Friction,
+    ) -> GraspProblemBuilder {
         GraspProblemBuilder::new(contacts, com, friction, MotionModel::Planar)
     }
 
     /// Start a spatial problem (6 wrench components).
-    pub fn spatial(contacts: Vec<ContactFrame>, com: Vector3<f64>, friction: Friction) -> GraspProblemBuilder {
+    pub fn spatial(
+        contacts: Vec<ContactFrame>,
+        com: Vector3<f64>,
+        friction: Friction,
+    ) -> GraspProblemBuilder {
         GraspProblemBuilder::new(contacts, com, friction, MotionModel::Spatial)
     }
 
@@ -99,7 +107,7 @@ impl GraspProblem {
         self.motion
     }
 
-    /// The virtual frame of ref. [47] used for G.
+    /// The virtual frame of ref. \[47\] used for G.
     pub fn virtual_frame(&self) -> &VirtualFrame {
         &self.virtual_frame
     }
@@ -111,10 +119,13 @@ impl GraspProblem {
 
     /// Spatial 6×3 block G_i of contact i (planar G_i is its rows f_x, f_y, m_z).
     pub fn grasp_matrix_block(&self, i: usize) -> Result<Matrix6x3<f64>, GraspError> {
-        let c = self.contacts.get(i).ok_or(GraspError::ContactIndexOutOfRange {
-            index: i,
-            count: self.contacts.len(),
-        })?;
+        let c = self
+            .contacts
+            .get(i)
+            .ok_or(GraspError::ContactIndexOutOfRange {
+                index: i,
+                count: self.contacts.len(),
+            })?;
         Ok(grasp_matrix_block(c, &self.virtual_frame, &self.com))
     }
 
@@ -142,7 +153,8 @@ impl GraspProblem {
                 MotionModel::Spatial => g.fixed_view_mut::<6, 3>(0, 3 * i).copy_from(&block),
                 MotionModel::Planar => {
                     for (row, &src) in PLANAR_ROWS.iter().enumerate() {
-                        g.fixed_view_mut::<1, 3>(row, 3 * i).copy_from(&block.row(src));
+                        g.fixed_view_mut::<1, 3>(row, 3 * i)
+                            .copy_from(&block.row(src));
                     }
                 }
             }
@@ -165,7 +177,12 @@ impl GraspProblem {
 }
 
 impl GraspProblemBuilder {
-    fn new(contacts: Vec<ContactFrame>, com: Vector3<f64>, friction: Friction, motion: MotionModel) -> Self {
+    fn new(
+        contacts: Vec<ContactFrame>,
+        com: Vector3<f64>,
+        friction: Friction,
+        motion: MotionModel,
+    ) -> Self {
         Self {
             contacts,
             com,
@@ -239,7 +256,8 @@ impl GraspProblemBuilder {
                 }
             }
         }
-        let positions: Vec<Vector3<f64>> = self.contacts.iter().map(ContactFrame::position).collect();
+        let positions: Vec<Vector3<f64>> =
+            self.contacts.iter().map(ContactFrame::position).collect();
         let virtual_frame = match self.plane_normal {
             Some(normal) => VirtualFrame::with_plane_normal(&positions, normal)?,
             None => VirtualFrame::from_contacts(&positions)?,

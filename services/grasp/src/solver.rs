@@ -3,7 +3,9 @@
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 use nalgebra::{DMatrix, Matrix6, SymmetricEigen, Vector3};
 
 use crate::error::{GraspError, check_positive};
@@ -47,6 +49,26 @@ impl Default for SolverOptions {
 
 /// Solves the force-closure LP (Eq 15), keeping its buffers (and, with
 /// [`SolverReuse::InPlace`], its clarabel solver) between calls.
+///
+/// Before the LP, G's rank is checked: rank < wrench dimension means no force closure
+/// whatever λ ([`NoForceClosureReason::GraspMatrixRankDeficient`]); the LP then only decides
+/// whether a strictly internal force exists (Murray, Li & Sastry ch. 5: force closure ⇔ G
+/// surjective and an internal force in the interior of every friction cone).
+///
+/// Eq 15: maximize η s.t. Gλ = 0, Fλ − 1η ≥ 0, η ≥ 0, eλ ≤ n_f, with e = [e_1 … e_{n_f}],
+/// e_i = [1, 0, 0] (sum of normal forces). clarabel solves min ½xᵀPx + qᵀx s.t. Ax + s = b,
+/// s ∈ K. Here x = [λ_1; …; λ_{n_f}; η] (3n_f + 1), P = 0, q = [0; −1], and the rows of A are
+///
+/// | rows              | A            | b   | cone         | meaning            |
+/// |-------------------|--------------|-----|--------------|--------------------|
+/// | d (3 or 6)        | [G, 0]       | 0   | zero         | Gλ = 0             |
+/// | m n_f             | [−F, 1]      | 0   | non-negative | Fλ − 1η ≥ 0        |
+/// | 1                 | [0, −1]      | 0   | non-negative | η ≥ 0              |
+/// | 1                 | [e, 0]       | n_f | non-negative | eλ ≤ n_f           |
+///
+/// The sparsity pattern depends only on (n_f, d, m) and keeps every entry of G and of the
+/// F_i blocks as a structural entry (even when its value is 0), so a new grasp of the same
+/// shape is a pure value update of A (`DefaultSolver::update_A`).
 pub struct ForceClosureSolver {
     options: SolverOptions,
     settings: DefaultSettings<f64>,
@@ -69,7 +91,9 @@ impl ForceClosureSolver {
         if options.reuse == SolverReuse::InPlace {
             builder.presolve_enable(false);
         }
-        let settings = builder.build().map_err(|e| GraspError::SolverSetup(e.to_string()))?;
+        let settings = builder
+            .build()
+            .map_err(|e| GraspError::SolverSetup(e.to_string()))?;
         Ok(Self {
             options,
             settings,
@@ -112,7 +136,10 @@ impl ForceClosureSolver {
         sol.iterations = 0;
         sol.status = None;
         sol.reused_solver = false;
-        let mut lambda = match std::mem::replace(&mut sol.outcome, GraspOutcome::SolverFailure(SolverStatus::Unsolved)) {
+        let mut lambda = match std::mem::replace(
+            &mut sol.outcome,
+            GraspOutcome::SolverFailure(SolverStatus::Unsolved),
+        ) {
             GraspOutcome::ForceClosure { lambda, .. } => lambda,
             _ => Vec::with_capacity(layout.n),
         };
@@ -134,15 +161,23 @@ impl ForceClosureSolver {
 
         layout.write_values(&sol.grasp_matrix, &sol.friction_matrix, &mut self.a.nzval);
         let mut reused = false;
-        if self.options.reuse == SolverReuse::InPlace && same_shape {
-            if let Some(s) = self.clarabel.as_mut() {
-                reused = s.update_A(&self.a.nzval).is_ok();
-            }
+        if self.options.reuse == SolverReuse::InPlace
+            && same_shape
+            && let Some(s) = self.clarabel.as_mut()
+        {
+            reused = s.update_A(&self.a.nzval).is_ok();
         }
         if !reused {
             let p = CscMatrix::zeros((layout.n_vars(), layout.n_vars()));
-            let s = DefaultSolver::new(&p, &self.q, &self.a, &self.b, &self.cones, self.settings.clone())
-                .map_err(|e| GraspError::SolverSetup(e.to_string()))?;
+            let s = DefaultSolver::new(
+                &p,
+                &self.q,
+                &self.a,
+                &self.b,
+                &self.cones,
+                self.settings.clone(),
+            )
+            .map_err(|e| GraspError::SolverSetup(e.to_string()))?;
             self.clarabel = Some(s);
         }
         let Some(clarabel) = self.clarabel.as_mut() else {
@@ -161,9 +196,13 @@ impl ForceClosureSolver {
         sol.iterations = cs.iterations;
         sol.primal.extend_from_slice(&cs.x);
         sol.outcome = match cs.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                classify(&cs.x, &sol.friction_matrix, layout, self.options.eta_tolerance, lambda)
-            }
+            SolverStatus::Solved | SolverStatus::AlmostSolved => classify(
+                &cs.x,
+                &sol.friction_matrix,
+                layout,
+                self.options.eta_tolerance,
+                lambda,
+            ),
             status => GraspOutcome::SolverFailure(status),
         };
         Ok(&self.solution)
@@ -189,7 +228,13 @@ pub fn solve_force_closure(problem: &GraspProblem) -> Result<GraspSolution, Gras
     Ok(solver.solution)
 }
 
-fn classify(x: &[f64], f: &DMatrix<f64>, layout: LpLayout, eta_tol: f64, mut lambda: Vec<Vector3<f64>>) -> GraspOutcome {
+fn classify(
+    x: &[f64],
+    f: &DMatrix<f64>,
+    layout: LpLayout,
+    eta_tol: f64,
+    mut lambda: Vec<Vector3<f64>>,
+) -> GraspOutcome {
     let eta = x[3 * layout.n];
     if eta > eta_tol {
         lambda.extend((0..layout.n).map(|i| Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2])));
@@ -199,7 +244,11 @@ fn classify(x: &[f64], f: &DMatrix<f64>, layout: LpLayout, eta_tol: f64, mut lam
     let contacts = (0..layout.n)
         .filter(|&i| {
             let min_slack = (0..m)
-                .map(|k| (0..3).map(|c| f[(m * i + k, 3 * i + c)] * x[3 * i + c]).sum::<f64>())
+                .map(|k| {
+                    (0..3)
+                        .map(|c| f[(m * i + k, 3 * i + c)] * x[3 * i + c])
+                        .sum::<f64>()
+                })
                 .fold(f64::INFINITY, f64::min);
             min_slack <= eta_tol
         })

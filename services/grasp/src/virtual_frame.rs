@@ -1,21 +1,4 @@
-//! The virtual frame of the paper's ref. [47] (Li, Yin, Tahara & Billard, ICRA 2014): a frame
-//! attached to the contact points, in which the grasp (object-level impedance) is expressed.
-//!
-//! Construction used here (positions in the hand frame {N}):
-//! - origin o_v = (1/n_f) Σ p_i, the contact centroid;
-//! - z_v: the normal of the contacts' best-fit plane (eigenvector of the smallest eigenvalue of
-//!   the scatter Σ (p_i − o_v)(p_i − o_v)ᵀ), or the plane normal given by the caller; for three
-//!   fingertips this is the normal of the plane through them, the plane of the paper's planar
-//!   object motion;
-//! - x_v: the projection of (p_k − o_v) onto the plane ⟂ z_v, normalised, for the first contact
-//!   k whose projection is not negligible (contact 0 in practice, e.g. the thumb);
-//! - the sign of z_v (when fitted) makes the contacts run counter-clockwise about z_v: for the
-//!   first contact j with a non-negligible (x_v × (p_j − o_v))·z_v that product is positive;
-//! - y_v = z_v × x_v.
-//!
-//! For collinear contacts without a given plane normal (e.g. an antipodal pair), x_v is the
-//! line direction and z_v is completed deterministically from the least-aligned hand axis.
-//! Every construction except that collinear fallback commutes with rigid motions of the grasp.
+//! The virtual frame of the paper's ref. \[47\].
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
@@ -24,6 +7,25 @@ use crate::error::{GraspError, check_finite};
 /// Relative tolerance (to the grasp's size) below which a length counts as zero.
 const RELATIVE_TOLERANCE: f64 = 1e-9;
 
+/// The virtual frame of the paper's ref. \[47\] (Li, Yin, Tahara & Billard, ICRA 2014): a frame
+/// attached to the contact points, in which the grasp (object-level impedance) is expressed.
+///
+/// Construction used here (positions in the hand frame {N}):
+/// - origin o_v = (1/n_f) Σ p_i, the contact centroid;
+/// - z_v: the normal of the contacts' best-fit plane (eigenvector of the smallest eigenvalue of
+///   the scatter Σ (p_i − o_v)(p_i − o_v)ᵀ), or the plane normal given by the caller; for three
+///   fingertips this is the normal of the plane through them, the plane of the paper's planar
+///   object motion;
+/// - x_v: the projection of (p_k − o_v) onto the plane ⟂ z_v, normalised, for the first contact
+///   k whose projection is not negligible (contact 0 in practice, e.g. the thumb);
+/// - the sign of z_v (when fitted) makes the contacts run counter-clockwise about z_v: for the
+///   first contact j with a non-negligible (x_v × (p_j − o_v))·z_v that product is positive;
+/// - y_v = z_v × x_v.
+///
+/// For collinear contacts without a given plane normal (e.g. an antipodal pair), x_v is the
+/// line direction and z_v is completed deterministically from the least-aligned hand axis.
+/// Every construction except that collinear fallback commutes with rigid motions of the grasp.
+///
 /// Rotation R_v = [x_v y_v z_v] (virtual-to-hand) and origin o_v of the virtual frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VirtualFrame {
@@ -48,7 +50,8 @@ impl VirtualFrame {
         let middle = eig.eigenvalues[order[1]];
         if middle <= RELATIVE_TOLERANCE * largest {
             // collinear: x along the line, z completed deterministically
-            let x = first_projection(positions, &origin, None, scale).ok_or(GraspError::PlaneUndetermined)?;
+            let x = first_projection(positions, &origin, None, scale)
+                .ok_or(GraspError::PlaneUndetermined)?;
             let z = complete_orthogonal(&x);
             return Ok(Self {
                 origin,
@@ -57,7 +60,8 @@ impl VirtualFrame {
             });
         }
         let mut z: Vector3<f64> = eig.eigenvectors.column(order[0]).into_owned().normalize();
-        let x = first_projection(positions, &origin, Some(&z), scale).ok_or(GraspError::PlaneUndetermined)?;
+        let x = first_projection(positions, &origin, Some(&z), scale)
+            .ok_or(GraspError::PlaneUndetermined)?;
         for p in positions {
             let s = x.cross(&(p - origin)).dot(&z);
             if s.abs() > RELATIVE_TOLERANCE * scale {
@@ -76,7 +80,10 @@ impl VirtualFrame {
 
     /// Build with the plane of motion given by its normal (needed for planar grasps whose
     /// contacts are collinear, e.g. an antipodal pair).
-    pub fn with_plane_normal(positions: &[Vector3<f64>], plane_normal: Vector3<f64>) -> Result<Self, GraspError> {
+    pub fn with_plane_normal(
+        positions: &[Vector3<f64>],
+        plane_normal: Vector3<f64>,
+    ) -> Result<Self, GraspError> {
         let (origin, scale) = centroid_and_scale(positions)?;
         check_finite(plane_normal.as_slice(), || "plane normal".into())?;
         let norm = plane_normal.norm();
@@ -86,7 +93,8 @@ impl VirtualFrame {
             });
         }
         let z = plane_normal / norm;
-        let x = first_projection(positions, &origin, Some(&z), scale).unwrap_or_else(|| complete_orthogonal(&z));
+        let x = first_projection(positions, &origin, Some(&z), scale)
+            .unwrap_or_else(|| complete_orthogonal(&z));
         Ok(Self {
             origin,
             rotation: Matrix3::from_columns(&[x, z.cross(&x), z]),
@@ -123,7 +131,10 @@ fn centroid_and_scale(positions: &[Vector3<f64>]) -> Result<(Vector3<f64>, f64),
         check_finite(p.as_slice(), || format!("contact {i} position"))?;
     }
     let origin = positions.iter().sum::<Vector3<f64>>() / positions.len() as f64;
-    let scale = positions.iter().map(|p| (p - origin).norm()).fold(0.0, f64::max);
+    let scale = positions
+        .iter()
+        .map(|p| (p - origin).norm())
+        .fold(0.0, f64::max);
     if scale <= 0.0 {
         return Err(GraspError::PlaneUndetermined);
     }

@@ -28,10 +28,17 @@ fn tilted_pair_margin_shrinks_with_tan_alpha() {
             let sol = solve_force_closure(&p).unwrap();
             let eta = assert_constraints(&p, &sol);
             let expect = (std::f64::consts::PI / m as f64).cos() * (mu - alpha.tan());
-            assert!((eta - expect).abs() < 1e-5, "alpha {alpha_deg}: eta {eta}, expected {expect}");
+            assert!(
+                (eta - expect).abs() < 1e-5,
+                "alpha {alpha_deg}: eta {eta}, expected {expect}"
+            );
             let l = sol.outcome.lambda().unwrap();
             for li in l {
-                assert!((li.x - 1.0).abs() < 1e-4 && (li.y.abs() - alpha.tan()).abs() < 1e-4 && li.z.abs() < 1e-4);
+                assert!(
+                    (li.x - 1.0).abs() < 1e-4
+                        && (li.y.abs() - alpha.tan()).abs() < 1e-4
+                        && li.z.abs() < 1e-4
+                );
             }
         }
     }
@@ -40,7 +47,12 @@ fn tilted_pair_margin_shrinks_with_tan_alpha() {
 #[test]
 fn pair_tilted_past_the_friction_angle_is_not_force_closure() {
     let mu = 0.4; // friction angle 21.8°
-    let p = planar(tilted_pair(0.03, 30f64.to_radians()), Vector3::zeros(), mu, 4);
+    let p = planar(
+        tilted_pair(0.03, 30f64.to_radians()),
+        Vector3::zeros(),
+        mu,
+        4,
+    );
     let sol = solve_force_closure(&p).unwrap();
     match sol.outcome {
         GraspOutcome::NoForceClosure {
@@ -61,7 +73,10 @@ fn spatial_antipodal_pair_cannot_resist_moment_about_its_axis() {
     assert_eq!(
         sol.outcome,
         GraspOutcome::NoForceClosure {
-            reason: NoForceClosureReason::GraspMatrixRankDeficient { rank: 5, required: 6 },
+            reason: NoForceClosureReason::GraspMatrixRankDeficient {
+                rank: 5,
+                required: 6
+            },
             contacts: vec![0, 1],
         }
     );

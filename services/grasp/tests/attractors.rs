@@ -3,16 +3,30 @@
 mod common;
 
 use common::*;
-use handsync_grasp::{ObjectTwist, Stiffness, grasp_attractor, manipulation_attractor, solve_force_closure};
+use handsync_grasp::{
+    ObjectTwist, Stiffness, grasp_attractor, manipulation_attractor, solve_force_closure,
+};
 use nalgebra::{Matrix3, Vector3};
 
 #[test]
 fn eq16_attractor_offsets_balance_for_isotropic_stiffness() {
     // Σ K_x (x2 − x1) = Σ R_i λ_i = the net contact force, which Gλ = 0 makes zero.
     let cs = vec![
-        handsync_grasp::ContactFrame::from_normal(Vector3::new(0.035, 0.0, 0.0), Vector3::new(-1.0, 0.3, 0.1)).unwrap(),
-        handsync_grasp::ContactFrame::from_normal(Vector3::new(-0.02, 0.025, 0.004), Vector3::new(0.5, -1.0, 0.0)).unwrap(),
-        handsync_grasp::ContactFrame::from_normal(Vector3::new(-0.025, -0.018, -0.003), Vector3::new(0.8, 0.9, 0.1)).unwrap(),
+        handsync_grasp::ContactFrame::from_normal(
+            Vector3::new(0.035, 0.0, 0.0),
+            Vector3::new(-1.0, 0.3, 0.1),
+        )
+        .unwrap(),
+        handsync_grasp::ContactFrame::from_normal(
+            Vector3::new(-0.02, 0.025, 0.004),
+            Vector3::new(0.5, -1.0, 0.0),
+        )
+        .unwrap(),
+        handsync_grasp::ContactFrame::from_normal(
+            Vector3::new(-0.025, -0.018, -0.003),
+            Vector3::new(0.8, 0.9, 0.1),
+        )
+        .unwrap(),
     ];
     let p = spatial(cs, Vector3::zeros(), 0.8, 4);
     let sol = solve_force_closure(&p).unwrap();
@@ -43,7 +57,12 @@ fn eq16_with_anisotropic_stiffness() {
 
 #[test]
 fn eq17_planar_rotation_moves_contacts_tangentially() {
-    let p = planar(ring_contacts(3, 0.04, Vector3::zeros()), Vector3::zeros(), 0.5, 4);
+    let p = planar(
+        ring_contacts(3, 0.04, Vector3::zeros()),
+        Vector3::zeros(),
+        0.5,
+        4,
+    );
     let sol = solve_force_closure(&p).unwrap();
     let lambda = sol.outcome.lambda().unwrap();
     let kx = Stiffness::isotropic(100.0).unwrap();
@@ -63,13 +82,22 @@ fn eq17_planar_rotation_moves_contacts_tangentially() {
 
 #[test]
 fn eq17_pure_translation_shifts_every_attractor_equally() {
-    let p = spatial(ring_contacts(3, 0.04, Vector3::zeros()), Vector3::zeros(), 0.5, 4);
+    let p = spatial(
+        ring_contacts(3, 0.04, Vector3::zeros()),
+        Vector3::zeros(),
+        0.5,
+        4,
+    );
     let sol = solve_force_closure(&p).unwrap();
     let kx = Stiffness::isotropic(100.0).unwrap();
     let v = Vector3::new(0.01, 0.0, -0.02);
-    let twist = ObjectTwist::Spatial { linear: v, angular: Vector3::zeros() };
+    let twist = ObjectTwist::Spatial {
+        linear: v,
+        angular: Vector3::zeros(),
+    };
     for (i, l) in sol.outcome.lambda().unwrap().iter().enumerate() {
-        let d = manipulation_attractor(&p, i, l, &kx, &twist, 0.1).unwrap() - grasp_attractor(&p.contacts()[i], l, &kx).unwrap();
+        let d = manipulation_attractor(&p, i, l, &kx, &twist, 0.1).unwrap()
+            - grasp_attractor(&p.contacts()[i], l, &kx).unwrap();
         assert!((d - p.virtual_frame().rotation() * v * 0.1).norm() < 1e-14);
     }
 }

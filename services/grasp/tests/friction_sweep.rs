@@ -12,9 +12,20 @@ use nalgebra::Vector3;
 
 /// An irregular three-finger grasp (thumb opposing index and middle), synthetic geometry.
 fn thumb_index_middle() -> Vec<ContactFrame> {
-    let ps = [Vector3::new(0.035, 0.0, 0.0), Vector3::new(-0.02, 0.025, 0.004), Vector3::new(-0.025, -0.018, -0.003)];
-    let ns = [Vector3::new(-1.0, 0.3, 0.1), Vector3::new(0.5, -1.0, 0.0), Vector3::new(0.8, 0.9, 0.1)];
-    ps.iter().zip(ns.iter()).map(|(p, n)| ContactFrame::from_normal(*p, *n).unwrap()).collect()
+    let ps = [
+        Vector3::new(0.035, 0.0, 0.0),
+        Vector3::new(-0.02, 0.025, 0.004),
+        Vector3::new(-0.025, -0.018, -0.003),
+    ];
+    let ns = [
+        Vector3::new(-1.0, 0.3, 0.1),
+        Vector3::new(0.5, -1.0, 0.0),
+        Vector3::new(0.8, 0.9, 0.1),
+    ];
+    ps.iter()
+        .zip(ns.iter())
+        .map(|(p, n)| ContactFrame::from_normal(*p, *n).unwrap())
+        .collect()
 }
 
 fn eta_or_zero(p: &GraspProblem) -> f64 {
@@ -32,7 +43,10 @@ fn sweep(make: impl Fn(f64) -> GraspProblem) -> Vec<f64> {
     let mus: Vec<f64> = (1..=16).map(|k| 0.05 * k as f64).collect();
     let etas: Vec<f64> = mus.iter().map(|&mu| eta_or_zero(&make(mu))).collect();
     for w in etas.windows(2) {
-        assert!(w[1] >= w[0] - TOL, "eta decreased along the sweep: {etas:?}");
+        assert!(
+            w[1] >= w[0] - TOL,
+            "eta decreased along the sweep: {etas:?}"
+        );
     }
     etas
 }
@@ -40,9 +54,13 @@ fn sweep(make: impl Fn(f64) -> GraspProblem) -> Vec<f64> {
 #[test]
 fn planar_sweep_is_non_decreasing_and_crosses_into_force_closure() {
     let etas = sweep(|mu| {
-        GraspProblem::planar(thumb_index_middle(), Vector3::new(0.0, 0.0, 0.0), Friction::exact(mu).unwrap())
-            .build()
-            .unwrap()
+        GraspProblem::planar(
+            thumb_index_middle(),
+            Vector3::new(0.0, 0.0, 0.0),
+            Friction::exact(mu).unwrap(),
+        )
+        .build()
+        .unwrap()
     });
     assert!(etas.last().copied().unwrap() > 0.1, "{etas:?}");
 }
@@ -51,10 +69,14 @@ fn planar_sweep_is_non_decreasing_and_crosses_into_force_closure() {
 fn spatial_sweep_is_non_decreasing() {
     for m in [4, 8] {
         let etas = sweep(|mu| {
-            GraspProblem::spatial(thumb_index_middle(), Vector3::zeros(), Friction::exact(mu).unwrap())
-                .pyramid(FrictionPyramid::new(m).unwrap())
-                .build()
-                .unwrap()
+            GraspProblem::spatial(
+                thumb_index_middle(),
+                Vector3::zeros(),
+                Friction::exact(mu).unwrap(),
+            )
+            .pyramid(FrictionPyramid::new(m).unwrap())
+            .build()
+            .unwrap()
         });
         assert!(etas.iter().any(|e| *e > 0.0));
     }
@@ -89,7 +111,10 @@ fn normal_error_lowers_the_margin_through_mu() {
 
 #[test]
 fn friction_at_or_below_zero_is_rejected() {
-    assert!(matches!(Friction::new(0.1, 0.2), Err(GraspError::NonPositiveFriction { .. })));
+    assert!(matches!(
+        Friction::new(0.1, 0.2),
+        Err(GraspError::NonPositiveFriction { .. })
+    ));
     let e = Friction::new(0.05, TABLE_IV_NORMAL_ERROR_DEG.to_radians()).unwrap_err();
     assert!(e.to_string().contains("<= 0"), "{e}");
 }

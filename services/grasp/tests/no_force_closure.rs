@@ -11,7 +11,14 @@ use nalgebra::Vector3;
 fn one_sided() -> Vec<ContactFrame> {
     [(0.01, 0.0), (-0.01, 0.01), (-0.01, -0.01)]
         .iter()
-        .map(|&(y, z)| ContactFrame::from_normal_in_plane(Vector3::new(-0.02, y, z), Vector3::x(), Vector3::z()).unwrap())
+        .map(|&(y, z)| {
+            ContactFrame::from_normal_in_plane(
+                Vector3::new(-0.02, y, z),
+                Vector3::x(),
+                Vector3::z(),
+            )
+            .unwrap()
+        })
         .collect()
 }
 
@@ -36,14 +43,24 @@ fn all_normals_in_a_half_space_planar() {
         expect_zero_margin(&sol.outcome, &[0, 1, 2]);
         assert!(sol.outcome.lambda().is_none() && sol.outcome.eta().is_none());
         // the LP solution behind it carries no force at all
-        assert!(sol.primal.iter().all(|v| v.abs() < 1e-5), "{:?}", sol.primal);
+        assert!(
+            sol.primal.iter().all(|v| v.abs() < 1e-5),
+            "{:?}",
+            sol.primal
+        );
     }
 }
 
 #[test]
 fn all_normals_in_a_half_space_spatial() {
     let mut cs = one_sided();
-    cs.push(ContactFrame::from_normal(Vector3::new(-0.015, 0.0, -0.015), Vector3::new(1.0, 0.0, 1.0)).unwrap());
+    cs.push(
+        ContactFrame::from_normal(
+            Vector3::new(-0.015, 0.0, -0.015),
+            Vector3::new(1.0, 0.0, 1.0),
+        )
+        .unwrap(),
+    );
     let p = spatial(cs, Vector3::zeros(), 0.5, 4);
     let sol = solve_force_closure(&p).unwrap();
     expect_zero_margin(&sol.outcome, &[0, 1, 2, 3]);
@@ -58,19 +75,41 @@ fn only_the_contact_that_cannot_be_loaded_is_named() {
     let r = 0.03;
     let mut cs = tilted_pair(r, 0.0);
     let b = 45f64.to_radians();
-    cs.push(ContactFrame::from_normal(Vector3::new(0.0, r, 0.0), Vector3::new(0.0, -b.cos(), b.sin())).unwrap());
+    cs.push(
+        ContactFrame::from_normal(
+            Vector3::new(0.0, r, 0.0),
+            Vector3::new(0.0, -b.cos(), b.sin()),
+        )
+        .unwrap(),
+    );
     let p = spatial(cs, Vector3::zeros(), 0.3, 4);
     let sol = solve_force_closure(&p).unwrap();
     expect_zero_margin(&sol.outcome, &[2]);
-    assert!(sol.primal[6..9].iter().all(|v| v.abs() < 1e-5), "contact 2 carries no force");
-    assert!(sol.primal[0] > 1e-3 && sol.primal[3] > 1e-3, "the pair squeezes");
+    assert!(
+        sol.primal[6..9].iter().all(|v| v.abs() < 1e-5),
+        "contact 2 carries no force"
+    );
+    assert!(
+        sol.primal[0] > 1e-3 && sol.primal[3] > 1e-3,
+        "the pair squeezes"
+    );
 }
 
 #[test]
 fn two_parallel_fingers_pushing_the_same_way() {
     let cs = vec![
-        ContactFrame::from_normal_in_plane(Vector3::new(-0.02, 0.01, 0.0), Vector3::x(), Vector3::z()).unwrap(),
-        ContactFrame::from_normal_in_plane(Vector3::new(-0.02, -0.01, 0.0), Vector3::x(), Vector3::z()).unwrap(),
+        ContactFrame::from_normal_in_plane(
+            Vector3::new(-0.02, 0.01, 0.0),
+            Vector3::x(),
+            Vector3::z(),
+        )
+        .unwrap(),
+        ContactFrame::from_normal_in_plane(
+            Vector3::new(-0.02, -0.01, 0.0),
+            Vector3::x(),
+            Vector3::z(),
+        )
+        .unwrap(),
     ];
     let p = planar(cs, Vector3::zeros(), 0.5, 4);
     expect_zero_margin(&solve_force_closure(&p).unwrap().outcome, &[0, 1]);

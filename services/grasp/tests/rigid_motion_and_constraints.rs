@@ -6,15 +6,20 @@ mod common;
 
 use common::*;
 use handsync_grasp::{
-    ContactFrame, ForceClosureSolver, Friction, GraspOutcome, GraspProblem, GraspSolution, SolverOptions,
-    SolverReuse, solve_force_closure,
+    ContactFrame, ForceClosureSolver, Friction, GraspOutcome, GraspProblem, GraspSolution,
+    SolverOptions, SolverReuse, solve_force_closure,
 };
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
 /// Contacts on a sphere (spatial) or circle (planar) of radius 3 cm around the origin, normals
 /// inward with a tilt of up to ~50°, in random directions.
-fn random_grasp(planar_case: bool, n: usize, dirs: &[(f64, f64, f64, f64)], mu: f64) -> GraspProblem {
+fn random_grasp(
+    planar_case: bool,
+    n: usize,
+    dirs: &[(f64, f64, f64, f64)],
+    mu: f64,
+) -> GraspProblem {
     let contacts: Vec<ContactFrame> = dirs[..n]
         .iter()
         .map(|&(az, el, tilt_a, tilt_b)| {
@@ -37,7 +42,10 @@ fn random_grasp(planar_case: bool, n: usize, dirs: &[(f64, f64, f64, f64)], mu: 
     let com = Vector3::new(0.002, -0.001, 0.0);
     let f = Friction::exact(mu).unwrap();
     if planar_case {
-        GraspProblem::planar(contacts, com, f).plane_normal(Vector3::z()).build().unwrap()
+        GraspProblem::planar(contacts, com, f)
+            .plane_normal(Vector3::z())
+            .build()
+            .unwrap()
     } else {
         GraspProblem::spatial(contacts, com, f).build().unwrap()
     }
@@ -48,7 +56,15 @@ fn raw_eta(p: &GraspProblem, s: &GraspSolution) -> Option<f64> {
 }
 
 fn dir_strategy() -> impl Strategy<Value = Vec<(f64, f64, f64, f64)>> {
-    prop::collection::vec((0.0..6.283f64, -1.2..1.2f64, -1.0..1.0f64, -1.0..1.0f64), 4)
+    prop::collection::vec(
+        (
+            0.0..std::f64::consts::TAU,
+            -1.2..1.2f64,
+            -1.0..1.0f64,
+            -1.0..1.0f64,
+        ),
+        4,
+    )
 }
 
 fn distinct(dirs: &[(f64, f64, f64, f64)], n: usize, planar_case: bool) -> bool {

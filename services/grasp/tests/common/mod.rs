@@ -32,7 +32,12 @@ pub fn tilted_pair(r: f64, alpha: f64) -> Vec<ContactFrame> {
     ]
 }
 
-pub fn planar(contacts: Vec<ContactFrame>, com: Vector3<f64>, mu: f64, facets: usize) -> GraspProblem {
+pub fn planar(
+    contacts: Vec<ContactFrame>,
+    com: Vector3<f64>,
+    mu: f64,
+    facets: usize,
+) -> GraspProblem {
     GraspProblem::planar(contacts, com, Friction::exact(mu).unwrap())
         .pyramid(FrictionPyramid::new(facets).unwrap())
         .plane_normal(Vector3::z())
@@ -40,7 +45,12 @@ pub fn planar(contacts: Vec<ContactFrame>, com: Vector3<f64>, mu: f64, facets: u
         .unwrap()
 }
 
-pub fn spatial(contacts: Vec<ContactFrame>, com: Vector3<f64>, mu: f64, facets: usize) -> GraspProblem {
+pub fn spatial(
+    contacts: Vec<ContactFrame>,
+    com: Vector3<f64>,
+    mu: f64,
+    facets: usize,
+) -> GraspProblem {
     GraspProblem::spatial(contacts, com, Friction::exact(mu).unwrap())
         .pyramid(FrictionPyramid::new(facets).unwrap())
         .build()
@@ -49,7 +59,11 @@ pub fn spatial(contacts: Vec<ContactFrame>, com: Vector3<f64>, mu: f64, facets: 
 
 /// Rebuild `problem` after the rigid motion x ↦ R x + t of contacts, frames, COM and plane.
 pub fn moved(problem: &GraspProblem, rot: &Matrix3<f64>, t: &Vector3<f64>) -> GraspProblem {
-    let contacts = problem.contacts().iter().map(|c| c.rotated(rot, t)).collect();
+    let contacts = problem
+        .contacts()
+        .iter()
+        .map(|c| c.rotated(rot, t))
+        .collect();
     let com = rot * problem.com() + t;
     let b = match problem.motion() {
         MotionModel::Planar => GraspProblem::planar(contacts, com, problem.friction())
@@ -77,7 +91,10 @@ pub fn assert_constraints(problem: &GraspProblem, sol: &GraspSolution) -> f64 {
     let g = &sol.grasp_matrix * &x;
     assert!(g.amax() < TOL, "G lambda = {g}");
     let f = &sol.friction_matrix * &x;
-    assert!(f.iter().all(|v| *v >= eta - TOL), "F lambda = {f}, eta = {eta}");
+    assert!(
+        f.iter().all(|v| *v >= eta - TOL),
+        "F lambda = {f}, eta = {eta}"
+    );
     assert!(*eta > 0.0);
     let normal_sum: f64 = lambda.iter().map(|l| l.x).sum();
     assert!(normal_sum <= n as f64 + TOL, "e lambda = {normal_sum}");
