@@ -35,6 +35,9 @@ pub struct SolverOptions {
     /// G's rank counts eigenvalues of GGᵀ above this fraction of the largest (σ_min/σ_max
     /// above its square root). Default 1e-10.
     pub rank_tolerance: f64,
+    /// Interior-point iteration limit; `None` keeps clarabel's default (200). A limit that is
+    /// hit yields [`GraspOutcome::SolverFailure`], never a plan.
+    pub max_iterations: Option<u32>,
 }
 
 impl Default for SolverOptions {
@@ -43,6 +46,7 @@ impl Default for SolverOptions {
             reuse: SolverReuse::Fresh,
             eta_tolerance: 1e-6,
             rank_tolerance: 1e-10,
+            max_iterations: None,
         }
     }
 }
@@ -88,6 +92,9 @@ impl ForceClosureSolver {
         check_positive(options.rank_tolerance, "rank tolerance")?;
         let mut builder = DefaultSettingsBuilder::default();
         builder.verbose(false);
+        if let Some(n) = options.max_iterations {
+            builder.max_iter(n);
+        }
         if options.reuse == SolverReuse::InPlace {
             builder.presolve_enable(false);
         }

@@ -3,7 +3,10 @@
 mod common;
 
 use common::*;
-use handsync_grasp::{ContactFrame, GraspOutcome, NoForceClosureReason, solve_force_closure};
+use handsync_grasp::{
+    ContactFrame, ForceClosureSolver, GraspOutcome, NoForceClosureReason, SolverOptions,
+    SolverStatus, solve_force_closure,
+};
 use nalgebra::Vector3;
 
 /// Three fingers on the left face of a box (x = −0.02), all normals +x: every friction cone
@@ -113,4 +116,28 @@ fn two_parallel_fingers_pushing_the_same_way() {
     ];
     let p = planar(cs, Vector3::zeros(), 0.5, 4);
     expect_zero_margin(&solve_force_closure(&p).unwrap().outcome, &[0, 1]);
+}
+
+#[test]
+fn solver_that_stops_early_reports_failure_not_a_plan() {
+    let p = planar(
+        ring_contacts(3, 0.04, Vector3::zeros()),
+        Vector3::zeros(),
+        0.5,
+        4,
+    );
+    let mut solver = ForceClosureSolver::new(SolverOptions {
+        max_iterations: Some(1),
+        ..Default::default()
+    })
+    .unwrap();
+    let sol = solver.solve(&p).unwrap();
+    assert_eq!(
+        sol.outcome,
+        GraspOutcome::SolverFailure(SolverStatus::MaxIterations)
+    );
+    assert!(sol.outcome.lambda().is_none());
+    // with clarabel's default limit the same problem converges
+    let sol = handsync_grasp::solve_force_closure(&p).unwrap();
+    assert!(sol.outcome.is_force_closure());
 }
