@@ -3,7 +3,8 @@
 //! (synthetic: a thumb-index-middle(-ring) grasp with its contacts jittered by up to ±1 mm and
 //! its normals by a few degrees, as successive tactile updates would).
 //!
-//! Run: `cargo bench -p handsync-grasp` (optionally `-- <iterations>`).
+//! Run: `cargo bench -p handsync-grasp` (optionally `-- <iterations>`). setup/solve columns are
+//! the library's own `SolveTiming` (LP setup incl. G, F, rank check; clarabel `solve()`).
 
 use std::time::{Duration, Instant};
 
@@ -30,8 +31,11 @@ const BASE_NORMALS: [[f64; 3]; 4] = [
 /// Planar fourth finger (the spatial one sits above the plane).
 const PLANAR_FOURTH: ([f64; 3], [f64; 3]) = ([0.01, -0.03, 0.0], [-0.2, 1.0, 0.0]);
 
-fn problem(rng: &mut ChaCha8Rng, n: usize, planar: bool) -> GraspProblem {
-    let contacts: Vec<ContactFrame> = (0..n)
+type Raw = Vec<(Vector3<f64>, Vector3<f64>)>;
+
+/// Jittered contact positions and normals (outside the timed span).
+fn raw_contacts(rng: &mut ChaCha8Rng, n: usize, planar: bool) -> Raw {
+    (0..n)
         .map(|i| {
             let (p0, n0) = if planar && i == 3 {
                 PLANAR_FOURTH
@@ -47,6 +51,18 @@ fn problem(rng: &mut ChaCha8Rng, n: usize, planar: bool) -> GraspProblem {
             if planar {
                 p.z = 0.0;
                 nn.z = 0.0;
+            }
+            (p, nn)
+        })
+        .collect()
+}
+
+/// Contact frames + validated problem (inside the timed span, as the service would do).
+fn problem(raw: &Raw, planar: bool) -> GraspProblem {
+    let contacts: Vec<ContactFrame> = raw
+        .iter()
+        .map(|&(p, nn)| {
+            if planar {
                 ContactFrame::from_normal_in_plane(p, nn, Vector3::z()).unwrap()
             } else {
                 ContactFrame::from_normal(p, nn).unwrap()
@@ -62,8 +78,21 @@ fn problem(rng: &mut ChaCha8Rng, n: usize, planar: bool) -> GraspProblem {
     b.build().unwrap()
 }
 
+/// CPU time consumed by this thread (excludes time the OS scheduler gave to other processes).
+fn thread_cpu_time() -> Duration {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes into the timespec we own; CLOCK_THREAD_CPUTIME_ID is valid on Linux.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime failed");
+    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+}
+
 struct Stats {
     total: Vec<Duration>,
+    cpu: Vec<Duration>,
     setup: Vec<Duration>,
     solve: Vec<Duration>,
     iterations: Vec<u32>,
@@ -99,14 +128,17 @@ fn run(mode: &Mode, n: usize, planar: bool, iters: usize) -> Stats {
     let warmup = 200;
     let mut s = Stats {
         total: Vec::with_capacity(iters),
+        cpu: Vec::with_capacity(iters),
         setup: Vec::with_capacity(iters),
         solve: Vec::with_capacity(iters),
         iterations: Vec::with_capacity(iters),
         force_closure: 0,
     };
     for k in 0..warmup + iters {
-        let p = problem(&mut rng, n, planar);
+        let raw = raw_contacts(&mut rng, n, planar);
+        let c0 = thread_cpu_time();
         let t0 = Instant::now();
+        let p = problem(&raw, planar);
         let (fc, timing, it) = match mode {
             Mode::Stateless => {
                 let sol = solve_force_closure(&p).unwrap();
@@ -118,8 +150,10 @@ fn run(mode: &Mode, n: usize, planar: bool, iters: usize) -> Stats {
             }
         };
         let total = t0.elapsed();
+        let cpu = thread_cpu_time() - c0;
         if k >= warmup {
             s.total.push(total);
+            s.cpu.push(cpu);
             s.setup.push(timing.setup);
             s.solve.push(timing.solve);
             s.iterations.push(it);
@@ -135,9 +169,22 @@ fn main() {
         .find_map(|a| a.parse().ok())
         .unwrap_or(3000);
     println!("force-closure LP (Eq 15), {iters} solves each after 200 warm-up; times in µs");
+    println!("span timed: contact frames + GraspProblem::build + LP setup + clarabel solve");
     println!(
-        "{:<22} {:<10} {:>9} {:>9} {:>11} {:>11} {:>6} {:>5}",
-        "problem", "solver", "p50", "p99", "setup p50", "solve p50", "iters", "FC%"
+        "wall = Instant; cpu = this thread's CPU time over the same span (excludes preemption)"
+    );
+    println!(
+        "{:<22} {:<10} {:>9} {:>9} {:>9} {:>9} {:>10} {:>10} {:>6} {:>5}",
+        "problem",
+        "solver",
+        "wall p50",
+        "wall p99",
+        "cpu p50",
+        "cpu p99",
+        "setup p50",
+        "solve p50",
+        "iters",
+        "FC%"
     );
     for (n, planar) in [(3, true), (4, true), (3, false), (4, false)] {
         let name = format!(
@@ -153,11 +200,13 @@ fn main() {
         ] {
             let mut s = run(&mode, n, planar, iters);
             println!(
-                "{:<22} {:<10} {:>9.1} {:>9.1} {:>11.1} {:>11.1} {:>6} {:>5.0}",
+                "{:<22} {:<10} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>6} {:>5.0}",
                 name,
                 label,
                 us(pct(&mut s.total, 0.5)),
                 us(pct(&mut s.total, 0.99)),
+                us(pct(&mut s.cpu, 0.5)),
+                us(pct(&mut s.cpu, 0.99)),
                 us(pct(&mut s.setup, 0.5)),
                 us(pct(&mut s.solve, 0.5)),
                 pct(&mut s.iterations, 0.5),
