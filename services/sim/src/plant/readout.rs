@@ -1,0 +1,177 @@
+//! What the plant reports: joint state, object pose and twist, ground-truth contacts and
+//! synthetic BioTac frames.
+
+use handsync_hand::Finger;
+use handsync_hand::biotac::{BiotacContact, BiotacReading};
+use nalgebra::{Isometry3, Matrix3, Quaternion, Rotation3, SVector, Translation3, UnitQuaternion, Vector3};
+
+use super::Plant;
+use crate::contacts::{ContactAccumulator, FingertipContact};
+
+/// Joint state of the 16 hand joints (model order).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointState {
+    pub time: f64,
+    pub q: SVector<f64, 16>,
+    pub qd: SVector<f64, 16>,
+    /// Torque the motors applied in the last step (N·m), after clamping.
+    pub tau: SVector<f64, 16>,
+}
+
+/// Object pose and twist (the motion-capture stand-in).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObjectState {
+    pub time: f64,
+    pub pose_world: Isometry3<f64>,
+    /// Pose in the palm frame (the hand frame the controller works in).
+    pub pose_palm: Isometry3<f64>,
+    /// Linear velocity of the object frame's origin and angular velocity, world frame.
+    pub linear_velocity: Vector3<f64>,
+    pub angular_velocity: Vector3<f64>,
+}
+
+/// One synthetic BioTac frame of one finger.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TactileFrame {
+    pub time: f64,
+    pub finger: Finger,
+    pub reading: BiotacReading,
+    /// Always true: produced by the synthetic model in handsync_hand::biotac.
+    pub synthetic: bool,
+}
+
+fn rotation_from_xmat(m: &[f64; 9]) -> UnitQuaternion<f64> {
+    let r = Matrix3::new(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]);
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r))
+}
+
+impl Plant {
+    pub fn joint_state(&self) -> JointState {
+        let (qpos, qvel, force) = (self.data.qpos(), self.data.qvel(), self.data.actuator_force());
+        JointState {
+            time: self.data.time(),
+            q: SVector::from_fn(|k, _| qpos[self.ids.hand_qpos[k]]),
+            qd: SVector::from_fn(|k, _| qvel[self.ids.hand_dof[k]]),
+            tau: SVector::from_fn(|k, _| force[self.ids.hand_act[k]]),
+        }
+    }
+
+    /// Wrist angle (rad).
+    pub fn wrist_angle(&self) -> f64 {
+        self.data.qpos()[self.ids.wrist_qpos]
+    }
+
+    /// Wrist angular velocity (rad/s).
+    pub fn wrist_velocity(&self) -> f64 {
+        self.data.qvel()[self.ids.wrist_dof]
+    }
+
+    /// Palm pose in the world at the current wrist angle.
+    pub fn palm_pose(&self) -> Isometry3<f64> {
+        self.scene.mount.palm_in_world(self.wrist_angle())
+    }
+
+    pub fn object_state(&self) -> Option<ObjectState> {
+        let o = self.ids.object.as_ref()?;
+        let (qpos, qvel) = (self.data.qpos(), self.data.qvel());
+        let p = &qpos[o.qpos..o.qpos + 7];
+        let rotation = UnitQuaternion::from_quaternion(Quaternion::new(p[3], p[4], p[5], p[6]));
+        let pose_world = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rotation);
+        let v = &qvel[o.dof..o.dof + 6];
+        Some(ObjectState {
+            time: self.data.time(),
+            pose_world,
+            pose_palm: self.palm_pose().inverse() * pose_world,
+            linear_velocity: Vector3::new(v[0], v[1], v[2]),
+            // free-joint angular velocity is in the body frame
+            angular_velocity: rotation * Vector3::new(v[3], v[4], v[5]),
+        })
+    }
+
+    /// Ground-truth fingertip contacts of the last step, world frame (model finger order).
+    /// Positions are those at the start of the step, forces the step's solved contact forces.
+    pub fn fingertip_contacts(&self) -> &[Option<FingertipContact>; 4] {
+        &self.contacts
+    }
+
+    /// The same contacts in the palm frame (of the same instant).
+    pub fn fingertip_contacts_in_palm(&self) -> [Option<FingertipContact>; 4] {
+        let palm = self.body_pose(self.ids.palm_body);
+        self.contacts.map(|c| c.map(|c| c.expressed_in(&palm)))
+    }
+
+    /// A body's pose from MuJoCo's last kinematics pass (the start of the last step).
+    fn body_pose(&self, body: usize) -> Isometry3<f64> {
+        let p = self.data.xpos()[body];
+        let q = self.data.xquat()[body];
+        Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3])),
+        )
+    }
+
+    fn site_pose(&self, site: usize) -> Isometry3<f64> {
+        let p = self.data.site_xpos()[site];
+        Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rotation_from_xmat(&self.data.site_xmat()[site]))
+    }
+
+    pub(super) fn read_contacts(&mut self) {
+        let mut acc = [ContactAccumulator::default(); 4];
+        for (i, c) in self.data.contact().iter().enumerate() {
+            let Some(finger) = self.ids.tip_geom.iter().position(|&g| g as i32 == c.geom1 || g as i32 == c.geom2) else {
+                continue;
+            };
+            let local = self.data.contact_force(i);
+            let f = &c.frame;
+            let normal = Vector3::new(f[0], f[1], f[2]);
+            let t1 = Vector3::new(f[3], f[4], f[5]);
+            let t2 = Vector3::new(f[6], f[7], f[8]);
+            // Force on geom2 from geom1, world frame; the normal points from geom1 to geom2.
+            let on_geom2 = normal * local[0] + t1 * local[1] + t2 * local[2];
+            let point = Vector3::new(c.pos[0], c.pos[1], c.pos[2]);
+            if self.ids.tip_geom[finger] as i32 == c.geom1 {
+                acc[finger].add(point, normal, on_geom2);
+            } else {
+                acc[finger].add(point, -normal, -on_geom2);
+            }
+        }
+        self.contacts = acc.map(|a| a.finish());
+    }
+
+    pub(super) fn produce_tactile(&mut self) {
+        let time = self.data.time();
+        let mut frames = [TactileFrame {
+            time,
+            finger: Finger::Index,
+            reading: BiotacReading { electrodes: [0.0; 19], pressure: 0.0 },
+            synthetic: true,
+        }; 4];
+        for finger in Finger::ALL {
+            let i = finger.index();
+            let site = self.site_pose(self.ids.tip_site[i]);
+            let contact = self.contacts[i].filter(|c| c.normal_force > 0.0).map(|c| {
+                let local = c.expressed_in(&site);
+                // BioTac input: the force the object exerts ON the fingertip.
+                BiotacContact { point: local.point, normal: local.normal, force: -local.force }
+            });
+            // Inputs come from MuJoCo (finite unless diverged, which step() catches first);
+            // fall back to the no-contact reading rather than failing the step.
+            let reading = match self.biotac[i].read(contact.as_ref()) {
+                Ok(r) => r,
+                Err(_) => self.biotac[i].expected(None).unwrap_or(BiotacReading { electrodes: [0.0; 19], pressure: 0.0 }),
+            };
+            frames[i] = TactileFrame { time, finger, reading, synthetic: true };
+        }
+        self.tactile = Some(frames);
+    }
+
+    /// The latest 60 Hz tactile frames, if new ones were produced since the last call.
+    pub fn take_tactile(&mut self) -> Option<[TactileFrame; 4]> {
+        self.tactile.take()
+    }
+
+    /// Fingertip site pose in the palm frame as MuJoCo computed it (last kinematics pass).
+    pub fn fingertip_pose_mujoco(&self, finger: Finger) -> Isometry3<f64> {
+        self.body_pose(self.ids.palm_body).inverse() * self.site_pose(self.ids.tip_site[finger.index()])
+    }
+}
