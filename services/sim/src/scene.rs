@@ -102,17 +102,20 @@ impl SceneConfig {
 }
 
 /// Where each object starts in the palm frame: in front of the palmar face, between the
-/// fingers and the opposed thumb, its axis along the palm's y (across the fingers).
+/// fingers and the opposed thumb, its axis along the palm's y (across the fingers); the ring
+/// flat against the palm.
 pub fn default_object_pose(kind: ObjectKind) -> Isometry3<f64> {
     let across = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
-    let (x, y, z) = match kind {
-        ObjectKind::Cuboid => (0.040, 0.0, 0.035),
-        ObjectKind::Baseball => (0.052, -0.01, 0.03),
-        ObjectKind::Tumbler => (0.050, 0.0, 0.035),
-        ObjectKind::Ring => (0.030, 0.0, 0.035),
-        ObjectKind::Glass => (0.050, 0.0, 0.035),
+    // The ring lies flat on the palm (its axis along the palm normal x), not threaded on a finger.
+    let flat = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2);
+    let (x, y, z, rotation) = match kind {
+        ObjectKind::Cuboid => (0.040, 0.0, 0.035, across),
+        ObjectKind::Baseball => (0.052, -0.01, 0.03, across),
+        ObjectKind::Tumbler => (0.050, 0.0, 0.035, across),
+        ObjectKind::Ring => (0.0235, 0.0, 0.04, flat),
+        ObjectKind::Glass => (0.050, 0.0, 0.035, across),
     };
-    Isometry3::from_parts(Translation3::new(x, y, z), across)
+    Isometry3::from_parts(Translation3::new(x, y, z), rotation)
 }
 
 /// The fixed geometry of the mount and wrist (everything but the hand's own bodies).
@@ -261,14 +264,14 @@ pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
     let hand_model = handsync_hand::HandModel::from_mjcf_str(hand)?;
     for finger in handsync_hand::Finger::ALL {
         for joint in hand_model.joint_names(finger) {
-            let _ = writeln!(xml, r#"    <joint name="block_{joint}" joint1="{joint}" polycoef="0 0 0 0 0" active="false"/>"#);
+            let _ = writeln!(xml, r#"    <joint name="block_{joint}" joint1="{joint}" polycoef="0 0 0 0 0" active="false" solref="0.004 1"/>"#);
         }
     }
     if config.object.is_some() {
         let _ = write!(
             xml,
-            r#"    <weld name="object_hold" body1="object" active="{}"/>
-    <weld name="pendulum_park" body1="pendulum" active="true"/>
+            r#"    <weld name="object_hold" body1="object" active="{}" solref="0.005 1"/>
+    <weld name="pendulum_park" body1="pendulum" active="true" solref="0.005 1"/>
     <connect name="pendulum_wire" body1="pendulum" body2="object" anchor="0 0 {PENDULUM_LENGTH}" active="false"/>
 "#,
             config.hold_object

@@ -126,9 +126,34 @@ impl Plant {
         self.tactile = None;
         self.next_tactile = 1.0 / TACTILE_RATE_HZ;
         self.bad_qacc_seen = self.bad_qacc_count();
+        self.hang_internal_pendulum_at_rest();
         self.data.forward();
         self.phase = Lifecycle::Running;
         Ok(())
+    }
+
+    /// Start the glass's sloshing pendulum at its equilibrium (hanging along gravity), so the
+    /// water is at rest in whatever pose the glass starts: R_x(a)·R_y(b)·(0,0,−1) = ĝ (object
+    /// frame) gives b = asin(−ĝx), a = atan2(ĝy, −ĝz).
+    fn hang_internal_pendulum_at_rest(&mut self) {
+        let (Some(o), Some(start)) = (self.ids.object.as_ref(), self.scene.object_start) else {
+            return;
+        };
+        let is_pendulum = self
+            .scene
+            .object
+            .and_then(|(_, p)| p.internal)
+            .is_some_and(|m| matches!(m.joint, crate::objects::InternalJoint::Pendulum { .. }));
+        let (Some((ax, _, _)), Some((ay, _, _))) = (o.internal[0], o.internal[1]) else { return };
+        if !is_pendulum {
+            return;
+        }
+        let g = start.rotation.inverse() * -Vector3::z();
+        let b = (-g.x).clamp(-1.0, 1.0).asin();
+        let a = g.y.atan2(-g.z);
+        let q = self.data.qpos_mut();
+        q[ax] = a;
+        q[ay] = b;
     }
 
     /// Stop stepping; `start` runs again from the start state.
