@@ -33,7 +33,11 @@ impl FingerChain {
 
     /// Pose of each joint's body frame after its rotation, and the tip pose, in the palm frame.
     #[inline]
-    fn walk(&self, q: &SVector<f64, 4>, mut visit: impl FnMut(usize, &Isometry3<f64>, &JointAxis)) -> Isometry3<f64> {
+    fn walk(
+        &self,
+        q: &SVector<f64, 4>,
+        mut visit: impl FnMut(usize, &Isometry3<f64>, &JointAxis),
+    ) -> Isometry3<f64> {
         let mut frame = Isometry3::identity();
         for i in 0..4 {
             frame *= self.fixed[i];
@@ -54,7 +58,10 @@ impl FingerChain {
     }
 
     /// Fingertip pose and translational Jacobian `∂p_tip/∂q` (3×4), palm frame.
-    pub fn fingertip_pose_and_jacobian(&self, q: &SVector<f64, 4>) -> (Isometry3<f64>, SMatrix<f64, 3, 4>) {
+    pub fn fingertip_pose_and_jacobian(
+        &self,
+        q: &SVector<f64, 4>,
+    ) -> (Isometry3<f64>, SMatrix<f64, 3, 4>) {
         let mut axes = [Vector3::zeros(); 4];
         let mut origins = [Vector3::zeros(); 4];
         let tip = self.walk(q, |i, frame, joint| {

@@ -16,4 +16,6 @@ pub mod biotac;
 pub use chain::{FingerChain, JointAxis};
 pub use error::HandError;
 pub use finger::Finger;
-pub use model::{ALLEGRO_LEFT_MJCF, FingertipCapsule, HandModel, JOINTS_PER_FINGER, NUM_FINGERS, NUM_JOINTS};
+pub use model::{
+    ALLEGRO_LEFT_MJCF, FingertipCapsule, HandModel, JOINTS_PER_FINGER, NUM_FINGERS, NUM_JOINTS,
+};

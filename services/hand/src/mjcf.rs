@@ -27,21 +27,29 @@ pub(crate) struct ParsedFinger {
 const UNSUPPORTED_ORIENTATION: [&str; 4] = ["euler", "axisangle", "xyaxes", "zaxis"];
 
 fn name_of(node: Node) -> String {
-    node.attribute("name").unwrap_or(node.tag_name().name()).to_string()
+    node.attribute("name")
+        .unwrap_or(node.tag_name().name())
+        .to_string()
 }
 
 fn floats<const N: usize>(node: Node, attr: &str) -> Result<Option<[f64; N]>, HandError> {
     let Some(text) = node.attribute(attr) else {
         return Ok(None);
     };
-    let bad = |reason: String| HandError::BadAttribute { element: name_of(node), attr: attr.to_string(), reason };
+    let bad = |reason: String| HandError::BadAttribute {
+        element: name_of(node),
+        attr: attr.to_string(),
+        reason,
+    };
     let mut out = [0.0; N];
     let mut count = 0;
     for token in text.split_whitespace() {
         if count == N {
             return Err(bad(format!("more than {N} numbers")));
         }
-        let value: f64 = token.parse().map_err(|_| bad(format!("`{token}` is not a number")))?;
+        let value: f64 = token
+            .parse()
+            .map_err(|_| bad(format!("`{token}` is not a number")))?;
         if !value.is_finite() {
             return Err(bad(format!("`{token}` is not finite")));
         }
@@ -58,7 +66,10 @@ fn floats<const N: usize>(node: Node, attr: &str) -> Result<Option<[f64; N]>, Ha
 fn local_frame(node: Node) -> Result<Isometry3<f64>, HandError> {
     for attr in UNSUPPORTED_ORIENTATION {
         if node.attribute(attr).is_some() {
-            return Err(HandError::Unsupported { element: name_of(node), attr: attr.to_string() });
+            return Err(HandError::Unsupported {
+                element: name_of(node),
+                attr: attr.to_string(),
+            });
         }
     }
     let pos = floats::<3>(node, "pos")?.unwrap_or([0.0; 3]);
@@ -76,11 +87,15 @@ fn local_frame(node: Node) -> Result<Isometry3<f64>, HandError> {
             UnitQuaternion::from_quaternion(q)
         }
     };
-    Ok(Isometry3::from_parts(Translation3::new(pos[0], pos[1], pos[2]), quat))
+    Ok(Isometry3::from_parts(
+        Translation3::new(pos[0], pos[1], pos[2]),
+        quat,
+    ))
 }
 
 fn find_named<'a, 'i>(doc: &'a Document<'i>, tag: &str, name: &str) -> Option<Node<'a, 'i>> {
-    doc.descendants().find(|n| n.has_tag_name(tag) && n.attribute("name") == Some(name))
+    doc.descendants()
+        .find(|n| n.has_tag_name(tag) && n.attribute("name") == Some(name))
 }
 
 /// Angle scale from `<compiler angle=...>`: MuJoCo's default is degrees.
@@ -102,13 +117,23 @@ fn angle_scale(doc: &Document) -> Result<f64, HandError> {
 }
 
 fn hinge_of<'a, 'i>(body: Node<'a, 'i>) -> Result<Option<Node<'a, 'i>>, HandError> {
-    let mut joints = body.children().filter(|c| c.is_element() && (c.has_tag_name("joint") || c.has_tag_name("freejoint")));
-    let Some(joint) = joints.next() else { return Ok(None) };
+    let mut joints = body
+        .children()
+        .filter(|c| c.is_element() && (c.has_tag_name("joint") || c.has_tag_name("freejoint")));
+    let Some(joint) = joints.next() else {
+        return Ok(None);
+    };
     if joints.next().is_some() {
-        return Err(HandError::Unsupported { element: name_of(body), attr: "several joints in one body".into() });
+        return Err(HandError::Unsupported {
+            element: name_of(body),
+            attr: "several joints in one body".into(),
+        });
     }
     if joint.has_tag_name("freejoint") || joint.attribute("type").is_some_and(|t| t != "hinge") {
-        return Err(HandError::Unsupported { element: name_of(joint), attr: "type (only hinge)".into() });
+        return Err(HandError::Unsupported {
+            element: name_of(joint),
+            attr: "type (only hinge)".into(),
+        });
     }
     Ok(Some(joint))
 }
@@ -125,15 +150,26 @@ fn motor_range(doc: &Document, joint: &str, scale_name: &str) -> Result<(f64, f6
     })?;
     let gear = match motor.attribute("gear") {
         None => 1.0,
-        Some(text) => text.split_whitespace().next().and_then(|t| t.parse::<f64>().ok()).ok_or_else(|| {
-            HandError::BadAttribute { element: name_of(motor), attr: "gear".into(), reason: "not a number".into() }
-        })?,
+        Some(text) => text
+            .split_whitespace()
+            .next()
+            .and_then(|t| t.parse::<f64>().ok())
+            .ok_or_else(|| HandError::BadAttribute {
+                element: name_of(motor),
+                attr: "gear".into(),
+                reason: "not a number".into(),
+            })?,
     };
     let (a, b) = (lo * gear, hi * gear);
     Ok((a.min(b), a.max(b)))
 }
 
-fn parse_finger(doc: &Document, palm: Node, finger: Finger, angle: f64) -> Result<ParsedFinger, HandError> {
+fn parse_finger(
+    doc: &Document,
+    palm: Node,
+    finger: Finger,
+    angle: f64,
+) -> Result<ParsedFinger, HandError> {
     let prefix = finger.prefix();
     let tip_name = format!("{prefix}_tip");
     let tip_body = doc
@@ -149,18 +185,25 @@ fn parse_finger(doc: &Document, palm: Node, finger: Finger, angle: f64) -> Resul
             break;
         }
         if !node.has_tag_name("body") {
-            return Err(HandError::BodyNotFound(format!("palm as an ancestor of {tip_name}")));
+            return Err(HandError::BodyNotFound(format!(
+                "palm as an ancestor of {tip_name}"
+            )));
         }
         path.push(node);
         cursor = node.parent_element();
     }
     if cursor != Some(palm) {
-        return Err(HandError::BodyNotFound(format!("palm as an ancestor of {tip_name}")));
+        return Err(HandError::BodyNotFound(format!(
+            "palm as an ancestor of {tip_name}"
+        )));
     }
     path.reverse();
 
     let mut fixed = [Isometry3::identity(); 4];
-    let mut joints = [JointAxis { origin: Vector3::zeros(), axis: Vector3::z_axis() }; 4];
+    let mut joints = [JointAxis {
+        origin: Vector3::zeros(),
+        axis: Vector3::z_axis(),
+    }; 4];
     let mut names: [String; 4] = Default::default();
     let mut limits = [(0.0, 0.0); 4];
     let mut torque_ranges = [(0.0, 0.0); 4];
@@ -170,18 +213,27 @@ fn parse_finger(doc: &Document, palm: Node, finger: Finger, angle: f64) -> Resul
         pending *= local_frame(*body)?;
         if let Some(joint) = hinge_of(*body)? {
             if count == 4 {
-                return Err(HandError::JointCount { finger: prefix.into(), found: 5 });
+                return Err(HandError::JointCount {
+                    finger: prefix.into(),
+                    found: 5,
+                });
             }
-            let name = joint.attribute("name").ok_or_else(|| HandError::BadAttribute {
-                element: name_of(*body),
-                attr: "joint name".into(),
-                reason: "missing".into(),
-            })?;
+            let name = joint
+                .attribute("name")
+                .ok_or_else(|| HandError::BadAttribute {
+                    element: name_of(*body),
+                    attr: "joint name".into(),
+                    reason: "missing".into(),
+                })?;
             let origin = floats::<3>(joint, "pos")?.unwrap_or([0.0; 3]);
             let axis = floats::<3>(joint, "axis")?.unwrap_or([0.0, 0.0, 1.0]);
             let axis = Vector3::from(axis);
             if axis.norm() < 1e-12 {
-                return Err(HandError::BadAttribute { element: name.into(), attr: "axis".into(), reason: "zero".into() });
+                return Err(HandError::BadAttribute {
+                    element: name.into(),
+                    attr: "axis".into(),
+                    reason: "zero".into(),
+                });
             }
             let [lo, hi] = floats::<2>(joint, "range")?.ok_or_else(|| HandError::BadAttribute {
                 element: name.into(),
@@ -189,11 +241,18 @@ fn parse_finger(doc: &Document, palm: Node, finger: Finger, angle: f64) -> Resul
                 reason: "missing".into(),
             })?;
             if lo >= hi {
-                return Err(HandError::BadAttribute { element: name.into(), attr: "range".into(), reason: "lower ≥ upper".into() });
+                return Err(HandError::BadAttribute {
+                    element: name.into(),
+                    attr: "range".into(),
+                    reason: "lower ≥ upper".into(),
+                });
             }
             fixed[count] = pending;
             pending = Isometry3::identity();
-            joints[count] = JointAxis { origin: Vector3::from(origin), axis: Unit::new_normalize(axis) };
+            joints[count] = JointAxis {
+                origin: Vector3::from(origin),
+                axis: Unit::new_normalize(axis),
+            };
             limits[count] = (lo * angle, hi * angle);
             torque_ranges[count] = motor_range(doc, name, name)?;
             names[count] = name.to_string();
@@ -201,7 +260,10 @@ fn parse_finger(doc: &Document, palm: Node, finger: Finger, angle: f64) -> Resul
         }
     }
     if count != 4 {
-        return Err(HandError::JointCount { finger: prefix.into(), found: count });
+        return Err(HandError::JointCount {
+            finger: prefix.into(),
+            found: count,
+        });
     }
 
     let site = tip_body
@@ -216,13 +278,17 @@ fn parse_finger(doc: &Document, palm: Node, finger: Finger, angle: f64) -> Resul
         .find(|n| n.has_tag_name("geom") && n.attribute("type") == Some("capsule"))
         .ok_or_else(|| HandError::Missing(format!("capsule geom in {tip_name}")))?;
     if geom.attribute("fromto").is_some() {
-        return Err(HandError::Unsupported { element: name_of(geom), attr: "fromto".into() });
+        return Err(HandError::Unsupported {
+            element: name_of(geom),
+            attr: "fromto".into(),
+        });
     }
-    let [radius, half_length] = floats::<2>(geom, "size")?.ok_or_else(|| HandError::BadAttribute {
-        element: name_of(geom),
-        attr: "size".into(),
-        reason: "missing".into(),
-    })?;
+    let [radius, half_length] =
+        floats::<2>(geom, "size")?.ok_or_else(|| HandError::BadAttribute {
+            element: name_of(geom),
+            attr: "size".into(),
+            reason: "missing".into(),
+        })?;
     let geom_in_site = site_frame.inverse() * local_frame(geom)?;
     let capsule = FingertipCapsule {
         center: geom_in_site.translation.vector,
@@ -231,7 +297,13 @@ fn parse_finger(doc: &Document, palm: Node, finger: Finger, angle: f64) -> Resul
         half_length,
     };
 
-    Ok(ParsedFinger { chain: FingerChain { fixed, joints, tip }, joint_names: names, limits, torque_ranges, capsule })
+    Ok(ParsedFinger {
+        chain: FingerChain { fixed, joints, tip },
+        joint_names: names,
+        limits,
+        torque_ranges,
+        capsule,
+    })
 }
 
 /// Parse the four finger chains of an MJCF document.
@@ -241,7 +313,8 @@ pub(crate) fn parse(text: &str) -> Result<[ParsedFinger; 4], HandError> {
         return Err(HandError::Missing("mujoco".into()));
     }
     let angle = angle_scale(&doc)?;
-    let palm = find_named(&doc, "body", "palm").ok_or_else(|| HandError::BodyNotFound("palm".into()))?;
+    let palm =
+        find_named(&doc, "body", "palm").ok_or_else(|| HandError::BodyNotFound("palm".into()))?;
     Ok([
         parse_finger(&doc, palm, Finger::Index, angle)?,
         parse_finger(&doc, palm, Finger::Middle, angle)?,

@@ -43,7 +43,8 @@ impl HandModel {
     pub fn allegro_left() -> HandModel {
         // The embedded file is part of this crate and is parsed by the unit test
         // `embedded_model_parses`; failing here is a build defect, not bad input.
-        Self::from_mjcf_str(ALLEGRO_LEFT_MJCF).expect("embedded models/hand/allegro_left.xml must parse")
+        Self::from_mjcf_str(ALLEGRO_LEFT_MJCF)
+            .expect("embedded models/hand/allegro_left.xml must parse")
     }
 
     /// Build from MJCF text (conventions in the model file's header comment).
@@ -62,8 +63,10 @@ impl HandModel {
     /// Build from an MJCF file on disk.
     pub fn from_mjcf_file(path: impl AsRef<std::path::Path>) -> Result<HandModel, HandError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| HandError::Io { path: path.display().to_string(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| HandError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
         Self::from_mjcf_str(&text)
     }
 
@@ -114,7 +117,12 @@ impl HandModel {
     /// MJCF joint names of a finger, proximal to distal.
     pub fn joint_names(&self, finger: Finger) -> [&str; 4] {
         let names = &self.joint_names[finger.index()];
-        [names[0].as_str(), names[1].as_str(), names[2].as_str(), names[3].as_str()]
+        [
+            names[0].as_str(),
+            names[1].as_str(),
+            names[2].as_str(),
+            names[3].as_str(),
+        ]
     }
 
     /// The fingertip's collision capsule in the fingertip frame (where the BioTac sits).
@@ -124,7 +132,8 @@ impl HandModel {
 
     /// The four joints of `finger` out of the 16-joint hand vector (model order).
     pub fn finger_joints(q: &SVector<f64, NUM_JOINTS>, finger: Finger) -> SVector<f64, 4> {
-        q.fixed_rows::<4>(JOINTS_PER_FINGER * finger.index()).into_owned()
+        q.fixed_rows::<4>(JOINTS_PER_FINGER * finger.index())
+            .into_owned()
     }
 }
 

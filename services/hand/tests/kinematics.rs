@@ -33,8 +33,14 @@ fn limits_torques_and_names_come_from_the_mjcf() {
     for f in Finger::ALL {
         assert_eq!(hand.torque_limit(f), [0.7; 4]);
     }
-    assert_eq!(hand.joint_names(Finger::Ring), ["rfj0", "rfj1", "rfj2", "rfj3"]);
-    assert_eq!(hand.joint_names(Finger::Thumb), ["thj0", "thj1", "thj2", "thj3"]);
+    assert_eq!(
+        hand.joint_names(Finger::Ring),
+        ["rfj0", "rfj1", "rfj2", "rfj3"]
+    );
+    assert_eq!(
+        hand.joint_names(Finger::Thumb),
+        ["thj0", "thj1", "thj2", "thj3"]
+    );
     let thumb_tip = hand.fingertip_capsule(Finger::Thumb);
     assert_eq!((thumb_tip.radius, thumb_tip.half_length), (0.012, 0.008));
     assert!((thumb_tip.center - Vector3::new(0.0, 0.0, 0.035)).norm() < 1e-15);
@@ -43,7 +49,10 @@ fn limits_torques_and_names_come_from_the_mjcf() {
 #[test]
 fn finger_joints_slices_the_hand_vector_in_model_order() {
     let q = SVector::<f64, NUM_JOINTS>::from_fn(|i, _| i as f64);
-    assert_eq!(HandModel::finger_joints(&q, Finger::Thumb), SVector::<f64, 4>::new(12.0, 13.0, 14.0, 15.0));
+    assert_eq!(
+        HandModel::finger_joints(&q, Finger::Thumb),
+        SVector::<f64, 4>::new(12.0, 13.0, 14.0, 15.0)
+    );
 }
 
 fn finger_and_q() -> impl Strategy<Value = (Finger, [f64; 4])> {
@@ -51,7 +60,10 @@ fn finger_and_q() -> impl Strategy<Value = (Finger, [f64; 4])> {
         let finger = Finger::ALL[i];
         let hand = HandModel::allegro_left();
         let lim = hand.joint_limits(finger);
-        (finger, [0, 1, 2, 3].map(|j| lim[j].0 + u[j] * (lim[j].1 - lim[j].0)))
+        (
+            finger,
+            [0, 1, 2, 3].map(|j| lim[j].0 + u[j] * (lim[j].1 - lim[j].0)),
+        )
     })
 }
 

@@ -32,7 +32,11 @@ pub struct TorqueGate {
 
 impl TorqueGate {
     pub fn new(ranges: [(f64, f64); 16]) -> TorqueGate {
-        TorqueGate { ranges, last_seq: None, stats: CommandStats::default() }
+        TorqueGate {
+            ranges,
+            last_seq: None,
+            stats: CommandStats::default(),
+        }
     }
 
     pub fn stats(&self) -> CommandStats {
@@ -50,7 +54,12 @@ impl TorqueGate {
 
     /// Check `tau`, clamp it into `out`. With `seq`, also reject a sequence number not newer
     /// than the last accepted one. On error `out` is untouched.
-    pub fn admit(&mut self, seq: Option<u64>, tau: &[f64], out: &mut [f64; 16]) -> Result<(), CommandError> {
+    pub fn admit(
+        &mut self,
+        seq: Option<u64>,
+        tau: &[f64],
+        out: &mut [f64; 16],
+    ) -> Result<(), CommandError> {
         if tau.len() != 16 {
             self.stats.rejected_wrong_length += 1;
             return Err(CommandError::WrongLength(tau.len()));
@@ -97,18 +106,38 @@ mod tests {
     fn rejects_and_counts_bad_commands() {
         let mut g = gate();
         let mut out = [0.5; 16];
-        assert_eq!(g.admit(None, &[0.0; 15], &mut out), Err(CommandError::WrongLength(15)));
+        assert_eq!(
+            g.admit(None, &[0.0; 15], &mut out),
+            Err(CommandError::WrongLength(15))
+        );
         let mut bad = [0.0; 16];
         bad[3] = f64::NAN;
-        assert!(matches!(g.admit(None, &bad, &mut out), Err(CommandError::NonFinite { index: 3, .. })));
+        assert!(matches!(
+            g.admit(None, &bad, &mut out),
+            Err(CommandError::NonFinite { index: 3, .. })
+        ));
         bad[3] = f64::NEG_INFINITY;
         assert!(g.admit(None, &bad, &mut out).is_err());
-        assert_eq!(out, [0.5; 16], "a rejected command must not change the output");
+        assert_eq!(
+            out, [0.5; 16],
+            "a rejected command must not change the output"
+        );
         assert!(g.admit(Some(5), &[0.0; 16], &mut out).is_ok());
-        assert_eq!(g.admit(Some(5), &[0.0; 16], &mut out), Err(CommandError::Stale { seq: 5, last: 5 }));
+        assert_eq!(
+            g.admit(Some(5), &[0.0; 16], &mut out),
+            Err(CommandError::Stale { seq: 5, last: 5 })
+        );
         assert!(g.admit(Some(4), &[0.0; 16], &mut out).is_err());
         let s = g.stats();
-        assert_eq!((s.rejected_wrong_length, s.rejected_non_finite, s.rejected_stale, s.accepted), (1, 2, 2, 1));
+        assert_eq!(
+            (
+                s.rejected_wrong_length,
+                s.rejected_non_finite,
+                s.rejected_stale,
+                s.accepted
+            ),
+            (1, 2, 2, 1)
+        );
         assert_eq!(s.rejected(), 5);
     }
 
@@ -123,6 +152,9 @@ mod tests {
         assert_eq!(out[0], 0.7);
         assert_eq!(out[15], -0.7);
         assert_eq!(out[7], 0.1);
-        assert_eq!((g.stats().clamped_commands, g.stats().clamped_values), (1, 2));
+        assert_eq!(
+            (g.stats().clamped_commands, g.stats().clamped_values),
+            (1, 2)
+        );
     }
 }

@@ -62,7 +62,11 @@ impl ContactAccumulator {
         let n = self.weighted_normal.norm();
         Some(FingertipContact {
             point: self.weighted_point / w,
-            normal: if n > 0.0 { self.weighted_normal / n } else { Vector3::zeros() },
+            normal: if n > 0.0 {
+                self.weighted_normal / n
+            } else {
+                Vector3::zeros()
+            },
             force: self.force,
             normal_force: self.normal_force,
             count: self.count,
@@ -78,8 +82,16 @@ mod tests {
     fn aggregation_weights_by_normal_force() {
         let mut acc = ContactAccumulator::default();
         assert!(acc.finish().is_none());
-        acc.add(Vector3::new(0.0, 0.0, 0.0), Vector3::z(), Vector3::new(0.0, 0.0, 3.0));
-        acc.add(Vector3::new(1.0, 0.0, 0.0), Vector3::z(), Vector3::new(0.5, 0.0, 1.0));
+        acc.add(
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::z(),
+            Vector3::new(0.0, 0.0, 3.0),
+        );
+        acc.add(
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::z(),
+            Vector3::new(0.5, 0.0, 1.0),
+        );
         let c = acc.finish().expect("two contacts");
         assert!((c.point.x - 0.25).abs() < 1e-6);
         assert_eq!(c.count, 2);

@@ -11,9 +11,16 @@ pub enum Disturbance {
     /// equality constraints, so the motors cannot move it.
     BlockFinger { finger: Finger, duration_s: f64 },
     /// Apply `force` (N, world frame) at the object's centre of mass for `duration_s`.
-    PushObject { force: Vector3<f64>, duration_s: f64 },
+    PushObject {
+        force: Vector3<f64>,
+        duration_s: f64,
+    },
     /// Apply `force` (N, world frame) at a fingertip's centre of mass for `duration_s`.
-    PullFinger { finger: Finger, force: Vector3<f64>, duration_s: f64 },
+    PullFinger {
+        finger: Finger,
+        force: Vector3<f64>,
+        duration_s: f64,
+    },
     /// Hang a pendulum of `mass_fraction` × the object's mass on a 0.1 m wire from the
     /// object's centre (Fig 18: 20 %).
     HangPendulum { mass_fraction: f64 },
@@ -31,12 +38,17 @@ impl Disturbance {
             Disturbance::BlockFinger { duration_s, .. } if !duration_ok(*duration_s) => {
                 Err(format!("duration {duration_s} s must be finite and > 0"))
             }
-            Disturbance::PushObject { force, duration_s } | Disturbance::PullFinger { force, duration_s, .. }
-                if !(duration_ok(*duration_s) && vec_ok(force)) =>
+            Disturbance::PushObject { force, duration_s }
+            | Disturbance::PullFinger {
+                force, duration_s, ..
+            } if !(duration_ok(*duration_s) && vec_ok(force)) => Err(format!(
+                "force {force:?} / duration {duration_s} s must be finite, duration > 0"
+            )),
+            Disturbance::HangPendulum { mass_fraction }
+                if !(mass_fraction.is_finite()
+                    && *mass_fraction > 0.0
+                    && *mass_fraction <= 1.0) =>
             {
-                Err(format!("force {force:?} / duration {duration_s} s must be finite, duration > 0"))
-            }
-            Disturbance::HangPendulum { mass_fraction } if !(mass_fraction.is_finite() && *mass_fraction > 0.0 && *mass_fraction <= 1.0) => {
                 Err(format!("mass fraction {mass_fraction} outside (0, 1]"))
             }
             Disturbance::ShiftMass { displacement } if !vec_ok(displacement) => {
@@ -63,13 +75,54 @@ mod tests {
 
     #[test]
     fn validation_rejects_bad_numbers() {
-        assert!(Disturbance::BlockFinger { finger: Finger::Index, duration_s: 0.0 }.validate().is_err());
-        assert!(Disturbance::BlockFinger { finger: Finger::Index, duration_s: 1.0 }.validate().is_ok());
+        assert!(
+            Disturbance::BlockFinger {
+                finger: Finger::Index,
+                duration_s: 0.0
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            Disturbance::BlockFinger {
+                finger: Finger::Index,
+                duration_s: 1.0
+            }
+            .validate()
+            .is_ok()
+        );
         let nan = Vector3::new(f64::NAN, 0.0, 0.0);
-        assert!(Disturbance::PushObject { force: nan, duration_s: 1.0 }.validate().is_err());
-        assert!(Disturbance::PullFinger { finger: Finger::Thumb, force: Vector3::x(), duration_s: f64::INFINITY }.validate().is_err());
-        assert!(Disturbance::HangPendulum { mass_fraction: 0.0 }.validate().is_err());
-        assert!(Disturbance::HangPendulum { mass_fraction: 0.2 }.validate().is_ok());
-        assert!(Disturbance::ShiftMass { displacement: nan }.validate().is_err());
+        assert!(
+            Disturbance::PushObject {
+                force: nan,
+                duration_s: 1.0
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            Disturbance::PullFinger {
+                finger: Finger::Thumb,
+                force: Vector3::x(),
+                duration_s: f64::INFINITY
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            Disturbance::HangPendulum { mass_fraction: 0.0 }
+                .validate()
+                .is_err()
+        );
+        assert!(
+            Disturbance::HangPendulum { mass_fraction: 0.2 }
+                .validate()
+                .is_ok()
+        );
+        assert!(
+            Disturbance::ShiftMass { displacement: nan }
+                .validate()
+                .is_err()
+        );
     }
 }

@@ -16,7 +16,10 @@ pub enum SimError {
     #[error("invalid scene configuration: {0}")]
     Config(String),
     #[error("plant is {actual}, the call needs it {expected}")]
-    Lifecycle { expected: &'static str, actual: &'static str },
+    Lifecycle {
+        expected: &'static str,
+        actual: &'static str,
+    },
     #[error(transparent)]
     Command(#[from] CommandError),
     #[error("invalid disturbance: {0}")]

@@ -23,9 +23,12 @@ pub use contacts::FingertipContact;
 pub use disturbance::Disturbance;
 pub use error::{CommandError, SimError};
 pub use objects::{GRAVITY, InternalJoint, InternalMass, MassProperties, ObjectKind, Part};
-pub use plant::{JointState, Lifecycle, ObjectState, Plant, PlantOptions, TACTILE_RATE_HZ, TactileFrame};
+pub use plant::{
+    JointState, Lifecycle, ObjectState, Plant, PlantOptions, TACTILE_RATE_HZ, TactileFrame,
+};
 pub use scene::{
-    DEFAULT_TIMESTEP, GravityPose, MOUNT_HEIGHT, MountGeometry, PENDULUM_LENGTH, PENDULUM_MASS_FRACTION, PREGRASP_Q,
-    Scene, SceneConfig, WRIST_PIVOT_IN_PALM, build_scene, default_object_pose,
+    DEFAULT_TIMESTEP, GravityPose, MOUNT_HEIGHT, MountGeometry, PENDULUM_LENGTH,
+    PENDULUM_MASS_FRACTION, PREGRASP_Q, Scene, SceneConfig, WRIST_PIVOT_IN_PALM, build_scene,
+    default_object_pose,
 };
 pub use wrist::{QUARTER_TURN_CLOCKWISE, WristProfile};

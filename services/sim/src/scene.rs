@@ -51,7 +51,11 @@ impl GravityPose {
         };
         Unit::try_new(v, 1e-9)
             .filter(|_| v.iter().all(|x| x.is_finite()))
-            .ok_or_else(|| SimError::Config(format!("gravity direction {v:?} is not a finite non-zero vector")))
+            .ok_or_else(|| {
+                SimError::Config(format!(
+                    "gravity direction {v:?} is not a finite non-zero vector"
+                ))
+            })
     }
 }
 
@@ -88,7 +92,11 @@ impl SceneConfig {
     /// Scene by name: `hand` (no object) or an object name (cuboid, baseball, tumbler, ring,
     /// glass); fingers-down gravity pose (Z), object held until released.
     pub fn named(name: &str) -> Result<SceneConfig, SimError> {
-        let object = if name == "hand" { None } else { Some(ObjectKind::from_name(name)?) };
+        let object = if name == "hand" {
+            None
+        } else {
+            Some(ObjectKind::from_name(name)?)
+        };
         Ok(SceneConfig {
             object,
             gravity: GravityPose::Z,
@@ -138,18 +146,30 @@ impl MountGeometry {
         );
         let down_in_wrist = palm_in_wrist.rotation * gravity.direction_in_palm()?.into_inner();
         let rotation = UnitQuaternion::rotation_between(&down_in_wrist, &-Vector3::z())
-            .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+            .unwrap_or_else(|| {
+                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+            });
         let palm_origin_world = Vector3::new(0.0, 0.0, MOUNT_HEIGHT);
         let mount = Isometry3::from_parts(Translation3::from(palm_origin_world), rotation);
-        let pivot = palm_in_wrist.transform_point(&Point3::from(WRIST_PIVOT_IN_PALM)).coords;
+        let pivot = palm_in_wrist
+            .transform_point(&Point3::from(WRIST_PIVOT_IN_PALM))
+            .coords;
         let axis = Unit::new_normalize(palm_in_wrist.rotation * Vector3::z());
-        Ok(MountGeometry { mount, palm_in_wrist, pivot, axis })
+        Ok(MountGeometry {
+            mount,
+            palm_in_wrist,
+            pivot,
+            axis,
+        })
     }
 
     /// Palm pose in the world at wrist angle `theta`.
     pub fn palm_in_world(&self, theta: f64) -> Isometry3<f64> {
         let turn = Translation3::from(self.pivot)
-            * Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&self.axis, theta))
+            * Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&self.axis, theta),
+            )
             * Translation3::from(-self.pivot);
         self.mount * turn * self.palm_in_wrist
     }
@@ -167,29 +187,63 @@ pub struct Scene {
 }
 
 fn splice_error(what: &str) -> SimError {
-    SimError::Config(format!("hand MJCF lacks {what} (see models/hand/allegro_left.xml conventions)"))
+    SimError::Config(format!(
+        "hand MJCF lacks {what} (see models/hand/allegro_left.xml conventions)"
+    ))
 }
 
 /// Build the scene's MJCF.
 pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
     if !(config.timestep.is_finite() && config.timestep > 0.0 && config.timestep <= 0.01) {
-        return Err(SimError::Config(format!("timestep {} s outside (0, 0.01]", config.timestep)));
+        return Err(SimError::Config(format!(
+            "timestep {} s outside (0, 0.01]",
+            config.timestep
+        )));
     }
     if config.initial_hand_q.iter().any(|q| !q.is_finite()) {
-        return Err(SimError::Config("initial hand configuration is not finite".into()));
+        return Err(SimError::Config(
+            "initial hand configuration is not finite".into(),
+        ));
     }
     let mount = MountGeometry::new(&config.gravity)?;
-    let hand = config.hand_mjcf.as_deref().unwrap_or(handsync_hand::ALLEGRO_LEFT_MJCF);
+    let hand = config
+        .hand_mjcf
+        .as_deref()
+        .unwrap_or(handsync_hand::ALLEGRO_LEFT_MJCF);
 
-    let open = hand.find("<mujoco").ok_or_else(|| splice_error("<mujoco>"))?;
-    let open_end = open + hand[open..].find('>').ok_or_else(|| splice_error("<mujoco>"))? + 1;
-    let palm = hand.find(r#"<body name="palm""#).ok_or_else(|| splice_error("the palm body"))?;
-    let world_end = hand.rfind("</worldbody>").ok_or_else(|| splice_error("</worldbody>"))?;
-    let palm_end = hand[..world_end].rfind("</body>").ok_or_else(|| splice_error("the palm's </body>"))? + "</body>".len();
-    let actuator_end = hand.rfind("</actuator>").ok_or_else(|| splice_error("</actuator>"))?;
-    let mujoco_end = hand.rfind("</mujoco>").ok_or_else(|| splice_error("</mujoco>"))?;
-    if !(open_end <= palm && palm < palm_end && palm_end <= world_end && world_end < actuator_end && actuator_end < mujoco_end) {
-        return Err(splice_error("the section order compiler/default, worldbody, contact, actuator"));
+    let open = hand
+        .find("<mujoco")
+        .ok_or_else(|| splice_error("<mujoco>"))?;
+    let open_end = open
+        + hand[open..]
+            .find('>')
+            .ok_or_else(|| splice_error("<mujoco>"))?
+        + 1;
+    let palm = hand
+        .find(r#"<body name="palm""#)
+        .ok_or_else(|| splice_error("the palm body"))?;
+    let world_end = hand
+        .rfind("</worldbody>")
+        .ok_or_else(|| splice_error("</worldbody>"))?;
+    let palm_end = hand[..world_end]
+        .rfind("</body>")
+        .ok_or_else(|| splice_error("the palm's </body>"))?
+        + "</body>".len();
+    let actuator_end = hand
+        .rfind("</actuator>")
+        .ok_or_else(|| splice_error("</actuator>"))?;
+    let mujoco_end = hand
+        .rfind("</mujoco>")
+        .ok_or_else(|| splice_error("</mujoco>"))?;
+    if !(open_end <= palm
+        && palm < palm_end
+        && palm_end <= world_end
+        && world_end < actuator_end
+        && actuator_end < mujoco_end)
+    {
+        return Err(splice_error(
+            "the section order compiler/default, worldbody, contact, actuator",
+        ));
     }
 
     let name = config.object.map_or("hand", |k| k.name());
@@ -220,7 +274,8 @@ pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
         xml_v3(&m.axis),
         xml_v3(&(m.pivot - m.axis.into_inner() * 0.01)),
         xml_quat(
-            &UnitQuaternion::rotation_between(&Vector3::z(), &m.axis).unwrap_or_else(UnitQuaternion::identity)
+            &UnitQuaternion::rotation_between(&Vector3::z(), &m.axis)
+                .unwrap_or_else(UnitQuaternion::identity)
         ),
     );
     xml.push_str(&hand[palm..palm_end]);
@@ -230,7 +285,9 @@ pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
     let mut object_start = None;
     if let Some(kind) = config.object {
         let props = kind.mass_properties();
-        let in_palm = config.object_pose_in_palm.unwrap_or_else(|| default_object_pose(kind));
+        let in_palm = config
+            .object_pose_in_palm
+            .unwrap_or_else(|| default_object_pose(kind));
         let start = mount.palm_in_world(0.0) * in_palm;
         xml.push_str(&object_body_xml(kind, &props, &start));
         // The Fig 18 pendulum, parked (welded in place, no collisions) until hung.
@@ -264,7 +321,10 @@ pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
     let hand_model = handsync_hand::HandModel::from_mjcf_str(hand)?;
     for finger in handsync_hand::Finger::ALL {
         for joint in hand_model.joint_names(finger) {
-            let _ = writeln!(xml, r#"    <joint name="block_{joint}" joint1="{joint}" polycoef="0 0 0 0 0" active="false" solref="0.004 1"/>"#);
+            let _ = writeln!(
+                xml,
+                r#"    <joint name="block_{joint}" joint1="{joint}" polycoef="0 0 0 0 0" active="false" solref="0.004 1"/>"#
+            );
         }
     }
     if config.object.is_some() {
@@ -279,7 +339,13 @@ pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
     }
     xml.push_str("  </equality>\n");
     xml.push_str(&hand[mujoco_end..]);
-    Ok(Scene { config: config.clone(), mjcf: xml, mount, object, object_start })
+    Ok(Scene {
+        config: config.clone(),
+        mjcf: xml,
+        mount,
+        object,
+        object_start,
+    })
 }
 
 #[cfg(test)]
@@ -288,13 +354,19 @@ mod tests {
 
     #[test]
     fn gravity_poses_point_world_down_along_the_palm_axis() {
-        for (pose, d) in [(GravityPose::X, -Vector3::x()), (GravityPose::Y, -Vector3::y()), (GravityPose::Z, Vector3::z())] {
+        for (pose, d) in [
+            (GravityPose::X, -Vector3::x()),
+            (GravityPose::Y, -Vector3::y()),
+            (GravityPose::Z, Vector3::z()),
+        ] {
             let m = MountGeometry::new(&pose).expect("pose");
             let world = m.palm_in_world(0.0).rotation * d;
             assert!((world + Vector3::z()).norm() < 1e-12, "{pose:?}: {world:?}");
         }
         assert!(MountGeometry::new(&GravityPose::Direction(Vector3::zeros())).is_err());
-        assert!(MountGeometry::new(&GravityPose::Direction(Vector3::new(f64::NAN, 0.0, 1.0))).is_err());
+        assert!(
+            MountGeometry::new(&GravityPose::Direction(Vector3::new(f64::NAN, 0.0, 1.0))).is_err()
+        );
     }
 
     #[test]

@@ -31,7 +31,13 @@ pub struct Lockstep {
 
 impl Lockstep {
     pub fn new(timeout: Duration) -> Lockstep {
-        Lockstep { timeout, awaiting: None, answered: false, timeouts: 0, ignored: 0 }
+        Lockstep {
+            timeout,
+            awaiting: None,
+            answered: false,
+            timeouts: 0,
+            ignored: 0,
+        }
     }
 
     /// State `seq` was published at `now`; the next step waits for its answer.
@@ -100,7 +106,13 @@ impl RealTime {
     /// `dt`: physics timestep (s); `max_catch_up`: most steps run in one call when behind (the
     /// rest are dropped: the sim slips behind the wall clock rather than bursting).
     pub fn new(dt: f64, max_catch_up: u64) -> RealTime {
-        RealTime { dt, max_catch_up: max_catch_up.max(1), origin: None, steps_done: 0, dropped: 0 }
+        RealTime {
+            dt,
+            max_catch_up: max_catch_up.max(1),
+            origin: None,
+            steps_done: 0,
+            dropped: 0,
+        }
     }
 
     /// Steps to run now (wall time `now`); the first call anchors the clock and returns 0.
@@ -123,7 +135,8 @@ impl RealTime {
 
     /// Wall time at which the next step is due.
     pub fn next_due(&self) -> Option<Duration> {
-        self.origin.map(|o| o + Duration::from_secs_f64((self.steps_done + 1) as f64 * self.dt))
+        self.origin
+            .map(|o| o + Duration::from_secs_f64((self.steps_done + 1) as f64 * self.dt))
     }
 
     /// Steps skipped because the loop fell behind by more than `max_catch_up`.

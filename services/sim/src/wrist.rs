@@ -16,7 +16,12 @@ pub const QUARTER_TURN_CLOCKWISE: f64 = -std::f64::consts::FRAC_PI_2;
 impl WristProfile {
     /// Hold `angle` forever.
     pub fn hold(angle: f64) -> WristProfile {
-        WristProfile { from: angle, to: angle, start: 0.0, duration: 0.0 }
+        WristProfile {
+            from: angle,
+            to: angle,
+            start: 0.0,
+            duration: 0.0,
+        }
     }
 
     /// Angle at time `t`: 10s³ − 15s⁴ + 6s⁵ of the normalised time s (zero velocity and
@@ -44,7 +49,12 @@ mod tests {
 
     #[test]
     fn minimum_jerk_is_smooth_and_reaches_the_target() {
-        let p = WristProfile { from: 0.0, to: QUARTER_TURN_CLOCKWISE, start: 1.0, duration: 2.0 };
+        let p = WristProfile {
+            from: 0.0,
+            to: QUARTER_TURN_CLOCKWISE,
+            start: 1.0,
+            duration: 2.0,
+        };
         assert_eq!(p.angle(0.5), 0.0);
         assert_eq!(p.angle(3.5), QUARTER_TURN_CLOCKWISE);
         assert!((p.angle(2.0) - QUARTER_TURN_CLOCKWISE / 2.0).abs() < 1e-12);

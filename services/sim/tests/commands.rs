@@ -1,7 +1,9 @@
 //! Bad commands are rejected and counted by the plant; torques are clamped to the motors'
 //! limits whatever arrives; the lifecycle is enforced.
 
-use handsync_sim::{CommandError, GravityPose, Lifecycle, Plant, PlantOptions, SceneConfig, SimError};
+use handsync_sim::{
+    CommandError, GravityPose, Lifecycle, Plant, PlantOptions, SceneConfig, SimError,
+};
 
 fn hand() -> Plant {
     let mut config = SceneConfig::named("hand").expect("hand");
@@ -27,21 +29,43 @@ fn bad_commands_are_rejected_counted_and_do_not_reach_the_motors() {
     let mut p = hand();
     p.start().expect("start");
     p.command(Some(1), &[0.2; 16]).expect("good command");
-    assert_eq!(p.command(Some(2), &[0.1; 12]), Err(CommandError::WrongLength(12)));
-    assert_eq!(p.command(Some(3), &[0.1; 17]), Err(CommandError::WrongLength(17)));
+    assert_eq!(
+        p.command(Some(2), &[0.1; 12]),
+        Err(CommandError::WrongLength(12))
+    );
+    assert_eq!(
+        p.command(Some(3), &[0.1; 17]),
+        Err(CommandError::WrongLength(17))
+    );
     let mut nan = [0.1; 16];
     nan[9] = f64::NAN;
-    assert!(matches!(p.command(Some(4), &nan), Err(CommandError::NonFinite { index: 9, .. })));
+    assert!(matches!(
+        p.command(Some(4), &nan),
+        Err(CommandError::NonFinite { index: 9, .. })
+    ));
     let mut inf = [0.1; 16];
     inf[0] = f64::INFINITY;
     assert!(p.command(Some(5), &inf).is_err());
-    assert_eq!(p.command(Some(1), &[0.3; 16]), Err(CommandError::Stale { seq: 1, last: 1 }));
+    assert_eq!(
+        p.command(Some(1), &[0.3; 16]),
+        Err(CommandError::Stale { seq: 1, last: 1 })
+    );
     let stats = p.command_stats();
     assert_eq!(stats.accepted, 1);
-    assert_eq!((stats.rejected_wrong_length, stats.rejected_non_finite, stats.rejected_stale), (2, 2, 1));
+    assert_eq!(
+        (
+            stats.rejected_wrong_length,
+            stats.rejected_non_finite,
+            stats.rejected_stale
+        ),
+        (2, 2, 1)
+    );
     p.step().expect("step");
     let tau = p.joint_state().tau;
-    assert!(tau.iter().all(|&t| (t - 0.2).abs() < 1e-12), "the last good command is held: {tau:?}");
+    assert!(
+        tau.iter().all(|&t| (t - 0.2).abs() < 1e-12),
+        "the last good command is held: {tau:?}"
+    );
 }
 
 #[test]
@@ -57,7 +81,13 @@ fn torques_are_clamped_to_the_model_limits() {
     p.step().expect("step");
     let applied = p.joint_state().tau;
     for (i, a) in applied.iter().enumerate() {
-        let expected = if i == 5 { 0.25 } else if i % 2 == 0 { 0.7 } else { -0.7 };
+        let expected = if i == 5 {
+            0.25
+        } else if i % 2 == 0 {
+            0.7
+        } else {
+            -0.7
+        };
         assert!((a - expected).abs() < 1e-12, "joint {i}: {a}");
     }
     assert_eq!(p.command_stats().clamped_values, 15);

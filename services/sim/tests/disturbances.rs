@@ -2,11 +2,15 @@
 //! pendulum, shift the internal mass; and their validation.
 
 use handsync_hand::Finger;
-use handsync_sim::{Disturbance, GravityPose, ObjectKind, Plant, PlantOptions, SceneConfig, SimError};
+use handsync_sim::{
+    Disturbance, GravityPose, ObjectKind, Plant, PlantOptions, SceneConfig, SimError,
+};
 use mujoco_rs::mujoco_c::_mjtObjBase::mjOBJ_JOINT;
 use nalgebra::Vector3;
 
-const SQUEEZE: [f64; 16] = [0.0, 0.3, 0.3, 0.3, 0.0, 0.3, 0.3, 0.3, 0.0, 0.3, 0.3, 0.3, 0.5, 0.3, 0.3, 0.3];
+const SQUEEZE: [f64; 16] = [
+    0.0, 0.3, 0.3, 0.3, 0.0, 0.3, 0.3, 0.3, 0.0, 0.3, 0.3, 0.3, 0.5, 0.3, 0.3, 0.3,
+];
 
 fn started(name: &str, gravity: GravityPose) -> Plant {
     let mut config = SceneConfig::named(name).expect("scene");
@@ -28,7 +32,11 @@ fn grasped(kind: ObjectKind) -> Plant {
 #[test]
 fn a_blocked_finger_does_not_move_until_the_block_ends() {
     let mut p = started("hand", GravityPose::X);
-    p.disturb(Disturbance::BlockFinger { finger: Finger::Index, duration_s: 0.3 }).expect("block");
+    p.disturb(Disturbance::BlockFinger {
+        finger: Finger::Index,
+        duration_s: 0.3,
+    })
+    .expect("block");
     let q0 = p.joint_state().q;
     let mut tau = [0.0; 16];
     tau[..8].copy_from_slice(&[0.0, 0.5, 0.5, 0.5, 0.0, 0.5, 0.5, 0.5]);
@@ -36,11 +44,18 @@ fn a_blocked_finger_does_not_move_until_the_block_ends() {
     p.advance(0.25).expect("blocked phase");
     let q = p.joint_state().q;
     for j in 0..4 {
-        assert!((q[j] - q0[j]).abs() < 0.02, "blocked ffj{j} moved {} rad", q[j] - q0[j]);
+        assert!(
+            (q[j] - q0[j]).abs() < 0.02,
+            "blocked ffj{j} moved {} rad",
+            q[j] - q0[j]
+        );
     }
     assert!(q[5] > q0[5] + 0.3, "the free middle finger moves");
     p.advance(0.3).expect("after the block");
-    assert!(p.joint_state().q[1] > q0[1] + 0.3, "index moves once unblocked");
+    assert!(
+        p.joint_state().q[1] > q0[1] + 0.3,
+        "index moves once unblocked"
+    );
 }
 
 #[test]
@@ -49,36 +64,60 @@ fn pushing_the_object_moves_it_and_pulling_a_finger_moves_the_finger() {
     p.release_object().expect("release");
     p.step().expect("step");
     let v0 = p.object_state().expect("object").linear_velocity;
-    p.disturb(Disturbance::PushObject { force: Vector3::new(2.0, 0.0, 0.0), duration_s: 0.05 }).expect("push");
+    p.disturb(Disturbance::PushObject {
+        force: Vector3::new(2.0, 0.0, 0.0),
+        duration_s: 0.05,
+    })
+    .expect("push");
     p.advance(0.05).expect("push");
     let v = p.object_state().expect("object").linear_velocity;
-    assert!(v.x - v0.x > 0.5, "push of 2 N for 50 ms on 0.1 kg: Δvx = {}", v.x - v0.x);
+    assert!(
+        v.x - v0.x > 0.5,
+        "push of 2 N for 50 ms on 0.1 kg: Δvx = {}",
+        v.x - v0.x
+    );
 
     let mut p = started("hand", GravityPose::X);
     let before = p.fingertip_pose_mujoco(Finger::Thumb).translation.vector;
     let palm = p.palm_pose();
     let away = palm.rotation * Vector3::new(0.0, -1.0, 0.0);
-    p.disturb(Disturbance::PullFinger { finger: Finger::Thumb, force: away * 3.0, duration_s: 0.2 }).expect("pull");
+    p.disturb(Disturbance::PullFinger {
+        finger: Finger::Thumb,
+        force: away * 3.0,
+        duration_s: 0.2,
+    })
+    .expect("pull");
     p.advance(0.2).expect("pull");
     p.step().expect("one more for the kinematics");
     let after = p.fingertip_pose_mujoco(Finger::Thumb).translation.vector;
-    assert!((after - before).y < -0.005, "thumb tip pulled along palm −y: {:?}", after - before);
+    assert!(
+        (after - before).y < -0.005,
+        "thumb tip pulled along palm −y: {:?}",
+        after - before
+    );
 }
 
 #[test]
 fn a_hung_pendulum_hangs_from_the_grasped_object() {
     let mut p = grasped(ObjectKind::Cuboid);
-    p.disturb(Disturbance::HangPendulum { mass_fraction: 0.2 }).expect("hang");
+    p.disturb(Disturbance::HangPendulum { mass_fraction: 0.2 })
+        .expect("hang");
     p.advance(1.0).expect("hanging");
     let o = p.object_state().expect("object");
     assert!(o.pose_world.translation.z > 0.3, "still held");
     // the pendulum bob hangs 0.1 m below the object centre
     let data = p.mujoco();
-    let pend = data.model().name_to_id(mujoco_rs::mujoco_c::_mjtObjBase::mjOBJ_BODY, "pendulum").expect("pendulum");
+    let pend = data
+        .model()
+        .name_to_id(mujoco_rs::mujoco_c::_mjtObjBase::mjOBJ_BODY, "pendulum")
+        .expect("pendulum");
     let bob = data.xpos()[pend];
     let below = o.pose_world.translation.z - bob[2];
     assert!((below - 0.1).abs() < 0.02, "bob {below} m below the object");
-    assert!((data.model().body_mass()[pend] - 0.02).abs() < 1e-12, "20 % of 0.1 kg");
+    assert!(
+        (data.model().body_mass()[pend] - 0.02).abs() < 1e-12,
+        "20 % of 0.1 kg"
+    );
     p.clear_disturbances().expect("clear");
     p.advance(0.1).expect("after clearing");
 }
@@ -88,19 +127,44 @@ fn shifting_the_internal_mass_moves_rice_and_water_and_is_refused_without_one() 
     for kind in [ObjectKind::Tumbler, ObjectKind::Glass] {
         let mut p = started(kind.name(), GravityPose::Z);
         let model = p.mujoco().model();
-        let jx = model.name_to_id(mjOBJ_JOINT, "internal_y").expect("internal joint");
+        let jx = model
+            .name_to_id(mjOBJ_JOINT, "internal_y")
+            .expect("internal joint");
         let adr = model.jnt_qposadr()[jx] as usize;
         let before = p.mujoco().qpos()[adr];
-        p.disturb(Disturbance::ShiftMass { displacement: Vector3::new(0.005, 0.008, 0.0) }).expect("shift");
+        p.disturb(Disturbance::ShiftMass {
+            displacement: Vector3::new(0.005, 0.008, 0.0),
+        })
+        .expect("shift");
         let after = p.mujoco().qpos()[adr];
-        assert!((after - before).abs() > 1e-3, "{kind:?}: internal_y {before} → {after}");
+        assert!(
+            (after - before).abs() > 1e-3,
+            "{kind:?}: internal_y {before} → {after}"
+        );
     }
     let mut p = started("cuboid", GravityPose::Z);
-    assert!(matches!(p.disturb(Disturbance::ShiftMass { displacement: Vector3::x() * 0.01 }), Err(SimError::Disturbance(_))));
+    assert!(matches!(
+        p.disturb(Disturbance::ShiftMass {
+            displacement: Vector3::x() * 0.01
+        }),
+        Err(SimError::Disturbance(_))
+    ));
     let mut p = started("hand", GravityPose::Z);
-    assert!(p.disturb(Disturbance::HangPendulum { mass_fraction: 0.2 }).is_err());
-    assert!(p.disturb(Disturbance::HangPendulum { mass_fraction: 1.5 }).is_err());
-    assert!(p.disturb(Disturbance::BlockFinger { finger: Finger::Ring, duration_s: f64::NAN }).is_err());
+    assert!(
+        p.disturb(Disturbance::HangPendulum { mass_fraction: 0.2 })
+            .is_err()
+    );
+    assert!(
+        p.disturb(Disturbance::HangPendulum { mass_fraction: 1.5 })
+            .is_err()
+    );
+    assert!(
+        p.disturb(Disturbance::BlockFinger {
+            finger: Finger::Ring,
+            duration_s: f64::NAN
+        })
+        .is_err()
+    );
 }
 
 #[test]
@@ -112,7 +176,8 @@ fn tumbler_rice_slides_to_the_low_side_when_the_tumbler_lies_down_and_stays_when
     config.gravity = GravityPose::Z;
     let mut upright_pose = handsync_sim::default_object_pose(ObjectKind::Tumbler);
     // object z along the palm's −z = world up in this pose; clear of the fingers
-    upright_pose.rotation = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    upright_pose.rotation =
+        nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
     upright_pose.translation.vector.x = 0.14;
     config.object_pose_in_palm = Some(upright_pose);
     let mut upright = Plant::new(config, PlantOptions::default()).expect("compiles");
@@ -128,6 +193,12 @@ fn tumbler_rice_slides_to_the_low_side_when_the_tumbler_lies_down_and_stays_when
     let (l, u) = (offset(&lying), offset(&upright));
     println!("rice offset from its upright rest (m): lying {l:.4?}, upright {u:.4?}");
     let lateral = |o: [f64; 3]| (o[0] * o[0] + o[1] * o[1]).sqrt();
-    assert!(lateral(l) > 0.010, "rice did not slide sideways in the lying tumbler: {l:?}");
-    assert!(lateral(u) < 1e-3 && u[2].abs() < 1e-3, "rice moved in the upright tumbler: {u:?}");
+    assert!(
+        lateral(l) > 0.010,
+        "rice did not slide sideways in the lying tumbler: {l:?}"
+    );
+    assert!(
+        lateral(u) < 1e-3 && u[2].abs() < 1e-3,
+        "rice moved in the upright tumbler: {u:?}"
+    );
 }

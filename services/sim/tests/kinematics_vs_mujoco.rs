@@ -20,7 +20,10 @@ fn check(mjcf: &str, wrist: Option<&str>, seed: u64) -> (f64, f64) {
     let mut data = MjData::new(Box::new(model));
     let palm = data.model().name_to_id(mjOBJ_BODY, "palm").expect("palm");
     let wrist_adr = wrist.map(|w| {
-        let j = data.model().name_to_id(mjOBJ_JOINT, w).expect("wrist joint");
+        let j = data
+            .model()
+            .name_to_id(mjOBJ_JOINT, w)
+            .expect("wrist joint");
         data.model().jnt_qposadr()[j] as usize
     });
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -44,11 +47,16 @@ fn check(mjcf: &str, wrist: Option<&str>, seed: u64) -> (f64, f64) {
         data.com_pos();
         let xp = data.xpos()[palm];
         let xm = data.xmat()[palm];
-        let r_palm = Matrix3::new(xm[0], xm[1], xm[2], xm[3], xm[4], xm[5], xm[6], xm[7], xm[8]);
+        let r_palm = Matrix3::new(
+            xm[0], xm[1], xm[2], xm[3], xm[4], xm[5], xm[6], xm[7], xm[8],
+        );
         let p_palm = Vector3::new(xp[0], xp[1], xp[2]);
         let nv = data.model().ffi().nv as usize;
         for f in Finger::ALL {
-            let site = data.model().name_to_id(mjOBJ_SITE, &format!("{}_tip", f.prefix())).expect("site");
+            let site = data
+                .model()
+                .name_to_id(mjOBJ_SITE, &format!("{}_tip", f.prefix()))
+                .expect("site");
             let sp = data.site_xpos()[site];
             let mujoco_p = r_palm.transpose() * (Vector3::new(sp[0], sp[1], sp[2]) - p_palm);
             let qf = SVector::<f64, 4>::from(q[f.index()]);
@@ -56,7 +64,10 @@ fn check(mjcf: &str, wrist: Option<&str>, seed: u64) -> (f64, f64) {
             worst_p = worst_p.max((pose.translation.vector - mujoco_p).amax());
 
             let sm = data.site_xmat()[site];
-            let mujoco_r = r_palm.transpose() * Matrix3::new(sm[0], sm[1], sm[2], sm[3], sm[4], sm[5], sm[6], sm[7], sm[8]);
+            let mujoco_r = r_palm.transpose()
+                * Matrix3::new(
+                    sm[0], sm[1], sm[2], sm[3], sm[4], sm[5], sm[6], sm[7], sm[8],
+                );
             worst_p = worst_p.max((pose.rotation.to_rotation_matrix().matrix() - mujoco_r).amax());
 
             let (jacp, _) = data.jac_site(true, false, site);

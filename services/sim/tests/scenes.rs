@@ -20,22 +20,38 @@ fn every_scene_settles_for_one_second_in_each_gravity_pose() {
     for name in NAMES {
         for gravity in [GravityPose::X, GravityPose::Y, GravityPose::Z] {
             let mut p = plant(name, gravity, true);
-            p.advance(1.0).unwrap_or_else(|e| panic!("{name} {gravity:?}: {e}"));
+            p.advance(1.0)
+                .unwrap_or_else(|e| panic!("{name} {gravity:?}: {e}"));
             let js = p.joint_state();
             assert!(js.q.iter().chain(js.qd.iter()).all(|x| x.is_finite()));
             // Unpowered fingers sag under gravity, slowed by the 0.1 N·m·s/rad joint damping
             // (a viscous fall, ~0.4 rad/s at most): bounded, never a blow-up.
-            assert!(js.qd.amax() < 1.0, "{name} {gravity:?}: |qd| = {}", js.qd.amax());
+            assert!(
+                js.qd.amax() < 1.0,
+                "{name} {gravity:?}: |qd| = {}",
+                js.qd.amax()
+            );
             let hand = p.hand_model();
             for f in handsync_hand::Finger::ALL {
                 for (j, (lo, hi)) in hand.joint_limits(f).iter().enumerate() {
                     let q = js.q[4 * f.index() + j];
-                    assert!(q > lo - 0.05 && q < hi + 0.05, "{name} {gravity:?}: {f:?} joint {j} at {q}");
+                    assert!(
+                        q > lo - 0.05 && q < hi + 0.05,
+                        "{name} {gravity:?}: {f:?} joint {j} at {q}"
+                    );
                 }
             }
-            assert!(p.wrist_angle().abs() < 1e-3, "{name} {gravity:?}: wrist drifted to {}", p.wrist_angle());
+            assert!(
+                p.wrist_angle().abs() < 1e-3,
+                "{name} {gravity:?}: wrist drifted to {}",
+                p.wrist_angle()
+            );
             if let Some(o) = p.object_state() {
-                assert!(o.linear_velocity.norm() < 0.01, "{name} {gravity:?}: held object moving at {} m/s", o.linear_velocity.norm());
+                assert!(
+                    o.linear_velocity.norm() < 0.01,
+                    "{name} {gravity:?}: held object moving at {} m/s",
+                    o.linear_velocity.norm()
+                );
             }
             assert!((p.time() - 1.0).abs() < 1e-9);
         }
@@ -66,20 +82,40 @@ fn mujoco_simulates_the_documented_mass_properties() {
         let model = p.mujoco().model();
         let body = model.name_to_id(mjOBJ_BODY, "object").expect("object body");
         let props = kind.mass_properties();
-        assert!((model.body_mass()[body] - props.rigid.mass).abs() < 1e-12, "{kind:?}");
+        assert!(
+            (model.body_mass()[body] - props.rigid.mass).abs() < 1e-12,
+            "{kind:?}"
+        );
         let ipos = model.body_ipos()[body];
-        for i in 0..3 {
-            assert!((ipos[i] - props.rigid.com[i]).abs() < 1e-12, "{kind:?} com");
+        for (mj, ours) in ipos.iter().zip(props.rigid.com.iter()) {
+            assert!((mj - ours).abs() < 1e-12, "{kind:?} com");
         }
         let mut mj = model.body_inertia()[body];
-        let mut ours = [props.rigid.inertia.x, props.rigid.inertia.y, props.rigid.inertia.z];
+        let mut ours = [
+            props.rigid.inertia.x,
+            props.rigid.inertia.y,
+            props.rigid.inertia.z,
+        ];
         mj.sort_by(f64::total_cmp);
         ours.sort_by(f64::total_cmp);
         for i in 0..3 {
-            assert!((mj[i] - ours[i]).abs() < 1e-12 * ours[i].max(1.0), "{kind:?} inertia {mj:?} vs {ours:?}");
+            assert!(
+                (mj[i] - ours[i]).abs() < 1e-12 * ours[i].max(1.0),
+                "{kind:?} inertia {mj:?} vs {ours:?}"
+            );
         }
         let subtree = model.body_subtreemass()[body];
-        assert!((subtree - props.total_mass()).abs() < 1e-12, "{kind:?} subtree {subtree}");
-        println!("{:9} total {:.4} kg, rigid {:.4} kg, com {:?}, inertia {:?}", kind.name(), props.total_mass(), props.rigid.mass, props.rigid.com.as_slice(), props.rigid.inertia.as_slice());
+        assert!(
+            (subtree - props.total_mass()).abs() < 1e-12,
+            "{kind:?} subtree {subtree}"
+        );
+        println!(
+            "{:9} total {:.4} kg, rigid {:.4} kg, com {:?}, inertia {:?}",
+            kind.name(),
+            props.total_mass(),
+            props.rigid.mass,
+            props.rigid.com.as_slice(),
+            props.rigid.inertia.as_slice()
+        );
     }
 }

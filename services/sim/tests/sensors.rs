@@ -4,13 +4,22 @@
 use handsync_hand::Finger;
 use handsync_sim::{GravityPose, ObjectKind, Plant, PlantOptions, SceneConfig, TACTILE_RATE_HZ};
 
-const SQUEEZE: [f64; 16] = [0.0, 0.3, 0.3, 0.3, 0.0, 0.3, 0.3, 0.3, 0.0, 0.3, 0.3, 0.3, 0.5, 0.3, 0.3, 0.3];
+const SQUEEZE: [f64; 16] = [
+    0.0, 0.3, 0.3, 0.3, 0.0, 0.3, 0.3, 0.3, 0.0, 0.3, 0.3, 0.3, 0.5, 0.3, 0.3, 0.3,
+];
 
 #[test]
 fn tactile_frames_come_at_60_hz_and_respond_to_contact() {
     let mut config = SceneConfig::named("baseball").expect("scene");
     config.gravity = GravityPose::Z;
-    let mut p = Plant::new(config, PlantOptions { seed: 3, ..PlantOptions::default() }).expect("compiles");
+    let mut p = Plant::new(
+        config,
+        PlantOptions {
+            seed: 3,
+            ..PlantOptions::default()
+        },
+    )
+    .expect("compiles");
     p.start().expect("start");
     let mut frames = 0;
     let mut free = None;
@@ -24,7 +33,10 @@ fn tactile_frames_come_at_60_hz_and_respond_to_contact() {
             }
         }
     }
-    assert_eq!(frames, TACTILE_RATE_HZ as usize, "one second gives 60 frames");
+    assert_eq!(
+        frames, TACTILE_RATE_HZ as usize,
+        "one second gives 60 frames"
+    );
     p.command(None, &SQUEEZE).expect("command");
     p.advance(0.5).expect("squeeze");
     let pressed = loop {
@@ -39,10 +51,19 @@ fn tactile_frames_come_at_60_hz_and_respond_to_contact() {
         let contact = p.fingertip_contacts()[i];
         let delta = pressed[i].reading.pressure - free[i].reading.pressure;
         if contact.is_some_and(|c| c.normal_force > 0.5) {
-            assert!(delta > 50.0, "{finger:?} pressed but pressure rose only {delta}");
+            assert!(
+                delta > 50.0,
+                "{finger:?} pressed but pressure rose only {delta}"
+            );
         }
     }
-    assert!(p.fingertip_contacts().iter().filter(|c| c.is_some_and(|c| c.normal_force > 0.5)).count() >= 2);
+    assert!(
+        p.fingertip_contacts()
+            .iter()
+            .filter(|c| c.is_some_and(|c| c.normal_force > 0.5))
+            .count()
+            >= 2
+    );
 }
 
 #[test]
@@ -60,14 +81,22 @@ fn contacts_point_out_of_the_fingertip_and_the_object_pose_is_in_the_palm() {
     let hand = p.hand_model().clone();
     let q = p.joint_state().q;
     for finger in Finger::ALL {
-        let Some(c) = palm[finger.index()] else { continue };
+        let Some(c) = palm[finger.index()] else {
+            continue;
+        };
         let qf = handsync_hand::HandModel::finger_joints(&q, finger);
         let tip = hand.fingertip_pose(finger, &qf);
         let cap = hand.fingertip_capsule(finger);
         let centre = tip.transform_point(&cap.center.into()).coords;
         // the normal points away from the capsule towards the contact point's outside
-        assert!(c.normal.dot(&(c.point - centre)) > 0.0, "{finger:?}: normal points into the fingertip");
-        assert!(c.force.dot(&c.normal) > 0.0, "{finger:?}: the fingertip pushes the object");
+        assert!(
+            c.normal.dot(&(c.point - centre)) > 0.0,
+            "{finger:?}: normal points into the fingertip"
+        );
+        assert!(
+            c.force.dot(&c.normal) > 0.0,
+            "{finger:?}: the fingertip pushes the object"
+        );
         assert!((c.point - centre).norm() < cap.half_length + cap.radius + 0.01);
     }
 }

@@ -54,7 +54,10 @@ impl ElectrodeLayout {
         for az_deg in [-75f64, -45.0, -15.0, 15.0, 45.0, 75.0] {
             let az = az_deg.to_radians();
             let radial = u * az.cos() + v * az.sin();
-            electrodes[k] = on(radial * polar.sin() + axis * polar.cos(), capsule.half_length);
+            electrodes[k] = on(
+                radial * polar.sin() + axis * polar.cos(),
+                capsule.half_length,
+            );
             k += 1;
         }
         // electrodes[18] stays at the apex.
@@ -80,7 +83,10 @@ mod tests {
             let rel = e.position - capsule.center;
             let s = rel.z.clamp(-capsule.half_length, capsule.half_length);
             let d = (rel - Vector3::new(0.0, 0.0, s)).norm();
-            assert!((d - capsule.radius).abs() < 1e-12, "electrode {i} off the surface: {d}");
+            assert!(
+                (d - capsule.radius).abs() < 1e-12,
+                "electrode {i} off the surface: {d}"
+            );
             assert!(e.normal.x > -1e-12, "electrode {i} not on the palmar half");
             for f in &layout.electrodes[..i] {
                 assert!((f.position - e.position).norm() > 1e-3);

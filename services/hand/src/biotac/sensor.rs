@@ -91,13 +91,24 @@ pub struct BiotacModel {
 
 impl BiotacModel {
     /// A sensor on `capsule` (fingertip frame), palmar side along `palmar`, noise seeded by `seed`.
-    pub fn new(capsule: FingertipCapsule, palmar: Vector3<f64>, params: BiotacParams, seed: u64) -> BiotacModel {
+    pub fn new(
+        capsule: FingertipCapsule,
+        palmar: Vector3<f64>,
+        params: BiotacParams,
+        seed: u64,
+    ) -> BiotacModel {
         let layout = ElectrodeLayout::on_capsule(&capsule, &palmar);
         let mut baselines = [0.0; ELECTRODE_COUNT];
         for (i, b) in baselines.iter_mut().enumerate() {
             *b = params.baseline + params.baseline_spread * (((7 * i) % 11) as f64 - 5.0);
         }
-        BiotacModel { layout, capsule, params, baselines, rng: ChaCha8Rng::seed_from_u64(seed) }
+        BiotacModel {
+            layout,
+            capsule,
+            params,
+            baselines,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
     }
 
     pub fn layout(&self) -> &ElectrodeLayout {
@@ -117,11 +128,17 @@ impl BiotacModel {
     fn project_on_surface(&self, p: &Vector3<f64>) -> Vector3<f64> {
         let axis = self.capsule.axis.into_inner();
         let rel = p - self.capsule.center;
-        let s = rel.dot(&axis).clamp(-self.capsule.half_length, self.capsule.half_length);
+        let s = rel
+            .dot(&axis)
+            .clamp(-self.capsule.half_length, self.capsule.half_length);
         let on_axis = self.capsule.center + axis * s;
         let radial = p - on_axis;
         let n = radial.norm();
-        if n < 1e-12 { on_axis + self.layout.electrodes[0].normal.into_inner() * self.capsule.radius } else { on_axis + radial * (self.capsule.radius / n) }
+        if n < 1e-12 {
+            on_axis + self.layout.electrodes[0].normal.into_inner() * self.capsule.radius
+        } else {
+            on_axis + radial * (self.capsule.radius / n)
+        }
     }
 
     /// The noise-free reading for a contact (`None`: no contact). Pure.
@@ -130,14 +147,23 @@ impl BiotacModel {
         let mut electrodes = self.baselines;
         let mut pressure = p.pressure_baseline;
         let Some(c) = contact else {
-            return Ok(BiotacReading { electrodes, pressure });
+            return Ok(BiotacReading {
+                electrodes,
+                pressure,
+            });
         };
-        for (v, name) in [(&c.point, "point"), (&c.normal, "normal"), (&c.force, "force")] {
+        for (v, name) in [
+            (&c.point, "point"),
+            (&c.normal, "normal"),
+            (&c.force, "force"),
+        ] {
             if !v.iter().all(|x| x.is_finite()) {
                 return Err(BiotacError::NonFinite(name));
             }
         }
-        let normal = Unit::try_new(c.normal, 1e-12).ok_or(BiotacError::ZeroNormal)?.into_inner();
+        let normal = Unit::try_new(c.normal, 1e-12)
+            .ok_or(BiotacError::ZeroNormal)?
+            .into_inner();
         let point = self.project_on_surface(&c.point);
         let normal_force = (-c.force.dot(&normal)).max(0.0);
         // f − (f·n) n: the part of the force in the contact plane
@@ -150,11 +176,16 @@ impl BiotacModel {
             let in_plane = offset - normal * offset.dot(&normal);
             // fluid is pushed downstream of the shear: signed by the electrode's side
             let side = in_plane.dot(&tangential) / (in_plane.norm() + p.spatial_sigma);
-            let delta = p.normal_gain * normal_force * weight * (0.5 + 0.5 * facing) + p.shear_gain * side * weight;
+            let delta = p.normal_gain * normal_force * weight * (0.5 + 0.5 * facing)
+                + p.shear_gain * side * weight;
             electrodes[i] += p.saturation * (delta / p.saturation).tanh();
         }
-        pressure += p.pressure_saturation * (p.pressure_gain * normal_force / p.pressure_saturation).tanh();
-        Ok(BiotacReading { electrodes, pressure })
+        pressure +=
+            p.pressure_saturation * (p.pressure_gain * normal_force / p.pressure_saturation).tanh();
+        Ok(BiotacReading {
+            electrodes,
+            pressure,
+        })
     }
 
     /// A noisy reading: [`BiotacModel::expected`] plus seeded Gaussian noise.

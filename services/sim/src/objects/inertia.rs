@@ -14,31 +14,55 @@ pub struct Part {
 /// Solid box of half sizes `h`.
 pub fn solid_box(mass: f64, h: Vector3<f64>, com: Vector3<f64>) -> Part {
     let k = mass / 3.0;
-    Part { mass, com, inertia: Vector3::new(k * (h.y * h.y + h.z * h.z), k * (h.x * h.x + h.z * h.z), k * (h.x * h.x + h.y * h.y)) }
+    Part {
+        mass,
+        com,
+        inertia: Vector3::new(
+            k * (h.y * h.y + h.z * h.z),
+            k * (h.x * h.x + h.z * h.z),
+            k * (h.x * h.x + h.y * h.y),
+        ),
+    }
 }
 
 /// Solid sphere of radius `r`.
 pub fn solid_sphere(mass: f64, r: f64, com: Vector3<f64>) -> Part {
     let i = 0.4 * mass * r * r;
-    Part { mass, com, inertia: Vector3::new(i, i, i) }
+    Part {
+        mass,
+        com,
+        inertia: Vector3::new(i, i, i),
+    }
 }
 
 /// Solid cylinder (axis z) of radius `r` and full height `h`.
 pub fn solid_cylinder(mass: f64, r: f64, h: f64, com: Vector3<f64>) -> Part {
     let side = mass * (3.0 * r * r + h * h) / 12.0;
-    Part { mass, com, inertia: Vector3::new(side, side, 0.5 * mass * r * r) }
+    Part {
+        mass,
+        com,
+        inertia: Vector3::new(side, side, 0.5 * mass * r * r),
+    }
 }
 
 /// Thick-walled tube (axis z), inner radius `a`, outer `b`, full height `h`.
 pub fn tube(mass: f64, a: f64, b: f64, h: f64, com: Vector3<f64>) -> Part {
     let side = mass * (3.0 * (a * a + b * b) + h * h) / 12.0;
-    Part { mass, com, inertia: Vector3::new(side, side, 0.5 * mass * (a * a + b * b)) }
+    Part {
+        mass,
+        com,
+        inertia: Vector3::new(side, side, 0.5 * mass * (a * a + b * b)),
+    }
 }
 
 /// Thin disc (axis z) of radius `r`.
 pub fn thin_disc(mass: f64, r: f64, com: Vector3<f64>) -> Part {
     let side = 0.25 * mass * r * r;
-    Part { mass, com, inertia: Vector3::new(side, side, 0.5 * mass * r * r) }
+    Part {
+        mass,
+        com,
+        inertia: Vector3::new(side, side, 0.5 * mass * r * r),
+    }
 }
 
 /// Sum of parts: total mass, combined centre of mass, and the diagonal of the combined inertia
@@ -47,11 +71,20 @@ pub fn thin_disc(mass: f64, r: f64, com: Vector3<f64>) -> Part {
 /// on the z axis, or on the x axis for the ring's attached mass).
 pub fn combine(parts: &[Part]) -> Part {
     let mass: f64 = parts.iter().map(|p| p.mass).sum();
-    let com = parts.iter().fold(Vector3::zeros(), |acc, p| acc + p.com * p.mass) / mass;
+    let com = parts
+        .iter()
+        .fold(Vector3::zeros(), |acc, p| acc + p.com * p.mass)
+        / mass;
     let mut inertia = Vector3::zeros();
     for p in parts {
         let d = p.com - com;
-        inertia += p.inertia + p.mass * Vector3::new(d.y * d.y + d.z * d.z, d.x * d.x + d.z * d.z, d.x * d.x + d.y * d.y);
+        inertia += p.inertia
+            + p.mass
+                * Vector3::new(
+                    d.y * d.y + d.z * d.z,
+                    d.x * d.x + d.z * d.z,
+                    d.x * d.x + d.y * d.y,
+                );
     }
     Part { mass, com, inertia }
 }

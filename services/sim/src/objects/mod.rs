@@ -9,20 +9,21 @@
 //! | `cuboid` | box 0.05 × 0.05 × 0.09 | 0.100 | — | 0.100 |
 //! | `baseball` | sphere r 0.0366 (regulation size) | 0.145 | — | 0.145 |
 //! | `tumbler` | cylinder r 0.035, h 0.10; wall 0.045 + base 0.015 | 0.060 | rice 0.140 on 3 slides | 0.200 |
-//! | `ring` | annulus r 0.030–0.045, h 0.02 (12 box segments), + 0.06 block on the inner rim | 0.140 | — | 0.140 |
-//! | `glass` | cylinder r 0.035, h 0.11; glass 0.12 + still water 0.1144 | 0.2344 | sloshing water 0.0466 pendulum | 0.281 |
+//! | `ring` | annulus r 0.030–0.045, h 0.02 (12 box segments) 0.08 + 0.06 block on the inner rim | 0.140 | — | 0.140 |
+//! | `glass` | cylinder r 0.035, h 0.11; glass 0.12 + still water 0.1143 | 0.2343 | sloshing water 0.0465 (pendulum) | 0.2808 |
 //!
 //! Centres of mass and inertias (about the centre of mass, object axes), as computed by
 //! [`ObjectKind::mass_properties`] from the closed forms in `inertia.rs` and handed to MuJoCo as
-//! explicit `<inertial>` elements (so these ARE the simulated values; a test checks MuJoCo's):
+//! explicit `<inertial>` elements, so these ARE the simulated values (test
+//! `mujoco_simulates_the_documented_mass_properties` reads them back from the compiled model):
 //!
 //! | object | rigid CoM (m) | rigid inertia diag (kg·m²) |
 //! |---|---|---|
 //! | `cuboid` | 0, 0, 0 | 8.83e-5, 8.83e-5, 4.17e-5 |
 //! | `baseball` | 0, 0, 0 | 7.77e-5, 7.77e-5, 7.77e-5 |
-//! | `tumbler` | 0, 0, −0.0125 | 5.47e-5, 5.47e-5, 6.43e-5 |
-//! | `ring` | 0.0103, 0, 0 | 1.06e-4, 6.25e-5, 1.53e-4 |
-//! | `glass` | 0, 0, −0.0190 | 2.42e-4, 2.42e-4, 1.80e-4 |
+//! | `tumbler` | 0, 0, −0.0125 | 9.66e-5, 9.66e-5, 6.20e-5 |
+//! | `ring` | 0.01029, 0, 0 | 6.52e-5, 8.36e-5, 1.39e-4 |
+//! | `glass` | 0, 0, −0.02168 | 2.87e-4, 2.87e-4, 1.78e-4 |
 //!
 //! Internal masses:
 //! * tumbler — rice, half the volume, as a 0.14 kg mass on three orthogonal slide joints in the
@@ -30,12 +31,17 @@
 //!   lying on its side) and z ∈ [−0.025, 0] (from the centroid of the lower half, upright, to the
 //!   centre, on its side); Coulomb friction loss μ·m·g with μ = tan 30° (rice's angle of repose ≈
 //!   30°) so it stays put below that tilt and slides above it, damping 0.5 N·s/m.
+//!   Measured (test `tumbler_rice_slides_to_the_low_side_…`, held 1 s, 1 ms step): lying on its
+//!   side the rice settles 14.8 mm off-axis towards the floor (the 14 mm stop plus limit
+//!   softness); upright it moves 0.5 mm. Limitation: lying down, real rice also spreads along
+//!   the axis (its centroid moves to mid-length); this model only moves it under an axial
+//!   gravity component.
 //! * glass — water, half full, split with the first-mode equivalent mechanical model of liquid
 //!   sloshing in an upright cylindrical tank (Abramson, NASA SP-106, 1966): with ξ = 1.841,
 //!   depth h = 0.05 m, radius R = 0.032 m, the sloshing mass is m₁ = m·2·tanh(ξh/R)/(ξ(ξ²−1)h/R)
-//!   = 0.289 m = 0.0466 kg on a spherical pendulum of length L = g/ω₁² with
+//!   = 0.289 m = 0.0465 kg on a spherical pendulum of length L = g/ω₁² with
 //!   ω₁² = (gξ/R)·tanh(ξh/R), i.e. L = 0.0175 m (3.77 Hz), damping ratio 0.05; the rest
-//!   (0.1144 kg) moves with the glass. Simplification: the pivot is placed so that the
+//!   (0.1143 kg) moves with the glass. The pendulum starts hanging along gravity (water at rest). Simplification: the pivot is placed so that the
 //!   pendulum mass rests at the free surface.
 //! * ring — the attached mass is rigid (uneven but fixed distribution); no internal joint.
 
@@ -67,10 +73,19 @@ pub enum ObjectKind {
 pub enum InternalJoint {
     /// Three orthogonal slides (object axes) within `[lower, upper]` per axis, with Coulomb
     /// friction loss (N) and viscous damping (N·s/m).
-    Slides { lower: Vector3<f64>, upper: Vector3<f64>, frictionloss: f64, damping: f64 },
+    Slides {
+        lower: Vector3<f64>,
+        upper: Vector3<f64>,
+        frictionloss: f64,
+        damping: f64,
+    },
     /// Spherical pendulum (two hinges about the object's x then y axes) of `length` hanging from
     /// `pivot` (object frame), with angular damping (N·m·s/rad).
-    Pendulum { pivot: Vector3<f64>, length: f64, damping: f64 },
+    Pendulum {
+        pivot: Vector3<f64>,
+        length: f64,
+        damping: f64,
+    },
 }
 
 /// A mass that moves inside the object.
@@ -99,8 +114,13 @@ impl MassProperties {
 }
 
 impl ObjectKind {
-    pub const ALL: [ObjectKind; 5] =
-        [ObjectKind::Cuboid, ObjectKind::Baseball, ObjectKind::Tumbler, ObjectKind::Ring, ObjectKind::Glass];
+    pub const ALL: [ObjectKind; 5] = [
+        ObjectKind::Cuboid,
+        ObjectKind::Baseball,
+        ObjectKind::Tumbler,
+        ObjectKind::Ring,
+        ObjectKind::Glass,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -135,10 +155,14 @@ impl ObjectKind {
         use inertia::*;
         let zero = Vector3::zeros();
         match self {
-            ObjectKind::Cuboid => {
-                MassProperties { rigid: solid_box(0.10, Vector3::new(0.025, 0.025, 0.045), zero), internal: None }
-            }
-            ObjectKind::Baseball => MassProperties { rigid: solid_sphere(0.145, 0.0366, zero), internal: None },
+            ObjectKind::Cuboid => MassProperties {
+                rigid: solid_box(0.10, Vector3::new(0.025, 0.025, 0.045), zero),
+                internal: None,
+            },
+            ObjectKind::Baseball => MassProperties {
+                rigid: solid_sphere(0.145, 0.0366, zero),
+                internal: None,
+            },
             ObjectKind::Tumbler => {
                 let wall = tube(0.045, 0.0335, 0.035, 0.10, zero);
                 let base = thin_disc(0.015, 0.035, Vector3::new(0.0, 0.0, -0.05));
@@ -160,8 +184,15 @@ impl ObjectKind {
             }
             ObjectKind::Ring => {
                 let annulus = tube(0.08, 0.030, 0.045, 0.02, zero);
-                let block = solid_box(0.06, Vector3::new(0.006, 0.01, 0.01), Vector3::new(0.024, 0.0, 0.0));
-                MassProperties { rigid: combine(&[annulus, block]), internal: None }
+                let block = solid_box(
+                    0.06,
+                    Vector3::new(0.006, 0.01, 0.01),
+                    Vector3::new(0.024, 0.0, 0.0),
+                );
+                MassProperties {
+                    rigid: combine(&[annulus, block]),
+                    internal: None,
+                }
             }
             ObjectKind::Glass => {
                 let (radius, depth) = (0.032, 0.05);
@@ -173,7 +204,12 @@ impl ObjectKind {
                 let length = GRAVITY / omega2;
                 let wall = tube(0.09, 0.032, 0.035, 0.11, zero);
                 let base = thin_disc(0.03, 0.035, Vector3::new(0.0, 0.0, -0.055));
-                let still = solid_cylinder(water - sloshing, radius, depth, Vector3::new(0.0, 0.0, -0.055 + depth / 2.0));
+                let still = solid_cylinder(
+                    water - sloshing,
+                    radius,
+                    depth,
+                    Vector3::new(0.0, 0.0, -0.055 + depth / 2.0),
+                );
                 let surface = -0.055 + depth;
                 let damping = 2.0 * 0.05 * sloshing * length * length * omega2.sqrt();
                 MassProperties {
@@ -203,12 +239,18 @@ mod tests {
         for k in ObjectKind::ALL {
             assert_eq!(ObjectKind::from_name(k.name()).ok(), Some(k));
         }
-        assert!(matches!(ObjectKind::from_name("teapot"), Err(SimError::UnknownObject(_))));
+        assert!(matches!(
+            ObjectKind::from_name("teapot"),
+            Err(SimError::UnknownObject(_))
+        ));
     }
 
     #[test]
     fn documented_totals_hold() {
-        let totals: Vec<f64> = ObjectKind::ALL.iter().map(|k| k.mass_properties().total_mass()).collect();
+        let totals: Vec<f64> = ObjectKind::ALL
+            .iter()
+            .map(|k| k.mass_properties().total_mass())
+            .collect();
         let expected = [0.100, 0.145, 0.200, 0.140, 0.2808];
         for (t, e) in totals.iter().zip(expected) {
             assert!((t - e).abs() < 5e-4, "{totals:?}");

@@ -16,13 +16,19 @@ impl Plant {
         disturbance.validate().map_err(SimError::Disturbance)?;
         let now = self.data.time();
         match disturbance {
-            Disturbance::BlockFinger { finger, duration_s } => self.block_finger(finger, now + duration_s),
+            Disturbance::BlockFinger { finger, duration_s } => {
+                self.block_finger(finger, now + duration_s)
+            }
             Disturbance::PushObject { force, duration_s } => {
                 self.object_ids()?;
                 self.active.push = Some((now + duration_s, force));
                 Ok(())
             }
-            Disturbance::PullFinger { finger, force, duration_s } => {
+            Disturbance::PullFinger {
+                finger,
+                force,
+                duration_s,
+            } => {
                 self.active.pull[finger.index()] = Some((now + duration_s, force));
                 Ok(())
             }
@@ -45,7 +51,10 @@ impl Plant {
     }
 
     fn object_ids(&self) -> Result<&super::ids::ObjectIds, SimError> {
-        self.ids.object.as_ref().ok_or_else(|| SimError::Disturbance("this scene has no object".into()))
+        self.ids
+            .object
+            .as_ref()
+            .ok_or_else(|| SimError::Disturbance("this scene has no object".into()))
     }
 
     fn set_block(&mut self, finger: Finger, on: bool) {
@@ -200,4 +209,3 @@ impl Plant {
         }
     }
 }
-

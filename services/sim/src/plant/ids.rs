@@ -37,11 +37,17 @@ pub(crate) struct Ids {
 }
 
 fn id(model: &MjModel, kind: MjtObjBase, name: &str) -> Result<usize, SimError> {
-    model.name_to_id(kind, name).ok_or_else(|| SimError::MissingElement(name.to_string()))
+    model
+        .name_to_id(kind, name)
+        .ok_or_else(|| SimError::MissingElement(name.to_string()))
 }
 
 impl Ids {
-    pub(crate) fn lookup(model: &MjModel, hand: &HandModel, with_object: bool) -> Result<Ids, SimError> {
+    pub(crate) fn lookup(
+        model: &MjModel,
+        hand: &HandModel,
+        with_object: bool,
+    ) -> Result<Ids, SimError> {
         use mujoco_rs::mujoco_c::_mjtObjBase::*;
         let mut hand_qpos = [0; 16];
         let mut hand_dof = [0; 16];
@@ -78,7 +84,11 @@ impl Ids {
             let mut internal = [None; 3];
             for (i, axis) in ["x", "y", "z"].iter().enumerate() {
                 if let Some(j) = model.name_to_id(mjOBJ_JOINT, &format!("internal_{axis}")) {
-                    internal[i] = Some((model.jnt_qposadr()[j] as usize, model.jnt_dofadr()[j] as usize, j));
+                    internal[i] = Some((
+                        model.jnt_qposadr()[j] as usize,
+                        model.jnt_dofadr()[j] as usize,
+                        j,
+                    ));
                 }
             }
             let pendulum = id(model, mjOBJ_JOINT, "pendulum")?;

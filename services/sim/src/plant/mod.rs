@@ -28,17 +28,11 @@ use ids::Ids;
 pub const TACTILE_RATE_HZ: f64 = 60.0;
 
 /// Options beyond the scene.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct PlantOptions {
     /// Seed of the synthetic BioTac noise (finger i uses seed + i).
     pub seed: u64,
     pub biotac: BiotacParams,
-}
-
-impl Default for PlantOptions {
-    fn default() -> Self {
-        PlantOptions { seed: 0, biotac: BiotacParams::default() }
-    }
 }
 
 /// Where the plant is in its lifecycle.
@@ -81,15 +75,28 @@ impl Plant {
     /// Build and compile the scene (does not start it).
     pub fn new(config: SceneConfig, options: PlantOptions) -> Result<Plant, SimError> {
         let scene = build_scene(&config)?;
-        let hand = HandModel::from_mjcf_str(config.hand_mjcf.as_deref().unwrap_or(handsync_hand::ALLEGRO_LEFT_MJCF))?;
-        let model = MjModel::from_xml_string(&scene.mjcf).map_err(|e| SimError::Compile(e.to_string()))?;
+        let hand = HandModel::from_mjcf_str(
+            config
+                .hand_mjcf
+                .as_deref()
+                .unwrap_or(handsync_hand::ALLEGRO_LEFT_MJCF),
+        )?;
+        let model =
+            MjModel::from_xml_string(&scene.mjcf).map_err(|e| SimError::Compile(e.to_string()))?;
         let ids = Ids::lookup(&model, &hand, scene.object.is_some())?;
         let ranges = model.actuator_ctrlrange();
-        let gate = TorqueGate::new(std::array::from_fn(|k| (ranges[ids.hand_act[k]][0], ranges[ids.hand_act[k]][1])));
+        let gate = TorqueGate::new(std::array::from_fn(|k| {
+            (ranges[ids.hand_act[k]][0], ranges[ids.hand_act[k]][1])
+        }));
         let data = MjData::try_new(Box::new(model)).map_err(|e| SimError::Data(e.to_string()))?;
         let biotac = std::array::from_fn(|i| {
             let finger = handsync_hand::Finger::ALL[i];
-            BiotacModel::new(hand.fingertip_capsule(finger), Vector3::x(), options.biotac, options.seed.wrapping_add(i as u64))
+            BiotacModel::new(
+                hand.fingertip_capsule(finger),
+                Vector3::x(),
+                options.biotac,
+                options.seed.wrapping_add(i as u64),
+            )
         });
         Ok(Plant {
             data,
@@ -144,7 +151,9 @@ impl Plant {
             .object
             .and_then(|(_, p)| p.internal)
             .is_some_and(|m| matches!(m.joint, crate::objects::InternalJoint::Pendulum { .. }));
-        let (Some((ax, _, _)), Some((ay, _, _))) = (o.internal[0], o.internal[1]) else { return };
+        let (Some((ax, _, _)), Some((ay, _, _))) = (o.internal[0], o.internal[1]) else {
+            return;
+        };
         if !is_pendulum {
             return;
         }
@@ -169,7 +178,10 @@ impl Plant {
         if self.phase == Lifecycle::Running {
             Ok(())
         } else {
-            Err(SimError::Lifecycle { expected: "running", actual: self.phase.name() })
+            Err(SimError::Lifecycle {
+                expected: "running",
+                actual: self.phase.name(),
+            })
         }
     }
 
@@ -206,7 +218,9 @@ impl Plant {
         }
         self.apply_disturbances(t);
         self.data.step();
-        if self.bad_qacc_count() != self.bad_qacc_seen || !self.data.qpos().iter().all(|x| x.is_finite()) {
+        if self.bad_qacc_count() != self.bad_qacc_seen
+            || !self.data.qpos().iter().all(|x| x.is_finite())
+        {
             self.phase = Lifecycle::Stopped;
             return Err(SimError::Diverged(t));
         }
@@ -253,11 +267,22 @@ impl Plant {
     /// Start a minimum-jerk wrist move from the current target to `target` (rad, −π/2 = 90°
     /// clockwise) over `duration_s`, starting now.
     pub fn set_wrist_profile(&mut self, target: f64, duration_s: f64) -> Result<(), SimError> {
-        if !(target.is_finite() && duration_s.is_finite() && duration_s >= 0.0 && target.abs() <= 3.2) {
-            return Err(SimError::Config(format!("wrist target {target} rad over {duration_s} s")));
+        if !(target.is_finite()
+            && duration_s.is_finite()
+            && duration_s >= 0.0
+            && target.abs() <= 3.2)
+        {
+            return Err(SimError::Config(format!(
+                "wrist target {target} rad over {duration_s} s"
+            )));
         }
         let now = self.data.time();
-        self.wrist = WristProfile { from: self.wrist.angle(now), to: target, start: now, duration: duration_s };
+        self.wrist = WristProfile {
+            from: self.wrist.angle(now),
+            to: target,
+            start: now,
+            duration: duration_s,
+        };
         Ok(())
     }
 
@@ -267,14 +292,21 @@ impl Plant {
 
     /// Release the weld that holds the object at its start pose (if the scene holds it).
     pub fn release_object(&mut self) -> Result<(), SimError> {
-        let ids = self.ids.object.as_ref().ok_or_else(|| SimError::MissingElement("object".into()))?;
+        let ids = self
+            .ids
+            .object
+            .as_ref()
+            .ok_or_else(|| SimError::MissingElement("object".into()))?;
         self.data.eq_active_mut()[ids.hold_eq] = false;
         Ok(())
     }
 
     /// Whether the object is still welded in place.
     pub fn object_held(&self) -> bool {
-        self.ids.object.as_ref().is_some_and(|o| self.data.eq_active()[o.hold_eq])
+        self.ids
+            .object
+            .as_ref()
+            .is_some_and(|o| self.data.eq_active()[o.hold_eq])
     }
 
     /// Direct read access to MuJoCo's data (tests, diagnostics).

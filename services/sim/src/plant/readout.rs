@@ -3,7 +3,9 @@
 
 use handsync_hand::Finger;
 use handsync_hand::biotac::{BiotacContact, BiotacReading};
-use nalgebra::{Isometry3, Matrix3, Quaternion, Rotation3, SVector, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Isometry3, Matrix3, Quaternion, Rotation3, SVector, Translation3, UnitQuaternion, Vector3,
+};
 
 use super::Plant;
 use crate::contacts::{ContactAccumulator, FingertipContact};
@@ -47,7 +49,11 @@ fn rotation_from_xmat(m: &[f64; 9]) -> UnitQuaternion<f64> {
 
 impl Plant {
     pub fn joint_state(&self) -> JointState {
-        let (qpos, qvel, force) = (self.data.qpos(), self.data.qvel(), self.data.actuator_force());
+        let (qpos, qvel, force) = (
+            self.data.qpos(),
+            self.data.qvel(),
+            self.data.actuator_force(),
+        );
         JointState {
             time: self.data.time(),
             q: SVector::from_fn(|k, _| qpos[self.ids.hand_qpos[k]]),
@@ -112,13 +118,21 @@ impl Plant {
 
     fn site_pose(&self, site: usize) -> Isometry3<f64> {
         let p = self.data.site_xpos()[site];
-        Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rotation_from_xmat(&self.data.site_xmat()[site]))
+        Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            rotation_from_xmat(&self.data.site_xmat()[site]),
+        )
     }
 
     pub(super) fn read_contacts(&mut self) {
         let mut acc = [ContactAccumulator::default(); 4];
         for (i, c) in self.data.contact().iter().enumerate() {
-            let Some(finger) = self.ids.tip_geom.iter().position(|&g| g as i32 == c.geom1 || g as i32 == c.geom2) else {
+            let Some(finger) = self
+                .ids
+                .tip_geom
+                .iter()
+                .position(|&g| g as i32 == c.geom1 || g as i32 == c.geom2)
+            else {
                 continue;
             };
             let local = self.data.contact_force(i);
@@ -143,7 +157,10 @@ impl Plant {
         let mut frames = [TactileFrame {
             time,
             finger: Finger::Index,
-            reading: BiotacReading { electrodes: [0.0; 19], pressure: 0.0 },
+            reading: BiotacReading {
+                electrodes: [0.0; 19],
+                pressure: 0.0,
+            },
             synthetic: true,
         }; 4];
         for finger in Finger::ALL {
@@ -152,15 +169,27 @@ impl Plant {
             let contact = self.contacts[i].filter(|c| c.normal_force > 0.0).map(|c| {
                 let local = c.expressed_in(&site);
                 // BioTac input: the force the object exerts ON the fingertip.
-                BiotacContact { point: local.point, normal: local.normal, force: -local.force }
+                BiotacContact {
+                    point: local.point,
+                    normal: local.normal,
+                    force: -local.force,
+                }
             });
             // Inputs come from MuJoCo (finite unless diverged, which step() catches first);
             // fall back to the no-contact reading rather than failing the step.
             let reading = match self.biotac[i].read(contact.as_ref()) {
                 Ok(r) => r,
-                Err(_) => self.biotac[i].expected(None).unwrap_or(BiotacReading { electrodes: [0.0; 19], pressure: 0.0 }),
+                Err(_) => self.biotac[i].expected(None).unwrap_or(BiotacReading {
+                    electrodes: [0.0; 19],
+                    pressure: 0.0,
+                }),
             };
-            frames[i] = TactileFrame { time, finger, reading, synthetic: true };
+            frames[i] = TactileFrame {
+                time,
+                finger,
+                reading,
+                synthetic: true,
+            };
         }
         self.tactile = Some(frames);
     }
@@ -172,6 +201,7 @@ impl Plant {
 
     /// Fingertip site pose in the palm frame as MuJoCo computed it (last kinematics pass).
     pub fn fingertip_pose_mujoco(&self, finger: Finger) -> Isometry3<f64> {
-        self.body_pose(self.ids.palm_body).inverse() * self.site_pose(self.ids.tip_site[finger.index()])
+        self.body_pose(self.ids.palm_body).inverse()
+            * self.site_pose(self.ids.tip_site[finger.index()])
     }
 }
