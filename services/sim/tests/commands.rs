@@ -108,3 +108,36 @@ fn a_scripted_torque_moves_the_joint_the_way_it_pushes() {
     assert!(q[5] > q0[5] + 0.05, "mfj1 {} → {}", q0[5], q[5]);
     assert!(q[13] < q0[13] - 0.05, "thj1 {} → {}", q0[13], q[13]);
 }
+
+mod invariants {
+    use handsync_sim::TorqueGate;
+    use proptest::prelude::*;
+
+    fn any_value() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -5.0f64..5.0,
+            any::<f64>(),
+            Just(f64::NAN),
+            Just(f64::INFINITY),
+            Just(f64::NEG_INFINITY)
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// Whatever arrives, the held torques stay finite and within the limits, and every
+        /// command is either accepted or counted as rejected.
+        #[test]
+        fn held_torques_always_within_limits(cmds in prop::collection::vec(prop::collection::vec(any_value(), 14..18), 1..20)) {
+            let mut gate = TorqueGate::new([(-0.7, 0.7); 16]);
+            let mut held = [0.0; 16];
+            for c in &cmds {
+                let _ = gate.admit(None, c, &mut held);
+                prop_assert!(held.iter().all(|t| t.is_finite() && (-0.7..=0.7).contains(t)));
+            }
+            let s = gate.stats();
+            prop_assert_eq!(s.accepted + s.rejected(), cmds.len() as u64);
+        }
+    }
+}
