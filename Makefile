@@ -1,0 +1,40 @@
+# handsync: the two commands a newcomer needs (both do all set-up themselves).
+#   make demo   every service in peer mode on loopback with the simulated hand
+#   make test   the whole test suite
+# Set-up installs, inside the repository only: MuJoCo 3.17.0 (PyPI wheel) in .deps/mujoco,
+# and a Python venv in .venv for the Python interop example and test.
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+DEMO_SECONDS ?= 30
+export HANDSYNC_PYTHON := $(abspath $(PY))
+
+.PHONY: demo test setup setup-mujoco setup-python build-release bench clean-deps
+
+setup: setup-mujoco setup-python
+
+setup-mujoco:
+	@bash services/sim/scripts/install-mujoco.sh >/dev/null
+
+$(PY): examples/python/requirements.txt
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r examples/python/requirements.txt
+	@touch $(PY)
+
+setup-python: $(PY)
+
+build-release: setup-mujoco
+	cargo build --release --bins
+
+demo: build-release
+	./target/release/handsync demo --duration $(DEMO_SECONDS)
+
+test: setup
+	cargo test --workspace
+
+bench: setup-mujoco
+	cargo bench --workspace
+
+clean-deps:
+	rm -rf .deps $(VENV) examples/python/.gen
