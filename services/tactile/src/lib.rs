@@ -1,0 +1,1 @@
+//! handsync-tactile (work in progress)
