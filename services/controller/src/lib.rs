@@ -1,1 +1,51 @@
-//! handsync-controller (work in progress)
+//! handsync-controller: the finger controller of Khadivar & Billard, "Adaptive Fingers
+//! Coordination for Robust Grasp and In-Hand Manipulation under Disturbances and Unknown
+//! Dynamics" — coupled dynamical systems for finger synchronisation (Section IV, Eq. 3–10),
+//! the joint-space adaptive torque controller (Section V, Eq. 11–14, Appendix B, Eq. 23),
+//! Algorithm 1, and the Passive-DS baseline (Kronander & Billard 2016). Pure library: no bus.
+//!
+//! ζ is ordered [qᵀ, q̇ᵀ]ᵀ everywhere (Section V-B; Algorithm 1 step 8 prints the reverse).
+
+mod coordination;
+mod error;
+mod finger;
+mod hand;
+mod joint_control;
+mod kinematics;
+mod regulation;
+mod telemetry;
+mod types;
+
+pub use coordination::attractor_pair::{AttractorPair, MIN_SEGMENT_LENGTH};
+pub use coordination::coupled_ds::{Coordination, CoupledDs, FingerCoordination, FingerRole};
+pub use coordination::coupling::coupling_variable;
+pub use coordination::intermediate_ds::IntermediateDs;
+pub use coordination::sequence::{AttractorSequence, ConvergenceTolerance};
+pub use coordination::task_space_ds::TaskSpaceDs;
+pub use error::ControllerError;
+pub use finger::{
+    AdaptiveFinger, AnyFingerController, FingerController, FingerInput, FingerTelemetry, IkPath,
+    PassiveDsFinger,
+};
+pub use hand::{GravityCompensation, HandConfig, HandController, NoGravity, StepReport};
+pub use joint_control::adaptive_law::{
+    AdaptationParams, AdaptationTelemetry, AdaptiveGains, AdaptiveLaw, PAPER_EPSILON,
+    PAPER_KAPPA_STAR,
+};
+pub use joint_control::gains_file::{
+    GAINS_FORMAT, default_models_dir, gains_from_json, gains_to_json, load_gains, save_gains,
+};
+pub use joint_control::lyapunov::{lyapunov_residual, solve_lyapunov};
+pub use joint_control::passive_ds::{PassiveDs, PassiveDsParams, damping_basis};
+pub use joint_control::reference_model::{
+    InputMatrix, ReferenceModel, ReferenceModelParams, StateMatrix,
+};
+pub use kinematics::FingerKinematics;
+pub use regulation::pinv::DampedLeastSquares;
+pub use regulation::qp::{QpRegulation, QpWeights};
+pub use regulation::{RegulationInput, RegulationOutput, RegulationStatus};
+pub use telemetry::HandTelemetry;
+pub use types::{
+    FINGERS, FingerJacobian, HAND_JOINTS, JOINTS_PER_FINGER, JointLimits, JointState,
+    JointVector, STATE_DIM, TaskVector, joint_state,
+};

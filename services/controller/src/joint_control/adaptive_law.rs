@@ -1,0 +1,221 @@
+//! Section V-C: control rule (Eq. 13) and adaptive laws (Eq. 14) of one finger (MRAC).
+
+use nalgebra::{Matrix4, SMatrix};
+
+use crate::error::{ControllerError, ensure_finite, ensure_positive};
+use crate::joint_control::reference_model::ReferenceModel;
+use crate::types::{JOINTS_PER_FINGER as NJ, JointState, JointVector, STATE_DIM as NS};
+
+/// The paper's desired joint stiffness κ* (Section V-C), the same for every finger.
+pub const PAPER_KAPPA_STAR: [f64; NJ] = [0.15, 0.12, 0.1, 0.05];
+/// The paper's error tolerance εⱼ = 0.02 for every joint.
+pub const PAPER_EPSILON: f64 = 0.02;
+
+/// The adaptive gains Ψ_ζ (n_j × 2n_j) and Ψ_r (n_j × n_j) of Eq. 13.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveGains {
+    /// Ψ_ζ, multiplying ζ = [q; q̇].
+    pub psi_zeta: SMatrix<f64, NJ, NS>,
+    /// Ψ_r, multiplying r.
+    pub psi_r: Matrix4<f64>,
+}
+
+impl Default for AdaptiveGains {
+    /// Zero gains, the paper's initial guess in Section VII-A1.
+    fn default() -> Self {
+        Self {
+            psi_zeta: SMatrix::zeros(),
+            psi_r: Matrix4::zeros(),
+        }
+    }
+}
+
+impl AdaptiveGains {
+    /// Whether every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.psi_zeta.iter().chain(self.psi_r.iter()).all(|v| v.is_finite())
+    }
+}
+
+/// Parameters of Eq. 14.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AdaptationParams {
+    /// Diagonal of Λ_ζ ≻ 0.
+    pub lambda_zeta: [f64; NJ],
+    /// Diagonal of Λ_r ≻ 0.
+    pub lambda_r: [f64; NJ],
+    /// κⱼ*, the desired stiffness in Υ.
+    pub kappa_star: [f64; NJ],
+    /// εⱼ, the error tolerance in S (0 switches the regulation off for joint j).
+    pub epsilon: [f64; NJ],
+    /// σⱼ, the width of S's Gaussian (not given in the paper).
+    pub sigma: [f64; NJ],
+    /// ι > 0 in Υ (not given in the paper).
+    pub iota: f64,
+}
+
+impl Default for AdaptationParams {
+    fn default() -> Self {
+        Self {
+            lambda_zeta: [2e-3; NJ],
+            lambda_r: [2e-3; NJ],
+            kappa_star: PAPER_KAPPA_STAR,
+            epsilon: [PAPER_EPSILON; NJ],
+            sigma: [PAPER_EPSILON; NJ],
+            iota: 1.0,
+        }
+    }
+}
+
+impl AdaptationParams {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), ControllerError> {
+        for j in 0..NJ {
+            ensure_positive(self.lambda_zeta[j], "lambda_zeta")?;
+            ensure_positive(self.lambda_r[j], "lambda_r")?;
+            ensure_positive(self.sigma[j], "sigma")?;
+            ensure_finite(&[self.kappa_star[j], self.epsilon[j]], "kappa_star/epsilon")?;
+            if self.kappa_star[j] < 0.0 || self.epsilon[j] < 0.0 {
+                return Err(ControllerError::InvalidParameter {
+                    name: "kappa_star/epsilon",
+                    reason: "must be >= 0",
+                });
+            }
+        }
+        ensure_positive(self.iota, "iota")
+    }
+}
+
+/// The state of the adaptation after a step, for telemetry.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AdaptationTelemetry {
+    /// e = ζ − ζ_r (the error the adaptive laws act on).
+    pub error: JointState,
+    /// Diagonal of S.
+    pub activation: JointVector,
+}
+
+/// MRAC of one finger: reference state ζ_r (Eq. 11), gains (Eq. 13), adaptation (Eq. 14).
+///
+/// # Choices where the paper is loose
+/// * **e.** Section V-C and Appendix B-B write e = ζ − ζ^d, but the error dynamics Eq. 25
+///   subtract Eq. 11 from Eq. 12, which needs e = ζ − ζ_r with ζ_r integrated by Eq. 11. We
+///   adapt on e = ζ − ζ_r (standard MRAC) and report ζ − ζ^d separately.
+/// * **S.** Printed as Sⱼⱼ = max(0, εⱼ − exp(−εⱼ²/(2σⱼ²))), which would be a constant; we read
+///   the exponent's εⱼ as the joint error eⱼ (position part of e):
+///   Sⱼⱼ = max(0, εⱼ − exp(−eⱼ²/(2σⱼ²))). It is 0 for εⱼ = 0 (as the paper says) and grows to
+///   εⱼ as |eⱼ| exceeds ≈ 2.8 σⱼ; σⱼ defaults to εⱼ.
+/// * **Υ.** Υⱼⱼ = κⱼ* (1 − 1/((ΨΨᵀ)ⱼⱼ + ι)) as printed. ι defaults to 1, so Υ ≥ 0 and −SΥΨ is
+///   a pure leakage (with ι < 1 it would push row norms up towards 1 − ι, injecting energy).
+/// * **Discretisation.** Eq. 14 by explicit Euler over dt, Eq. 11 by Heun's method.
+/// * **κ readout.** κⱼ = −(Ψ_ζ)ⱼⱼ, the diagonal joint-position gain of Eq. 13 (joint
+///   stiffness in N·m/rad with ζ ordered [q; q̇]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveLaw {
+    model: ReferenceModel,
+    params: AdaptationParams,
+    gains: AdaptiveGains,
+    zeta_r: JointState,
+    telemetry: AdaptationTelemetry,
+}
+
+impl AdaptiveLaw {
+    /// A law with this reference model, parameters and initial gains.
+    pub fn new(
+        model: ReferenceModel,
+        params: AdaptationParams,
+        gains: AdaptiveGains,
+    ) -> Result<Self, ControllerError> {
+        params.validate()?;
+        if !gains.is_finite() {
+            return Err(ControllerError::NonFinite("initial adaptive gains"));
+        }
+        Ok(Self {
+            model,
+            params,
+            gains,
+            zeta_r: JointState::zeros(),
+            telemetry: AdaptationTelemetry::default(),
+        })
+    }
+
+    /// The reference model.
+    pub fn model(&self) -> &ReferenceModel {
+        &self.model
+    }
+    /// Eq. 14's parameters.
+    pub fn params(&self) -> &AdaptationParams {
+        &self.params
+    }
+    /// Current Ψ_ζ, Ψ_r.
+    pub fn gains(&self) -> &AdaptiveGains {
+        &self.gains
+    }
+    /// Replaces the gains (e.g. with the previous trial's, Algorithm 1's initial guess).
+    pub fn set_gains(&mut self, gains: AdaptiveGains) -> Result<(), ControllerError> {
+        if !gains.is_finite() {
+            return Err(ControllerError::NonFinite("adaptive gains"));
+        }
+        self.gains = gains;
+        Ok(())
+    }
+    /// ζ_r.
+    pub fn reference_state(&self) -> &JointState {
+        &self.zeta_r
+    }
+    /// The last step's e and S.
+    pub fn telemetry(&self) -> &AdaptationTelemetry {
+        &self.telemetry
+    }
+
+    /// Starts the reference at the measured state (ζ_r(0) = ζ(0)).
+    pub fn reset(&mut self, zeta: &JointState) {
+        self.zeta_r = *zeta;
+        self.telemetry = AdaptationTelemetry::default();
+    }
+
+    /// Eq. 13: ν = Ψ_ζ ζ + Ψ_r r.
+    #[inline]
+    pub fn control(&self, zeta: &JointState, r: &JointVector) -> JointVector {
+        self.gains.psi_zeta * zeta + self.gains.psi_r * r
+    }
+
+    /// κⱼ = −(Ψ_ζ)ⱼⱼ.
+    pub fn stiffness(&self) -> JointVector {
+        JointVector::from_fn(|j, _| -self.gains.psi_zeta[(j, j)])
+    }
+
+    /// Algorithm 1 step 10 (Eq. 14) and the reference model's step (Eq. 11) over `dt`.
+    pub fn update(&mut self, zeta: &JointState, r: &JointVector, dt: f64) {
+        let e = zeta - self.zeta_r;
+        let bpe = self.model.b_r_t_p() * e; // B_rᵀ P e (n_j)
+        let mut s = JointVector::zeros();
+        for j in 0..NJ {
+            let ej = e[j];
+            let sig = self.params.sigma[j];
+            s[j] = (self.params.epsilon[j] - (-(ej * ej) / (2.0 * sig * sig)).exp()).max(0.0);
+        }
+        let g = &mut self.gains;
+        for j in 0..NJ {
+            let lz = self.params.lambda_zeta[j];
+            let lr = self.params.lambda_r[j];
+            let ups_z = self.params.kappa_star[j]
+                * (1.0 - 1.0 / (g.psi_zeta.row(j).norm_squared() + self.params.iota));
+            let ups_r = self.params.kappa_star[j]
+                * (1.0 - 1.0 / (g.psi_r.row(j).norm_squared() + self.params.iota));
+            for k in 0..NS {
+                let d = -lz * bpe[j] * zeta[k] - s[j] * ups_z * g.psi_zeta[(j, k)];
+                g.psi_zeta[(j, k)] += d * dt;
+            }
+            for k in 0..NJ {
+                let d = -lr * bpe[j] * r[k] - s[j] * ups_r * g.psi_r[(j, k)];
+                g.psi_r[(j, k)] += d * dt;
+            }
+        }
+        self.model.integrate(&mut self.zeta_r, r, dt);
+        self.telemetry = AdaptationTelemetry {
+            error: e,
+            activation: s,
+        };
+    }
+}
