@@ -57,8 +57,10 @@ pub struct AdaptationParams {
 impl Default for AdaptationParams {
     fn default() -> Self {
         Self {
-            lambda_zeta: [2e-3; NJ],
-            lambda_r: [2e-3; NJ],
+            // Tuned on the synthetic test plant of tests/adaptive_control.rs (inertias
+            // 0.3–4 g·m²); the paper gives no values. Retune on the simulated hand.
+            lambda_zeta: [0.05; NJ],
+            lambda_r: [0.05; NJ],
             kappa_star: PAPER_KAPPA_STAR,
             epsilon: [PAPER_EPSILON; NJ],
             sigma: [PAPER_EPSILON; NJ],

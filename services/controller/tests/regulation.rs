@@ -1,0 +1,134 @@
+//! The two IK paths of Appendix B-A: pseudo-inverse (DLS) and the QP of Eq. 23 (clarabel).
+
+mod common;
+
+use common::chain::SpatialChain;
+use handsync_controller::{
+    DampedLeastSquares, FingerKinematics, JointVector, QpRegulation, QpWeights, ReferenceModel,
+    RegulationInput, RegulationStatus, TaskVector,
+};
+use proptest::prelude::*;
+
+const DT: f64 = 1e-3;
+
+fn joint() -> impl Strategy<Value = JointVector> {
+    (-0.4f64..0.4, 0.1f64..1.4, 0.1f64..1.5, 0.1f64..1.4)
+        .prop_map(|(a, b, c, d)| JointVector::new(a, b, c, d))
+}
+
+fn task_velocity(max: f64) -> impl Strategy<Value = TaskVector> {
+    (-max..max, -max..max, -max..max).prop_map(|(a, b, c)| TaskVector::new(a, b, c))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// The QP's solution satisfies every constraint of Eq. 23 (as read, see regulation/qp.rs).
+    #[test]
+    fn qp_solution_satisfies_eq23_constraints(q in joint(), xd in task_velocity(0.5)) {
+        let model = ReferenceModel::default();
+        let weights = QpWeights::default();
+        let mut qp = QpRegulation::new(&model, weights, DT).unwrap();
+        let chain = SpatialChain::new(TaskVector::zeros());
+        let jac = chain.jacobian(&q);
+        let limits = chain.joint_limits();
+        let input = RegulationInput { q: &q, jacobian: &jac, x_dot_desired: &xd, joint_limits: &limits, dt: DT };
+        let out = qp.solve(&model, &input);
+        prop_assert!(matches!(out.status, RegulationStatus::QpSolved | RegulationStatus::QpAlmostSolved),
+            "status {:?}", out.status);
+        let qp_ = out.zeta_desired.fixed_rows::<4>(0).into_owned();
+        let qd_ = out.zeta_desired.fixed_rows::<4>(4).into_owned();
+        let tol = 1e-6;
+        // r + B_r† A_r ζ' = 0.
+        prop_assert!((out.r - model.regulation_signal(&out.zeta_desired)).amax() < tol);
+        // J q̇' = ẋ^d + δ.
+        prop_assert!((jac * qd_ - xd - out.task_residual).amax() < tol);
+        // q' − q̇' dt = q.
+        prop_assert!((qp_ - qd_ * DT - q).amax() < tol);
+        for j in 0..4 {
+            prop_assert!(qp_[j] >= limits[j].0.min(q[j]) - tol && qp_[j] <= limits[j].1.max(q[j]) + tol);
+            prop_assert!(qd_[j].abs() <= weights.velocity_limit[j] + tol);
+        }
+    }
+
+    /// With w₂ = 0 and no active bound, the QP's optimum is damped least squares with
+    /// λ² = w₃/w₁: both paths give the same ζ^d and r.
+    #[test]
+    fn pinv_and_qp_agree_when_unconstrained(q in joint(), xd in task_velocity(0.02)) {
+        let model = ReferenceModel::default();
+        let weights = QpWeights { w2: 0.0, ..QpWeights::default() };
+        let mut qp = QpRegulation::new(&model, weights, DT).unwrap();
+        let dls = DampedLeastSquares::new((weights.w3 / weights.w1).sqrt(), weights.velocity_limit).unwrap();
+        let chain = SpatialChain::new(TaskVector::zeros());
+        let jac = chain.jacobian(&q);
+        let limits = chain.joint_limits();
+        let input = RegulationInput { q: &q, jacobian: &jac, x_dot_desired: &xd, joint_limits: &limits, dt: DT };
+        let a = dls.solve(&model, &input);
+        let b = qp.solve(&model, &input);
+        prop_assert_eq!(b.status, RegulationStatus::QpSolved);
+        // Unconstrained: velocities well inside the limits.
+        prop_assert!(a.zeta_desired.fixed_rows::<4>(4).amax() < 2.0);
+        let scale = 1.0 + a.zeta_desired.amax();
+        prop_assert!((a.zeta_desired - b.zeta_desired).amax() < 1e-5 * scale,
+            "pinv {} vs qp {}", a.zeta_desired, b.zeta_desired);
+        prop_assert!((a.r - b.r).amax() < 1e-5 * scale);
+    }
+}
+
+/// Repeated solves with changing data (the in-place update path) keep giving the fresh
+/// solver's answer.
+#[test]
+fn in_place_updates_match_a_fresh_solver() {
+    let model = ReferenceModel::default();
+    let chain = SpatialChain::new(TaskVector::zeros());
+    let limits = chain.joint_limits();
+    let mut reused = QpRegulation::new(&model, QpWeights::default(), DT).unwrap();
+    for k in 0..20 {
+        let t = k as f64 * 0.1;
+        let q = JointVector::new(0.2 * t.sin(), 0.5 + 0.3 * t.cos(), 0.6, 0.4 + 0.1 * t);
+        let xd = TaskVector::new(0.05 * t.cos(), -0.03, 0.04 * t.sin());
+        let dt = if k % 2 == 0 { DT } else { 2.0 * DT };
+        let jac = chain.jacobian(&q);
+        let input = RegulationInput { q: &q, jacobian: &jac, x_dot_desired: &xd, joint_limits: &limits, dt };
+        let a = reused.solve(&model, &input);
+        let mut fresh = QpRegulation::new(&model, QpWeights::default(), dt).unwrap();
+        let b = fresh.solve(&model, &input);
+        assert!((a.zeta_desired - b.zeta_desired).amax() < 1e-6, "step {k}");
+        assert!((a.r - b.r).amax() < 1e-6);
+    }
+}
+
+/// An infeasible-looking demand (far beyond the velocity limits) is met as far as the bounds
+/// allow: the QP clips, never exceeds them, and reports a non-zero residual δ.
+#[test]
+fn velocity_bounds_hold_under_large_demand() {
+    let model = ReferenceModel::default();
+    let weights = QpWeights::default();
+    let mut qp = QpRegulation::new(&model, weights, DT).unwrap();
+    let chain = SpatialChain::new(TaskVector::zeros());
+    let q = JointVector::new(0.0, 0.6, 0.6, 0.6);
+    let jac = chain.jacobian(&q);
+    let limits = chain.joint_limits();
+    let xd = TaskVector::new(5.0, 5.0, -5.0);
+    let input = RegulationInput { q: &q, jacobian: &jac, x_dot_desired: &xd, joint_limits: &limits, dt: DT };
+    let out = qp.solve(&model, &input);
+    assert_ne!(out.status, RegulationStatus::QpFallback);
+    let qd = out.zeta_desired.fixed_rows::<4>(4);
+    assert!(qd.amax() <= 3.0 + 1e-6);
+    assert!(out.task_residual.norm() > 1.0);
+    let dls = DampedLeastSquares::default().solve(&model, &input);
+    assert!(dls.zeta_desired.fixed_rows::<4>(4).amax() <= 3.0 + 1e-12);
+}
+
+#[test]
+fn qp_rejects_bad_weights() {
+    let model = ReferenceModel::default();
+    for w in [
+        QpWeights { w1: 0.0, ..QpWeights::default() },
+        QpWeights { w2: -1.0, ..QpWeights::default() },
+        QpWeights { w3: f64::NAN, ..QpWeights::default() },
+    ] {
+        assert!(QpRegulation::new(&model, w, DT).is_err());
+    }
+    assert!(QpRegulation::new(&model, QpWeights::default(), 0.0).is_err());
+}
