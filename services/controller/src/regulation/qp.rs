@@ -14,6 +14,9 @@
 //! ```
 //!
 //! * q̄ = 0 by default (the printed ‖q'‖²), settable (e.g. the middle of the joint range).
+//!   The posture term biases the task: at equilibrium the task residual is δ ≈ −(w₂ dt/w₁)
+//!   J⁺ᵀ(q' − q̄) outside J's null space. With ‖J‖ ≈ 0.05 m, w₂ = 1 gave a ≈ 5 mm steady
+//!   offset (measured in the hand test); the default w₂ = 10⁻⁴ (w₁ = 1) makes it µm-sized.
 //! * w₃ > 0 is ours: with n_j = 4 > d_x = 3, J has a null space in which only w₂ dt² ‖q̇'‖²
 //!   would regularise q̇' (≈ 10⁻⁶ w₂ at 1 kHz), leaving the KKT system badly conditioned.
 //!   With w₂ = 0 the QP's unconstrained optimum is exactly damped least squares with
@@ -83,7 +86,7 @@ impl Default for QpWeights {
     fn default() -> Self {
         Self {
             w1: 1.0,
-            w2: 1.0,
+            w2: 1e-4,
             w3: 1e-4,
             posture: [0.0; NJ],
             velocity_limit: [3.0; NJ],
