@@ -7,6 +7,7 @@ use crate::joint_control::passive_ds::{PassiveDs, PassiveDsParams};
 use crate::joint_control::reference_model::ReferenceModel;
 use crate::regulation::pinv::DampedLeastSquares;
 use crate::regulation::qp::{QpRegulation, QpWeights};
+use crate::regulation::qp_condensed::CondensedQpRegulation;
 use crate::regulation::{RegulationInput, RegulationOutput, RegulationStatus};
 use crate::types::{
     FingerJacobian, JointLimits, JointState, JointVector, TaskVector, joint_state,
@@ -63,8 +64,10 @@ pub trait FingerController {
 pub enum IkPath {
     /// Damped-least-squares pseudo-inverse, then r = −B_r† A_r ζ^d.
     PseudoInverse(DampedLeastSquares),
-    /// The QP of Eq. 23 (boxed: the clarabel solver is large).
+    /// The QP of Eq. 23 as written (15 variables; boxed: the clarabel solver is large).
     Qp(Box<QpRegulation>),
+    /// The same QP with its equality constraints eliminated (4 variables, same solution).
+    CondensedQp(Box<CondensedQpRegulation>),
 }
 
 impl IkPath {
@@ -73,10 +76,16 @@ impl IkPath {
         Ok(Self::Qp(Box::new(QpRegulation::new(model, weights, dt)?)))
     }
 
+    /// The condensed QP path, solver built once here.
+    pub fn condensed_qp(weights: QpWeights, dt: f64) -> Result<Self, ControllerError> {
+        Ok(Self::CondensedQp(Box::new(CondensedQpRegulation::new(weights, dt)?)))
+    }
+
     fn solve(&mut self, model: &ReferenceModel, input: &RegulationInput<'_>) -> RegulationOutput {
         match self {
             IkPath::PseudoInverse(p) => p.solve(model, input),
             IkPath::Qp(q) => q.solve(model, input),
+            IkPath::CondensedQp(q) => q.solve(model, input),
         }
     }
 }
@@ -124,6 +133,11 @@ impl AdaptiveFinger {
     /// Mutable access, e.g. to load the previous trial's gains.
     pub fn law_mut(&mut self) -> &mut AdaptiveLaw {
         &mut self.law
+    }
+
+    /// The IK path.
+    pub fn ik(&self) -> &IkPath {
+        &self.ik
     }
 
     /// The last regulation output (r, ζ^d, δ).

@@ -43,6 +43,7 @@ pub use joint_control::reference_model::{
 pub use kinematics::FingerKinematics;
 pub use regulation::pinv::DampedLeastSquares;
 pub use regulation::qp::{QpRegulation, QpWeights};
+pub use regulation::qp_condensed::CondensedQpRegulation;
 pub use regulation::{RegulationInput, RegulationOutput, RegulationStatus};
 pub use telemetry::HandTelemetry;
 pub use types::{

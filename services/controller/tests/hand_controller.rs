@@ -43,14 +43,21 @@ fn plan(chains: &[SpatialChain; 4]) -> AttractorSequence<4> {
         .unwrap()
 }
 
-fn adaptive_hand(qp: bool) -> HandController<SpatialChain, AdaptiveFinger> {
+#[derive(Clone, Copy)]
+enum Ik {
+    Pinv,
+    Qp,
+    Condensed,
+}
+
+fn adaptive_hand(ik: Ik) -> HandController<SpatialChain, AdaptiveFinger> {
     let chains = SpatialChain::hand();
     let model = ReferenceModel::default();
     let fingers = std::array::from_fn(|_| {
-        let ik = if qp {
-            IkPath::qp(&model, QpWeights::default(), DT).unwrap()
-        } else {
-            IkPath::PseudoInverse(Default::default())
+        let ik = match ik {
+            Ik::Qp => IkPath::qp(&model, QpWeights::default(), DT).unwrap(),
+            Ik::Condensed => IkPath::condensed_qp(QpWeights::default(), DT).unwrap(),
+            Ik::Pinv => IkPath::PseudoInverse(Default::default()),
         };
         AdaptiveFinger::with_defaults(ik).unwrap()
     });
@@ -105,7 +112,7 @@ fn run_kinematic(hand: &mut HandController<SpatialChain, AdaptiveFinger>, dt: f6
 
 #[test]
 fn kinematic_loop_pinv_reaches_every_target() {
-    let mut hand = adaptive_hand(false);
+    let mut hand = adaptive_hand(Ik::Pinv);
     let steps = run_kinematic(&mut hand, 5e-3, 10_000);
     eprintln!("pinv: plan done after {steps} cycles at 200 Hz");
 }
@@ -114,17 +121,27 @@ fn kinematic_loop_pinv_reaches_every_target() {
 /// test builds, so this test keeps the number of solves small).
 #[test]
 fn kinematic_loop_qp_reaches_the_first_target() {
-    let mut hand = adaptive_hand(true);
-    let chains = SpatialChain::hand();
-    let full = plan(&chains);
-    hand.set_plan(AttractorSequence::single(*full.pairs(), 0.0).unwrap());
-    let steps = run_kinematic(&mut hand, 1e-2, 2_000);
-    eprintln!("qp: segment done after {steps} cycles at 100 Hz");
+    for ik in [Ik::Qp, Ik::Condensed] {
+        let mut hand = adaptive_hand(ik);
+        let chains = SpatialChain::hand();
+        let full = plan(&chains);
+        hand.set_plan(AttractorSequence::single(*full.pairs(), 0.0).unwrap());
+        let steps = run_kinematic(&mut hand, 1e-2, 2_000);
+        eprintln!("qp: segment done after {steps} cycles at 100 Hz");
+    }
+}
+
+/// The condensed QP on the whole plan at 200 Hz (it is cheap enough for the debug build).
+#[test]
+fn kinematic_loop_condensed_qp_reaches_every_target() {
+    let mut hand = adaptive_hand(Ik::Condensed);
+    let steps = run_kinematic(&mut hand, 5e-3, 10_000);
+    eprintln!("condensed qp: plan done after {steps} cycles at 200 Hz");
 }
 
 #[test]
 fn invalid_inputs_are_refused_with_safe_stop_output() {
-    let mut hand = adaptive_hand(false);
+    let mut hand = adaptive_hand(Ik::Pinv);
     let q = q_rest();
     let mut qd = [0.1; HAND_JOINTS];
     let mut tau = [9.0; HAND_JOINTS];
@@ -168,7 +185,7 @@ fn torques_are_clamped_to_limits() {
 
 #[test]
 fn inactive_finger_gets_damping_only_and_is_left_out_of_coupling() {
-    let mut hand = adaptive_hand(false);
+    let mut hand = adaptive_hand(Ik::Pinv);
     hand.set_roles([FingerRole::Coupled, FingerRole::Coupled, FingerRole::Coupled, FingerRole::Inactive]);
     let q = q_rest();
     let qd = [0.4; HAND_JOINTS];

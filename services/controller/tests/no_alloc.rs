@@ -105,6 +105,16 @@ fn qp_path_allocates_only_inside_clarabel_timers() {
     assert_eq!(count_step_allocations(fingers, 50, steps), 4 * steps);
 }
 
+/// The condensed QP path: likewise one clarabel-internal allocation per solve.
+#[test]
+fn condensed_qp_path_allocates_only_inside_clarabel_timers() {
+    let fingers = std::array::from_fn(|_| {
+        AdaptiveFinger::with_defaults(IkPath::condensed_qp(QpWeights::default(), DT).unwrap()).unwrap()
+    });
+    let steps = 300;
+    assert_eq!(count_step_allocations(fingers, 50, steps), 4 * steps);
+}
+
 /// A bare clarabel QP (no code of this crate), solved repeatedly: one allocation per solve.
 #[test]
 fn clarabel_solve_allocates_once() {

@@ -4,7 +4,7 @@ mod common;
 
 use common::chain::SpatialChain;
 use handsync_controller::{
-    DampedLeastSquares, FingerKinematics, JointVector, QpRegulation, QpWeights, ReferenceModel,
+    CondensedQpRegulation, DampedLeastSquares, FingerKinematics, JointVector, QpRegulation, QpWeights, ReferenceModel,
     RegulationInput, RegulationStatus, TaskVector,
 };
 use proptest::prelude::*;
@@ -72,6 +72,38 @@ proptest! {
         prop_assert!((a.zeta_desired - b.zeta_desired).amax() < 1e-5 * scale,
             "pinv {} vs qp {}", a.zeta_desired, b.zeta_desired);
         prop_assert!((a.r - b.r).amax() < 1e-5 * scale);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// The condensed QP (equalities eliminated) returns the full QP's ζ^d and r, bounds active
+    /// or not, and satisfies the same bounds.
+    #[test]
+    fn condensed_qp_matches_full_qp(q in joint(), xd in task_velocity(0.6), dt in 1e-3f64..1e-2) {
+        let model = ReferenceModel::default();
+        let weights = QpWeights { w2: 0.5, posture: [0.1, 0.5, 0.5, 0.4], ..QpWeights::default() };
+        let mut full = QpRegulation::new(&model, weights, 1e-3).unwrap();
+        let mut cond = CondensedQpRegulation::new(weights, 1e-3).unwrap();
+        let chain = SpatialChain::new(TaskVector::zeros());
+        let jac = chain.jacobian(&q);
+        let limits = chain.joint_limits();
+        let input = RegulationInput { q: &q, jacobian: &jac, x_dot_desired: &xd, joint_limits: &limits, dt };
+        let a = full.solve(&model, &input);
+        let b = cond.solve(&model, &input);
+        prop_assert_ne!(a.status, RegulationStatus::QpFallback);
+        prop_assert_ne!(b.status, RegulationStatus::QpFallback);
+        // Agreement to the interior-point tolerance (≈ 1e-5 relative at active bounds).
+        prop_assert!((a.zeta_desired - b.zeta_desired).amax() < 1e-4 * (1.0 + a.zeta_desired.amax()),
+            "full {} vs condensed {}", a.zeta_desired, b.zeta_desired);
+        prop_assert!((a.r - b.r).amax() < 1e-4 * (1.0 + a.r.amax()));
+        let qd_ = b.zeta_desired.fixed_rows::<4>(4).into_owned();
+        let qp_ = b.zeta_desired.fixed_rows::<4>(0).into_owned();
+        for j in 0..4 {
+            prop_assert!(qd_[j].abs() <= weights.velocity_limit[j] + 1e-6);
+            prop_assert!(qp_[j] >= limits[j].0.min(q[j]) - 1e-6 && qp_[j] <= limits[j].1.max(q[j]) + 1e-6);
+        }
     }
 }
 

@@ -2,6 +2,7 @@
 
 pub mod pinv;
 pub mod qp;
+pub mod qp_condensed;
 
 use crate::types::{FingerJacobian, JointLimits, JointState, JointVector, TaskVector};
 

@@ -95,7 +95,7 @@ impl Default for QpWeights {
 }
 
 impl QpWeights {
-    fn validate(&self) -> Result<(), ControllerError> {
+    pub(crate) fn validate(&self) -> Result<(), ControllerError> {
         ensure_positive(self.w1, "w1")?;
         ensure_positive(self.w3, "w3")?;
         ensure_finite(&[self.w2], "w2")?;
