@@ -26,7 +26,8 @@ fn plan(chains: &[SpatialChain; 4]) -> AttractorSequence<4> {
         std::array::from_fn(|i| chains[i].position(&JointVector::new(0.0, 0.3, 0.3, 0.3)));
     let b: [TaskVector; 4] =
         std::array::from_fn(|i| chains[i].position(&JointVector::new(0.1, 0.8, 0.6, 0.5)));
-    let waypoints: Vec<[TaskVector; 4]> = (0..400).map(|k| if k % 2 == 0 { a } else { b }).collect();
+    let waypoints: Vec<[TaskVector; 4]> =
+        (0..400).map(|k| if k % 2 == 0 { a } else { b }).collect();
     AttractorSequence::new(&waypoints, 0.0).expect("valid plan")
 }
 
@@ -86,8 +87,14 @@ fn report(name: &str, mut t: Vec<f64>) {
 fn adaptive_hand(ik: impl Fn() -> IkPath) -> HandController<SpatialChain, AdaptiveFinger> {
     let chains = SpatialChain::hand();
     let fingers = std::array::from_fn(|_| AdaptiveFinger::with_defaults(ik()).expect("finger"));
-    let mut hand = HandController::new(chains, fingers, CoupledDs::default(), NoGravity, HandConfig::default())
-        .expect("hand");
+    let mut hand = HandController::new(
+        chains,
+        fingers,
+        CoupledDs::default(),
+        NoGravity,
+        HandConfig::default(),
+    )
+    .expect("hand");
     hand.set_plan(plan(&chains));
     hand
 }
@@ -96,7 +103,11 @@ thread_local! {
     static QP_ITERATIONS: std::cell::Cell<(u64, u64)> = const { std::cell::Cell::new((0, 0)) };
 }
 
-fn ideal(h: &HandController<SpatialChain, AdaptiveFinger>, q: &mut [f64; HAND_JOINTS], qd: &mut [f64; HAND_JOINTS]) {
+fn ideal(
+    h: &HandController<SpatialChain, AdaptiveFinger>,
+    q: &mut [f64; HAND_JOINTS],
+    qd: &mut [f64; HAND_JOINTS],
+) {
     for (i, f) in h.fingers().iter().enumerate() {
         let iterations = match f.ik() {
             IkPath::Qp(qp) => Some(qp.last_iterations()),
@@ -125,28 +136,48 @@ fn main() {
     println!("handsync-controller: compute per control cycle (4 fingers, HandController::step)");
 
     let hand = adaptive_hand(|| IkPath::PseudoInverse(Default::default()));
-    report("adaptive + pinv (DLS)", time_cycles(hand, cycles, Drive::IdealTracking, ideal));
+    report(
+        "adaptive + pinv (DLS)",
+        time_cycles(hand, cycles, Drive::IdealTracking, ideal),
+    );
 
     let model = ReferenceModel::default();
     let hand = adaptive_hand(|| IkPath::qp(&model, QpWeights::default(), DT).expect("qp"));
     let t = time_cycles(hand, cycles, Drive::IdealTracking, ideal);
     report("adaptive + QP (Eq. 23)", t);
     let (n, s) = QP_ITERATIONS.with(|c| c.get());
-    println!("  QP: {n} solves, mean {:.1} interior-point iterations", s as f64 / n.max(1) as f64);
+    println!(
+        "  QP: {n} solves, mean {:.1} interior-point iterations",
+        s as f64 / n.max(1) as f64
+    );
 
     let hand = adaptive_hand(|| IkPath::condensed_qp(QpWeights::default(), DT).expect("qp"));
     QP_ITERATIONS.with(|c| c.set((0, 0)));
     let t = time_cycles(hand, cycles, Drive::IdealTracking, ideal);
     report("adaptive + condensed QP", t);
     let (n, s) = QP_ITERATIONS.with(|c| c.get());
-    println!("  condensed QP: {n} solves, mean {:.1} interior-point iterations", s as f64 / n.max(1) as f64);
+    println!(
+        "  condensed QP: {n} solves, mean {:.1} interior-point iterations",
+        s as f64 / n.max(1) as f64
+    );
 
     let chains = SpatialChain::hand();
     let fingers = std::array::from_fn(|_| {
-        AnyFingerController::PassiveDs(PassiveDsFinger::new(PassiveDsParams::default()).expect("pds"))
+        AnyFingerController::PassiveDs(
+            PassiveDsFinger::new(PassiveDsParams::default()).expect("pds"),
+        )
     });
-    let mut hand = HandController::new(chains, fingers, CoupledDs::default(), NoGravity, HandConfig::default())
-        .expect("hand");
+    let mut hand = HandController::new(
+        chains,
+        fingers,
+        CoupledDs::default(),
+        NoGravity,
+        HandConfig::default(),
+    )
+    .expect("hand");
     hand.set_plan(plan(&chains));
-    report("passive-DS", time_cycles(hand, cycles, Drive::CrudePlant, |_, _, _| {}));
+    report(
+        "passive-DS",
+        time_cycles(hand, cycles, Drive::CrudePlant, |_, _, _| {}),
+    );
 }

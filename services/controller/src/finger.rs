@@ -9,9 +9,7 @@ use crate::regulation::pinv::DampedLeastSquares;
 use crate::regulation::qp::{QpRegulation, QpWeights};
 use crate::regulation::qp_condensed::CondensedQpRegulation;
 use crate::regulation::{RegulationInput, RegulationOutput, RegulationStatus};
-use crate::types::{
-    FingerJacobian, JointLimits, JointState, JointVector, TaskVector, joint_state,
-};
+use crate::types::{FingerJacobian, JointLimits, JointState, JointVector, TaskVector, joint_state};
 
 /// What a finger controller reads each cycle.
 #[derive(Debug, Clone, Copy)]
@@ -72,13 +70,19 @@ pub enum IkPath {
 
 impl IkPath {
     /// The QP path for this model and weights, solver built once here.
-    pub fn qp(model: &ReferenceModel, weights: QpWeights, dt: f64) -> Result<Self, ControllerError> {
+    pub fn qp(
+        model: &ReferenceModel,
+        weights: QpWeights,
+        dt: f64,
+    ) -> Result<Self, ControllerError> {
         Ok(Self::Qp(Box::new(QpRegulation::new(model, weights, dt)?)))
     }
 
     /// The condensed QP path, solver built once here.
     pub fn condensed_qp(weights: QpWeights, dt: f64) -> Result<Self, ControllerError> {
-        Ok(Self::CondensedQp(Box::new(CondensedQpRegulation::new(weights, dt)?)))
+        Ok(Self::CondensedQp(Box::new(CondensedQpRegulation::new(
+            weights, dt,
+        )?)))
     }
 
     fn solve(&mut self, model: &ReferenceModel, input: &RegulationInput<'_>) -> RegulationOutput {
@@ -230,6 +234,9 @@ impl FingerController for PassiveDsFinger {
 }
 
 /// Either controller, so an experiment can choose at run time with one type.
+// Not boxed: the four controllers live in a fixed array for the whole trial and are never
+// moved on the per-cycle path, so the size difference costs nothing but memory (~14 KB).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum AnyFingerController {
     /// The paper's adaptive controller.

@@ -178,7 +178,9 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> HandContr
         ensure_finite(q, "joint positions")?;
         ensure_finite(qd, "joint velocities")?;
         if self.plan.is_none() {
-            return Err(ControllerError::Lifecycle("start without an attractor plan"));
+            return Err(ControllerError::Lifecycle(
+                "start without an attractor plan",
+            ));
         }
         for i in 0..FINGERS {
             let (qi, qdi) = finger_slices(q, qd, i);
@@ -298,7 +300,11 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> HandContr
         for k in 0..HAND_JOINTS {
             let lim = self.config.torque_limit[k];
             let v = -self.config.safe_stop_damping * qd[k];
-            tau[k] = if v.is_finite() { v.clamp(-lim, lim) } else { 0.0 };
+            tau[k] = if v.is_finite() {
+                v.clamp(-lim, lim)
+            } else {
+                0.0
+            };
         }
         self.telemetry.safe_stop = true;
     }
@@ -320,16 +326,25 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> HandContr
         t.segment = segment;
         t.saturated_joints = saturated;
         t.z_coupling = self.coordination.z_coupling;
-        for i in 0..FINGERS {
+        for (i, xi) in x.iter().enumerate() {
             let fc = &self.coordination.fingers[i];
             let ft = self.fingers[i].telemetry();
             t.alpha[i] = fc.alpha;
             t.z[i] = fc.z;
-            t.x[i] = [x[i][0], x[i][1], x[i][2]];
-            t.x_dot_desired[i] = [fc.x_dot_desired[0], fc.x_dot_desired[1], fc.x_dot_desired[2]];
-            t.task_error[i] = (x[i] - fc.x_desired).norm();
+            t.x[i] = [xi[0], xi[1], xi[2]];
+            t.x_dot_desired[i] = [
+                fc.x_dot_desired[0],
+                fc.x_dot_desired[1],
+                fc.x_dot_desired[2],
+            ];
+            t.task_error[i] = (xi - fc.x_desired).norm();
             t.joint_tracking_error[i] = ft.tracking_error;
-            t.stiffness[i] = [ft.stiffness[0], ft.stiffness[1], ft.stiffness[2], ft.stiffness[3]];
+            t.stiffness[i] = [
+                ft.stiffness[0],
+                ft.stiffness[1],
+                ft.stiffness[2],
+                ft.stiffness[3],
+            ];
             t.regulation[i] = ft.regulation;
         }
     }

@@ -47,6 +47,6 @@ pub use regulation::qp_condensed::CondensedQpRegulation;
 pub use regulation::{RegulationInput, RegulationOutput, RegulationStatus};
 pub use telemetry::HandTelemetry;
 pub use types::{
-    FINGERS, FingerJacobian, HAND_JOINTS, JOINTS_PER_FINGER, JointLimits, JointState,
-    JointVector, STATE_DIM, TaskVector, joint_state,
+    FINGERS, FingerJacobian, HAND_JOINTS, JOINTS_PER_FINGER, JointLimits, JointState, JointVector,
+    STATE_DIM, TaskVector, joint_state,
 };

@@ -95,6 +95,9 @@ fn adaptation_reduces_tracking_error() {
         eprintln!("plant scale {scale}: windowed RMS ‖ζ − ζ^d‖ = {rms:.4?}");
         let first = rms[0];
         let last = *rms.last().unwrap();
-        assert!(last < 0.25 * first, "scale {scale}: first {first}, last {last}");
+        assert!(
+            last < 0.25 * first,
+            "scale {scale}: first {first}, last {last}"
+        );
     }
 }

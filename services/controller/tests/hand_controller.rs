@@ -39,8 +39,15 @@ fn plan(chains: &[SpatialChain; 4]) -> AttractorSequence<4> {
         JointVector::new(0.0, 0.9, 1.0, 0.7),
         JointVector::new(0.3, 0.8, 0.7, 0.8),
     ];
-    AttractorSequence::new(&[tips(chains, &rest), tips(chains, &ready), tips(chains, &target)], 0.0)
-        .unwrap()
+    AttractorSequence::new(
+        &[
+            tips(chains, &rest),
+            tips(chains, &ready),
+            tips(chains, &target),
+        ],
+        0.0,
+    )
+    .unwrap()
 }
 
 #[derive(Clone, Copy)]
@@ -61,9 +68,14 @@ fn adaptive_hand(ik: Ik) -> HandController<SpatialChain, AdaptiveFinger> {
         };
         AdaptiveFinger::with_defaults(ik).unwrap()
     });
-    let mut hand =
-        HandController::new(chains, fingers, CoupledDs::default(), NoGravity, HandConfig::default())
-            .unwrap();
+    let mut hand = HandController::new(
+        chains,
+        fingers,
+        CoupledDs::default(),
+        NoGravity,
+        HandConfig::default(),
+    )
+    .unwrap();
     hand.set_plan(plan(&chains));
     hand
 }
@@ -71,7 +83,11 @@ fn adaptive_hand(ik: Ik) -> HandController<SpatialChain, AdaptiveFinger> {
 /// Closed loop with ideal joint tracking (q ← q' of ζ^d each cycle): the coordination, IK and
 /// plan sequencing bring every fingertip through the plan, synchronised. Returns the cycles
 /// until the last segment converged.
-fn run_kinematic(hand: &mut HandController<SpatialChain, AdaptiveFinger>, dt: f64, max_steps: usize) -> usize {
+fn run_kinematic(
+    hand: &mut HandController<SpatialChain, AdaptiveFinger>,
+    dt: f64,
+    max_steps: usize,
+) -> usize {
     let mut q = q_rest();
     let mut qd = [0.0; HAND_JOINTS];
     let mut tau = [0.0; HAND_JOINTS];
@@ -82,7 +98,8 @@ fn run_kinematic(hand: &mut HandController<SpatialChain, AdaptiveFinger>, dt: f6
         let rep = hand.step(&q, &qd, dt, &mut tau).unwrap();
         advanced += rep.advanced_segment as usize;
         let a = hand.telemetry().alpha;
-        let spread = a.iter().cloned().fold(f64::MIN, f64::max) - a.iter().cloned().fold(f64::MAX, f64::min);
+        let spread =
+            a.iter().cloned().fold(f64::MIN, f64::max) - a.iter().cloned().fold(f64::MAX, f64::min);
         if k > 10 {
             max_spread = max_spread.max(spread);
         }
@@ -94,12 +111,20 @@ fn run_kinematic(hand: &mut HandController<SpatialChain, AdaptiveFinger>, dt: f6
                 qd[i * 4 + j] = reg.zeta_desired[4 + j];
             }
         }
-        assert!(tau.iter().zip(&HandConfig::default().torque_limit).all(|(t, l)| t.abs() <= *l));
+        assert!(
+            tau.iter()
+                .zip(&HandConfig::default().torque_limit)
+                .all(|(t, l)| t.abs() <= *l)
+        );
         if rep.converged && hand.plan().unwrap().is_last() {
             assert_eq!(advanced, hand.plan().unwrap().len() - 1);
             let t = hand.telemetry();
             for i in 0..4 {
-                assert!(t.task_error[i] < 2e-3, "finger {i}: task error {} m", t.task_error[i]);
+                assert!(
+                    t.task_error[i] < 2e-3,
+                    "finger {i}: task error {} m",
+                    t.task_error[i]
+                );
             }
             // Synchronised: the fingers' relative distances stay close throughout.
             assert!(max_spread < 0.1, "largest α spread {max_spread}");
@@ -107,7 +132,10 @@ fn run_kinematic(hand: &mut HandController<SpatialChain, AdaptiveFinger>, dt: f6
         }
     }
     let t = hand.telemetry();
-    panic!("not converged: segment {} α {:?} task error {:?}", t.segment, t.alpha, t.task_error);
+    panic!(
+        "not converged: segment {} α {:?} task error {:?}",
+        t.segment, t.alpha, t.task_error
+    );
 }
 
 #[test]
@@ -145,12 +173,21 @@ fn invalid_inputs_are_refused_with_safe_stop_output() {
     let q = q_rest();
     let mut qd = [0.1; HAND_JOINTS];
     let mut tau = [9.0; HAND_JOINTS];
-    assert!(matches!(hand.step(&q, &qd, DT, &mut tau), Err(ControllerError::Lifecycle(_))));
+    assert!(matches!(
+        hand.step(&q, &qd, DT, &mut tau),
+        Err(ControllerError::Lifecycle(_))
+    ));
     hand.start(&q, &qd).unwrap();
     let mut bad = q;
     bad[5] = f64::NAN;
-    assert!(matches!(hand.step(&bad, &qd, DT, &mut tau), Err(ControllerError::NonFinite(_))));
-    assert!(tau.iter().all(|t| (*t + 0.05 * 0.1).abs() < 1e-15), "safe-stop torque −c q̇");
+    assert!(matches!(
+        hand.step(&bad, &qd, DT, &mut tau),
+        Err(ControllerError::NonFinite(_))
+    ));
+    assert!(
+        tau.iter().all(|t| (*t + 0.05 * 0.1).abs() < 1e-15),
+        "safe-stop torque −c q̇"
+    );
     assert!(hand.telemetry().safe_stop);
     assert!(hand.step(&q, &qd, 0.0, &mut tau).is_err());
     assert!(hand.step(&q, &qd, f64::INFINITY, &mut tau).is_err());
@@ -167,11 +204,19 @@ fn torques_are_clamped_to_limits() {
     let chains = SpatialChain::hand();
     let fingers = std::array::from_fn(|_| {
         AnyFingerController::PassiveDs(
-            PassiveDsFinger::new(PassiveDsParams { lambda1: 1e4, lambda_perp: [1e4, 1e4] }).unwrap(),
+            PassiveDsFinger::new(PassiveDsParams {
+                lambda1: 1e4,
+                lambda_perp: [1e4, 1e4],
+            })
+            .unwrap(),
         )
     });
-    let config = HandConfig { torque_limit: [0.2; HAND_JOINTS], ..HandConfig::default() };
-    let mut hand = HandController::new(chains, fingers, CoupledDs::default(), NoGravity, config).unwrap();
+    let config = HandConfig {
+        torque_limit: [0.2; HAND_JOINTS],
+        ..HandConfig::default()
+    };
+    let mut hand =
+        HandController::new(chains, fingers, CoupledDs::default(), NoGravity, config).unwrap();
     hand.set_plan(plan(&chains));
     let q = q_rest();
     let qd = [2.0; HAND_JOINTS];
@@ -186,7 +231,12 @@ fn torques_are_clamped_to_limits() {
 #[test]
 fn inactive_finger_gets_damping_only_and_is_left_out_of_coupling() {
     let mut hand = adaptive_hand(Ik::Pinv);
-    hand.set_roles([FingerRole::Coupled, FingerRole::Coupled, FingerRole::Coupled, FingerRole::Inactive]);
+    hand.set_roles([
+        FingerRole::Coupled,
+        FingerRole::Coupled,
+        FingerRole::Coupled,
+        FingerRole::Inactive,
+    ]);
     let q = q_rest();
     let qd = [0.4; HAND_JOINTS];
     let mut tau = [0.0; HAND_JOINTS];
@@ -203,7 +253,8 @@ fn inactive_finger_gets_damping_only_and_is_left_out_of_coupling() {
 #[test]
 fn rejects_bad_configuration() {
     let chains = SpatialChain::hand();
-    let fingers = std::array::from_fn(|_| PassiveDsFinger::new(PassiveDsParams::default()).unwrap());
+    let fingers =
+        std::array::from_fn(|_| PassiveDsFinger::new(PassiveDsParams::default()).unwrap());
     let mut config = HandConfig::default();
     config.torque_limit[3] = -1.0;
     assert!(HandController::new(chains, fingers, CoupledDs::default(), NoGravity, config).is_err());

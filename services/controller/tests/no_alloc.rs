@@ -52,11 +52,20 @@ fn plan(chains: &[SpatialChain; 4]) -> AttractorSequence<4> {
 }
 
 /// Steps a hand with a crude joint-space plant (q̈ = 100 τ − 5 q̇) so inputs change each cycle.
-fn count_step_allocations<C: FingerController>(fingers: [C; 4], warm_up: usize, steps: usize) -> usize {
+fn count_step_allocations<C: FingerController>(
+    fingers: [C; 4],
+    warm_up: usize,
+    steps: usize,
+) -> usize {
     let chains = SpatialChain::hand();
-    let mut hand =
-        HandController::new(chains, fingers, CoupledDs::default(), NoGravity, HandConfig::default())
-            .unwrap();
+    let mut hand = HandController::new(
+        chains,
+        fingers,
+        CoupledDs::default(),
+        NoGravity,
+        HandConfig::default(),
+    )
+    .unwrap();
     hand.set_plan(plan(&chains));
     let mut q = [0.0; HAND_JOINTS];
     for i in 0..4 {
@@ -99,7 +108,8 @@ fn pinv_path_allocates_nothing() {
 fn qp_path_allocates_only_inside_clarabel_timers() {
     let model = ReferenceModel::default();
     let fingers = std::array::from_fn(|_| {
-        AdaptiveFinger::with_defaults(IkPath::qp(&model, QpWeights::default(), DT).unwrap()).unwrap()
+        AdaptiveFinger::with_defaults(IkPath::qp(&model, QpWeights::default(), DT).unwrap())
+            .unwrap()
     });
     let steps = 300;
     assert_eq!(count_step_allocations(fingers, 50, steps), 4 * steps);
@@ -109,7 +119,8 @@ fn qp_path_allocates_only_inside_clarabel_timers() {
 #[test]
 fn condensed_qp_path_allocates_only_inside_clarabel_timers() {
     let fingers = std::array::from_fn(|_| {
-        AdaptiveFinger::with_defaults(IkPath::condensed_qp(QpWeights::default(), DT).unwrap()).unwrap()
+        AdaptiveFinger::with_defaults(IkPath::condensed_qp(QpWeights::default(), DT).unwrap())
+            .unwrap()
     });
     let steps = 300;
     assert_eq!(count_step_allocations(fingers, 50, steps), 4 * steps);

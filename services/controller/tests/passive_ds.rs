@@ -66,10 +66,20 @@ fn torque_is_jacobian_transpose_of_force() {
 
 #[test]
 fn zero_desired_velocity_keeps_last_axis() {
-    let mut law = PassiveDs::new(PassiveDsParams { lambda1: 30.0, lambda_perp: [5.0, 5.0] }).unwrap();
+    let mut law = PassiveDs::new(PassiveDsParams {
+        lambda1: 30.0,
+        lambda_perp: [5.0, 5.0],
+    })
+    .unwrap();
     let f = TaskVector::new(0.0, 0.0, 0.1);
     let _ = law.damping_matrix(&f);
     let d0 = law.damping_matrix(&TaskVector::zeros());
     assert!((d0 * TaskVector::z() - TaskVector::z() * 30.0).amax() < 1e-12);
-    assert!(PassiveDs::new(PassiveDsParams { lambda1: -1.0, lambda_perp: [1.0, 1.0] }).is_err());
+    assert!(
+        PassiveDs::new(PassiveDsParams {
+            lambda1: -1.0,
+            lambda_perp: [1.0, 1.0]
+        })
+        .is_err()
+    );
 }

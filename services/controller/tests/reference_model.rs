@@ -43,7 +43,10 @@ fn regulation_signal_is_pd_target() {
 #[test]
 fn reference_state_converges_to_constant_target() {
     let m = ReferenceModel::default();
-    let target = joint_state(&JointVector::new(0.3, 0.6, 0.9, -0.1), &JointVector::zeros());
+    let target = joint_state(
+        &JointVector::new(0.3, 0.6, 0.9, -0.1),
+        &JointVector::zeros(),
+    );
     let r = m.regulation_signal(&target);
     let mut zr = joint_state(&JointVector::zeros(), &JointVector::zeros());
     for _ in 0..2000 {

@@ -4,8 +4,8 @@ mod common;
 
 use common::chain::SpatialChain;
 use handsync_controller::{
-    CondensedQpRegulation, DampedLeastSquares, FingerKinematics, JointVector, QpRegulation, QpWeights, ReferenceModel,
-    RegulationInput, RegulationStatus, TaskVector,
+    CondensedQpRegulation, DampedLeastSquares, FingerKinematics, JointVector, QpRegulation,
+    QpWeights, ReferenceModel, RegulationInput, RegulationStatus, TaskVector,
 };
 use proptest::prelude::*;
 
@@ -121,7 +121,13 @@ fn in_place_updates_match_a_fresh_solver() {
         let xd = TaskVector::new(0.05 * t.cos(), -0.03, 0.04 * t.sin());
         let dt = if k % 2 == 0 { DT } else { 2.0 * DT };
         let jac = chain.jacobian(&q);
-        let input = RegulationInput { q: &q, jacobian: &jac, x_dot_desired: &xd, joint_limits: &limits, dt };
+        let input = RegulationInput {
+            q: &q,
+            jacobian: &jac,
+            x_dot_desired: &xd,
+            joint_limits: &limits,
+            dt,
+        };
         let a = reused.solve(&model, &input);
         let mut fresh = QpRegulation::new(&model, QpWeights::default(), dt).unwrap();
         let b = fresh.solve(&model, &input);
@@ -142,7 +148,13 @@ fn velocity_bounds_hold_under_large_demand() {
     let jac = chain.jacobian(&q);
     let limits = chain.joint_limits();
     let xd = TaskVector::new(5.0, 5.0, -5.0);
-    let input = RegulationInput { q: &q, jacobian: &jac, x_dot_desired: &xd, joint_limits: &limits, dt: DT };
+    let input = RegulationInput {
+        q: &q,
+        jacobian: &jac,
+        x_dot_desired: &xd,
+        joint_limits: &limits,
+        dt: DT,
+    };
     let out = qp.solve(&model, &input);
     assert_ne!(out.status, RegulationStatus::QpFallback);
     let qd = out.zeta_desired.fixed_rows::<4>(4);
@@ -156,9 +168,18 @@ fn velocity_bounds_hold_under_large_demand() {
 fn qp_rejects_bad_weights() {
     let model = ReferenceModel::default();
     for w in [
-        QpWeights { w1: 0.0, ..QpWeights::default() },
-        QpWeights { w2: -1.0, ..QpWeights::default() },
-        QpWeights { w3: f64::NAN, ..QpWeights::default() },
+        QpWeights {
+            w1: 0.0,
+            ..QpWeights::default()
+        },
+        QpWeights {
+            w2: -1.0,
+            ..QpWeights::default()
+        },
+        QpWeights {
+            w3: f64::NAN,
+            ..QpWeights::default()
+        },
     ] {
         assert!(QpRegulation::new(&model, w, DT).is_err());
     }

@@ -15,7 +15,10 @@ fn vec3() -> impl Strategy<Value = TaskVector> {
 }
 
 fn spd() -> impl Strategy<Value = Matrix3<f64>> {
-    ((1.0f64..10.0, 1.0f64..10.0, 1.0f64..10.0), (-3.0f64..3.0, -3.0f64..3.0, -3.0f64..3.0))
+    (
+        (1.0f64..10.0, 1.0f64..10.0, 1.0f64..10.0),
+        (-3.0f64..3.0, -3.0f64..3.0, -3.0f64..3.0),
+    )
         .prop_map(|((a, b, c), (r, p, y))| {
             let rot = Rotation3::from_euler_angles(r, p, y).into_inner();
             rot * Matrix3::from_diagonal(&TaskVector::new(a, b, c)) * rot.transpose()
@@ -95,8 +98,8 @@ proptest! {
         let mut out = Coordination::<4>::default();
         for _ in 0..30_000 {
             ds.step(&pairs, zd, &x, DT, &mut out);
-            for i in 0..n {
-                x[i] += out.fingers[i].x_dot_desired * DT;
+            for (xi, f) in x.iter_mut().zip(&out.fingers).take(n) {
+                *xi += f.x_dot_desired * DT;
             }
         }
         ds.step(&pairs, zd, &x, DT, &mut out);
@@ -126,33 +129,49 @@ proptest! {
 fn blocked_finger_makes_the_others_wait() {
     let pairs = [
         AttractorPair::new(TaskVector::new(0.0, 0.0, 0.1), TaskVector::zeros()).unwrap(),
-        AttractorPair::new(TaskVector::new(0.0, 0.05, 0.1), TaskVector::new(0.0, 0.05, 0.0))
-            .unwrap(),
-        AttractorPair::new(TaskVector::new(0.0, 0.1, 0.1), TaskVector::new(0.0, 0.1, 0.0)).unwrap(),
+        AttractorPair::new(
+            TaskVector::new(0.0, 0.05, 0.1),
+            TaskVector::new(0.0, 0.05, 0.0),
+        )
+        .unwrap(),
+        AttractorPair::new(
+            TaskVector::new(0.0, 0.1, 0.1),
+            TaskVector::new(0.0, 0.1, 0.0),
+        )
+        .unwrap(),
     ];
     let mut x = [*pairs[0].start(), *pairs[1].start(), *pairs[2].start()];
     let ds = CoupledDs::<3>::default();
     let mut out = Coordination::<3>::default();
     for _ in 0..5_000 {
         ds.step(&pairs, 0.0, &x, DT, &mut out);
-        for i in 1..3 {
-            x[i] += out.fingers[i].x_dot_desired * DT; // finger 0 blocked
+        // Finger 0 blocked.
+        for (xi, f) in x.iter_mut().zip(&out.fingers).skip(1) {
+            *xi += f.x_dot_desired * DT;
         }
     }
     ds.step(&pairs, 0.0, &x, DT, &mut out);
     // Alone, 5 s of Eq. 5 would bring α from 1 to ≈ 0; coupled, the others stay within the
     // equilibrium of Eq. 10 with α₀ = 1: α = z^c = (0 + 1 + 2α)/4 ⇒ α = 0.5.
     for i in 1..3 {
-        assert!((out.fingers[i].alpha - 0.5).abs() < 0.01, "alpha = {}", out.fingers[i].alpha);
+        assert!(
+            (out.fingers[i].alpha - 0.5).abs() < 0.01,
+            "alpha = {}",
+            out.fingers[i].alpha
+        );
     }
     // An independent finger does not wait.
     let mut ds_ind = CoupledDs::<3>::default();
-    ds_ind.set_roles([FingerRole::Coupled, FingerRole::Independent, FingerRole::Coupled]);
+    ds_ind.set_roles([
+        FingerRole::Coupled,
+        FingerRole::Independent,
+        FingerRole::Coupled,
+    ]);
     let mut x = [*pairs[0].start(), *pairs[1].start(), *pairs[2].start()];
     for _ in 0..10_000 {
         ds_ind.step(&pairs, 0.0, &x, DT, &mut out);
-        for i in 1..3 {
-            x[i] += out.fingers[i].x_dot_desired * DT;
+        for (xi, f) in x.iter_mut().zip(&out.fingers).skip(1) {
+            *xi += f.x_dot_desired * DT;
         }
     }
     ds_ind.step(&pairs, 0.0, &x, DT, &mut out);

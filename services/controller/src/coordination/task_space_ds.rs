@@ -62,8 +62,11 @@ mod tests {
     #[test]
     fn zero_at_intermediate_target_when_z_is_still() {
         let f = TaskSpaceDs::default();
-        let p = AttractorPair::new(TaskVector::new(0.0, 0.0, 0.1), TaskVector::new(0.05, 0.0, 0.0))
-            .unwrap();
+        let p = AttractorPair::new(
+            TaskVector::new(0.0, 0.0, 0.1),
+            TaskVector::new(0.05, 0.0, 0.0),
+        )
+        .unwrap();
         let z = 0.4;
         assert!(f.velocity(&p, &p.target_point(z), z, 0.0).norm() < 1e-15);
     }
@@ -71,6 +74,8 @@ mod tests {
     #[test]
     fn rejects_indefinite_matrix() {
         assert!(TaskSpaceDs::new(-Matrix3::identity()).is_err());
-        assert!(TaskSpaceDs::new(Matrix3::new(1.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)).is_err());
+        assert!(
+            TaskSpaceDs::new(Matrix3::new(1.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)).is_err()
+        );
     }
 }

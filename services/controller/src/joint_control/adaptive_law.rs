@@ -33,7 +33,10 @@ impl Default for AdaptiveGains {
 impl AdaptiveGains {
     /// Whether every entry is finite.
     pub fn is_finite(&self) -> bool {
-        self.psi_zeta.iter().chain(self.psi_r.iter()).all(|v| v.is_finite())
+        self.psi_zeta
+            .iter()
+            .chain(self.psi_r.iter())
+            .all(|v| v.is_finite())
     }
 }
 

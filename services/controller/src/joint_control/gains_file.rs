@@ -40,7 +40,9 @@ struct GainsRecord {
 }
 
 fn rows_of<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
-    (0..R).map(|i| (0..C).map(|j| m[(i, j)]).collect()).collect()
+    (0..R)
+        .map(|i| (0..C).map(|j| m[(i, j)]).collect())
+        .collect()
 }
 
 fn matrix_of<const R: usize, const C: usize>(
@@ -74,7 +76,10 @@ fn matrix_of<const R: usize, const C: usize>(
 }
 
 /// Serialises the four fingers' gains to JSON text.
-pub fn gains_to_json(gains: &[AdaptiveGains; FINGERS], note: &str) -> Result<String, ControllerError> {
+pub fn gains_to_json(
+    gains: &[AdaptiveGains; FINGERS],
+    note: &str,
+) -> Result<String, ControllerError> {
     if !gains.iter().all(AdaptiveGains::is_finite) {
         return Err(ControllerError::NonFinite("adaptive gains"));
     }

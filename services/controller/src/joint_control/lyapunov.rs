@@ -18,7 +18,9 @@ pub fn solve_lyapunov<const N: usize>(
         return Err(ControllerError::NonFinite("Lyapunov equation input"));
     }
     if (q - q.transpose()).amax() > 1e-12 * q.amax().max(1.0) || q.cholesky().is_none() {
-        return Err(ControllerError::Lyapunov("Q must be symmetric positive definite"));
+        return Err(ControllerError::Lyapunov(
+            "Q must be symmetric positive definite",
+        ));
     }
     let n = N;
     let at = a.transpose();
@@ -37,10 +39,9 @@ pub fn solve_lyapunov<const N: usize>(
         }
     }
     let rhs = DVector::<f64>::from_iterator(n * n, q.iter().map(|v| -v));
-    let sol = m
-        .lu()
-        .solve(&rhs)
-        .ok_or(ControllerError::Lyapunov("singular: A and −A share an eigenvalue"))?;
+    let sol = m.lu().solve(&rhs).ok_or(ControllerError::Lyapunov(
+        "singular: A and −A share an eigenvalue",
+    ))?;
     let mut p = SMatrix::<f64, N, N>::from_column_slice(sol.as_slice());
     p = (p + p.transpose()) * 0.5;
     if !p.iter().all(|v| v.is_finite()) {

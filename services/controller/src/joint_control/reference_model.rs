@@ -86,9 +86,8 @@ impl ReferenceModel {
         for &v in &params.q_diagonal {
             ensure_positive(v, "q_diagonal")?;
         }
-        let q = StateMatrix::from_diagonal(&SVector::<f64, NS>::from_column_slice(
-            &params.q_diagonal,
-        ));
+        let q =
+            StateMatrix::from_diagonal(&SVector::<f64, NS>::from_column_slice(&params.q_diagonal));
         Self::from_matrices(a_r, b_r, q)
     }
 
@@ -109,13 +108,14 @@ impl ReferenceModel {
             });
         }
         let p = solve_lyapunov(&a_r, &q)?;
-        let b_r_pinv = (b_r.transpose() * b_r)
-            .try_inverse()
-            .ok_or(ControllerError::InvalidParameter {
-                name: "B_r",
-                reason: "B_rᵀ B_r is singular",
-            })?
-            * b_r.transpose();
+        let b_r_pinv =
+            (b_r.transpose() * b_r)
+                .try_inverse()
+                .ok_or(ControllerError::InvalidParameter {
+                    name: "B_r",
+                    reason: "B_rᵀ B_r is singular",
+                })?
+                * b_r.transpose();
         let regulation_map = -(b_r_pinv * a_r);
         let b_r_t_p = b_r.transpose() * p;
         Ok(Self {

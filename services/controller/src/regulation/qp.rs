@@ -39,8 +39,7 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
-    SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
 use crate::error::{ControllerError, ensure_finite, ensure_positive};
@@ -245,7 +244,8 @@ impl QpRegulation {
                 "clarabel refuses in-place data updates".into(),
             ));
         }
-        let fallback = DampedLeastSquares::new((weights.w3 / weights.w1).sqrt(), weights.velocity_limit)?;
+        let fallback =
+            DampedLeastSquares::new((weights.w3 / weights.w1).sqrt(), weights.velocity_limit)?;
         Ok(Self {
             solver,
             weights,
@@ -304,7 +304,11 @@ impl QpRegulation {
     }
 
     /// ζ^d and r for one finger; falls back to the pseudo-inverse when the QP does not solve.
-    pub fn solve(&mut self, model: &ReferenceModel, input: &RegulationInput<'_>) -> RegulationOutput {
+    pub fn solve(
+        &mut self,
+        model: &ReferenceModel,
+        input: &RegulationInput<'_>,
+    ) -> RegulationOutput {
         match self.try_solve(input) {
             Some(out) => out,
             None => {

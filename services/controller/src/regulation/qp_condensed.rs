@@ -132,7 +132,11 @@ impl CondensedQpRegulation {
     }
 
     /// ζ^d and r for one finger; falls back to the pseudo-inverse when the QP does not solve.
-    pub fn solve(&mut self, model: &ReferenceModel, input: &RegulationInput<'_>) -> RegulationOutput {
+    pub fn solve(
+        &mut self,
+        model: &ReferenceModel,
+        input: &RegulationInput<'_>,
+    ) -> RegulationOutput {
         match self.try_solve(model, input) {
             Some(out) => out,
             None => {
@@ -151,8 +155,8 @@ impl CondensedQpRegulation {
         let w = &self.weights;
         let dt = input.dt;
         let jac = input.jacobian;
-        let h: Matrix4<f64> = jac.transpose() * jac * w.w1
-            + Matrix4::identity() * (w.w2 * dt * dt + w.w3);
+        let h: Matrix4<f64> =
+            jac.transpose() * jac * w.w1 + Matrix4::identity() * (w.w2 * dt * dt + w.w3);
         for (v, &(i, j)) in self.p_nz.iter_mut().zip(UPPER.iter()) {
             *v = h[(i, j)];
         }
