@@ -197,7 +197,8 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> HandContr
     }
 
     /// One control cycle (Algorithm 1 steps 1–10 for every finger): reads q, q̇ of the 16
-    /// joints and the period `dt`, writes 16 clamped torques into `tau`. Allocates nothing.
+    /// joints and the period `dt` (also Remark 1's δ in step 5), writes 16 clamped torques
+    /// into `tau`. Allocates nothing (the clarabel QP paths: see tests/no_alloc.rs).
     /// On invalid input, `tau` receives the safe-stop torques (when q̇ is finite) or zeros.
     pub fn step(
         &mut self,

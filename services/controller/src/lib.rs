@@ -4,7 +4,14 @@
 //! the joint-space adaptive torque controller (Section V, Eq. 11–14, Appendix B, Eq. 23),
 //! Algorithm 1, and the Passive-DS baseline (Kronander & Billard 2016). Pure library: no bus.
 //!
-//! ζ is ordered [qᵀ, q̇ᵀ]ᵀ everywhere (Section V-B; Algorithm 1 step 8 prints the reverse).
+//! Where the paper is loose, the choices are documented at the item:
+//! * ζ is ordered [qᵀ, q̇ᵀ]ᵀ everywhere (Section V-B; Algorithm 1 step 8 prints the reverse).
+//! * A_r Hurwitz ("A_r ≻ 0" read as stable), per-joint second order: [`ReferenceModel`].
+//! * Eq. 23 made well-posed (minimisation, projected first constraint, w₃): [`QpRegulation`];
+//!   the same QP condensed: [`CondensedQpRegulation`].
+//! * e = ζ − ζ_r in Eq. 14, S with the joint error in its exponent, ι, κ readout:
+//!   [`AdaptiveLaw`].
+//! * Passive-DS basis completion and f ≈ 0: [`PassiveDs`], [`damping_basis`].
 
 mod coordination;
 mod error;

@@ -94,10 +94,21 @@ proptest! {
         let b = cond.solve(&model, &input);
         prop_assert_ne!(a.status, RegulationStatus::QpFallback);
         prop_assert_ne!(b.status, RegulationStatus::QpFallback);
-        // Agreement to the interior-point tolerance (≈ 1e-5 relative at active bounds).
-        prop_assert!((a.zeta_desired - b.zeta_desired).amax() < 1e-4 * (1.0 + a.zeta_desired.amax()),
+        // Same optimal value of Eq. 23's objective (as read) to solver accuracy; the minimisers
+        // agree to ~1e-3 where a bound is active along a weakly curved (w₃ = 1e-4) direction.
+        let objective = |zd: &handsync_controller::JointState| {
+            let qp_ = zd.fixed_rows::<4>(0).into_owned();
+            let qd_ = zd.fixed_rows::<4>(4).into_owned();
+            let post = JointVector::from_column_slice(&weights.posture);
+            0.5 * weights.w1 * (jac * qd_ - xd).norm_squared()
+                + 0.5 * weights.w2 * (qp_ - post).norm_squared()
+                + 0.5 * weights.w3 * qd_.norm_squared()
+        };
+        let (fa, fb) = (objective(&a.zeta_desired), objective(&b.zeta_desired));
+        prop_assert!((fa - fb).abs() < 1e-6 * (1.0 + fa.abs()), "objective full {fa} vs condensed {fb}");
+        prop_assert!((a.zeta_desired - b.zeta_desired).amax() < 2e-3,
             "full {} vs condensed {}", a.zeta_desired, b.zeta_desired);
-        prop_assert!((a.r - b.r).amax() < 1e-4 * (1.0 + a.r.amax()));
+        prop_assert!((a.r - b.r).amax() < 2e-3);
         let qd_ = b.zeta_desired.fixed_rows::<4>(4).into_owned();
         let qp_ = b.zeta_desired.fixed_rows::<4>(0).into_owned();
         for j in 0..4 {

@@ -224,3 +224,83 @@ impl AdaptiveLaw {
         };
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::joint_state;
+
+    /// One step of the loop implementation equals Eq. 14 written with matrices.
+    #[test]
+    fn update_matches_eq14_in_matrix_form() {
+        let model = ReferenceModel::default();
+        let params = AdaptationParams {
+            sigma: [0.01; NJ],
+            ..AdaptationParams::default()
+        };
+        let gains = AdaptiveGains {
+            psi_zeta: SMatrix::from_fn(|i, j| 0.1 * (i as f64) - 0.05 * (j as f64) + 0.02),
+            psi_r: Matrix4::from_fn(|i, j| 0.03 * (i + 2 * j) as f64 - 0.1),
+        };
+        let mut law = AdaptiveLaw::new(model, params, gains).unwrap();
+        let zeta0 = joint_state(&JointVector::new(0.1, 0.2, 0.3, 0.4), &JointVector::zeros());
+        law.reset(&zeta0);
+        let zeta = joint_state(
+            &JointVector::new(0.2, 0.1, 0.35, 0.5),
+            &JointVector::new(0.5, -0.3, 0.2, 0.1),
+        );
+        let r = JointVector::new(0.3, 0.2, 0.1, 0.0);
+        let dt = 1e-3;
+        let e = zeta - zeta0;
+        let lz = Matrix4::from_diagonal(&JointVector::from_column_slice(&params.lambda_zeta));
+        let lr = Matrix4::from_diagonal(&JointVector::from_column_slice(&params.lambda_r));
+        let s = Matrix4::from_diagonal(&JointVector::from_fn(|j, _| {
+            (params.epsilon[j] - (-(e[j] * e[j]) / (2.0 * params.sigma[j].powi(2))).exp()).max(0.0)
+        }));
+        assert!(s.diagonal().iter().any(|v| *v > 0.0), "test exercises S");
+        let ups = |m: &SMatrix<f64, NJ, NJ>| {
+            Matrix4::from_diagonal(&JointVector::from_fn(|j, _| {
+                params.kappa_star[j] * (1.0 - 1.0 / (m[(j, j)] + params.iota))
+            }))
+        };
+        let uz = ups(&(gains.psi_zeta * gains.psi_zeta.transpose()));
+        let ur = ups(&(gains.psi_r * gains.psi_r.transpose()));
+        let bp = model.b_r().transpose() * model.p();
+        let dz = -(lz * bp * e * zeta.transpose()) - s * uz * gains.psi_zeta;
+        let dr = -(lr * bp * e * r.transpose()) - s * ur * gains.psi_r;
+        // Eq. 13 uses the gains before the update.
+        let nu = law.control(&zeta, &r);
+        assert!((nu - (gains.psi_zeta * zeta + gains.psi_r * r)).amax() < 1e-15);
+        law.update(&zeta, &r, dt);
+        assert!((law.gains().psi_zeta - (gains.psi_zeta + dz * dt)).amax() < 1e-14);
+        assert!((law.gains().psi_r - (gains.psi_r + dr * dt)).amax() < 1e-14);
+        assert_eq!(law.telemetry().error, e);
+        assert_eq!(law.stiffness()[1], -law.gains().psi_zeta[(1, 1)]);
+    }
+
+    #[test]
+    fn epsilon_zero_switches_regulation_off() {
+        let params = AdaptationParams {
+            epsilon: [0.0; NJ],
+            ..AdaptationParams::default()
+        };
+        let mut law =
+            AdaptiveLaw::new(ReferenceModel::default(), params, AdaptiveGains::default()).unwrap();
+        law.reset(&JointState::zeros());
+        law.update(&JointState::from_element(1.0), &JointVector::zeros(), 1e-3);
+        assert_eq!(law.telemetry().activation, JointVector::zeros());
+    }
+
+    #[test]
+    fn rejects_bad_parameters_and_gains() {
+        let m = ReferenceModel::default();
+        let bad = AdaptationParams {
+            lambda_r: [0.0; NJ],
+            ..AdaptationParams::default()
+        };
+        assert!(AdaptiveLaw::new(m, bad, AdaptiveGains::default()).is_err());
+        let mut g = AdaptiveGains::default();
+        g.psi_r[(0, 0)] = f64::INFINITY;
+        assert!(AdaptiveLaw::new(m, AdaptationParams::default(), g).is_err());
+    }
+}
