@@ -137,11 +137,16 @@ impl std::fmt::Debug for QpRegulation {
     }
 }
 
-fn settings() -> Result<DefaultSettings<f64>, ControllerError> {
+/// Clarabel settings of both QP forms: no printing; presolve and zero-dropping off (required
+/// for in-place data updates); iterative refinement off (measured: full-form p50 per hand
+/// cycle 163 → 109 µs on the shared 2-core dev machine; the KKT solves stay accurate to the
+/// static regularisation, 1e-8, and the constraint/agreement tests pass at 1e-6).
+pub(crate) fn settings() -> Result<DefaultSettings<f64>, ControllerError> {
     DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
+        .iterative_refinement_enable(false)
         .max_iter(50)
         .build()
         .map_err(|e| ControllerError::QpSetup(format!("settings: {e}")))

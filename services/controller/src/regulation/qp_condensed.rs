@@ -15,15 +15,13 @@
 //! pattern fixed), `update_q` (c) and `update_b` (the bounds); A = [I; −I] never changes.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::Matrix4;
 
 use crate::error::{ControllerError, ensure_positive};
 use crate::joint_control::reference_model::ReferenceModel;
 use crate::regulation::pinv::DampedLeastSquares;
-use crate::regulation::qp::QpWeights;
+use crate::regulation::qp::{QpWeights, settings};
 use crate::regulation::{RegulationInput, RegulationOutput, RegulationStatus, widened_limits};
 use crate::types::{JOINTS_PER_FINGER as NJ, JointVector, joint_state};
 
@@ -88,13 +86,7 @@ impl CondensedQpRegulation {
         );
         let q_vec = vec![0.0; NJ];
         let b = vec![1.0; 2 * NJ];
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .presolve_enable(false)
-            .input_sparse_dropzeros(false)
-            .max_iter(50)
-            .build()
-            .map_err(|e| ControllerError::QpSetup(format!("settings: {e}")))?;
+        let settings = settings()?;
         let solver = DefaultSolver::new(
             &p,
             &q_vec,
