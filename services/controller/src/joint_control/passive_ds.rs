@@ -38,7 +38,7 @@ impl PassiveDsParams {
 
 /// The orthonormal basis Q = [e₁ e₂ e₃] with e₁ = f/‖f‖ (or `previous_axis` when f ≈ 0) and
 /// e₂, e₃ a fixed-rule completion (Gram–Schmidt on the coordinate axis least aligned with e₁,
-/// then e₃ = e₁ × e₂). Returns Q and the e₁ used.
+/// then e₃ = e₁ × e₂). Returns Q (right-handed, det = +1).
 pub fn damping_basis(f: &TaskVector, previous_axis: &TaskVector) -> Matrix3<f64> {
     let n = f.norm();
     let e1 = if n > MIN_DIRECTION_SPEED {
