@@ -1,4 +1,5 @@
-//! The `handsync` command: bus tools (`bus echo`, `bus ping`), the launcher (`demo`, `run`).
+//! The `handsync` command: bus tools (`bus echo`, `bus ping`), the launcher (`demo`, `run`),
+//! recording and replay in MCAP (`record`, `replay`).
 //!
 //! Every subcommand takes the same bus options (`--hand`, `--mode`, `--connect`, `--listen`,
 //! `--zenoh-config`, `--config`), layered over `HANDSYNC_*` environment variables and a TOML
@@ -8,3 +9,4 @@ pub mod dynamic;
 pub mod echo;
 pub mod launcher;
 pub mod ping;
+pub mod record;

@@ -1,7 +1,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use handsync::launcher::{self, DEMO_SERVICES, LaunchOptions, ServiceSpec};
-use handsync::{echo, ping};
+use handsync::{echo, ping, record};
 use handsync_bus::cli::{BusArgs, init_logging};
 use std::time::Duration;
 
@@ -33,6 +33,29 @@ enum Command {
         /// Only these services (default: all that are built).
         #[arg(long, value_delimiter = ',')]
         services: Vec<String>,
+    },
+    /// Record every handsync message (with its protobuf schema) into an MCAP file.
+    Record {
+        /// Output MCAP file.
+        #[arg(long, default_value = "run.mcap")]
+        out: std::path::PathBuf,
+        /// Key expression to record.
+        #[arg(long, default_value = "handsync/**")]
+        key: String,
+        /// Stop after N messages.
+        #[arg(long)]
+        count: Option<u64>,
+        /// Stop after this many seconds.
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+    /// Republish a recording on its recorded keys, at the recorded rate (or faster).
+    Replay {
+        /// The MCAP file.
+        path: std::path::PathBuf,
+        /// Speed factor: 1 = recorded rate, 0 = as fast as possible.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
     },
     /// Run one service in the foreground: `handsync run sim --scene cuboid`.
     Run {
@@ -169,6 +192,18 @@ async fn main() -> Result<()> {
                 ..Default::default()
             };
             launcher::launch(&bus, specs, opts).await?;
+        }
+        Command::Record { out, key, count, duration } => {
+            let opts = record::RecordOptions { out: out.clone(), key, count, duration: duration.map(Duration::from_secs_f64) };
+            let stats = record::record(&bus, opts).await?;
+            println!("recorded {} messages on {} keys into {} ({} samples outside the contract skipped)", stats.messages, stats.per_topic.len(), out.display(), stats.skipped);
+            for (topic, n) in &stats.per_topic {
+                println!("  {n:>8}  {topic}");
+            }
+        }
+        Command::Replay { path, speed } => {
+            let n = record::replay(&bus, record::ReplayOptions { path, speed }).await?;
+            println!("replayed {n} messages");
         }
         Command::Run { service, args } => {
             let code = launcher::run_one(&service, &cli.bus.layer()?, &args).await?;
