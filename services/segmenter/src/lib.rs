@@ -1,1 +1,25 @@
-//! handsync-segmenter (work in progress)
+//! handsync-segmenter: learning finger gaiting from human demonstration (the paper's
+//! Appendix D and Section VII-D).
+//!
+//! * [`StickyHdpHmm`]: the weak-limit sticky HDP-HMM blocked Gibbs sampler (Fox et al. 2011,
+//!   the paper's ref. [53]) with full-covariance Gaussian emissions under an NIW prior;
+//! * [`run_trial`] / [`run_protocol`]: the paper's protocol of many independent trials, the
+//!   best by joint log-likelihood kept;
+//! * [`hamming_error`]: accuracy against known labels after optimal label matching.
+
+mod error;
+mod hamming;
+mod hmm;
+
+pub use error::{Result, SegmenterError};
+pub use hamming::{hamming_error, match_labels, max_weight_assignment};
+pub use hmm::kernel::Isa;
+pub use hmm::known_hmm::GaussianHmm;
+pub use hmm::niw::{GaussianSample, sample_niw_posterior};
+pub use hmm::observations::Observations;
+pub use hmm::protocol::{Progress, ProtocolOutcome, ProtocolSettings, run_protocol, select_best};
+pub use hmm::sampler::{ChainRng, StickyHdpHmm, SweepStats, trial_rng};
+pub use hmm::settings::{
+    ConcentrationPriors, Concentrations, EmissionPrior, NiwPrior, SamplerSettings,
+};
+pub use hmm::trial::{TrialResult, TrialRunner, run_trial};

@@ -1,0 +1,59 @@
+//! Errors of the segmenter library.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in the segmenter, from bad files to bad settings.
+#[derive(Debug, thiserror::Error)]
+pub enum SegmenterError {
+    /// A setting is out of its valid range.
+    #[error("invalid setting `{name}`: {reason}")]
+    InvalidSetting { name: &'static str, reason: String },
+    /// Observation data of the wrong shape or with non-finite values.
+    #[error("invalid observations: {0}")]
+    InvalidObservations(String),
+    /// A file could not be opened or read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A demonstration file is malformed; names the file, the line (1-based, header = line 1)
+    /// and the field.
+    #[error("{path}:{line}: field `{field}`: {reason}")]
+    Parse {
+        path: PathBuf,
+        line: u64,
+        field: String,
+        reason: String,
+    },
+    /// A demonstration is structurally wrong (missing column, too short, streams do not overlap).
+    #[error("{path}: {reason}")]
+    Demonstration { path: PathBuf, reason: String },
+    /// A numerical failure (a covariance lost positive definiteness).
+    #[error("numerical failure: {0}")]
+    Numerical(String),
+    /// The job was cancelled through its cancellation flag.
+    #[error("cancelled")]
+    Cancelled,
+    /// JSON (de)serialisation of a plan failed.
+    #[error("plan JSON: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// Result alias of the crate.
+pub type Result<T> = std::result::Result<T, SegmenterError>;
+
+pub(crate) fn invalid(name: &'static str, reason: impl Into<String>) -> SegmenterError {
+    SegmenterError::InvalidSetting {
+        name,
+        reason: reason.into(),
+    }
+}

@@ -1,0 +1,365 @@
+//! The sampler's hot loops: Gaussian log-likelihoods of every state at every step, the
+//! backward message recursion, and the sufficient statistics.
+//!
+//! Each loop is written once as an `#[inline(always)]` body and instantiated for the portable
+//! target and, chosen at run time, for AVX2+FMA and AVX-512 (x86-64). Every output element is
+//! computed by the same sequence of correctly rounded operations (`mul_add` is a fused
+//! multiply-add on every path; no reassociated reductions), so all paths give **bit-identical**
+//! results: a trial re-run on a machine with other vector units reproduces the same chain.
+//! Only libm's `exp`/`ln` (used here and in `rand_distr`) must be the same, i.e. the same build
+//! and platform.
+
+/// Largest block of steps processed at once; the padded timeline is a multiple of it.
+pub(crate) const STEP_BLOCK: usize = 64;
+
+/// Below this, `exp` underflows to exactly 0.0, so skipping the call changes no bit.
+const EXP_UNDERFLOW: f64 = -745.2;
+
+/// Instruction set the hot loops run on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    /// Portable code (no run-time feature use).
+    Portable,
+    /// x86-64 AVX2 + FMA.
+    Avx2Fma,
+    /// x86-64 AVX-512F (+ AVX2, FMA).
+    Avx512,
+}
+
+impl Isa {
+    /// The best instruction set this CPU supports.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                return Isa::Avx2Fma;
+            }
+        }
+        Isa::Portable
+    }
+
+    /// Whether this CPU can run `self`.
+    pub fn supported(self) -> bool {
+        match self {
+            Isa::Portable => true,
+            Isa::Avx2Fma => matches!(Isa::detect(), Isa::Avx2Fma | Isa::Avx512),
+            Isa::Avx512 => Isa::detect() == Isa::Avx512,
+        }
+    }
+}
+
+/// The emission parameters of all L states, in the kernel's layout.
+pub(crate) struct StateGaussians<'a> {
+    pub d: usize,
+    pub l: usize,
+    /// L lower-triangular precision factors R_k (Σ_k⁻¹ = R_kᵀR_k), each d × d row-major.
+    pub r: &'a [f64],
+    /// b_k = R_k μ_k, L × d.
+    pub b: &'a [f64],
+    /// −(d/2) ln 2π + ln det R_k, L.
+    pub log_const: &'a [f64],
+}
+
+/// Log-likelihoods `ll[t·L + k] = ln N(y_t; μ_k, Σ_k) = c_k − ½‖R_k y_t − b_k‖²`, their row
+/// maxima and the shifted likelihoods `lik[t·L + k] = exp(ll − max_t)`, for the padded
+/// timeline `y_dm` (dimension-major, `d × tp`, `tp` a multiple of [`STEP_BLOCK`]).
+/// Work: L × tp × d(d+3)/2 fused multiply-adds.
+pub(crate) fn log_likelihoods(
+    isa: Isa,
+    g: &StateGaussians<'_>,
+    y_dm: &[f64],
+    tp: usize,
+    ll: &mut [f64],
+    lik: &mut [f64],
+    row_max: &mut [f64],
+) {
+    debug_assert_eq!(tp % STEP_BLOCK, 0);
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => {
+            // SAFETY: `Isa::Avx512` is only selected (by `detect`, or by callers checking
+            // `supported`) on CPUs that report AVX-512F, AVX2 and FMA.
+            unsafe { loglik_avx512(g, y_dm, tp, ll, lik, row_max) }
+        }
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2Fma => {
+            // SAFETY: as above, for AVX2 and FMA.
+            unsafe { loglik_avx2(g, y_dm, tp, ll, lik, row_max) }
+        }
+        _ => loglik_body::<8>(g, y_dm, tp, ll, lik, row_max),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn loglik_avx512(
+    g: &StateGaussians<'_>,
+    y: &[f64],
+    tp: usize,
+    ll: &mut [f64],
+    lik: &mut [f64],
+    mx: &mut [f64],
+) {
+    loglik_body::<64>(g, y, tp, ll, lik, mx)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn loglik_avx2(
+    g: &StateGaussians<'_>,
+    y: &[f64],
+    tp: usize,
+    ll: &mut [f64],
+    lik: &mut [f64],
+    mx: &mut [f64],
+) {
+    loglik_body::<32>(g, y, tp, ll, lik, mx)
+}
+
+#[inline(always)]
+fn loglik_body<const B: usize>(
+    g: &StateGaussians<'_>,
+    y_dm: &[f64],
+    tp: usize,
+    ll: &mut [f64],
+    lik: &mut [f64],
+    row_max: &mut [f64],
+) {
+    let (d, l) = (g.d, g.l);
+    let mut t0 = 0;
+    while t0 < tp {
+        for k in 0..l {
+            let r = &g.r[k * d * d..(k + 1) * d * d];
+            let b = &g.b[k * d..(k + 1) * d];
+            let mut acc = [0.0f64; B];
+            for i in 0..d {
+                let mut z = [-b[i]; B];
+                let row = &r[i * d..i * d + i + 1];
+                for (j, &c) in row.iter().enumerate() {
+                    let yj = &y_dm[j * tp + t0..j * tp + t0 + B];
+                    for t in 0..B {
+                        z[t] = c.mul_add(yj[t], z[t]);
+                    }
+                }
+                for t in 0..B {
+                    acc[t] = z[t].mul_add(z[t], acc[t]);
+                }
+            }
+            let c = g.log_const[k];
+            for t in 0..B {
+                ll[(t0 + t) * l + k] = (-0.5f64).mul_add(acc[t], c);
+            }
+        }
+        for t in t0..t0 + B {
+            let row = &ll[t * l..(t + 1) * l];
+            let m = row.iter().fold(f64::NEG_INFINITY, |a, &v| a.max(v));
+            row_max[t] = m;
+            let out = &mut lik[t * l..(t + 1) * l];
+            for (o, &v) in out.iter_mut().zip(row) {
+                let x = v - m;
+                *o = if x < EXP_UNDERFLOW { 0.0 } else { x.exp() };
+            }
+        }
+        t0 += B;
+    }
+}
+
+/// Below this, a step's `w_t` is rescaled in the log domain so the recursion never divides
+/// by zero or loses every path to underflow.
+const RESCUE_BELOW: f64 = 1e-100;
+
+/// One sequence's slice of the likelihood buffers.
+pub(crate) struct SequenceLikelihoods<'a> {
+    /// `T_s × L` log-likelihoods.
+    pub ll: &'a [f64],
+    /// `T_s` row maxima of `ll`.
+    pub row_max: &'a [f64],
+    /// `T_s × L` shifted likelihoods exp(ll − max), overwritten with w_t.
+    pub lik: &'a mut [f64],
+}
+
+/// Backward messages of one sequence (scaled; Fox et al. 2011 appendix, blocked sampler
+/// step 1): b_T = 1, b_{t−1}(j) ∝ Σ_k π_jk p(y_t | k) b_t(k). Overwrites `lik` in place with
+/// `w_t ∝ lik_t ∘ b_t`, what forward sampling needs: p(z_t = k | z_{t−1} = j, y) ∝ π_jk w_t(k).
+/// `pi_t` is πᵀ (column k of π contiguous). Returns ln p(y_{1:T} | π, θ) − ln Σ_k π0_k w_0(k),
+/// i.e. the sum of the log normalisers and row maxima. `b`, `b_new`: L-long scratch.
+pub(crate) fn backward_messages(
+    isa: Isa,
+    l: usize,
+    pi_t: &[f64],
+    seq: SequenceLikelihoods<'_>,
+    b: &mut [f64],
+    b_new: &mut [f64],
+) -> f64 {
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => {
+            // SAFETY: only selected on CPUs with AVX-512F, AVX2 and FMA.
+            unsafe { backward_avx512(l, pi_t, seq, b, b_new) }
+        }
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2Fma => {
+            // SAFETY: only selected on CPUs with AVX2 and FMA.
+            unsafe { backward_avx2(l, pi_t, seq, b, b_new) }
+        }
+        _ => backward_body(l, pi_t, seq, b, b_new),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn backward_avx512(
+    l: usize,
+    p: &[f64],
+    s: SequenceLikelihoods<'_>,
+    b: &mut [f64],
+    n: &mut [f64],
+) -> f64 {
+    backward_body(l, p, s, b, n)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn backward_avx2(
+    l: usize,
+    p: &[f64],
+    s: SequenceLikelihoods<'_>,
+    b: &mut [f64],
+    n: &mut [f64],
+) -> f64 {
+    backward_body(l, p, s, b, n)
+}
+
+/// w_t = lik_t ∘ b_t, rescaled from the log domain when every entry is tiny; returns the
+/// log of the factor divided out.
+#[inline(always)]
+fn weigh(w: &mut [f64], b: &[f64], ll: &[f64], row_max: f64) -> f64 {
+    let mut wmax = 0.0f64;
+    for (wk, bk) in w.iter_mut().zip(b) {
+        *wk *= bk;
+        wmax = wmax.max(*wk);
+    }
+    if wmax > RESCUE_BELOW {
+        return 0.0;
+    }
+    let mut top = f64::NEG_INFINITY;
+    for (wk, (&bk, &lk)) in w.iter_mut().zip(b.iter().zip(ll)) {
+        *wk = if bk > 0.0 { (lk - row_max) + bk.ln() } else { f64::NEG_INFINITY };
+        top = top.max(*wk);
+    }
+    for wk in w.iter_mut() {
+        *wk = (*wk - top).exp();
+    }
+    top
+}
+
+#[inline(always)]
+fn backward_body(
+    l: usize,
+    pi_t: &[f64],
+    seq: SequenceLikelihoods<'_>,
+    b: &mut [f64],
+    b_new: &mut [f64],
+) -> f64 {
+    let SequenceLikelihoods { ll, row_max, lik } = seq;
+    let steps = lik.len() / l;
+    b.iter_mut().for_each(|v| *v = 1.0);
+    let mut log_norm: f64 = row_max.iter().sum();
+    for t in (1..steps).rev() {
+        let w = &mut lik[t * l..(t + 1) * l];
+        log_norm += weigh(w, b, &ll[t * l..(t + 1) * l], row_max[t]);
+        b_new.iter_mut().for_each(|v| *v = 0.0);
+        for (k, &c) in w.iter().enumerate() {
+            if c != 0.0 {
+                let col = &pi_t[k * l..(k + 1) * l];
+                for (o, &p) in b_new.iter_mut().zip(col) {
+                    *o = p.mul_add(c, *o);
+                }
+            }
+        }
+        let s: f64 = b_new.iter().sum();
+        let inv = 1.0 / s;
+        for (o, &v) in b.iter_mut().zip(b_new.iter()) {
+            *o = v * inv;
+        }
+        log_norm += s.ln();
+    }
+    log_norm += weigh(&mut lik[0..l], b, &ll[0..l], row_max[0]);
+    log_norm
+}
+
+/// Sufficient statistics of every state from the state sequence `z` over the row-major
+/// observations `y_rm` (`T × d`): counts, Σy (L × d) and the upper triangle of Σyyᵀ
+/// (L × d × d). Buffers are zeroed first.
+pub(crate) fn sufficient_statistics(
+    isa: Isa,
+    d: usize,
+    z: &[usize],
+    y_rm: &[f64],
+    counts: &mut [f64],
+    sum: &mut [f64],
+    sum_sq: &mut [f64],
+) {
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => {
+            // SAFETY: only selected on CPUs with AVX-512F, AVX2 and FMA.
+            unsafe { stats_avx512(d, z, y_rm, counts, sum, sum_sq) }
+        }
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2Fma => {
+            // SAFETY: only selected on CPUs with AVX2 and FMA.
+            unsafe { stats_avx2(d, z, y_rm, counts, sum, sum_sq) }
+        }
+        _ => stats_body(d, z, y_rm, counts, sum, sum_sq),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn stats_avx512(d: usize, z: &[usize], y: &[f64], c: &mut [f64], s: &mut [f64], q: &mut [f64]) {
+    stats_body(d, z, y, c, s, q)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn stats_avx2(d: usize, z: &[usize], y: &[f64], c: &mut [f64], s: &mut [f64], q: &mut [f64]) {
+    stats_body(d, z, y, c, s, q)
+}
+
+#[inline(always)]
+fn stats_body(
+    d: usize,
+    z: &[usize],
+    y_rm: &[f64],
+    counts: &mut [f64],
+    sum: &mut [f64],
+    sum_sq: &mut [f64],
+) {
+    counts.iter_mut().for_each(|v| *v = 0.0);
+    sum.iter_mut().for_each(|v| *v = 0.0);
+    sum_sq.iter_mut().for_each(|v| *v = 0.0);
+    for (&k, y) in z.iter().zip(y_rm.chunks_exact(d)) {
+        counts[k] += 1.0;
+        let s = &mut sum[k * d..(k + 1) * d];
+        for (a, &v) in s.iter_mut().zip(y) {
+            *a += v;
+        }
+        let q = &mut sum_sq[k * d * d..(k + 1) * d * d];
+        for i in 0..d {
+            let yi = y[i];
+            let row = &mut q[i * d + i..(i + 1) * d];
+            for (a, &yj) in row.iter_mut().zip(&y[i..]) {
+                *a = yi.mul_add(yj, *a);
+            }
+        }
+    }
+}

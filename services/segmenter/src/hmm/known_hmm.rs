@@ -1,0 +1,98 @@
+//! Data sampled from a known Gaussian HMM (synthetic; for tests and benchmarks).
+
+use rand::Rng;
+use rand_distr::StandardNormal;
+
+use super::linalg;
+
+/// A Gaussian HMM with known parameters, to sample labelled synthetic sequences from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaussianHmm {
+    /// Dimension.
+    pub dim: usize,
+    /// Per-state means (K × d).
+    pub means: Vec<Vec<f64>>,
+    /// Per-state covariance Cholesky factors (K × d × d, lower, row-major).
+    pub chol: Vec<Vec<f64>>,
+    /// Transition matrix, rows summing to 1.
+    pub transition: Vec<Vec<f64>>,
+}
+
+impl GaussianHmm {
+    /// K states in d dimensions: means ~ N(0, separation² I), covariances AAᵀ/d + 0.2 I with
+    /// A standard normal, self-transition probability `stay`, the rest uniform.
+    pub fn random<R: Rng + ?Sized>(k: usize, d: usize, separation: f64, stay: f64, rng: &mut R) -> Self {
+        let mut means = Vec::with_capacity(k);
+        let mut chol = Vec::with_capacity(k);
+        for _ in 0..k {
+            means.push((0..d).map(|_| separation * rng.sample::<f64, _>(StandardNormal)).collect());
+            let a: Vec<f64> = (0..d * d).map(|_| rng.sample::<f64, _>(StandardNormal)).collect();
+            let mut c = vec![0.0; d * d];
+            for i in 0..d {
+                for j in 0..d {
+                    let mut s = 0.0;
+                    for m in 0..d {
+                        s += a[i * d + m] * a[j * d + m];
+                    }
+                    c[i * d + j] = s / d as f64 + if i == j { 0.2 } else { 0.0 };
+                }
+            }
+            // A Gram matrix plus 0.2 I is positive definite; a failure would be a bug.
+            linalg::cholesky_in_place(&mut c, d).expect("covariance is positive definite");
+            chol.push(c);
+        }
+        let off = if k > 1 { (1.0 - stay) / (k - 1) as f64 } else { 0.0 };
+        let transition = (0..k)
+            .map(|i| (0..k).map(|j| if i == j { stay.min(1.0) } else { off }).collect())
+            .collect();
+        Self {
+            dim: d,
+            means,
+            chol,
+            transition,
+        }
+    }
+
+    /// Number of states.
+    pub fn num_states(&self) -> usize {
+        self.means.len()
+    }
+
+    /// Samples `len` steps (first state uniform): the row-major observations and the true
+    /// labels.
+    pub fn sample<R: Rng + ?Sized>(&self, len: usize, rng: &mut R) -> (Vec<f64>, Vec<usize>) {
+        let (k, d) = (self.num_states(), self.dim);
+        let mut y = Vec::with_capacity(len * d);
+        let mut labels = Vec::with_capacity(len);
+        let mut state = rng.random_range(0..k);
+        let mut xi = vec![0.0; d];
+        for t in 0..len {
+            if t > 0 {
+                let u: f64 = rng.random();
+                let mut acc = 0.0;
+                let row = &self.transition[state];
+                state = k - 1;
+                for (j, p) in row.iter().enumerate() {
+                    acc += p;
+                    if u < acc {
+                        state = j;
+                        break;
+                    }
+                }
+            }
+            for v in xi.iter_mut() {
+                *v = rng.sample(StandardNormal);
+            }
+            let c = &self.chol[state];
+            for i in 0..d {
+                let mut s = self.means[state][i];
+                for j in 0..=i {
+                    s += c[i * d + j] * xi[j];
+                }
+                y.push(s);
+            }
+            labels.push(state);
+        }
+        (y, labels)
+    }
+}

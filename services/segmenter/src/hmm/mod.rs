@@ -1,0 +1,12 @@
+//! The sticky HDP-HMM (Fox et al. 2011): settings, sampler, trials and the protocol.
+
+pub(crate) mod kernel;
+pub(crate) mod known_hmm;
+pub(crate) mod linalg;
+pub(crate) mod niw;
+pub(crate) mod observations;
+pub(crate) mod protocol;
+pub(crate) mod sampler;
+pub(crate) mod settings;
+pub(crate) mod sticky;
+pub(crate) mod trial;

@@ -1,0 +1,360 @@
+//! The blocked Gibbs sampler of the weak-limit sticky HDP-HMM with Gaussian (NIW) emissions
+//! over several sequences sharing one model (Fox et al. 2011, appendix, Algorithm 3).
+//!
+//! Lifecycle: [`StickyHdpHmm::new`] allocates every buffer once for the data and settings;
+//! [`StickyHdpHmm::start`] (re)starts a chain from a seed, drawing β, π and θ from their
+//! priors; each [`StickyHdpHmm::step`] is one sweep:
+//! 1. log-likelihoods of all L states at all steps (Cholesky precision factors, computed once
+//!    per state per sweep; L × T × d(d+3)/2 work),
+//! 2. per sequence, scaled backward messages and forward sampling of z (blocked),
+//! 3. transition counts n_jk and emission sufficient statistics,
+//! 4. table counts m_jk, overrides w_j, concentrations, β, π_j, π₀,
+//! 5. every state's (μ_k, Σ_k) from its NIW posterior.
+//!
+//! No step allocates. Given the same data, settings and seed the chain is bit-for-bit
+//! reproducible (see [`crate::Isa`] for why the vector paths do not change bits).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::kernel::{self, Isa, STEP_BLOCK, SequenceLikelihoods, StateGaussians};
+use super::niw::{self, NiwScratch};
+use super::observations::Observations;
+use super::settings::{EmissionPrior, NiwPrior, SamplerSettings};
+use super::sticky::Transitions;
+use crate::error::{Result, invalid};
+
+/// The random-number generator of a chain.
+pub type ChainRng = ChaCha8Rng;
+
+/// The generator of trial `trial` of a job seeded `job_seed`: ChaCha8 keyed by the job seed,
+/// stream = trial index, so every trial has its own independent stream and can be recreated
+/// anywhere from (job seed, trial index) alone.
+pub fn trial_rng(job_seed: u64, trial: u32) -> ChainRng {
+    let mut rng = ChaCha8Rng::seed_from_u64(job_seed);
+    rng.set_stream(u64::from(trial));
+    rng
+}
+
+/// What one sweep measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepStats {
+    /// Sweeps done since `start` (1 after the first).
+    pub iteration: usize,
+    /// ln p(y, z | π, θ) of the sampled z under the parameters it was sampled with.
+    pub joint_log_likelihood: f64,
+    /// ln p(y | π, θ) (forward–backward marginal) under the same parameters.
+    pub marginal_log_likelihood: f64,
+    /// Distinct states in the sampled z.
+    pub states_used: usize,
+    /// α, γ, κ after the sweep.
+    pub alpha: f64,
+    pub gamma: f64,
+    pub kappa: f64,
+}
+
+/// One chain of the sticky HDP-HMM blocked Gibbs sampler.
+pub struct StickyHdpHmm {
+    isa: Isa,
+    d: usize,
+    l: usize,
+    settings: SamplerSettings,
+    /// NIW prior in the centred coordinates the sampler works in.
+    prior: NiwPrior,
+    /// Start of each sequence in the concatenated timeline, plus the total at the end.
+    offsets: Vec<usize>,
+    tp: usize,
+    y_dm: Vec<f64>,
+    y_rm: Vec<f64>,
+    means: Vec<f64>,
+    r: Vec<f64>,
+    b: Vec<f64>,
+    log_const: Vec<f64>,
+    ll: Vec<f64>,
+    lik: Vec<f64>,
+    row_max: Vec<f64>,
+    z: Vec<usize>,
+    counts: Vec<f64>,
+    sum: Vec<f64>,
+    sum_sq: Vec<f64>,
+    used: Vec<bool>,
+    probs: Vec<f64>,
+    msg: Vec<f64>,
+    msg_new: Vec<f64>,
+    trans: Transitions,
+    niw: NiwScratch,
+    rng: ChainRng,
+    iteration: usize,
+}
+
+impl StickyHdpHmm {
+    /// Allocates a sampler for `data` (validated settings), using the best instruction set of
+    /// this CPU.
+    pub fn new(data: &Observations, settings: &SamplerSettings) -> Result<Self> {
+        Self::with_isa(data, settings, Isa::detect())
+    }
+
+    /// As [`StickyHdpHmm::new`] on a chosen instruction set (must be supported).
+    pub fn with_isa(data: &Observations, settings: &SamplerSettings, isa: Isa) -> Result<Self> {
+        let d = data.dim();
+        settings.validate(d)?;
+        if !isa.supported() {
+            return Err(invalid("isa", format!("{isa:?} is not supported by this CPU")));
+        }
+        let l = settings.truncation;
+        let (mean, var) = data.mean_and_variance();
+        let prior = match &settings.emission_prior {
+            EmissionPrior::Explicit(p) => {
+                let mut p = p.clone();
+                for (m, c) in p.mean.iter_mut().zip(&mean) {
+                    *m -= c;
+                }
+                p
+            }
+            EmissionPrior::FromData {
+                kappa0,
+                covariance_fraction,
+            } => {
+                let nu0 = d as f64 + 2.0;
+                let vmax = var.iter().cloned().fold(0.0, f64::max).max(1e-300);
+                let mut p = NiwPrior::isotropic(d, *kappa0, nu0, 0.0);
+                for i in 0..d {
+                    p.scale[i * d + i] =
+                        covariance_fraction * (nu0 - d as f64 - 1.0) * var[i].max(1e-12 * vmax);
+                }
+                p
+            }
+        };
+        let mut offsets = Vec::with_capacity(data.num_sequences() + 1);
+        let mut total = 0;
+        for s in 0..data.num_sequences() {
+            offsets.push(total);
+            total += data.len_of(s);
+        }
+        offsets.push(total);
+        let tp = total.div_ceil(STEP_BLOCK) * STEP_BLOCK;
+        let mut y_dm = vec![0.0; d * tp];
+        let mut y_rm = vec![0.0; d * total];
+        let mut t = 0;
+        for seq in data.sequences() {
+            for row in seq.chunks_exact(d) {
+                for i in 0..d {
+                    let v = row[i] - mean[i];
+                    y_dm[i * tp + t] = v;
+                    y_rm[t * d + i] = v;
+                }
+                t += 1;
+            }
+        }
+        Ok(Self {
+            isa,
+            d,
+            l,
+            settings: settings.clone(),
+            prior,
+            offsets,
+            tp,
+            y_dm,
+            y_rm,
+            means: vec![0.0; l * d],
+            r: vec![0.0; l * d * d],
+            b: vec![0.0; l * d],
+            log_const: vec![0.0; l],
+            ll: vec![0.0; tp * l],
+            lik: vec![0.0; tp * l],
+            row_max: vec![0.0; tp],
+            z: vec![0; total],
+            counts: vec![0.0; l],
+            sum: vec![0.0; l * d],
+            sum_sq: vec![0.0; l * d * d],
+            used: vec![false; l],
+            probs: vec![0.0; l],
+            msg: vec![0.0; l],
+            msg_new: vec![0.0; l],
+            trans: Transitions::new(l),
+            niw: NiwScratch::new(d),
+            rng: trial_rng(0, 0),
+            iteration: 0,
+        })
+    }
+
+    /// Restarts the chain with generator `rng`: α, γ, κ from the settings; β, π, π₀ and every
+    /// state's emission drawn from their priors. The first `step` then samples z from them.
+    pub fn start(&mut self, rng: ChainRng) -> Result<()> {
+        self.rng = rng;
+        self.iteration = 0;
+        self.z.iter_mut().for_each(|v| *v = 0);
+        self.counts.iter_mut().for_each(|v| *v = 0.0);
+        self.sum.iter_mut().for_each(|v| *v = 0.0);
+        self.sum_sq.iter_mut().for_each(|v| *v = 0.0);
+        self.trans.init(&self.settings.concentrations, &mut self.rng)?;
+        self.sample_emissions()
+    }
+
+    /// One blocked Gibbs sweep (see the module documentation).
+    pub fn step(&mut self) -> Result<SweepStats> {
+        let (l, d) = (self.l, self.d);
+        {
+            let g = StateGaussians {
+                d,
+                l,
+                r: &self.r,
+                b: &self.b,
+                log_const: &self.log_const,
+            };
+            kernel::log_likelihoods(
+                self.isa,
+                &g,
+                &self.y_dm,
+                self.tp,
+                &mut self.ll,
+                &mut self.lik,
+                &mut self.row_max,
+            );
+        }
+        let mut joint = 0.0;
+        let mut marginal = 0.0;
+        for s in 0..self.offsets.len() - 1 {
+            let (a, e) = (self.offsets[s], self.offsets[s + 1]);
+            let log_norm = kernel::backward_messages(
+                self.isa,
+                l,
+                &self.trans.pi_t,
+                SequenceLikelihoods {
+                    ll: &self.ll[a * l..e * l],
+                    row_max: &self.row_max[a..e],
+                    lik: &mut self.lik[a * l..e * l],
+                },
+                &mut self.msg,
+                &mut self.msg_new,
+            );
+            let mut prev = usize::MAX;
+            for t in a..e {
+                let w = &self.lik[t * l..(t + 1) * l];
+                let row = if prev == usize::MAX {
+                    &self.trans.pi0[..]
+                } else {
+                    &self.trans.pi[prev * l..(prev + 1) * l]
+                };
+                let mut total = 0.0;
+                for k in 0..l {
+                    self.probs[k] = row[k] * w[k];
+                    total += self.probs[k];
+                }
+                if !(total > 0.0) {
+                    // Every path underflowed through π (only possible at probabilities below
+                    // ~1e-300): fall back to the emission/message weights alone.
+                    total = 0.0;
+                    for k in 0..l {
+                        self.probs[k] = w[k];
+                        total += w[k];
+                    }
+                }
+                if prev == usize::MAX {
+                    marginal += log_norm + total.ln();
+                }
+                let u = self.rng.random::<f64>() * total;
+                let mut acc = 0.0;
+                let mut k_new = l - 1;
+                for k in 0..l {
+                    acc += self.probs[k];
+                    if u < acc {
+                        k_new = k;
+                        break;
+                    }
+                }
+                while self.probs[k_new] == 0.0 && k_new > 0 {
+                    k_new -= 1;
+                }
+                joint += if prev == usize::MAX {
+                    self.trans.log_pi0[k_new]
+                } else {
+                    self.trans.log_pi[prev * l + k_new]
+                } + self.ll[t * l + k_new];
+                self.z[t] = k_new;
+                prev = k_new;
+            }
+        }
+        let offsets = &self.offsets;
+        let z = &self.z;
+        self.trans
+            .count((0..offsets.len() - 1).map(|s| &z[offsets[s]..offsets[s + 1]]));
+        kernel::sufficient_statistics(
+            self.isa,
+            d,
+            &self.z,
+            &self.y_rm,
+            &mut self.counts,
+            &mut self.sum,
+            &mut self.sum_sq,
+        );
+        self.trans.resample(
+            self.settings.concentrations.resample.as_ref(),
+            &mut self.rng,
+        )?;
+        self.sample_emissions()?;
+        self.iteration += 1;
+        Ok(SweepStats {
+            iteration: self.iteration,
+            joint_log_likelihood: joint,
+            marginal_log_likelihood: marginal,
+            states_used: self.states_used(),
+            alpha: self.trans.alpha,
+            gamma: self.trans.gamma,
+            kappa: self.trans.kappa,
+        })
+    }
+
+    fn sample_emissions(&mut self) -> Result<()> {
+        let d = self.d;
+        for k in 0..self.l {
+            let mean = &mut self.means[k * d..(k + 1) * d];
+            let r = &mut self.r[k * d * d..(k + 1) * d * d];
+            self.log_const[k] = niw::sample_posterior(
+                &self.prior,
+                self.counts[k],
+                &self.sum[k * d..(k + 1) * d],
+                &self.sum_sq[k * d * d..(k + 1) * d * d],
+                &mut self.rng,
+                &mut self.niw,
+                mean,
+                r,
+            )?;
+            super::linalg::lower_times_vector(r, mean, &mut self.b[k * d..(k + 1) * d], d);
+        }
+        Ok(())
+    }
+
+    fn states_used(&mut self) -> usize {
+        self.used.iter_mut().for_each(|u| *u = false);
+        for &k in &self.z {
+            self.used[k] = true;
+        }
+        self.used.iter().filter(|&&u| u).count()
+    }
+
+    /// The current state sequence over the concatenated timeline.
+    pub fn states(&self) -> &[usize] {
+        &self.z
+    }
+
+    /// Start of each sequence in [`StickyHdpHmm::states`], plus the total length at the end.
+    pub fn offsets(&self) -> &[usize] {
+        &self.offsets
+    }
+
+    /// Truncation level L.
+    pub fn truncation(&self) -> usize {
+        self.l
+    }
+
+    /// The instruction set in use.
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// Sweeps since `start`.
+    pub fn iteration(&self) -> usize {
+        self.iteration
+    }
+}
