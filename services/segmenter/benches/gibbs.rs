@@ -7,7 +7,8 @@
 //!
 //! `HANDSYNC_BENCH_DATA=<dir>` also writes the reference data set (`data.csv`: sequence, t,
 //! label, y0..y15) for the Python comparison in `bench/compare_hmmlearn.py`.
-//! `HANDSYNC_BENCH_QUICK=1` shortens every measurement.
+//! `HANDSYNC_BENCH_QUICK=1` shortens every measurement; `HANDSYNC_BENCH_REFERENCE_ONLY=1` stops
+//! after the reference chains (for profiling).
 
 use std::io::Write;
 use std::sync::atomic::AtomicBool;
@@ -56,12 +57,22 @@ fn settings(dim: usize, l: usize, iterations: usize) -> SamplerSettings {
     }
 }
 
+/// CPU time of the calling thread (immune to other processes sharing the cores).
+fn thread_cpu_ms() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid out-pointer; CLOCK_THREAD_CPUTIME_ID is always available on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
+}
+
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
     sorted[i]
 }
 
 struct Timing {
+    cpu_median_ms: f64,
+    cpu_p99_ms: f64,
     median_ms: f64,
     p99_ms: f64,
     hamming: f64,
@@ -74,10 +85,13 @@ fn time_chain(data: &Data, s: &SamplerSettings, isa: Isa, seed: u64) -> Timing {
     let mut sampler = StickyHdpHmm::with_isa(&data.obs, s, isa).expect("valid settings");
     sampler.start(trial_rng(seed, 0)).expect("start");
     let mut times = Vec::with_capacity(s.iterations);
+    let mut cpu = Vec::with_capacity(s.iterations);
     let mut best = (f64::NEG_INFINITY, Vec::new(), 0);
     for it in 0..s.iterations {
         let t0 = Instant::now();
+        let c0 = thread_cpu_ms();
         let st = sampler.step().expect("sweep");
+        cpu.push(thread_cpu_ms() - c0);
         times.push(t0.elapsed().as_secs_f64() * 1e3);
         if it >= s.burn_in && st.joint_log_likelihood > best.0 {
             best = (st.joint_log_likelihood, sampler.states().to_vec(), st.states_used);
@@ -92,7 +106,14 @@ fn time_chain(data: &Data, s: &SamplerSettings, isa: Isa, seed: u64) -> Timing {
         steady = times;
     }
     steady.sort_by(f64::total_cmp);
+    let mut cpu_steady: Vec<f64> = cpu[cpu.len().min(5)..].to_vec();
+    if cpu_steady.is_empty() {
+        cpu_steady = cpu;
+    }
+    cpu_steady.sort_by(f64::total_cmp);
     Timing {
+        cpu_median_ms: percentile(&cpu_steady, 0.5),
+        cpu_p99_ms: percentile(&cpu_steady, 0.99),
         median_ms: percentile(&steady, 0.5),
         p99_ms: percentile(&steady, 0.99),
         hamming,
@@ -127,13 +148,19 @@ fn main() {
     for seed in 0..if quick { 1 } else { 3 } {
         let t = time_chain(&reference, &settings(16, 20, iters), isa, seed);
         println!(
-            "seed {seed}: {iters} sweeps, median {:.3} ms/sweep, p99 {:.3} ms, {:.0} sweeps/s, states {}, Hamming error {:.4} %",
+            "seed {seed}: {iters} sweeps, thread-CPU median {:.3} ms/sweep (p99 {:.3}); wall median {:.3} ms, p99 {:.3} ms, {:.0} sweeps/s (wall); states {}, Hamming error {:.4} %",
+            t.cpu_median_ms,
+            t.cpu_p99_ms,
             t.median_ms,
             t.p99_ms,
             1e3 / t.median_ms,
             t.states,
             100.0 * t.hamming
         );
+    }
+
+    if std::env::var("HANDSYNC_BENCH_REFERENCE_ONLY").is_ok() {
+        return;
     }
 
     println!("\n== instruction sets (reference shape, 40 sweeps, same seed) ==");
@@ -165,24 +192,24 @@ fn main() {
     for (seqs, len) in [(1, 500), (1, 2000), (5, 2000), (20, 2000)] {
         let data = reference_data(seqs, len, 16, 11);
         let t = time_chain(&data, &settings(16, 20, short), isa, 1);
-        println!("{seqs:>2} x {len}: median {:.3} ms, p99 {:.3} ms ({:.0} sweeps/s)", t.median_ms, t.p99_ms, 1e3 / t.median_ms);
+        println!("{seqs:>2} x {len}: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms ({:.0} sweeps/s)", t.cpu_median_ms, t.cpu_p99_ms, t.median_ms, 1e3 / t.median_ms);
     }
     println!("\n== sweep time vs dimension d (5 x 2000, L = 20) ==");
     for d in [2, 4, 8, 16, 32] {
         let data = reference_data(5, 2000, d, 12);
         let t = time_chain(&data, &settings(d, 20, short), isa, 1);
-        println!("d = {d:>2}: median {:.3} ms, p99 {:.3} ms ({:.0} sweeps/s)", t.median_ms, t.p99_ms, 1e3 / t.median_ms);
+        println!("d = {d:>2}: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms ({:.0} sweeps/s)", t.cpu_median_ms, t.cpu_p99_ms, t.median_ms, 1e3 / t.median_ms);
     }
     println!("\n== sweep time vs truncation L (5 x 2000, d = 16) ==");
     for l in [5, 10, 20, 40] {
         let t = time_chain(&reference, &settings(16, l, short), isa, 1);
-        println!("L = {l:>2}: median {:.3} ms, p99 {:.3} ms ({:.0} sweeps/s)", t.median_ms, t.p99_ms, 1e3 / t.median_ms);
+        println!("L = {l:>2}: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms ({:.0} sweeps/s)", t.cpu_median_ms, t.cpu_p99_ms, t.median_ms, 1e3 / t.median_ms);
     }
     {
         let mut s = settings(16, 20, short);
         s.concentrations.resample = Some(Default::default());
         let t = time_chain(&reference, &s, isa, 1);
-        println!("\nreference shape with concentrations resampled: median {:.3} ms, p99 {:.3} ms", t.median_ms, t.p99_ms);
+        println!("\nreference shape with concentrations resampled: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms", t.cpu_median_ms, t.cpu_p99_ms, t.median_ms);
     }
 
     println!("\n== protocol estimate: 100 trials x 2000 sweeps on 2 threads (reference shape) ==");

@@ -6,14 +6,14 @@
 //! computed by the same sequence of correctly rounded operations (`mul_add` is a fused
 //! multiply-add on every path; no reassociated reductions), so all paths give **bit-identical**
 //! results: a trial re-run on a machine with other vector units reproduces the same chain.
-//! Only libm's `exp`/`ln` (used here and in `rand_distr`) must be the same, i.e. the same build
-//! and platform.
+//! The kernel's `exp` is the crate's own pure-arithmetic one ([`super::fastexp`]); only the
+//! few `ln` calls and `rand_distr`'s Gamma/Beta draws go through libm, so bit-for-bit equality
+//! across machines needs the same build and platform libm.
 
 /// Largest block of steps processed at once; the padded timeline is a multiple of it.
 pub(crate) const STEP_BLOCK: usize = 64;
 
-/// Below this, `exp` underflows to exactly 0.0, so skipping the call changes no bit.
-const EXP_UNDERFLOW: f64 = -745.2;
+use super::fastexp::exp_nonpositive;
 
 /// Instruction set the hot loops run on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -136,6 +136,7 @@ fn loglik_body<const B: usize>(
     let (d, l) = (g.d, g.l);
     let mut t0 = 0;
     while t0 < tp {
+        let mut mx = [f64::NEG_INFINITY; B];
         for k in 0..l {
             let r = &g.r[k * d * d..(k + 1) * d * d];
             let b = &g.b[k * d..(k + 1) * d];
@@ -155,17 +156,17 @@ fn loglik_body<const B: usize>(
             }
             let c = g.log_const[k];
             for t in 0..B {
-                ll[(t0 + t) * l + k] = (-0.5f64).mul_add(acc[t], c);
+                let v = (-0.5f64).mul_add(acc[t], c);
+                ll[(t0 + t) * l + k] = v;
+                mx[t] = if v > mx[t] { v } else { mx[t] };
             }
         }
-        for t in t0..t0 + B {
+        row_max[t0..t0 + B].copy_from_slice(&mx);
+        for (t, &m) in (t0..t0 + B).zip(mx.iter()) {
             let row = &ll[t * l..(t + 1) * l];
-            let m = row.iter().fold(f64::NEG_INFINITY, |a, &v| a.max(v));
-            row_max[t] = m;
             let out = &mut lik[t * l..(t + 1) * l];
             for (o, &v) in out.iter_mut().zip(row) {
-                let x = v - m;
-                *o = if x < EXP_UNDERFLOW { 0.0 } else { x.exp() };
+                *o = exp_nonpositive(v - m);
             }
         }
         t0 += B;
@@ -189,8 +190,9 @@ pub(crate) struct SequenceLikelihoods<'a> {
 /// Backward messages of one sequence (scaled; Fox et al. 2011 appendix, blocked sampler
 /// step 1): b_T = 1, b_{t−1}(j) ∝ Σ_k π_jk p(y_t | k) b_t(k). Overwrites `lik` in place with
 /// `w_t ∝ lik_t ∘ b_t`, what forward sampling needs: p(z_t = k | z_{t−1} = j, y) ∝ π_jk w_t(k).
-/// `pi_t` is πᵀ (column k of π contiguous). Returns ln p(y_{1:T} | π, θ) − ln Σ_k π0_k w_0(k),
-/// i.e. the sum of the log normalisers and row maxima. `b`, `b_new`: L-long scratch.
+/// `pi_t` is πᵀ with rows padded to `lp ≥ L` entries (column k of π contiguous, zeros after
+/// L) so the inner loop has no remainder. Returns ln p(y_{1:T} | π, θ) − ln Σ_k π0_k w_0(k),
+/// i.e. the sum of the log normalisers and row maxima. `b`, `b_new`: `lp`-long scratch.
 pub(crate) fn backward_messages(
     isa: Isa,
     l: usize,
@@ -245,7 +247,9 @@ fn weigh(w: &mut [f64], b: &[f64], ll: &[f64], row_max: f64) -> f64 {
     let mut wmax = 0.0f64;
     for (wk, bk) in w.iter_mut().zip(b) {
         *wk *= bk;
-        wmax = wmax.max(*wk);
+        if *wk > wmax {
+            wmax = *wk;
+        }
     }
     if wmax > RESCUE_BELOW {
         return 0.0;
@@ -261,6 +265,7 @@ fn weigh(w: &mut [f64], b: &[f64], ll: &[f64], row_max: f64) -> f64 {
     top
 }
 
+/// Dispatches on the padded width so the message vectors live in registers for the usual L.
 #[inline(always)]
 fn backward_body(
     l: usize,
@@ -269,8 +274,63 @@ fn backward_body(
     b: &mut [f64],
     b_new: &mut [f64],
 ) -> f64 {
+    match b.len() {
+        8 => backward_fixed::<8>(l, pi_t, seq, b),
+        16 => backward_fixed::<16>(l, pi_t, seq, b),
+        24 => backward_fixed::<24>(l, pi_t, seq, b),
+        32 => backward_fixed::<32>(l, pi_t, seq, b),
+        40 => backward_fixed::<40>(l, pi_t, seq, b),
+        48 => backward_fixed::<48>(l, pi_t, seq, b),
+        _ => backward_dynamic(l, pi_t, seq, b, b_new),
+    }
+}
+
+#[inline(always)]
+fn backward_fixed<const LP: usize>(
+    l: usize,
+    pi_t: &[f64],
+    seq: SequenceLikelihoods<'_>,
+    b_out: &mut [f64],
+) -> f64 {
     let SequenceLikelihoods { ll, row_max, lik } = seq;
     let steps = lik.len() / l;
+    let mut b = [1.0f64; LP];
+    let mut log_norm: f64 = row_max.iter().sum();
+    for t in (1..steps).rev() {
+        let w = &mut lik[t * l..(t + 1) * l];
+        log_norm += weigh(w, &b, &ll[t * l..(t + 1) * l], row_max[t]);
+        let mut b_new = [0.0f64; LP];
+        for (k, &c) in w.iter().enumerate() {
+            if c != 0.0 {
+                let col = &pi_t[k * LP..(k + 1) * LP];
+                for j in 0..LP {
+                    b_new[j] = col[j].mul_add(c, b_new[j]);
+                }
+            }
+        }
+        let s: f64 = b_new.iter().sum();
+        let inv = 1.0 / s;
+        for j in 0..LP {
+            b[j] = b_new[j] * inv;
+        }
+        log_norm += s.ln();
+    }
+    log_norm += weigh(&mut lik[0..l], &b, &ll[0..l], row_max[0]);
+    b_out.copy_from_slice(&b);
+    log_norm
+}
+
+#[inline(always)]
+fn backward_dynamic(
+    l: usize,
+    pi_t: &[f64],
+    seq: SequenceLikelihoods<'_>,
+    b: &mut [f64],
+    b_new: &mut [f64],
+) -> f64 {
+    let SequenceLikelihoods { ll, row_max, lik } = seq;
+    let steps = lik.len() / l;
+    let lp = b.len();
     b.iter_mut().for_each(|v| *v = 1.0);
     let mut log_norm: f64 = row_max.iter().sum();
     for t in (1..steps).rev() {
@@ -279,7 +339,7 @@ fn backward_body(
         b_new.iter_mut().for_each(|v| *v = 0.0);
         for (k, &c) in w.iter().enumerate() {
             if c != 0.0 {
-                let col = &pi_t[k * l..(k + 1) * l];
+                let col = &pi_t[k * lp..(k + 1) * lp];
                 for (o, &p) in b_new.iter_mut().zip(col) {
                     *o = p.mul_add(c, *o);
                 }
@@ -297,8 +357,8 @@ fn backward_body(
 }
 
 /// Sufficient statistics of every state from the state sequence `z` over the row-major
-/// observations `y_rm` (`T × d`): counts, Σy (L × d) and the upper triangle of Σyyᵀ
-/// (L × d × d). Buffers are zeroed first.
+/// observations `y_rm` (`T × d`): counts, Σy (L × d) and Σyyᵀ (L × d × d, full rows, which
+/// vectorise better than the triangle). Buffers are zeroed first.
 pub(crate) fn sufficient_statistics(
     isa: Isa,
     d: usize,
@@ -354,10 +414,9 @@ fn stats_body(
             *a += v;
         }
         let q = &mut sum_sq[k * d * d..(k + 1) * d * d];
-        for i in 0..d {
-            let yi = y[i];
-            let row = &mut q[i * d + i..(i + 1) * d];
-            for (a, &yj) in row.iter_mut().zip(&y[i..]) {
+        for (i, &yi) in y.iter().enumerate() {
+            let row = &mut q[i * d..(i + 1) * d];
+            for (a, &yj) in row.iter_mut().zip(y) {
                 *a = yi.mul_add(yj, *a);
             }
         }

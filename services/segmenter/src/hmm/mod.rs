@@ -1,5 +1,6 @@
 //! The sticky HDP-HMM (Fox et al. 2011): settings, sampler, trials and the protocol.
 
+pub(crate) mod fastexp;
 pub(crate) mod kernel;
 pub(crate) mod known_hmm;
 pub(crate) mod linalg;

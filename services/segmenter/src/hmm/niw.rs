@@ -40,8 +40,8 @@ impl NiwScratch {
 /// ln(2π)/2.
 const HALF_LN_2PI: f64 = 0.918_938_533_204_672_8;
 
-/// Draws (μ, R) from the NIW posterior given n, `sum` = Σy and `sum_sq_upper` = Σyyᵀ (upper
-/// triangle used). Writes μ into `mean`, the lower-triangular precision factor into `r`, and
+/// Draws (μ, R) from the NIW posterior given n, `sum` = Σy and `sum_sq_upper` = Σyyᵀ (only its
+/// upper triangle is read). Writes μ into `mean`, the lower-triangular precision factor into `r`, and
 /// returns the Gaussian's log-normaliser −(d/2)ln 2π + Σ ln R_ii.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sample_posterior<R: Rng + ?Sized>(

@@ -146,6 +146,7 @@ impl StickyHdpHmm {
                 t += 1;
             }
         }
+        let trans = Transitions::new(l);
         Ok(Self {
             isa,
             d,
@@ -169,9 +170,9 @@ impl StickyHdpHmm {
             sum_sq: vec![0.0; l * d * d],
             used: vec![false; l],
             probs: vec![0.0; l],
-            msg: vec![0.0; l],
-            msg_new: vec![0.0; l],
-            trans: Transitions::new(l),
+            msg: vec![0.0; trans.lp],
+            msg_new: vec![0.0; trans.lp],
+            trans,
             niw: NiwScratch::new(d),
             rng: trial_rng(0, 0),
             iteration: 0,

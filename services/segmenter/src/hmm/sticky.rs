@@ -58,8 +58,9 @@ pub(crate) struct Transitions {
     pub beta: Vec<f64>,
     /// π, row-major L × L.
     pub pi: Vec<f64>,
-    /// πᵀ (for the backward recursion).
+    /// πᵀ with rows padded to `lp` (a multiple of 8) entries, for the backward recursion.
     pub pi_t: Vec<f64>,
+    pub lp: usize,
     /// ln π.
     pub log_pi: Vec<f64>,
     /// Initial-state distribution π₀ ~ Dir(αβ + n₀) and its log.
@@ -77,14 +78,16 @@ pub(crate) struct Transitions {
 
 impl Transitions {
     pub(crate) fn new(l: usize) -> Self {
+        let lp = l.div_ceil(8) * 8;
         Self {
             l,
+            lp,
             alpha: 1.0,
             kappa: 0.0,
             gamma: 1.0,
             beta: vec![1.0 / l as f64; l],
             pi: vec![0.0; l * l],
-            pi_t: vec![0.0; l * l],
+            pi_t: vec![0.0; l * lp],
             log_pi: vec![0.0; l * l],
             pi0: vec![0.0; l],
             log_pi0: vec![0.0; l],
@@ -262,7 +265,7 @@ impl Transitions {
         for j in 0..l {
             for k in 0..l {
                 let p = self.pi[j * l + k];
-                self.pi_t[k * l + j] = p;
+                self.pi_t[k * self.lp + j] = p;
                 self.log_pi[j * l + k] = p.ln();
             }
         }
