@@ -7,6 +7,7 @@
 //!   best by joint log-likelihood kept;
 //! * [`hamming_error`]: accuracy against known labels after optimal label matching.
 
+mod demo;
 mod error;
 mod hamming;
 mod hmm;
@@ -23,3 +24,10 @@ pub use hmm::settings::{
     ConcentrationPriors, Concentrations, EmissionPrior, NiwPrior, SamplerSettings,
 };
 pub use hmm::trial::{TrialResult, TrialRunner, run_trial};
+pub use demo::format::{Demonstration, FINGERS, MocapSample, PressureSample};
+pub use demo::observation::{
+    ObservationSettings, PSI_DIM, ProcessedDemonstration, process_demonstration,
+};
+pub use demo::synthetic::{
+    CONTRIBUTING, INDEX_UPDATING, SEGMENT_NAMES, SyntheticGaiting, THUMB_UPDATING,
+};

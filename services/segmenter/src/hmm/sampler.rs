@@ -359,3 +359,115 @@ impl StickyHdpHmm {
         self.iteration
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hmm::known_hmm::GaussianHmm;
+    use crate::hmm::settings::Concentrations;
+
+    fn small(seed: u64) -> (Observations, SamplerSettings) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let hmm = GaussianHmm::random(3, 3, 2.0, 0.9, &mut rng);
+        let seqs = (0..2).map(|_| hmm.sample(70, &mut rng).0).collect();
+        let obs = Observations::new(3, seqs).unwrap();
+        let settings = SamplerSettings {
+            truncation: 5,
+            iterations: 10,
+            burn_in: 0,
+            concentrations: Concentrations {
+                alpha: 2.0,
+                gamma: 2.0,
+                kappa: 5.0,
+                resample: None,
+            },
+            emission_prior: EmissionPrior::default(),
+        };
+        (obs, settings)
+    }
+
+    /// ln N(y; μ, Σ) straight from μ and Σ = (RᵀR)⁻¹ (Cholesky of Σ, not the kernel's path).
+    fn gaussian_log_pdf(y: &[f64], mean: &[f64], r: &[f64], d: usize) -> f64 {
+        let mut rinv = vec![0.0; d * d];
+        super::super::linalg::invert_lower(r, &mut rinv, d);
+        let mut sigma = vec![0.0; d * d];
+        for i in 0..d {
+            for j in 0..d {
+                sigma[i * d + j] = (0..=i.min(j)).map(|k| rinv[i * d + k] * rinv[j * d + k]).sum();
+            }
+        }
+        let mut c = sigma.clone();
+        super::super::linalg::cholesky_in_place(&mut c, d).unwrap();
+        let mut e: Vec<f64> = y.iter().zip(mean).map(|(a, b)| a - b).collect();
+        super::super::linalg::solve_lower_in_place(&c, &mut e, d);
+        let quad: f64 = e.iter().map(|v| v * v).sum();
+        let logdet: f64 = (0..d).map(|i| 2.0 * c[i * d + i].ln()).sum();
+        -0.5 * (d as f64 * (2.0 * std::f64::consts::PI).ln() + logdet + quad)
+    }
+
+    #[test]
+    fn marginal_likelihood_matches_a_direct_forward_pass() {
+        for isa in [Isa::Portable, Isa::detect()] {
+            let (obs, settings) = small(3);
+            let mut s = StickyHdpHmm::with_isa(&obs, &settings, isa).unwrap();
+            s.start(trial_rng(9, 1)).unwrap();
+            s.step().unwrap();
+            // Snapshot parameters, then compute ln p(y | π, θ) by a plain log-domain forward
+            // recursion and compare with what the next sweep reports.
+            let (l, d) = (s.l, s.d);
+            let pi = s.trans.pi.clone();
+            let pi0 = s.trans.pi0.clone();
+            let mut expected = 0.0;
+            for q in 0..s.offsets.len() - 1 {
+                let (a, e) = (s.offsets[q], s.offsets[q + 1]);
+                let lp = |t: usize, k: usize| {
+                    gaussian_log_pdf(
+                        &s.y_rm[t * d..(t + 1) * d],
+                        &s.means[k * d..(k + 1) * d],
+                        &s.r[k * d * d..(k + 1) * d * d],
+                        d,
+                    )
+                };
+                let mut alpha: Vec<f64> = (0..l).map(|k| pi0[k].ln() + lp(a, k)).collect();
+                for t in a + 1..e {
+                    alpha = (0..l)
+                        .map(|k| {
+                            let terms: Vec<f64> =
+                                (0..l).map(|j| alpha[j] + pi[j * l + k].ln()).collect();
+                            let m = terms.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                            m + terms.iter().map(|v| (v - m).exp()).sum::<f64>().ln() + lp(t, k)
+                        })
+                        .collect();
+                }
+                let m = alpha.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                expected += m + alpha.iter().map(|v| (v - m).exp()).sum::<f64>().ln();
+            }
+            let got = s.step().unwrap().marginal_log_likelihood;
+            assert!(
+                (got - expected).abs() < 1e-8 * expected.abs(),
+                "{isa:?}: {got} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_chain() {
+        let (obs, settings) = small(4);
+        let mut runs = Vec::new();
+        for isa in [Isa::Portable, Isa::Avx2Fma, Isa::Avx512] {
+            if !isa.supported() {
+                continue;
+            }
+            let mut s = StickyHdpHmm::with_isa(&obs, &settings, isa).unwrap();
+            s.start(trial_rng(5, 2)).unwrap();
+            let mut lls = Vec::new();
+            for _ in 0..8 {
+                lls.push(s.step().unwrap().joint_log_likelihood.to_bits());
+            }
+            runs.push((lls, s.states().to_vec()));
+        }
+        for r in &runs[1..] {
+            assert_eq!(r, &runs[0]);
+        }
+    }
+}
