@@ -5,12 +5,18 @@
 //!   the paper's ref. [53]) with full-covariance Gaussian emissions under an NIW prior;
 //! * [`run_trial`] / [`run_protocol`]: the paper's protocol of many independent trials, the
 //!   best by joint log-likelihood kept;
-//! * [`hamming_error`]: accuracy against known labels after optimal label matching.
+//! * [`hamming_error`]: accuracy against known labels after optimal label matching;
+//! * [`Demonstration`]: the demonstration file format (see `README.md`), [`process_demonstration`]
+//!   to ψ = [ω₁, p₁, …, ω₄, p₄], and [`SyntheticGaiting`], labelled synthetic finger gaiting;
+//! * [`build_plan`] / [`TaskPlan`]: finger roles, attractors and object velocity per segment;
+//! * [`segment`]: all of it, for the CLI and the service.
 
 mod demo;
 mod error;
 mod hamming;
 mod hmm;
+mod plan;
+mod segment;
 
 pub use error::{Result, SegmenterError};
 pub use hamming::{hamming_error, match_labels, max_weight_assignment};
@@ -30,4 +36,12 @@ pub use demo::observation::{
 };
 pub use demo::synthetic::{
     CONTRIBUTING, INDEX_UPDATING, SEGMENT_NAMES, SyntheticGaiting, THUMB_UPDATING,
+};
+pub use plan::{
+    AttractorRule, FingerRole, PlanSegment, PlanSettings, SegmentRun, TaskPlan, build_plan,
+    merge_minor_states,
+};
+pub use segment::{
+    SegmentRoles, SegmentSettings, SegmentationOutcome, observations_of, segment,
+    segment_processed,
 };

@@ -23,10 +23,10 @@ pub struct ObservationSettings {
 }
 
 impl Default for ObservationSettings {
-    /// 250 Hz (the motion-capture rate) and a 60 ms velocity window.
+    /// 50 Hz (the pressure rate; see [`crate::SegmentSettings`]) and a 60 ms velocity window.
     fn default() -> Self {
         Self {
-            rate_hz: 250.0,
+            rate_hz: 50.0,
             velocity_window_s: 0.06,
         }
     }

@@ -12,7 +12,8 @@
 //! 2. **index updating** — the same for the index finger.
 //!
 //! Durations, rotation steps and pressure levels vary per cycle; motion capture (250 Hz) gets
-//! position and orientation noise, pressures (50 Hz, starting 13 ms later) sensor noise.
+//! position and orientation noise, pressures (50 Hz, starting 13 ms later) a slow grip
+//! fluctuation and sensor noise.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -108,7 +109,7 @@ impl SyntheticGaiting {
         let mut t = 0.0;
         for _ in 0..self.cycles.max(1) {
             let step = rng.random_range(0.30..0.42);
-            let jitter = |rng: &mut ChaCha8Rng, p: [f64; 4]| p.map(|v| v * rng.random_range(0.9..1.1));
+            let jitter = |rng: &mut ChaCha8Rng, p: [f64; 4]| p.map(|v| v * rng.random_range(0.95..1.05));
             for (label, lo, hi, pressure) in [
                 (CONTRIBUTING, 0.9, 1.3, [14.0, 14.0, 6.0, 6.0]),
                 (THUMB_UPDATING, 0.45, 0.7, [0.2, 17.0, 8.0, 8.0]),
@@ -194,8 +195,12 @@ impl SyntheticGaiting {
             });
         }
 
-        // Pressures, with 40 ms ramps between phase levels.
+        // Pressures: phase levels with 40 ms ramps between them, a slow grip fluctuation
+        // (AR(1), 150 ms correlation time, 8 % of the level) and sensor noise.
         let offset = 0.013;
+        let phi = (-1.0 / (self.pressure_rate_hz * 0.15)).exp();
+        let innovation = noise((1.0 - phi * phi).sqrt());
+        let mut grip = [0.0f64; 4];
         let m = ((total - offset) * self.pressure_rate_hz).floor() as usize;
         let mut pressure = Vec::with_capacity(m);
         let mut phase = 0;
@@ -209,7 +214,9 @@ impl SyntheticGaiting {
             let w = ((t - phases[phase].start) / 0.04).clamp(0.0, 1.0);
             let mut p = [0.0; 4];
             for f in 0..4 {
-                p[f] = (prev[f] + (cur[f] - prev[f]) * w + pr_noise.sample(&mut rng)).max(0.0);
+                grip[f] = phi * grip[f] + innovation.sample(&mut rng);
+                let level = prev[f] + (cur[f] - prev[f]) * w;
+                p[f] = (level * (1.0 + 0.08 * grip[f]) + pr_noise.sample(&mut rng)).max(0.0);
             }
             pressure.push(PressureSample { t, pressure: p });
         }

@@ -9,5 +9,6 @@ pub(crate) mod observations;
 pub(crate) mod protocol;
 pub(crate) mod sampler;
 pub(crate) mod settings;
+pub(crate) mod special;
 pub(crate) mod sticky;
 pub(crate) mod trial;

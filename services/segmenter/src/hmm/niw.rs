@@ -42,7 +42,7 @@ const HALF_LN_2PI: f64 = 0.918_938_533_204_672_8;
 
 /// Draws (μ, R) from the NIW posterior given n, `sum` = Σy and `sum_sq_upper` = Σyyᵀ (only its
 /// upper triangle is read). Writes μ into `mean`, the lower-triangular precision factor into `r`, and
-/// returns the Gaussian's log-normaliser −(d/2)ln 2π + Σ ln R_ii.
+/// returns the Gaussian's log-normaliser −(d/2)ln 2π + Σ ln R_ii and ln|Ψₙ|.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sample_posterior<R: Rng + ?Sized>(
     prior: &NiwPrior,
@@ -53,7 +53,7 @@ pub(crate) fn sample_posterior<R: Rng + ?Sized>(
     s: &mut NiwScratch,
     mean: &mut [f64],
     r: &mut [f64],
-) -> Result<f64> {
+) -> Result<(f64, f64)> {
     let d = prior.dim();
     let kappa_n = prior.kappa0 + n;
     let nu_n = prior.nu0 + n;
@@ -74,6 +74,7 @@ pub(crate) fn sample_posterior<R: Rng + ?Sized>(
             "NIW posterior scale lost positive definiteness at pivot {p} (n = {n})"
         ))
     })?;
+    let log_det_psi: f64 = (0..d).map(|i| 2.0 * s.psi[i * d + i].ln()).sum();
     linalg::invert_lower(&s.psi, &mut s.linv, d);
     s.bartlett.iter_mut().for_each(|v| *v = 0.0);
     for i in 0..d {
@@ -99,7 +100,21 @@ pub(crate) fn sample_posterior<R: Rng + ?Sized>(
     for i in 0..d {
         mean[i] = s.mu_n[i] + scale * mean[i];
     }
-    Ok(log_const)
+    Ok((log_const, log_det_psi))
+}
+
+/// ln p(y₁…yₙ) under the NIW prior with (μ, Σ) integrated out, given ln|Ψₙ| of the posterior:
+/// −(nd/2) ln π + ln Γ_d(νₙ/2) − ln Γ_d(ν₀/2) + (ν₀/2) ln|Ψ₀| − (νₙ/2) ln|Ψₙ| + (d/2) ln(κ₀/κₙ)
+/// (e.g. Murphy, "Conjugate Bayesian analysis of the Gaussian distribution", 2007, §8).
+pub(crate) fn log_marginal(prior: &NiwPrior, log_det_psi0: f64, n: f64, log_det_psi_n: f64) -> f64 {
+    use super::special::ln_multivariate_gamma as lmg;
+    let d = prior.dim();
+    let df = d as f64;
+    let (kn, nn) = (prior.kappa0 + n, prior.nu0 + n);
+    -0.5 * n * df * std::f64::consts::PI.ln() + lmg(d, 0.5 * nn) - lmg(d, 0.5 * prior.nu0)
+        + 0.5 * prior.nu0 * log_det_psi0
+        - 0.5 * nn * log_det_psi_n
+        + 0.5 * df * (prior.kappa0 / kn).ln()
 }
 
 /// One Gaussian drawn from an NIW posterior, in plain form.

@@ -41,8 +41,14 @@ pub fn trial_rng(job_seed: u64, trial: u32) -> ChainRng {
 pub struct SweepStats {
     /// Sweeps done since `start` (1 after the first).
     pub iteration: usize,
-    /// ln p(y, z | π, θ) of the sampled z under the parameters it was sampled with.
+    /// The sample's joint log-likelihood ln p(y, z | β, α, κ): emission parameters and
+    /// transition rows integrated out by conjugacy (NIW marginal per state, Dirichlet-
+    /// multinomial per row). Its Bayesian Occam factor penalises states the data do not need;
+    /// this is the criterion for the best sample and the best trial.
     pub joint_log_likelihood: f64,
+    /// ln p(y, z | π, θ) of the sampled z under the parameters it was sampled with (always
+    /// grows with more, tighter states; reported, not used for selection).
+    pub conditional_log_likelihood: f64,
     /// ln p(y | π, θ) (forward–backward marginal) under the same parameters.
     pub marginal_log_likelihood: f64,
     /// Distinct states in the sampled z.
@@ -59,8 +65,9 @@ pub struct StickyHdpHmm {
     d: usize,
     l: usize,
     settings: SamplerSettings,
-    /// NIW prior in the centred coordinates the sampler works in.
+    /// NIW prior in the centred coordinates the sampler works in, and ln|Ψ₀|.
     prior: NiwPrior,
+    log_det_psi0: f64,
     /// Start of each sequence in the concatenated timeline, plus the total at the end.
     offsets: Vec<usize>,
     tp: usize,
@@ -114,8 +121,9 @@ impl StickyHdpHmm {
             EmissionPrior::FromData {
                 kappa0,
                 covariance_fraction,
+                dof_extra,
             } => {
-                let nu0 = d as f64 + 2.0;
+                let nu0 = d as f64 + 1.0 + dof_extra;
                 let vmax = var.iter().cloned().fold(0.0, f64::max).max(1e-300);
                 let mut p = NiwPrior::isotropic(d, *kappa0, nu0, 0.0);
                 for i in 0..d {
@@ -125,6 +133,10 @@ impl StickyHdpHmm {
                 p
             }
         };
+        let mut chol = prior.scale.clone();
+        super::linalg::cholesky_in_place(&mut chol, d)
+            .map_err(|_| invalid("emission_prior.scale", "not positive definite"))?;
+        let log_det_psi0 = (0..d).map(|i| 2.0 * chol[i * d + i].ln()).sum();
         let mut offsets = Vec::with_capacity(data.num_sequences() + 1);
         let mut total = 0;
         for s in 0..data.num_sequences() {
@@ -153,6 +165,7 @@ impl StickyHdpHmm {
             l,
             settings: settings.clone(),
             prior,
+            log_det_psi0,
             offsets,
             tp,
             y_dm,
@@ -189,7 +202,7 @@ impl StickyHdpHmm {
         self.sum.iter_mut().for_each(|v| *v = 0.0);
         self.sum_sq.iter_mut().for_each(|v| *v = 0.0);
         self.trans.init(&self.settings.concentrations, &mut self.rng)?;
-        self.sample_emissions()
+        self.sample_emissions().map(|_| ())
     }
 
     /// One blocked Gibbs sweep (see the module documentation).
@@ -289,15 +302,17 @@ impl StickyHdpHmm {
             &mut self.sum,
             &mut self.sum_sq,
         );
+        let log_p_z = self.trans.log_collapsed_sequence();
         self.trans.resample(
             self.settings.concentrations.resample.as_ref(),
             &mut self.rng,
         )?;
-        self.sample_emissions()?;
+        let log_p_y_given_z = self.sample_emissions()?;
         self.iteration += 1;
         Ok(SweepStats {
             iteration: self.iteration,
-            joint_log_likelihood: joint,
+            joint_log_likelihood: log_p_z + log_p_y_given_z,
+            conditional_log_likelihood: joint,
             marginal_log_likelihood: marginal,
             states_used: self.states_used(),
             alpha: self.trans.alpha,
@@ -306,12 +321,15 @@ impl StickyHdpHmm {
         })
     }
 
-    fn sample_emissions(&mut self) -> Result<()> {
+    /// Draws every state's emission from its NIW posterior; returns ln p(y | z) with the
+    /// emission parameters integrated out.
+    fn sample_emissions(&mut self) -> Result<f64> {
         let d = self.d;
+        let mut log_marginal = 0.0;
         for k in 0..self.l {
             let mean = &mut self.means[k * d..(k + 1) * d];
             let r = &mut self.r[k * d * d..(k + 1) * d * d];
-            self.log_const[k] = niw::sample_posterior(
+            let (log_const, log_det_psi_n) = niw::sample_posterior(
                 &self.prior,
                 self.counts[k],
                 &self.sum[k * d..(k + 1) * d],
@@ -321,9 +339,14 @@ impl StickyHdpHmm {
                 mean,
                 r,
             )?;
+            self.log_const[k] = log_const;
+            if self.counts[k] > 0.0 {
+                log_marginal +=
+                    niw::log_marginal(&self.prior, self.log_det_psi0, self.counts[k], log_det_psi_n);
+            }
             super::linalg::lower_times_vector(r, mean, &mut self.b[k * d..(k + 1) * d], d);
         }
-        Ok(())
+        Ok(log_marginal)
     }
 
     fn states_used(&mut self) -> usize {

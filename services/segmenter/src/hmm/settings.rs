@@ -125,9 +125,14 @@ impl NiwPrior {
 pub enum EmissionPrior {
     /// An explicit NIW prior.
     Explicit(NiwPrior),
-    /// Empirical-Bayes default: μ₀ = data mean, ν₀ = d + 2, κ₀ as given, and Ψ₀ such that
-    /// E[Σ] = Ψ₀/(ν₀ − d − 1) = `covariance_fraction` × diag(data variance).
-    FromData { kappa0: f64, covariance_fraction: f64 },
+    /// Empirical-Bayes default: μ₀ = data mean, ν₀ = d + 1 + `dof_extra`, κ₀ as given, and Ψ₀
+    /// such that E[Σ] = Ψ₀/(ν₀ − d − 1) = `covariance_fraction` × diag(data variance). A larger
+    /// `dof_extra` holds state covariances closer to that guess (broader, fewer states).
+    FromData {
+        kappa0: f64,
+        covariance_fraction: f64,
+        dof_extra: f64,
+    },
 }
 
 impl Default for EmissionPrior {
@@ -135,6 +140,7 @@ impl Default for EmissionPrior {
         EmissionPrior::FromData {
             kappa0: 0.25,
             covariance_fraction: 0.5,
+            dof_extra: 1.0,
         }
     }
 }
@@ -215,9 +221,11 @@ impl SamplerSettings {
             EmissionPrior::FromData {
                 kappa0,
                 covariance_fraction,
+                dof_extra,
             } => {
                 positive("emission_prior.kappa0", *kappa0)?;
                 positive("emission_prior.covariance_fraction", *covariance_fraction)?;
+                positive("emission_prior.dof_extra", *dof_extra)?;
             }
         }
         Ok(())

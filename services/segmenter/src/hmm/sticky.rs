@@ -127,6 +127,35 @@ impl Transitions {
         }
     }
 
+    /// ln p(z | β, α, κ) with the rows π_j (and π₀) integrated out: a Dirichlet-multinomial
+    /// per row, ln Γ(α+κ) − ln Γ(α+κ+n_j·) + Σ_k [ln Γ(a_jk + n_jk) − ln Γ(a_jk)] with
+    /// a_jk = αβ_k + κδ_jk (and a_k = αβ_k for the initial states).
+    pub(crate) fn log_collapsed_sequence(&self) -> f64 {
+        use super::special::ln_gamma;
+        let l = self.l;
+        let row = |counts: &[f64], diag: Option<usize>| {
+            let total: f64 = counts.iter().sum();
+            if total == 0.0 {
+                return 0.0;
+            }
+            let conc = self.alpha + if diag.is_some() { self.kappa } else { 0.0 };
+            let mut s = ln_gamma(conc) - ln_gamma(conc + total);
+            for (k, &n) in counts.iter().enumerate() {
+                if n > 0.0 {
+                    let a = (self.alpha * self.beta[k] + if diag == Some(k) { self.kappa } else { 0.0 })
+                        .max(f64::MIN_POSITIVE);
+                    s += ln_gamma(a + n) - ln_gamma(a);
+                }
+            }
+            s
+        };
+        let mut s = row(&self.n0, None);
+        for j in 0..l {
+            s += row(&self.n[j * l..(j + 1) * l], Some(j));
+        }
+        s
+    }
+
     /// One Gibbs pass over the transition side given the counts: m (CRP), w (overrides),
     /// the concentrations (when priors are given), β, π and π₀.
     pub(crate) fn resample<R: Rng + ?Sized>(

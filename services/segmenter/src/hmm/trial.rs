@@ -17,8 +17,11 @@ pub struct TrialResult {
     pub trial: u32,
     /// The job seed the trial's generator was derived from.
     pub job_seed: u64,
-    /// ln p(y, z | π, θ) of the kept sample (the selection criterion).
+    /// ln p(y, z | β, α, κ) of the kept sample (the selection criterion; see
+    /// [`crate::SweepStats::joint_log_likelihood`]).
     pub joint_log_likelihood: f64,
+    /// ln p(y, z | π, θ) of the kept sample.
+    pub conditional_log_likelihood: f64,
     /// ln p(y | π, θ) of the kept sample.
     pub marginal_log_likelihood: f64,
     /// Sweep (1-based) at which the kept sample was drawn.
@@ -95,6 +98,7 @@ impl TrialRunner {
             trial,
             job_seed,
             joint_log_likelihood: best.joint_log_likelihood,
+            conditional_log_likelihood: best.conditional_log_likelihood,
             marginal_log_likelihood: best.marginal_log_likelihood,
             best_iteration: best.iteration,
             iterations: self.settings.iterations,

@@ -1,0 +1,337 @@
+//! From task segments to a task plan (Section VII-D2).
+//!
+//! For each segment s (an HMM state covering at least `min_state_fraction` of all steps):
+//! * the finger roles ℓ_i(s) = 1 (contributing: in contact, moving with the object) if the
+//!   relative mean velocity x̄̇_i(s) = Σ_k ‖ᵒẋ_i^k‖² / n_s < ε, else 0 (detached/updating);
+//! * for a detached finger, the attractor x_i⁽²⁾ in the object frame (see [`AttractorRule`]);
+//! * the desired object velocity ζ̇_o^d: the mean object twist over the segment;
+//! * the order of segments, from the transitions between consecutive runs.
+//!
+//! Steps in states below the occupancy threshold (short-lived states the sampler opens for a
+//! few outlying steps) are first merged into the preceding segment of their sequence.
+
+use std::path::Path;
+
+use crate::demo::format::FINGERS;
+use crate::demo::observation::ProcessedDemonstration;
+use crate::error::{Result, SegmenterError, invalid};
+
+/// How the attractor x_i⁽²⁾ of a detached finger is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum AttractorRule {
+    /// The paper's rule: the mean object-frame position over the segment's steps where the
+    /// finger is (nearly) at rest, ‖ᵒẋ_i‖² < δ (normalised by the number of such steps; the
+    /// paper's 1/n_s would shrink the mean towards the object centre).
+    RestMean,
+    /// The mean, over the segment's runs, of the finger's object-frame position at the end of
+    /// the run: where the updating motion delivers the finger. Default, because an updating
+    /// finger rests at both ends of its motion, so [`AttractorRule::RestMean`] averages the old
+    /// and the new contact.
+    RunEnd,
+}
+
+/// Settings of plan extraction.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PlanSettings {
+    /// ε of ℓ_i(s), in (m/s)²: 1e-4 is an RMS relative speed of 1 cm/s.
+    pub epsilon: f64,
+    /// δ of the rest test of [`AttractorRule::RestMean`], in (m/s)².
+    pub delta: f64,
+    /// States covering less than this fraction of all steps are not segments.
+    pub min_state_fraction: f64,
+    /// Attractor rule.
+    pub attractor: AttractorRule,
+}
+
+impl Default for PlanSettings {
+    fn default() -> Self {
+        Self {
+            epsilon: 1e-4,
+            delta: 2.5e-5,
+            min_state_fraction: 0.01,
+            attractor: AttractorRule::RunEnd,
+        }
+    }
+}
+
+/// ℓ_i(s).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum FingerRole {
+    /// ℓ = 1: in contact, contributing to (or supporting) the object motion.
+    Contributing,
+    /// ℓ = 0: detached, moving to a new position.
+    Detached,
+}
+
+/// One segment of the plan.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PlanSegment {
+    /// The HMM state behind the segment.
+    pub state: usize,
+    /// Steps in the segment over all demonstrations (after merging).
+    pub steps: usize,
+    /// Number of runs (occurrences) and their mean duration (s).
+    pub runs: usize,
+    pub mean_duration_s: f64,
+    /// ℓ_i(s) in [`FINGERS`] order.
+    pub roles: [FingerRole; 4],
+    /// x̄̇_i(s) in (m/s)².
+    pub mean_squared_velocity: [f64; 4],
+    /// x_i⁽²⁾ (object frame, m) for detached fingers; `None` for contributing ones.
+    pub attractors: [Option<[f64; 3]>; 4],
+    /// Mean object-frame fingertip positions over the segment (m).
+    pub mean_positions: [[f64; 3]; 4],
+    /// Mean pressures.
+    pub mean_pressures: [f64; 4],
+    /// ζ̇_o^d: mean object twist in the world frame [v (m/s); ω (rad/s)].
+    pub object_velocity: [f64; 6],
+}
+
+/// One run of a segment in a demonstration.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SegmentRun {
+    /// Index into [`TaskPlan::segments`].
+    pub segment: usize,
+    pub start_s: f64,
+    pub end_s: f64,
+}
+
+/// The task plan learned from demonstrations (mapped to the protobuf `TaskPlan` by the
+/// service).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TaskPlan {
+    /// Format version of this JSON.
+    pub format_version: u32,
+    /// Finger names, the order of every per-finger array.
+    pub fingers: [String; 4],
+    /// Segments, numbered by first appearance.
+    pub segments: Vec<PlanSegment>,
+    /// The order segments follow (indices into `segments`), one cycle.
+    pub order: Vec<usize>,
+    /// Per demonstration, its runs.
+    pub runs: Vec<Vec<SegmentRun>>,
+    /// Names of the demonstrations.
+    pub demonstrations: Vec<String>,
+    /// The settings used.
+    pub settings: PlanSettings,
+}
+
+impl TaskPlan {
+    /// Writes the plan as pretty JSON (creating the parent folder).
+    pub fn save_json(&self, path: &Path) -> Result<()> {
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(|source| SegmenterError::Write {
+                path: parent.to_path_buf(),
+                source,
+            })?;
+        }
+        let text = serde_json::to_string_pretty(self)?;
+        std::fs::write(path, text + "\n").map_err(|source| SegmenterError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    /// Reads a plan written by [`TaskPlan::save_json`].
+    pub fn load_json(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| SegmenterError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok(serde_json::from_str(&text)?)
+    }
+}
+
+/// Replaces steps of states below `min_fraction` occupancy with the preceding kept state of
+/// their sequence (the following one at a sequence start). Returns the cleaned sequences and
+/// the kept states.
+pub fn merge_minor_states(states: &[Vec<usize>], min_fraction: f64) -> (Vec<Vec<usize>>, Vec<usize>) {
+    let total: usize = states.iter().map(Vec::len).sum();
+    let kmax = states.iter().flatten().max().map_or(0, |m| m + 1);
+    let mut occupancy = vec![0usize; kmax];
+    for &k in states.iter().flatten() {
+        occupancy[k] += 1;
+    }
+    let mut kept: Vec<usize> = (0..kmax)
+        .filter(|&k| occupancy[k] > 0 && occupancy[k] as f64 >= min_fraction * total as f64)
+        .collect();
+    if kept.is_empty() {
+        // Degenerate case: keep the most occupied state.
+        let best = (0..kmax).max_by_key(|&k| occupancy[k]).unwrap_or(0);
+        kept.push(best);
+    }
+    let is_kept = |k: usize| kept.contains(&k);
+    let cleaned = states
+        .iter()
+        .map(|seq| {
+            let first = seq.iter().copied().find(|&k| is_kept(k)).unwrap_or(kept[0]);
+            let mut prev = first;
+            seq.iter()
+                .map(|&k| {
+                    if is_kept(k) {
+                        prev = k;
+                    }
+                    prev
+                })
+                .collect()
+        })
+        .collect();
+    (cleaned, kept)
+}
+
+/// Builds the plan from processed demonstrations and their state sequences.
+pub fn build_plan(
+    demos: &[ProcessedDemonstration],
+    states: &[Vec<usize>],
+    settings: &PlanSettings,
+) -> Result<TaskPlan> {
+    if !(settings.epsilon > 0.0 && settings.delta > 0.0) {
+        return Err(invalid("plan.epsilon/delta", "must be positive"));
+    }
+    if !(0.0..1.0).contains(&settings.min_state_fraction) {
+        return Err(invalid("plan.min_state_fraction", "must be in [0, 1)"));
+    }
+    if demos.len() != states.len() || demos.iter().zip(states).any(|(d, s)| d.len() != s.len()) {
+        return Err(SegmenterError::InvalidObservations(
+            "state sequences do not match the demonstrations".into(),
+        ));
+    }
+    let (cleaned, _) = merge_minor_states(states, settings.min_state_fraction);
+    // Segment numbering by first appearance.
+    let mut seg_of_state: Vec<Option<usize>> = Vec::new();
+    let mut seg_states = Vec::new();
+    for &k in cleaned.iter().flatten() {
+        if seg_of_state.len() <= k {
+            seg_of_state.resize(k + 1, None);
+        }
+        if seg_of_state[k].is_none() {
+            seg_of_state[k] = Some(seg_states.len());
+            seg_states.push(k);
+        }
+    }
+    let nseg = seg_states.len();
+    let seg = |k: usize| seg_of_state[k].unwrap_or(0);
+    let mut steps = vec![0usize; nseg];
+    let mut sq = vec![[0.0; 4]; nseg];
+    let mut pos = vec![[[0.0; 3]; 4]; nseg];
+    let mut pressure = vec![[0.0; 4]; nseg];
+    let mut twist = vec![[0.0; 6]; nseg];
+    let mut rest_sum = vec![[[0.0; 3]; 4]; nseg];
+    let mut rest_n = vec![[0usize; 4]; nseg];
+    let mut end_sum = vec![[[0.0; 3]; 4]; nseg];
+    let mut runs_n = vec![0usize; nseg];
+    let mut duration = vec![0.0; nseg];
+    let mut all_runs = Vec::with_capacity(demos.len());
+    let mut successors = vec![vec![0usize; nseg]; nseg];
+    for (demo, seq) in demos.iter().zip(&cleaned) {
+        let dt = 1.0 / demo.rate_hz;
+        let mut runs: Vec<SegmentRun> = Vec::new();
+        for (t, &k) in seq.iter().enumerate() {
+            let s = seg(k);
+            steps[s] += 1;
+            for f in 0..4 {
+                let v = demo.velocities[t][f];
+                let v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                sq[s][f] += v2;
+                for c in 0..3 {
+                    pos[s][f][c] += demo.positions[t][f][c];
+                }
+                pressure[s][f] += demo.pressures[t][f];
+                if v2 < settings.delta {
+                    rest_n[s][f] += 1;
+                    for c in 0..3 {
+                        rest_sum[s][f][c] += demo.positions[t][f][c];
+                    }
+                }
+            }
+            for c in 0..6 {
+                twist[s][c] += demo.object_twist[t][c];
+            }
+            let last = t + 1 == seq.len() || seg(seq[t + 1]) != s;
+            if t == 0 || seg(seq[t - 1]) != s {
+                runs.push(SegmentRun {
+                    segment: s,
+                    start_s: demo.times[t],
+                    end_s: demo.times[t],
+                });
+            }
+            if last {
+                if let Some(run) = runs.last_mut() {
+                    run.end_s = demo.times[t] + dt;
+                    duration[s] += run.end_s - run.start_s;
+                }
+                runs_n[s] += 1;
+                for f in 0..4 {
+                    for c in 0..3 {
+                        end_sum[s][f][c] += demo.positions[t][f][c];
+                    }
+                }
+            }
+        }
+        for w in runs.windows(2) {
+            successors[w[0].segment][w[1].segment] += 1;
+        }
+        all_runs.push(runs);
+    }
+    let mut segments = Vec::with_capacity(nseg);
+    for s in 0..nseg {
+        let n = steps[s].max(1) as f64;
+        let mean_sq = sq[s].map(|v| v / n);
+        let roles = mean_sq.map(|v| {
+            if v < settings.epsilon {
+                FingerRole::Contributing
+            } else {
+                FingerRole::Detached
+            }
+        });
+        let mut attractors = [None; 4];
+        for f in 0..4 {
+            if roles[f] == FingerRole::Detached {
+                attractors[f] = match settings.attractor {
+                    AttractorRule::RunEnd => Some(end_sum[s][f].map(|v| v / runs_n[s].max(1) as f64)),
+                    AttractorRule::RestMean => (rest_n[s][f] > 0)
+                        .then(|| rest_sum[s][f].map(|v| v / rest_n[s][f] as f64)),
+                };
+            }
+        }
+        segments.push(PlanSegment {
+            state: seg_states[s],
+            steps: steps[s],
+            runs: runs_n[s],
+            mean_duration_s: duration[s] / runs_n[s].max(1) as f64,
+            roles,
+            mean_squared_velocity: mean_sq,
+            attractors,
+            mean_positions: pos[s].map(|p| p.map(|v| v / n)),
+            mean_pressures: pressure[s].map(|v| v / n),
+            object_velocity: twist[s].map(|v| v / n),
+        });
+    }
+    // Order: from the first run's segment, follow the most frequent unvisited successor.
+    let mut order = Vec::new();
+    if let Some(first) = all_runs.iter().flat_map(|r| r.first()).next() {
+        let mut cur = first.segment;
+        order.push(cur);
+        loop {
+            let next = (0..nseg)
+                .filter(|s| !order.contains(s) && successors[cur][*s] > 0)
+                .max_by_key(|&s| (successors[cur][s], std::cmp::Reverse(s)));
+            match next {
+                Some(n) => {
+                    order.push(n);
+                    cur = n;
+                }
+                None => break,
+            }
+        }
+    }
+    Ok(TaskPlan {
+        format_version: 1,
+        fingers: FINGERS.map(str::to_string),
+        segments,
+        order,
+        runs: all_runs,
+        demonstrations: demos.iter().map(|d| d.name.clone()).collect(),
+        settings: settings.clone(),
+    })
+}
