@@ -53,13 +53,21 @@ fn settings(dim: usize, l: usize, iterations: usize) -> SamplerSettings {
             kappa: 50.0,
             resample: None,
         },
-        emission_prior: EmissionPrior::Explicit(NiwPrior::isotropic(dim, 0.25, dim as f64 + 2.0, 1.0)),
+        emission_prior: EmissionPrior::Explicit(NiwPrior::isotropic(
+            dim,
+            0.25,
+            dim as f64 + 2.0,
+            1.0,
+        )),
     }
 }
 
 /// CPU time of the calling thread (immune to other processes sharing the cores).
 fn thread_cpu_ms() -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
     // SAFETY: `ts` is a valid out-pointer; CLOCK_THREAD_CPUTIME_ID is always available on Linux.
     unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
     ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
@@ -94,11 +102,17 @@ fn time_chain(data: &Data, s: &SamplerSettings, isa: Isa, seed: u64) -> Timing {
         cpu.push(thread_cpu_ms() - c0);
         times.push(t0.elapsed().as_secs_f64() * 1e3);
         if it >= s.burn_in && st.joint_log_likelihood > best.0 {
-            best = (st.joint_log_likelihood, sampler.states().to_vec(), st.states_used);
+            best = (
+                st.joint_log_likelihood,
+                sampler.states().to_vec(),
+                st.states_used,
+            );
         }
     }
     let off = sampler.offsets();
-    let seqs: Vec<Vec<usize>> = (0..off.len() - 1).map(|i| best.1[off[i]..off[i + 1]].to_vec()).collect();
+    let seqs: Vec<Vec<usize>> = (0..off.len() - 1)
+        .map(|i| best.1[off[i]..off[i + 1]].to_vec())
+        .collect();
     let hamming = hamming_error(&seqs, &data.labels).unwrap_or(f64::NAN);
     // Skip the first sweeps (page faults, cold caches) in the timing statistics.
     let mut steady: Vec<f64> = times[times.len().min(5)..].to_vec();
@@ -137,14 +151,17 @@ fn main() {
         for s in 0..reference.obs.num_sequences() {
             for (t, row) in reference.obs.sequence(s).chunks_exact(d).enumerate() {
                 let vals: Vec<String> = row.iter().map(|v| format!("{v:.17e}")).collect();
-                writeln!(f, "{s},{t},{},{}", reference.labels[s][t], vals.join(",")).expect("write");
+                writeln!(f, "{s},{t},{},{}", reference.labels[s][t], vals.join(","))
+                    .expect("write");
             }
         }
         println!("wrote {}", path.display());
     }
 
     let iters = if quick { 60 } else { 400 };
-    println!("\n== reference: 5 x 2000 steps, d = 16, 3-state HMM, L = 20, alpha = gamma = 6, kappa = 50 ==");
+    println!(
+        "\n== reference: 5 x 2000 steps, d = 16, 3-state HMM, L = 20, alpha = gamma = 6, kappa = 50 =="
+    );
     for seed in 0..if quick { 1 } else { 3 } {
         let t = time_chain(&reference, &settings(16, 20, iters), isa, seed);
         println!(
@@ -182,7 +199,10 @@ fn main() {
         }
         times.sort_by(f64::total_cmp);
         fingerprints.push((last.to_bits(), sampler.states().to_vec()));
-        println!("{candidate:?}: median {:.3} ms/sweep; joint log-lik after 40 sweeps {last:.6}", percentile(&times, 0.5));
+        println!(
+            "{candidate:?}: median {:.3} ms/sweep; joint log-lik after 40 sweeps {last:.6}",
+            percentile(&times, 0.5)
+        );
     }
     let identical = fingerprints.windows(2).all(|w| w[0] == w[1]);
     println!("bit-identical chains across instruction sets: {identical}");
@@ -192,32 +212,65 @@ fn main() {
     for (seqs, len) in [(1, 500), (1, 2000), (5, 2000), (20, 2000)] {
         let data = reference_data(seqs, len, 16, 11);
         let t = time_chain(&data, &settings(16, 20, short), isa, 1);
-        println!("{seqs:>2} x {len}: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms ({:.0} sweeps/s)", t.cpu_median_ms, t.cpu_p99_ms, t.median_ms, 1e3 / t.median_ms);
+        println!(
+            "{seqs:>2} x {len}: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms ({:.0} sweeps/s)",
+            t.cpu_median_ms,
+            t.cpu_p99_ms,
+            t.median_ms,
+            1e3 / t.median_ms
+        );
     }
     println!("\n== sweep time vs dimension d (5 x 2000, L = 20) ==");
     for d in [2, 4, 8, 16, 32] {
         let data = reference_data(5, 2000, d, 12);
         let t = time_chain(&data, &settings(d, 20, short), isa, 1);
-        println!("d = {d:>2}: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms ({:.0} sweeps/s)", t.cpu_median_ms, t.cpu_p99_ms, t.median_ms, 1e3 / t.median_ms);
+        println!(
+            "d = {d:>2}: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms ({:.0} sweeps/s)",
+            t.cpu_median_ms,
+            t.cpu_p99_ms,
+            t.median_ms,
+            1e3 / t.median_ms
+        );
     }
     println!("\n== sweep time vs truncation L (5 x 2000, d = 16) ==");
     for l in [5, 10, 20, 40] {
         let t = time_chain(&reference, &settings(16, l, short), isa, 1);
-        println!("L = {l:>2}: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms ({:.0} sweeps/s)", t.cpu_median_ms, t.cpu_p99_ms, t.median_ms, 1e3 / t.median_ms);
+        println!(
+            "L = {l:>2}: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms ({:.0} sweeps/s)",
+            t.cpu_median_ms,
+            t.cpu_p99_ms,
+            t.median_ms,
+            1e3 / t.median_ms
+        );
     }
     {
         let mut s = settings(16, 20, short);
         s.concentrations.resample = Some(Default::default());
         let t = time_chain(&reference, &s, isa, 1);
-        println!("\nreference shape with concentrations resampled: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms", t.cpu_median_ms, t.cpu_p99_ms, t.median_ms);
+        println!(
+            "\nreference shape with concentrations resampled: CPU median {:.3} ms, p99 {:.3} ms; wall median {:.3} ms",
+            t.cpu_median_ms, t.cpu_p99_ms, t.median_ms
+        );
     }
 
     println!("\n== protocol estimate: 100 trials x 2000 sweeps on 2 threads (reference shape) ==");
     let (trials, sweeps) = if quick { (2, 20) } else { (4, 200) };
     let s = settings(16, 20, sweeps);
-    let protocol = ProtocolSettings { trials, seed: 5, threads: 2, progress_every: 1000 };
+    let protocol = ProtocolSettings {
+        trials,
+        seed: 5,
+        threads: 2,
+        progress_every: 1000,
+    };
     let t0 = Instant::now();
-    let out = run_protocol(&reference.obs, &s, &protocol, &|_| {}, &AtomicBool::new(false)).expect("protocol");
+    let out = run_protocol(
+        &reference.obs,
+        &s,
+        &protocol,
+        &|_| {},
+        &AtomicBool::new(false),
+    )
+    .expect("protocol");
     let secs = t0.elapsed().as_secs_f64();
     let per_sweep = secs / (trials as f64 * sweeps as f64);
     println!(

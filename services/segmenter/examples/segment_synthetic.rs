@@ -15,7 +15,11 @@ use handsync_segmenter::{
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
-    let arg = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1));
+    let arg = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+    };
     let demos_n: u64 = arg("--demos").map_or(Ok(3), |v| v.parse())?;
     let mut settings = SegmentSettings::default();
     settings.observation.rate_hz = arg("--rate").map_or(Ok(50.0), |v| v.parse())?;
@@ -33,7 +37,11 @@ fn main() -> anyhow::Result<()> {
 
     let mut demos: Vec<Demonstration> = (0..demos_n)
         .map(|i| {
-            SyntheticGaiting { seed: 100 + i, ..Default::default() }.generate(&format!("synthetic-gaiting-{i}"))
+            SyntheticGaiting {
+                seed: 100 + i,
+                ..Default::default()
+            }
+            .generate(&format!("synthetic-gaiting-{i}"))
         })
         .collect();
     if let Some(dir) = arg("--write-demos") {
@@ -42,12 +50,25 @@ fn main() -> anyhow::Result<()> {
             d.write(dir)?;
         }
         demos = Demonstration::load_dir(dir).context("reading the demonstrations back")?;
-        println!("wrote and re-read {} demonstrations in {}", demos.len(), dir.display());
+        println!(
+            "wrote and re-read {} demonstrations in {}",
+            demos.len(),
+            dir.display()
+        );
     }
     let t0 = std::time::Instant::now();
     let progress = |p: Progress| {
-        if let Progress::TrialDone { trial, joint_log_likelihood, states_used, finished, of } = p {
-            eprintln!("trial {trial} done ({finished}/{of}): joint log-lik {joint_log_likelihood:.1}, {states_used} states");
+        if let Progress::TrialDone {
+            trial,
+            joint_log_likelihood,
+            states_used,
+            finished,
+            of,
+        } = p
+        {
+            eprintln!(
+                "trial {trial} done ({finished}/{of}): joint log-lik {joint_log_likelihood:.1}, {states_used} states"
+            );
         }
     };
     let out = segment(&demos, &settings, &progress, &AtomicBool::new(false))?;
@@ -64,17 +85,27 @@ fn main() -> anyhow::Result<()> {
         out.num_states, out.states_used, out.best_trial, out.log_likelihood
     );
     if let (Some(h), Some(hm)) = (out.hamming, out.hamming_merged) {
-        println!("Hamming error: {:.2} % raw, {:.2} % after merging short-lived states", 100.0 * h, 100.0 * hm);
+        println!(
+            "Hamming error: {:.2} % raw, {:.2} % after merging short-lived states",
+            100.0 * h,
+            100.0 * hm
+        );
     }
     for r in &out.roles {
         let seg = &out.plan.segments[r.segment];
-        let label = r.matched_label.map_or("?", |l| SEGMENT_NAMES.get(l).copied().unwrap_or("?"));
+        let label = r
+            .matched_label
+            .map_or("?", |l| SEGMENT_NAMES.get(l).copied().unwrap_or("?"));
         println!(
             "segment {} (state {}, true label: {label}): roles {:?}, mean sq. velocity [{}] (m/s)^2, {} runs of {:.2} s",
             r.segment,
             r.state,
             r.roles,
-            seg.mean_squared_velocity.iter().map(|v| format!("{v:.1e}")).collect::<Vec<_>>().join(", "),
+            seg.mean_squared_velocity
+                .iter()
+                .map(|v| format!("{v:.1e}"))
+                .collect::<Vec<_>>()
+                .join(", "),
             seg.runs,
             seg.mean_duration_s
         );

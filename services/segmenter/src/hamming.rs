@@ -72,8 +72,7 @@ pub fn max_weight_assignment(weight: &[Vec<f64>]) -> Vec<usize> {
 /// matching, differs from the true label (inferred states left unmatched count as errors).
 /// Sequences are paired in order; returns `None` when lengths differ or there are no steps.
 pub fn hamming_error(inferred: &[Vec<usize>], truth: &[Vec<usize>]) -> Option<f64> {
-    if inferred.len() != truth.len()
-        || inferred.iter().zip(truth).any(|(a, b)| a.len() != b.len())
+    if inferred.len() != truth.len() || inferred.iter().zip(truth).any(|(a, b)| a.len() != b.len())
     {
         return None;
     }
@@ -155,7 +154,7 @@ mod tests {
         fn relabelling_does_not_change_the_error(labels in proptest::collection::vec(0usize..3, 1..60)) {
             let perm = [2usize, 0, 1];
             let relabelled: Vec<usize> = labels.iter().map(|&l| perm[l]).collect();
-            prop_assert_eq!(hamming_error(&[relabelled], &[labels.clone()]), Some(0.0));
+            prop_assert_eq!(hamming_error(&[relabelled], std::slice::from_ref(&labels)), Some(0.0));
         }
     }
 

@@ -11,6 +11,10 @@
 //! * [`build_plan`] / [`TaskPlan`]: finger roles, attractors and object velocity per segment;
 //! * [`segment`]: all of it, for the CLI and the service.
 
+// Index loops mirror the per-element formulas of the paper and of Fox et al.; iterator
+// chains over several parallel arrays would obscure them.
+#![allow(clippy::needless_range_loop)]
+
 mod demo;
 mod error;
 mod hamming;
@@ -18,6 +22,13 @@ mod hmm;
 mod plan;
 mod segment;
 
+pub use demo::format::{Demonstration, FINGERS, MocapSample, PressureSample};
+pub use demo::observation::{
+    ObservationSettings, PSI_DIM, ProcessedDemonstration, process_demonstration,
+};
+pub use demo::synthetic::{
+    CONTRIBUTING, INDEX_UPDATING, SEGMENT_NAMES, SyntheticGaiting, THUMB_UPDATING,
+};
 pub use error::{Result, SegmenterError};
 pub use hamming::{hamming_error, match_labels, max_weight_assignment};
 pub use hmm::kernel::Isa;
@@ -30,18 +41,10 @@ pub use hmm::settings::{
     ConcentrationPriors, Concentrations, EmissionPrior, NiwPrior, SamplerSettings,
 };
 pub use hmm::trial::{TrialResult, TrialRunner, run_trial};
-pub use demo::format::{Demonstration, FINGERS, MocapSample, PressureSample};
-pub use demo::observation::{
-    ObservationSettings, PSI_DIM, ProcessedDemonstration, process_demonstration,
-};
-pub use demo::synthetic::{
-    CONTRIBUTING, INDEX_UPDATING, SEGMENT_NAMES, SyntheticGaiting, THUMB_UPDATING,
-};
 pub use plan::{
     AttractorRule, FingerRole, PlanSegment, PlanSettings, SegmentRun, TaskPlan, build_plan,
     merge_minor_states,
 };
 pub use segment::{
-    SegmentRoles, SegmentSettings, SegmentationOutcome, observations_of, segment,
-    segment_processed,
+    SegmentRoles, SegmentSettings, SegmentationOutcome, observations_of, segment, segment_processed,
 };

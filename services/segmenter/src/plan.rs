@@ -145,7 +145,10 @@ impl TaskPlan {
 /// Replaces steps of states below `min_fraction` occupancy with the preceding kept state of
 /// their sequence (the following one at a sequence start). Returns the cleaned sequences and
 /// the kept states.
-pub fn merge_minor_states(states: &[Vec<usize>], min_fraction: f64) -> (Vec<Vec<usize>>, Vec<usize>) {
+pub fn merge_minor_states(
+    states: &[Vec<usize>],
+    min_fraction: f64,
+) -> (Vec<Vec<usize>>, Vec<usize>) {
     let total: usize = states.iter().map(Vec::len).sum();
     let kmax = states.iter().flatten().max().map_or(0, |m| m + 1);
     let mut occupancy = vec![0usize; kmax];
@@ -288,9 +291,12 @@ pub fn build_plan(
         for f in 0..4 {
             if roles[f] == FingerRole::Detached {
                 attractors[f] = match settings.attractor {
-                    AttractorRule::RunEnd => Some(end_sum[s][f].map(|v| v / runs_n[s].max(1) as f64)),
-                    AttractorRule::RestMean => (rest_n[s][f] > 0)
-                        .then(|| rest_sum[s][f].map(|v| v / rest_n[s][f] as f64)),
+                    AttractorRule::RunEnd => {
+                        Some(end_sum[s][f].map(|v| v / runs_n[s].max(1) as f64))
+                    }
+                    AttractorRule::RestMean => {
+                        (rest_n[s][f] > 0).then(|| rest_sum[s][f].map(|v| v / rest_n[s][f] as f64))
+                    }
                 };
             }
         }

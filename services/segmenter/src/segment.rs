@@ -4,7 +4,9 @@
 use std::sync::atomic::AtomicBool;
 
 use crate::demo::format::Demonstration;
-use crate::demo::observation::{ObservationSettings, PSI_DIM, ProcessedDemonstration, process_demonstration};
+use crate::demo::observation::{
+    ObservationSettings, PSI_DIM, ProcessedDemonstration, process_demonstration,
+};
 use crate::error::{Result, SegmenterError};
 use crate::hamming::{hamming_error, match_labels};
 use crate::hmm::observations::Observations;
@@ -104,7 +106,9 @@ pub fn segment(
     cancel: &AtomicBool,
 ) -> Result<SegmentationOutcome> {
     if demos.is_empty() {
-        return Err(SegmenterError::InvalidObservations("no demonstrations".into()));
+        return Err(SegmenterError::InvalidObservations(
+            "no demonstrations".into(),
+        ));
     }
     let processed = demos
         .iter()
@@ -121,9 +125,16 @@ pub fn segment_processed(
     cancel: &AtomicBool,
 ) -> Result<SegmentationOutcome> {
     let obs = observations_of(processed)?;
-    let outcome = run_protocol(&obs, &settings.sampler, &settings.protocol, progress, cancel)?;
+    let outcome = run_protocol(
+        &obs,
+        &settings.sampler,
+        &settings.protocol,
+        progress,
+        cancel,
+    )?;
     let best = outcome.best;
-    let (merged, kept) = merge_minor_states(&best.state_sequences, settings.plan.min_state_fraction);
+    let (merged, kept) =
+        merge_minor_states(&best.state_sequences, settings.plan.min_state_fraction);
     let plan = build_plan(processed, &best.state_sequences, &settings.plan)?;
     let truth: Option<Vec<Vec<usize>>> = processed.iter().map(|d| d.labels.clone()).collect();
     let (hamming, hamming_merged, matching) = match &truth {
@@ -142,7 +153,9 @@ pub fn segment_processed(
             segment: i,
             state: s.state,
             roles: s.roles,
-            matched_label: matching.as_ref().and_then(|m| m.get(s.state).copied().flatten()),
+            matched_label: matching
+                .as_ref()
+                .and_then(|m| m.get(s.state).copied().flatten()),
         })
         .collect();
     Ok(SegmentationOutcome {

@@ -9,7 +9,8 @@ use handsync_segmenter::{
 };
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("handsync-segmenter-{}-{name}", std::process::id()));
+    let dir =
+        std::env::temp_dir().join(format!("handsync-segmenter-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -61,7 +62,12 @@ fn parse_error(mocap: &str, pressure: &str) -> (u64, String, String) {
     let dir = scratch("errors");
     write_pair(&dir, mocap, pressure);
     match Demonstration::load(&dir, "bad") {
-        Err(SegmenterError::Parse { line, field, reason, .. }) => (line, field, reason),
+        Err(SegmenterError::Parse {
+            line,
+            field,
+            reason,
+            ..
+        }) => (line, field, reason),
         other => panic!("expected a parse error, got {other:?}"),
     }
 }
@@ -87,10 +93,7 @@ fn loader_errors_name_the_line_and_the_field() {
     let (line, field, _) = parse_error(&format!("{HEADER}\n{ROW0}\n{q}\n"), PRESSURE);
     assert_eq!((line, field.as_str()), (3, "obj_qw"));
 
-    let (line, field, _) = parse_error(
-        &format!("{HEADER},label\n{ROW0},0\n{ROW1},x\n"),
-        PRESSURE,
-    );
+    let (line, field, _) = parse_error(&format!("{HEADER},label\n{ROW0},0\n{ROW1},x\n"), PRESSURE);
     assert_eq!((line, field.as_str()), (3, "label"));
 
     let (line, field, _) = parse_error(
@@ -138,7 +141,11 @@ fn observations_are_in_the_object_frame_on_one_clock() {
     };
     let p = process_demonstration(&demo, &settings).unwrap();
     // One clock at 100 Hz over the overlap of both streams.
-    assert!(p.times.windows(2).all(|w| ((w[1] - w[0]) - 0.01).abs() < 1e-9));
+    assert!(
+        p.times
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - 0.01).abs() < 1e-9)
+    );
     assert!(p.times[0] >= demo.pressure[0].t);
     let psi = p.psi();
     assert_eq!(psi.len(), p.len() * PSI_DIM);
@@ -147,18 +154,35 @@ fn observations_are_in_the_object_frame_on_one_clock() {
     // While contributing, the object rolls: fingertips move in the world but not relative to
     // the object, so their object-frame speed and relative angular velocity stay small.
     let mid: Vec<usize> = (0..p.len())
-        .filter(|&t| labels[t] == CONTRIBUTING && t > 10 && labels[t - 10] == CONTRIBUTING && labels.get(t + 10) == Some(&CONTRIBUTING))
+        .filter(|&t| {
+            labels[t] == CONTRIBUTING
+                && t > 10
+                && labels[t - 10] == CONTRIBUTING
+                && labels.get(t + 10) == Some(&CONTRIBUTING)
+        })
         .collect();
     assert!(!mid.is_empty());
     let roll: f64 = mid.iter().map(|&t| p.object_twist[t][3].abs()).sum::<f64>() / mid.len() as f64;
-    assert!(roll > 0.2, "object angular speed while contributing: {roll}");
+    assert!(
+        roll > 0.2,
+        "object angular speed while contributing: {roll}"
+    );
     for f in 0..4 {
         let mean_w: f64 = mid
             .iter()
-            .map(|&t| p.angular_velocities[t][f].iter().map(|v| v * v).sum::<f64>().sqrt())
+            .map(|&t| {
+                p.angular_velocities[t][f]
+                    .iter()
+                    .map(|v| v * v)
+                    .sum::<f64>()
+                    .sqrt()
+            })
             .sum::<f64>()
             / mid.len() as f64;
-        assert!(mean_w < 0.3, "finger {f}: mean relative angular speed {mean_w}");
+        assert!(
+            mean_w < 0.3,
+            "finger {f}: mean relative angular speed {mean_w}"
+        );
     }
     let (a, b) = (mid[0], mid[mid.len() - 1]);
     let dist = |x: [f64; 3], y: [f64; 3]| {
@@ -174,12 +198,23 @@ fn observations_are_in_the_object_frame_on_one_clock() {
     };
     assert!(dist(world(p.times[a]), world(p.times[b])) > 0.005);
     // While the thumb updates, its relative angular velocity is large and its pressure low.
-    let upd: Vec<usize> = (0..p.len()).filter(|&t| labels[t] == THUMB_UPDATING).collect();
+    let upd: Vec<usize> = (0..p.len())
+        .filter(|&t| labels[t] == THUMB_UPDATING)
+        .collect();
     let w_thumb: f64 = upd
         .iter()
-        .map(|&t| p.angular_velocities[t][0].iter().map(|v| v * v).sum::<f64>().sqrt())
+        .map(|&t| {
+            p.angular_velocities[t][0]
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>()
+                .sqrt()
+        })
         .fold(0.0, f64::max);
     assert!(w_thumb > 0.5, "peak thumb relative angular speed {w_thumb}");
     let p_thumb: f64 = upd.iter().map(|&t| p.pressures[t][0]).sum::<f64>() / upd.len() as f64;
-    assert!(p_thumb < 3.0, "mean thumb pressure while updating {p_thumb}");
+    assert!(
+        p_thumb < 3.0,
+        "mean thumb pressure while updating {p_thumb}"
+    );
 }

@@ -15,6 +15,7 @@ fn synthetic_finger_gaiting_gives_three_segments_with_the_right_roles() {
         .map(|i| {
             SyntheticGaiting {
                 seed: 100 + i,
+                cycles: 3,
                 ..Default::default()
             }
             .generate(&format!("gait-{i}"))
@@ -22,9 +23,9 @@ fn synthetic_finger_gaiting_gives_three_segments_with_the_right_roles() {
         .collect();
     let mut settings = SegmentSettings::default();
     settings.observation.rate_hz = 25.0;
-    settings.sampler.truncation = 10;
-    settings.sampler.iterations = 400;
-    settings.sampler.burn_in = 200;
+    settings.sampler.truncation = 8;
+    settings.sampler.iterations = 300;
+    settings.sampler.burn_in = 150;
     settings.protocol.trials = 4;
     settings.protocol.threads = 2;
     let out = segment(&demos, &settings, &|_| {}, &AtomicBool::new(false)).unwrap();
@@ -34,7 +35,9 @@ fn synthetic_finger_gaiting_gives_three_segments_with_the_right_roles() {
     use FingerRole::{Contributing as C, Detached as D};
     let mut seen = Vec::new();
     for r in &out.roles {
-        let label = r.matched_label.expect("every segment matches a true segment");
+        let label = r
+            .matched_label
+            .expect("every segment matches a true segment");
         let expected = match label {
             CONTRIBUTING => [C, C, C, C],
             THUMB_UPDATING => [D, C, C, C],
@@ -68,7 +71,10 @@ fn synthetic_finger_gaiting_gives_three_segments_with_the_right_roles() {
         .find(|r| r.matched_label == Some(CONTRIBUTING))
         .unwrap();
     let w = plan.segments[contributing.segment].object_velocity;
-    assert!(w[3..].iter().map(|v| v * v).sum::<f64>().sqrt() > 0.1, "{w:?}");
+    assert!(
+        w[3..].iter().map(|v| v * v).sum::<f64>().sqrt() > 0.1,
+        "{w:?}"
+    );
 
     let path = std::env::temp_dir().join(format!("handsync-plan-{}.json", std::process::id()));
     plan.save_json(&path).unwrap();

@@ -44,8 +44,14 @@ fn recovers_the_number_of_states_and_the_segmentation() {
             threads: 2,
             progress_every: 1000,
         };
-        let out = run_protocol(&obs, &settings(150), &protocol, &|_| {}, &AtomicBool::new(false))
-            .unwrap();
+        let out = run_protocol(
+            &obs,
+            &settings(150),
+            &protocol,
+            &|_| {},
+            &AtomicBool::new(false),
+        )
+        .unwrap();
         let (_, kept) = merge_minor_states(&out.best.state_sequences, 0.02);
         assert_eq!(kept.len(), 3, "d = {dim}: states {:?}", out.trials);
         let h = hamming_error(&out.best.state_sequences, &truth).unwrap();
@@ -61,7 +67,10 @@ fn a_trial_is_reproducible_from_seed_and_index() {
     let a = run_trial(&obs, &s, 77, 3, &mut |_| {}, &no).unwrap();
     let b = run_trial(&obs, &s, 77, 3, &mut |_| {}, &no).unwrap();
     assert_eq!(a, b);
-    assert_eq!(a.joint_log_likelihood.to_bits(), b.joint_log_likelihood.to_bits());
+    assert_eq!(
+        a.joint_log_likelihood.to_bits(),
+        b.joint_log_likelihood.to_bits()
+    );
     let c = run_trial(&obs, &s, 77, 4, &mut |_| {}, &no).unwrap();
     assert_ne!(a.joint_log_likelihood, c.joint_log_likelihood);
     let d = run_trial(&obs, &s, 78, 3, &mut |_| {}, &no).unwrap();
@@ -101,17 +110,42 @@ fn progress_is_reported_and_cancellation_stops_the_job() {
         progress_every: 10,
     };
     let events = Mutex::new(Vec::new());
-    run_protocol(&obs, &s, &p, &|e| events.lock().unwrap().push(e), &AtomicBool::new(false))
-        .unwrap();
+    run_protocol(
+        &obs,
+        &s,
+        &p,
+        &|e| events.lock().unwrap().push(e),
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     let events = events.into_inner().unwrap();
-    let done = events.iter().filter(|e| matches!(e, Progress::TrialDone { .. })).count();
-    let iters = events.iter().filter(|e| matches!(e, Progress::Iterations { .. })).count();
+    let done = events
+        .iter()
+        .filter(|e| matches!(e, Progress::TrialDone { .. }))
+        .count();
+    let iters = events
+        .iter()
+        .filter(|e| matches!(e, Progress::Iterations { .. }))
+        .count();
     assert_eq!(done, 3);
     assert_eq!(iters, 3 * 2);
-    assert!(events.iter().any(|e| matches!(e, Progress::TrialDone { finished: 3, of: 3, .. })));
+    assert!(events.iter().any(|e| matches!(
+        e,
+        Progress::TrialDone {
+            finished: 3,
+            of: 3,
+            ..
+        }
+    )));
 
     let cancel = AtomicBool::new(false);
-    let r = run_protocol(&obs, &s, &p, &|_| cancel.store(true, Ordering::Relaxed), &cancel);
+    let r = run_protocol(
+        &obs,
+        &s,
+        &p,
+        &|_| cancel.store(true, Ordering::Relaxed),
+        &cancel,
+    );
     assert!(matches!(r, Err(SegmenterError::Cancelled)), "{r:?}");
 }
 

@@ -16,7 +16,9 @@ fn posterior(prior: &NiwPrior, data: &[f64]) -> (Vec<f64>, Vec<f64>, f64) {
     }
     let kn = prior.kappa0 + n;
     let nn = prior.nu0 + n;
-    let mu_n: Vec<f64> = (0..d).map(|i| (prior.kappa0 * prior.mean[i] + n * mean[i]) / kn).collect();
+    let mu_n: Vec<f64> = (0..d)
+        .map(|i| (prior.kappa0 * prior.mean[i] + n * mean[i]) / kn)
+        .collect();
     let mut psi = prior.scale.clone();
     for y in data.chunks_exact(d) {
         for i in 0..d {
@@ -42,21 +44,30 @@ fn check(prior: &NiwPrior, data: &[f64], draws: usize, tol: f64) {
     let mut s = vec![0.0; d * d];
     for _ in 0..draws {
         let g = sample_niw_posterior(prior, data, &mut rng).unwrap();
-        for i in 0..d {
-            m[i] += g.mean[i] / draws as f64;
+        for (acc, v) in m.iter_mut().zip(&g.mean) {
+            *acc += v / draws as f64;
         }
-        for i in 0..d * d {
-            s[i] += g.covariance[i] / draws as f64;
+        for (acc, v) in s.iter_mut().zip(&g.covariance) {
+            *acc += v / draws as f64;
         }
     }
     let denom = nu_n - d as f64 - 1.0;
     for i in 0..d {
         let sd = (psi_n[i * d + i] / denom / (prior.kappa0 + (data.len() / d) as f64)).sqrt();
-        assert!((m[i] - mu_n[i]).abs() < 5.0 * sd / (draws as f64).sqrt() + 1e-9, "mean {i}: {} vs {}", m[i], mu_n[i]);
+        assert!(
+            (m[i] - mu_n[i]).abs() < 5.0 * sd / (draws as f64).sqrt() + 1e-9,
+            "mean {i}: {} vs {}",
+            m[i],
+            mu_n[i]
+        );
         for j in 0..d {
             let e = psi_n[i * d + j] / denom;
             let scale = (psi_n[i * d + i] * psi_n[j * d + j]).sqrt() / denom;
-            assert!((s[i * d + j] - e).abs() < tol * scale, "Σ[{i}][{j}]: {} vs {e}", s[i * d + j]);
+            assert!(
+                (s[i * d + j] - e).abs() < tol * scale,
+                "Σ[{i}][{j}]: {} vs {e}",
+                s[i * d + j]
+            );
         }
     }
 }

@@ -63,10 +63,12 @@ pub struct Demonstration {
 }
 
 fn mocap_columns() -> Vec<String> {
-    let mut c: Vec<String> = ["t", "obj_x", "obj_y", "obj_z", "obj_qw", "obj_qx", "obj_qy", "obj_qz"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut c: Vec<String> = [
+        "t", "obj_x", "obj_y", "obj_z", "obj_qw", "obj_qx", "obj_qy", "obj_qz",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     for f in FINGERS {
         for a in ["x", "y", "z"] {
             c.push(format!("{f}_{a}"));
@@ -74,6 +76,9 @@ fn mocap_columns() -> Vec<String> {
     }
     c
 }
+
+/// One parsed row: line number, the required columns' values, the optional column's text.
+type Row = (u64, Vec<f64>, Option<String>);
 
 struct Table {
     path: PathBuf,
@@ -122,7 +127,7 @@ impl Table {
     }
 
     /// Reads every row as the required columns (finite f64) plus the optional column's text.
-    fn rows(mut self) -> Result<Vec<(u64, Vec<f64>, Option<String>)>> {
+    fn rows(mut self) -> Result<Vec<Row>> {
         let mut out = Vec::new();
         for record in self.reader.records() {
             let record = record.map_err(|e| SegmenterError::Parse {
@@ -149,7 +154,10 @@ impl Table {
                 }
                 values.push(v);
             }
-            let extra = self.optional.and_then(|i| record.get(i)).map(str::to_string);
+            let extra = self
+                .optional
+                .and_then(|i| record.get(i))
+                .map(str::to_string);
             out.push((line, values, extra));
         }
         Ok(out)

@@ -190,7 +190,11 @@ pub fn process_demonstration(
         let (j, wp) = bracket(&pt, &mut pc, t);
         let mut pr = [0.0; 4];
         for f in 0..4 {
-            pr[f] = lerp(demo.pressure[j].pressure[f], demo.pressure[j + 1].pressure[f], wp);
+            pr[f] = lerp(
+                demo.pressure[j].pressure[f],
+                demo.pressure[j + 1].pressure[f],
+                wp,
+            );
         }
         if labelled {
             // Zero-order hold: the label of the last mocap sample at or before t.
@@ -247,7 +251,12 @@ pub fn process_demonstration(
     }
     for s in 0..n {
         // World-frame angular velocity ω = 2 q̇ q*.
-        let q = Quaternion::new(object_q[s][0], object_q[s][1], object_q[s][2], object_q[s][3]);
+        let q = Quaternion::new(
+            object_q[s][0],
+            object_q[s][1],
+            object_q[s][2],
+            object_q[s][3],
+        );
         let qd = Quaternion::new(qdot[s][0], qdot[s][1], qdot[s][2], qdot[s][3]);
         let w = (qd * q.conjugate()) * 2.0 / q.norm_squared();
         object_twist[s][3] = w.i;

@@ -109,7 +109,8 @@ impl SyntheticGaiting {
         let mut t = 0.0;
         for _ in 0..self.cycles.max(1) {
             let step = rng.random_range(0.30..0.42);
-            let jitter = |rng: &mut ChaCha8Rng, p: [f64; 4]| p.map(|v| v * rng.random_range(0.95..1.05));
+            let jitter =
+                |rng: &mut ChaCha8Rng, p: [f64; 4]| p.map(|v| v * rng.random_range(0.95..1.05));
             for (label, lo, hi, pressure) in [
                 (CONTRIBUTING, 0.9, 1.3, [14.0, 14.0, 6.0, 6.0]),
                 (THUMB_UPDATING, 0.45, 0.7, [0.2, 17.0, 8.0, 8.0]),
@@ -210,7 +211,11 @@ impl SyntheticGaiting {
                 phase += 1;
             }
             let cur = phases[phase].pressure;
-            let prev = if phase > 0 { phases[phase - 1].pressure } else { cur };
+            let prev = if phase > 0 {
+                phases[phase - 1].pressure
+            } else {
+                cur
+            };
             let w = ((t - phases[phase].start) / 0.04).clamp(0.0, 1.0);
             let mut p = [0.0; 4];
             for f in 0..4 {

@@ -256,7 +256,11 @@ fn weigh(w: &mut [f64], b: &[f64], ll: &[f64], row_max: f64) -> f64 {
     }
     let mut top = f64::NEG_INFINITY;
     for (wk, (&bk, &lk)) in w.iter_mut().zip(b.iter().zip(ll)) {
-        *wk = if bk > 0.0 { (lk - row_max) + bk.ln() } else { f64::NEG_INFINITY };
+        *wk = if bk > 0.0 {
+            (lk - row_max) + bk.ln()
+        } else {
+            f64::NEG_INFINITY
+        };
         top = top.max(*wk);
     }
     for wk in w.iter_mut() {

@@ -21,12 +21,24 @@ pub struct GaussianHmm {
 impl GaussianHmm {
     /// K states in d dimensions: means ~ N(0, separation² I), covariances AAᵀ/d + 0.2 I with
     /// A standard normal, self-transition probability `stay`, the rest uniform.
-    pub fn random<R: Rng + ?Sized>(k: usize, d: usize, separation: f64, stay: f64, rng: &mut R) -> Self {
+    pub fn random<R: Rng + ?Sized>(
+        k: usize,
+        d: usize,
+        separation: f64,
+        stay: f64,
+        rng: &mut R,
+    ) -> Self {
         let mut means = Vec::with_capacity(k);
         let mut chol = Vec::with_capacity(k);
         for _ in 0..k {
-            means.push((0..d).map(|_| separation * rng.sample::<f64, _>(StandardNormal)).collect());
-            let a: Vec<f64> = (0..d * d).map(|_| rng.sample::<f64, _>(StandardNormal)).collect();
+            means.push(
+                (0..d)
+                    .map(|_| separation * rng.sample::<f64, _>(StandardNormal))
+                    .collect(),
+            );
+            let a: Vec<f64> = (0..d * d)
+                .map(|_| rng.sample::<f64, _>(StandardNormal))
+                .collect();
             let mut c = vec![0.0; d * d];
             for i in 0..d {
                 for j in 0..d {
@@ -41,9 +53,17 @@ impl GaussianHmm {
             linalg::cholesky_in_place(&mut c, d).expect("covariance is positive definite");
             chol.push(c);
         }
-        let off = if k > 1 { (1.0 - stay) / (k - 1) as f64 } else { 0.0 };
+        let off = if k > 1 {
+            (1.0 - stay) / (k - 1) as f64
+        } else {
+            0.0
+        };
         let transition = (0..k)
-            .map(|i| (0..k).map(|j| if i == j { stay.min(1.0) } else { off }).collect())
+            .map(|i| {
+                (0..k)
+                    .map(|j| if i == j { stay.min(1.0) } else { off })
+                    .collect()
+            })
             .collect();
         Self {
             dim: d,

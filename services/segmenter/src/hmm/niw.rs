@@ -135,7 +135,7 @@ pub fn sample_niw_posterior<R: Rng + ?Sized>(
 ) -> Result<GaussianSample> {
     let d = prior.dim();
     prior.validate(d)?;
-    if d == 0 || data.len() % d != 0 || data.iter().any(|v| !v.is_finite()) {
+    if d == 0 || !data.len().is_multiple_of(d) || data.iter().any(|v| !v.is_finite()) {
         return Err(SegmenterError::InvalidObservations(
             "data must be finite, row-major n × d".into(),
         ));

@@ -142,10 +142,7 @@ impl Observations {
                     .collect()
             })
             .collect();
-        Self {
-            dim: d,
-            sequences,
-        }
+        Self { dim: d, sequences }
     }
 }
 

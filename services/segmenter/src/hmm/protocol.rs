@@ -116,7 +116,7 @@ pub fn run_protocol(
                     }
                     let of = settings.iterations;
                     let mut on_iter = |done: usize| {
-                        if done % every == 0 || done == of {
+                        if done.is_multiple_of(every) || done == of {
                             progress(Progress::Iterations { trial, done, of });
                         }
                     };
@@ -132,9 +132,11 @@ pub fn run_protocol(
                             });
                             match results.lock() {
                                 Ok(mut v) => v.push(r),
-                                Err(_) => return fail(SegmenterError::Numerical(
-                                    "result store poisoned".into(),
-                                )),
+                                Err(_) => {
+                                    return fail(SegmenterError::Numerical(
+                                        "result store poisoned".into(),
+                                    ));
+                                }
                             }
                         }
                         Err(e) => return fail(e),

@@ -106,7 +106,10 @@ impl StickyHdpHmm {
         let d = data.dim();
         settings.validate(d)?;
         if !isa.supported() {
-            return Err(invalid("isa", format!("{isa:?} is not supported by this CPU")));
+            return Err(invalid(
+                "isa",
+                format!("{isa:?} is not supported by this CPU"),
+            ));
         }
         let l = settings.truncation;
         let (mean, var) = data.mean_and_variance();
@@ -201,7 +204,8 @@ impl StickyHdpHmm {
         self.counts.iter_mut().for_each(|v| *v = 0.0);
         self.sum.iter_mut().for_each(|v| *v = 0.0);
         self.sum_sq.iter_mut().for_each(|v| *v = 0.0);
-        self.trans.init(&self.settings.concentrations, &mut self.rng)?;
+        self.trans
+            .init(&self.settings.concentrations, &mut self.rng)?;
         self.sample_emissions().map(|_| ())
     }
 
@@ -255,7 +259,7 @@ impl StickyHdpHmm {
                     self.probs[k] = row[k] * w[k];
                     total += self.probs[k];
                 }
-                if !(total > 0.0) {
+                if total.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                     // Every path underflowed through π (only possible at probabilities below
                     // ~1e-300): fall back to the emission/message weights alone.
                     total = 0.0;
@@ -341,8 +345,12 @@ impl StickyHdpHmm {
             )?;
             self.log_const[k] = log_const;
             if self.counts[k] > 0.0 {
-                log_marginal +=
-                    niw::log_marginal(&self.prior, self.log_det_psi0, self.counts[k], log_det_psi_n);
+                log_marginal += niw::log_marginal(
+                    &self.prior,
+                    self.log_det_psi0,
+                    self.counts[k],
+                    log_det_psi_n,
+                );
             }
             super::linalg::lower_times_vector(r, mean, &mut self.b[k * d..(k + 1) * d], d);
         }
@@ -416,7 +424,9 @@ mod tests {
         let mut sigma = vec![0.0; d * d];
         for i in 0..d {
             for j in 0..d {
-                sigma[i * d + j] = (0..=i.min(j)).map(|k| rinv[i * d + k] * rinv[j * d + k]).sum();
+                sigma[i * d + j] = (0..=i.min(j))
+                    .map(|k| rinv[i * d + k] * rinv[j * d + k])
+                    .sum();
             }
         }
         let mut c = sigma.clone();

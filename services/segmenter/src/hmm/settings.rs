@@ -96,7 +96,10 @@ impl NiwPrior {
             return Err(invalid("emission_prior", "non-finite value"));
         }
         if !(self.kappa0 > 0.0 && self.kappa0.is_finite()) {
-            return Err(invalid("emission_prior.kappa0", "must be positive and finite"));
+            return Err(invalid(
+                "emission_prior.kappa0",
+                "must be positive and finite",
+            ));
         }
         if !(self.nu0 > dim as f64 - 1.0 && self.nu0.is_finite()) {
             return Err(invalid(

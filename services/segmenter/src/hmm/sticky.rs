@@ -26,7 +26,12 @@ fn beta_draw<R: Rng + ?Sized>(rng: &mut R, a: f64, b: f64) -> Result<f64> {
 
 /// Draws `out ~ Dir(params)` through normalised Gamma(params_k, 1) draws. Entries are floored
 /// at `floor` (0 for β); if every draw underflows, the mass goes to the largest parameter.
-fn dirichlet<R: Rng + ?Sized>(rng: &mut R, params: &[f64], out: &mut [f64], floor: f64) -> Result<()> {
+fn dirichlet<R: Rng + ?Sized>(
+    rng: &mut R,
+    params: &[f64],
+    out: &mut [f64],
+    floor: f64,
+) -> Result<()> {
     let mut total = 0.0;
     for (o, &a) in out.iter_mut().zip(params) {
         *o = gamma_draw(rng, a, 1.0)?;
@@ -142,8 +147,9 @@ impl Transitions {
             let mut s = ln_gamma(conc) - ln_gamma(conc + total);
             for (k, &n) in counts.iter().enumerate() {
                 if n > 0.0 {
-                    let a = (self.alpha * self.beta[k] + if diag == Some(k) { self.kappa } else { 0.0 })
-                        .max(f64::MIN_POSITIVE);
+                    let a = (self.alpha * self.beta[k]
+                        + if diag == Some(k) { self.kappa } else { 0.0 })
+                    .max(f64::MIN_POSITIVE);
                     s += ln_gamma(a + n) - ln_gamma(a);
                 }
             }
@@ -285,7 +291,12 @@ impl Transitions {
                     + if j == k { self.kappa } else { 0.0 }
                     + self.n[j * l + k];
             }
-            dirichlet(rng, &self.params, &mut self.pi[j * l..(j + 1) * l], PI_FLOOR)?;
+            dirichlet(
+                rng,
+                &self.params,
+                &mut self.pi[j * l..(j + 1) * l],
+                PI_FLOOR,
+            )?;
         }
         for k in 0..l {
             self.params[k] = self.alpha * self.beta[k] + self.n0[k];
@@ -341,7 +352,11 @@ mod tests {
         };
         tr.init(&c, &mut rng).unwrap();
         for j in 0..4 {
-            assert!(tr.pi[j * 4 + j] > 0.5, "row {j}: {:?}", &tr.pi[j * 4..j * 4 + 4]);
+            assert!(
+                tr.pi[j * 4 + j] > 0.5,
+                "row {j}: {:?}",
+                &tr.pi[j * 4..j * 4 + 4]
+            );
             let s: f64 = tr.pi[j * 4..j * 4 + 4].iter().sum();
             assert!((s - 1.0).abs() < 1e-12);
         }
@@ -352,7 +367,8 @@ mod tests {
         assert_eq!(tr.n[4 + 1], 1.0);
         assert_eq!(tr.n0[0], 1.0);
         // Tables never exceed customers, overrides never exceed diagonal tables.
-        tr.resample(Some(&ConcentrationPriors::default()), &mut rng).unwrap();
+        tr.resample(Some(&ConcentrationPriors::default()), &mut rng)
+            .unwrap();
         for i in 0..16 {
             assert!(tr.m[i] <= tr.n[i]);
             assert!(tr.n[i] == 0.0 || tr.m[i] >= 1.0);
