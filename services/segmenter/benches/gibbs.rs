@@ -176,6 +176,17 @@ fn main() {
         );
     }
 
+    if !quick {
+        // The paper's chain length: 2,000 sweeps, best sample of the second half.
+        let t = time_chain(&reference, &settings(16, 20, 2000), isa, 0);
+        println!(
+            "seed 0: 2000 sweeps, thread-CPU median {:.3} ms/sweep (p99 {:.3}); states {}, Hamming error {:.4} %",
+            t.cpu_median_ms,
+            t.cpu_p99_ms,
+            t.states,
+            100.0 * t.hamming
+        );
+    }
     if std::env::var("HANDSYNC_BENCH_REFERENCE_ONLY").is_ok() {
         return;
     }

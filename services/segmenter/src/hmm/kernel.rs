@@ -399,6 +399,8 @@ fn stats_avx2(d: usize, z: &[usize], y: &[f64], c: &mut [f64], s: &mut [f64], q:
     stats_body(d, z, y, c, s, q)
 }
 
+/// Runs of equal states are accumulated in registers first (a state sequence is piecewise
+/// constant), then added to the state's totals.
 #[inline(always)]
 fn stats_body(
     d: usize,
@@ -411,18 +413,54 @@ fn stats_body(
     counts.iter_mut().for_each(|v| *v = 0.0);
     sum.iter_mut().for_each(|v| *v = 0.0);
     sum_sq.iter_mut().for_each(|v| *v = 0.0);
-    for (&k, y) in z.iter().zip(y_rm.chunks_exact(d)) {
-        counts[k] += 1.0;
+    let mut start = 0;
+    while start < z.len() {
+        let k = z[start];
+        let mut end = start + 1;
+        while end < z.len() && z[end] == k {
+            end += 1;
+        }
+        let run = &y_rm[start * d..end * d];
+        counts[k] += (end - start) as f64;
         let s = &mut sum[k * d..(k + 1) * d];
-        for (a, &v) in s.iter_mut().zip(y) {
-            *a += v;
+        for y in run.chunks_exact(d) {
+            for (a, &v) in s.iter_mut().zip(y) {
+                *a += v;
+            }
         }
         let q = &mut sum_sq[k * d * d..(k + 1) * d * d];
-        for (i, &yi) in y.iter().enumerate() {
-            let row = &mut q[i * d..(i + 1) * d];
-            for (a, &yj) in row.iter_mut().zip(y) {
-                *a = yi.mul_add(yj, *a);
+        match d {
+            16 => run_outer::<16>(run, q),
+            8 => run_outer::<8>(run, q),
+            4 => run_outer::<4>(run, q),
+            _ => {
+                for y in run.chunks_exact(d) {
+                    for (i, &yi) in y.iter().enumerate() {
+                        let row = &mut q[i * d..(i + 1) * d];
+                        for (a, &yj) in row.iter_mut().zip(y) {
+                            *a = yi.mul_add(yj, *a);
+                        }
+                    }
+                }
             }
+        }
+        start = end;
+    }
+}
+
+/// q += Σ_t y_t y_tᵀ over one run, one row at a time with the row accumulator in registers.
+#[inline(always)]
+fn run_outer<const D: usize>(run: &[f64], q: &mut [f64]) {
+    for i in 0..D {
+        let mut acc = [0.0f64; D];
+        for y in run.chunks_exact(D) {
+            let yi = y[i];
+            for j in 0..D {
+                acc[j] = yi.mul_add(y[j], acc[j]);
+            }
+        }
+        for (a, v) in q[i * D..(i + 1) * D].iter_mut().zip(acc) {
+            *a += v;
         }
     }
 }
