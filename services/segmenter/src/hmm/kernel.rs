@@ -464,3 +464,42 @@ fn run_outer<const D: usize>(run: &[f64], q: &mut [f64]) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// The run-wise statistics equal a naive per-step accumulation, on every instruction
+        /// set, for dimensions with and without a fixed-size path.
+        #[test]
+        fn statistics_match_a_naive_sum(
+            d in prop::sample::select(vec![1usize, 3, 4, 8, 16]),
+            z in prop::collection::vec(0usize..3, 1..40),
+            seed in 0u64..1000,
+        ) {
+            let t = z.len();
+            let y: Vec<f64> = (0..t * d).map(|i| ((i as u64 * 2654435761 + seed) % 1000) as f64 / 250.0 - 2.0).collect();
+            let mut counts = vec![0.0; 3];
+            let mut sum = vec![0.0; 3 * d];
+            let mut sq = vec![0.0; 3 * d * d];
+            for isa in [Isa::Portable, Isa::detect()] {
+                sufficient_statistics(isa, d, &z, &y, &mut counts, &mut sum, &mut sq);
+                for k in 0..3 {
+                    let rows: Vec<&[f64]> = (0..t).filter(|&s| z[s] == k).map(|s| &y[s * d..(s + 1) * d]).collect();
+                    prop_assert_eq!(counts[k], rows.len() as f64);
+                    for i in 0..d {
+                        let e: f64 = rows.iter().map(|r| r[i]).sum();
+                        prop_assert!((sum[k * d + i] - e).abs() < 1e-9);
+                        for j in 0..d {
+                            let e: f64 = rows.iter().map(|r| r[i] * r[j]).sum();
+                            prop_assert!((sq[k * d * d + i * d + j] - e).abs() < 1e-9);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,3 +1,10 @@
+//! Traces one chain on the benchmark's reference data (synthetic: 5 × 2,000 steps, d = 16, a
+//! 3-state Gaussian HMM; L = 20, α = γ = 6, κ = 50, NIW μ₀ = 0, κ₀ = 0.25, Ψ₀ = I): every 50
+//! sweeps the joint log-likelihood, states used, Hamming error and state occupancies.
+//!
+//! `IT=2000 NU=2 cargo run --release -p handsync-segmenter --example chain_trace`
+//! (`NU`: ν₀ − d, default 2.)
+
 use handsync_segmenter::*;
 use rand::SeedableRng;
 fn main() {
