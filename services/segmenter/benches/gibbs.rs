@@ -73,6 +73,17 @@ fn thread_cpu_ms() -> f64 {
     ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
 }
 
+/// CPU time of the whole process (all threads).
+fn process_cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: as in `thread_cpu_ms`.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
     sorted[i]
@@ -274,6 +285,7 @@ fn main() {
         progress_every: 1000,
     };
     let t0 = Instant::now();
+    let c0 = process_cpu_s();
     let out = run_protocol(
         &reference.obs,
         &s,
@@ -283,7 +295,9 @@ fn main() {
     )
     .expect("protocol");
     let secs = t0.elapsed().as_secs_f64();
+    let cpu = process_cpu_s() - c0;
     let per_sweep = secs / (trials as f64 * sweeps as f64);
+    let cpu_per_sweep = cpu / (trials as f64 * sweeps as f64);
     println!(
         "{trials} trials x {sweeps} sweeps on 2 threads: {secs:.2} s ({:.3} ms per trial-sweep per pool); best trial {} joint log-lik {:.1}",
         per_sweep * 1e3,
@@ -291,7 +305,13 @@ fn main() {
         out.best.joint_log_likelihood
     );
     println!(
-        "estimate for 100 x 2000 on 2 threads: {:.1} min",
-        per_sweep * 100.0 * 2000.0 / 60.0
+        "CPU time {cpu:.2} s ({:.2} of 2 cores busy with this job; {:.3} ms CPU per trial-sweep)",
+        cpu / secs,
+        cpu_per_sweep * 1e3
+    );
+    println!(
+        "estimate for 100 x 2000 on 2 threads: {:.1} min at the measured wall rate; {:.1} min if both cores were ours alone (CPU time / 2)",
+        per_sweep * 100.0 * 2000.0 / 60.0,
+        cpu_per_sweep * 100.0 * 2000.0 / 2.0 / 60.0
     );
 }
