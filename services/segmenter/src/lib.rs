@@ -2,7 +2,7 @@
 //! Appendix D and Section VII-D).
 //!
 //! * [`StickyHdpHmm`]: the weak-limit sticky HDP-HMM blocked Gibbs sampler (Fox et al. 2011,
-//!   the paper's ref. [53]) with full-covariance Gaussian emissions under an NIW prior;
+//!   the paper's ref. \[53\]) with full-covariance Gaussian emissions under an NIW prior;
 //! * [`run_trial`] / [`run_protocol`]: the paper's protocol of many independent trials, the
 //!   best by joint log-likelihood kept;
 //! * [`hamming_error`]: accuracy against known labels after optimal label matching;

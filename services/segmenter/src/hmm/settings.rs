@@ -129,7 +129,7 @@ pub enum EmissionPrior {
     /// An explicit NIW prior.
     Explicit(NiwPrior),
     /// Empirical-Bayes default: μ₀ = data mean, ν₀ = d + 1 + `dof_extra`, κ₀ as given, and Ψ₀
-    /// such that E[Σ] = Ψ₀/(ν₀ − d − 1) = `covariance_fraction` × diag(data variance). A larger
+    /// such that E\[Σ\] = Ψ₀/(ν₀ − d − 1) = `covariance_fraction` × diag(data variance). A larger
     /// `dof_extra` holds state covariances closer to that guess (broader, fewer states).
     FromData {
         kappa0: f64,
