@@ -20,7 +20,8 @@ pub struct GaussianHmm {
 
 impl GaussianHmm {
     /// K states in d dimensions: means ~ N(0, separation² I), covariances AAᵀ/d + 0.2 I with
-    /// A standard normal, self-transition probability `stay`, the rest uniform.
+    /// A standard normal, self-transition probability `stay` (clamped to [0, 1]), the rest
+    /// uniform.
     pub fn random<R: Rng + ?Sized>(
         k: usize,
         d: usize,
@@ -53,17 +54,18 @@ impl GaussianHmm {
             linalg::cholesky_in_place(&mut c, d).expect("covariance is positive definite");
             chol.push(c);
         }
+        let stay = if stay.is_finite() {
+            stay.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
         let off = if k > 1 {
             (1.0 - stay) / (k - 1) as f64
         } else {
             0.0
         };
         let transition = (0..k)
-            .map(|i| {
-                (0..k)
-                    .map(|j| if i == j { stay.min(1.0) } else { off })
-                    .collect()
-            })
+            .map(|i| (0..k).map(|j| if i == j { stay } else { off }).collect())
             .collect();
         Self {
             dim: d,

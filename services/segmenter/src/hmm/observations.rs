@@ -3,11 +3,27 @@
 use crate::error::{Result, SegmenterError};
 
 /// Several observation sequences of one dimension `dim`, each stored row-major (`T × dim`,
-/// one observation contiguous). Validated on construction: non-empty, equal dimension, finite.
+/// one observation contiguous). Validated on construction — also when deserialised (e.g. from
+/// the bus): non-empty, equal dimension, finite.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "RawObservations")]
 pub struct Observations {
     dim: usize,
     sequences: Vec<Vec<f64>>,
+}
+
+/// The unvalidated wire form of [`Observations`].
+#[derive(serde::Deserialize)]
+struct RawObservations {
+    dim: usize,
+    sequences: Vec<Vec<f64>>,
+}
+
+impl TryFrom<RawObservations> for Observations {
+    type Error = SegmenterError;
+    fn try_from(raw: RawObservations) -> Result<Self> {
+        Self::new(raw.dim, raw.sequences)
+    }
 }
 
 impl Observations {
@@ -158,6 +174,15 @@ mod tests {
         let e = Observations::new(2, vec![vec![1.0, 2.0, f64::NAN, 0.0]]).unwrap_err();
         assert!(e.to_string().contains("step 1, dimension 0"), "{e}");
         assert!(Observations::from_rows(&[vec![vec![1.0, 2.0], vec![1.0]]]).is_err());
+    }
+
+    #[test]
+    fn deserialisation_validates() {
+        let ok: Observations =
+            serde_json::from_str(r#"{"dim":2,"sequences":[[1.0,2.0]]}"#).unwrap();
+        assert_eq!(ok.total_len(), 1);
+        assert!(serde_json::from_str::<Observations>(r#"{"dim":2,"sequences":[[1.0]]}"#).is_err());
+        assert!(serde_json::from_str::<Observations>(r#"{"dim":0,"sequences":[[1.0]]}"#).is_err());
     }
 
     #[test]

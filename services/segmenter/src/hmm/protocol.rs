@@ -16,7 +16,7 @@ pub struct ProtocolSettings {
     pub trials: u32,
     /// Job seed; trial i uses [`crate::trial_rng`]`(seed, i)`.
     pub seed: u64,
-    /// Worker threads; 0 = all available cores.
+    /// Worker threads; 0 = all available cores (capped at 256 and at the number of trials).
     pub threads: usize,
     /// An [`Progress::Iterations`] event is sent every this many sweeps of a trial.
     pub progress_every: usize,
@@ -86,7 +86,7 @@ pub fn run_protocol(
         protocol.threads
     }
     .min(protocol.trials as usize)
-    .max(1);
+    .clamp(1, 256);
     let every = protocol.progress_every.max(1);
     let next = AtomicU32::new(0);
     let finished = AtomicU32::new(0);
