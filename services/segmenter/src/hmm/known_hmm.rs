@@ -84,6 +84,9 @@ impl GaussianHmm {
     /// labels.
     pub fn sample<R: Rng + ?Sized>(&self, len: usize, rng: &mut R) -> (Vec<f64>, Vec<usize>) {
         let (k, d) = (self.num_states(), self.dim);
+        if k == 0 || d == 0 {
+            return (Vec::new(), Vec::new());
+        }
         let mut y = Vec::with_capacity(len * d);
         let mut labels = Vec::with_capacity(len);
         let mut state = rng.random_range(0..k);
