@@ -48,8 +48,9 @@ fn raw_tcp(count: usize, warmup: usize) -> Percentiles {
     c.set_nodelay(true).ok();
     let mut buf = vec![0u8; size];
     let mut rtts = Vec::with_capacity(count);
+    // A fixed-size frame (the sequence number's varint would change the length).
+    let p = payload(1);
     for i in 0..count + warmup {
-        let p = payload(i as u64);
         let t = Instant::now();
         c.write_all(&p).expect("write");
         c.read_exact(&mut buf).expect("read");
