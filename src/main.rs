@@ -193,10 +193,26 @@ async fn main() -> Result<()> {
             };
             launcher::launch(&bus, specs, opts).await?;
         }
-        Command::Record { out, key, count, duration } => {
-            let opts = record::RecordOptions { out: out.clone(), key, count, duration: duration.map(Duration::from_secs_f64) };
+        Command::Record {
+            out,
+            key,
+            count,
+            duration,
+        } => {
+            let opts = record::RecordOptions {
+                out: out.clone(),
+                key,
+                count,
+                duration: duration.map(Duration::from_secs_f64),
+            };
             let stats = record::record(&bus, opts).await?;
-            println!("recorded {} messages on {} keys into {} ({} samples outside the contract skipped)", stats.messages, stats.per_topic.len(), out.display(), stats.skipped);
+            println!(
+                "recorded {} messages on {} keys into {} ({} samples outside the contract skipped)",
+                stats.messages,
+                stats.per_topic.len(),
+                out.display(),
+                stats.skipped
+            );
             for (topic, n) in &stats.per_topic {
                 println!("  {n:>8}  {topic}");
             }

@@ -61,12 +61,18 @@ struct McapSink {
 
 impl McapSink {
     fn create(path: &Path) -> Result<Self> {
-        let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        let file =
+            std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
         let writer = mcap::WriteOptions::new()
             .profile("")
             .library(concat!("handsync ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))?;
-        Ok(Self { writer, schemas: HashMap::new(), channels: HashMap::new(), stats: RecordStats::default() })
+        Ok(Self {
+            writer,
+            schemas: HashMap::new(),
+            channels: HashMap::new(),
+            stats: RecordStats::default(),
+        })
     }
 
     fn write(&mut self, s: &Sample) -> Result<()> {
@@ -77,7 +83,9 @@ impl McapSink {
         let schema = match self.schemas.get(ty) {
             Some(id) => *id,
             None => {
-                let id = self.writer.add_schema(ty, "protobuf", handsync_proto::FILE_DESCRIPTOR_SET)?;
+                let id =
+                    self.writer
+                        .add_schema(ty, "protobuf", handsync_proto::FILE_DESCRIPTOR_SET)?;
                 self.schemas.insert(ty, id);
                 id
             }
@@ -85,16 +93,26 @@ impl McapSink {
         let channel = match self.channels.get(&s.key) {
             Some(id) => *id,
             None => {
-                let id = self.writer.add_channel(schema, &s.key, "protobuf", &BTreeMap::new())?;
+                let id = self
+                    .writer
+                    .add_channel(schema, &s.key, "protobuf", &BTreeMap::new())?;
                 self.channels.insert(s.key.clone(), id);
                 id
             }
         };
         let header = HeaderOnly::decode(&*s.payload).ok().and_then(|h| h.header);
         let sequence = header.as_ref().map(|h| h.sequence as u32).unwrap_or(0);
-        let publish_time = header.map(|h| h.stamp_ns).filter(|t| *t > 0).unwrap_or(s.received_ns);
+        let publish_time = header
+            .map(|h| h.stamp_ns)
+            .filter(|t| *t > 0)
+            .unwrap_or(s.received_ns);
         self.writer.write_to_known_channel(
-            &mcap::records::MessageHeader { channel_id: channel, sequence, log_time: s.received_ns, publish_time },
+            &mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence,
+                log_time: s.received_ns,
+                publish_time,
+            },
             &s.payload,
         )?;
         self.stats.messages += 1;
@@ -110,7 +128,9 @@ impl McapSink {
 
 /// Records until `count` messages, the duration, or Ctrl-C/SIGTERM.
 pub async fn record(config: &BusConfig, opts: RecordOptions) -> Result<RecordStats> {
-    let session = zenoh::open(config.to_zenoh()?).await.map_err(|e| anyhow!("{e}"))?;
+    let session = zenoh::open(config.to_zenoh()?)
+        .await
+        .map_err(|e| anyhow!("{e}"))?;
     let (tx, rx) = std::sync::mpsc::channel::<Sample>();
     let sub = session
         .declare_subscriber(opts.key.clone())
@@ -169,28 +189,50 @@ pub async fn replay(config: &BusConfig, opts: ReplayOptions) -> Result<u64> {
     if !(opts.speed >= 0.0 && opts.speed.is_finite()) {
         anyhow::bail!("--speed must be a finite number ≥ 0 (got {})", opts.speed);
     }
-    let bytes = std::fs::read(&opts.path).with_context(|| format!("reading {}", opts.path.display()))?;
-    let session = zenoh::open(config.to_zenoh()?).await.map_err(|e| anyhow!("{e}"))?;
+    let bytes =
+        std::fs::read(&opts.path).with_context(|| format!("reading {}", opts.path.display()))?;
+    let session = zenoh::open(config.to_zenoh()?)
+        .await
+        .map_err(|e| anyhow!("{e}"))?;
     let mut publishers: HashMap<String, zenoh::pubsub::Publisher<'static>> = HashMap::new();
     let started = Instant::now();
     let mut first: Option<u64> = None;
     let mut sent = 0;
-    for m in mcap::MessageStream::new(&bytes).with_context(|| format!("{} is not an MCAP file", opts.path.display()))? {
+    for m in mcap::MessageStream::new(&bytes)
+        .with_context(|| format!("{} is not an MCAP file", opts.path.display()))?
+    {
         let m = m.with_context(|| format!("reading {}", opts.path.display()))?;
         let t0 = *first.get_or_insert(m.log_time);
         if opts.speed > 0.0 {
-            let due = Duration::from_nanos(((m.log_time.saturating_sub(t0)) as f64 / opts.speed) as u64);
+            let due =
+                Duration::from_nanos(((m.log_time.saturating_sub(t0)) as f64 / opts.speed) as u64);
             if let Some(wait) = due.checked_sub(started.elapsed()) {
                 tokio::time::sleep(wait).await;
             }
         }
         let topic = m.channel.topic.clone();
         if !publishers.contains_key(&topic) {
-            let p = session.declare_publisher(topic.clone()).await.map_err(|e| anyhow!("{e}"))?;
+            let p = session
+                .declare_publisher(topic.clone())
+                .await
+                .map_err(|e| anyhow!("{e}"))?;
+            // Give discovery a moment so the first messages reach subscribers already there.
+            let t = Instant::now();
+            while t.elapsed() < Duration::from_millis(500)
+                && !p
+                    .matching_status()
+                    .await
+                    .map(|m| m.matching())
+                    .unwrap_or(false)
+            {
+                tokio::time::sleep(Duration::from_millis(10)).await;
+            }
             publishers.insert(topic.clone(), p);
         }
         if let Some(p) = publishers.get(&topic) {
-            p.put(m.data.into_owned()).await.map_err(|e| anyhow!("{e}"))?;
+            p.put(m.data.into_owned())
+                .await
+                .map_err(|e| anyhow!("{e}"))?;
             sent += 1;
         }
     }

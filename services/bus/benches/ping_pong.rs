@@ -21,7 +21,12 @@ const PONG: &str = "handsync/bench/bus/pong";
 
 fn payload(seq: u64) -> Vec<u8> {
     JointState {
-        header: Some(Header { sequence: seq, stamp_ns: 1, source: "bench".into(), clock: 1 }),
+        header: Some(Header {
+            sequence: seq,
+            stamp_ns: 1,
+            source: "bench".into(),
+            clock: 1,
+        }),
         position: vec![0.1; 16],
         velocity: vec![0.2; 16],
         measured_torque: vec![0.3; 16],
@@ -89,22 +94,36 @@ fn ping(session: &zenoh::Session, count: usize, warmup: usize) -> Percentiles {
         .express(true)
         .wait()
         .expect("ping publisher");
-    let sub = session.declare_subscriber(PONG).wait().expect("ping subscriber");
+    let sub = session
+        .declare_subscriber(PONG)
+        .wait()
+        .expect("ping subscriber");
     // Discovery: probe until an echo comes back (bounded).
     let t0 = Instant::now();
     loop {
         publisher.put(payload(0)).wait().expect("put");
-        if sub.recv_timeout(Duration::from_millis(50)).ok().flatten().is_some() {
+        if sub
+            .recv_timeout(Duration::from_millis(50))
+            .ok()
+            .flatten()
+            .is_some()
+        {
             break;
         }
-        assert!(t0.elapsed() < Duration::from_secs(20), "no pong within 20 s");
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "no pong within 20 s"
+        );
     }
     while sub.try_recv().ok().flatten().is_some() {}
     let mut rtts = Vec::with_capacity(count);
     for i in 0..count + warmup {
         let t = Instant::now();
         publisher.put(payload(i as u64 + 1)).wait().expect("put");
-        sub.recv_timeout(Duration::from_secs(5)).ok().flatten().expect("pong within 5 s");
+        sub.recv_timeout(Duration::from_secs(5))
+            .ok()
+            .flatten()
+            .expect("pong within 5 s");
         if i >= warmup {
             rtts.push(t.elapsed());
         }
@@ -114,14 +133,18 @@ fn ping(session: &zenoh::Session, count: usize, warmup: usize) -> Percentiles {
 
 fn arg(name: &str) -> Option<String> {
     let a: Vec<String> = std::env::args().collect();
-    a.iter().position(|x| x == name).and_then(|i| a.get(i + 1).cloned())
+    a.iter()
+        .position(|x| x == name)
+        .and_then(|i| a.get(i + 1).cloned())
 }
 
 fn main() {
     // Child mode: the pong side of the two-process leg.
     if let Some(endpoint) = arg("--pong-child") {
         let rt = tokio::runtime::Runtime::new().expect("runtime");
-        let session = rt.block_on(connected_peer(&endpoint)).expect("child session");
+        let session = rt
+            .block_on(connected_peer(&endpoint))
+            .expect("child session");
         let _pong = declare_pong(&session);
         let mut line = String::new();
         let _ = std::io::stdin().read_line(&mut line); // parent closes stdin when done
@@ -156,13 +179,21 @@ fn main() {
         let _ = a.close().await;
     });
 
-    println!("joint-state ping-pong round trip, {} B payload, {count} round trips each", payload(1).len());
+    println!(
+        "joint-state ping-pong round trip, {} B payload, {count} round trips each",
+        payload(1).len()
+    );
     println!("{}   ratio p50 / p99 vs raw TCP", Percentiles::header());
     for (name, p) in [
         ("raw TCP loopback (floor)", tcp),
         ("zenoh, two sessions in one process", in_process),
         ("zenoh, two processes", two_process),
     ] {
-        println!("{}   {:>5.2}x / {:>5.2}x", p.row(name), p.p50 / tcp.p50, p.p99 / tcp.p99);
+        println!(
+            "{}   {:>5.2}x / {:>5.2}x",
+            p.row(name),
+            p.p50 / tcp.p50,
+            p.p99 / tcp.p99
+        );
     }
 }
