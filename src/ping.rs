@@ -12,21 +12,8 @@ use zenoh::qos::{CongestionControl, Priority};
 
 /// Serves pongs until Ctrl-C/SIGTERM; announces itself as `alive/pong/<pid>`.
 pub async fn pong(config: &BusConfig) -> Result<()> {
-    let session = zenoh::open(config.to_zenoh()?)
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
     let keys = Keys::new(&config.hand)?;
-    let publisher = session
-        .declare_publisher(keys.bus_pong())
-        .priority(Priority::RealTime)
-        .congestion_control(CongestionControl::Block)
-        .express(true)
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let sub = session
-        .declare_subscriber(keys.bus_ping())
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (session, publisher, sub) = open_leg(config, keys.bus_pong(), keys.bus_ping()).await?;
     let _token = session
         .liveliness()
         .declare_token(keys.alive("pong", &std::process::id().to_string())?)
@@ -61,21 +48,8 @@ pub async fn ping(
     warmup: usize,
     wait_for_pong: Duration,
 ) -> Result<PingReport> {
-    let session = zenoh::open(config.to_zenoh()?)
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
     let keys = Keys::new(&config.hand)?;
-    let publisher = session
-        .declare_publisher(keys.bus_ping())
-        .priority(Priority::RealTime)
-        .congestion_control(CongestionControl::Block)
-        .express(true)
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let sub = session
-        .declare_subscriber(keys.bus_pong())
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (session, publisher, sub) = open_leg(config, keys.bus_ping(), keys.bus_pong()).await?;
 
     // Wait for a responder to match both directions.
     let t0 = Instant::now();
@@ -135,6 +109,29 @@ pub async fn ping(
     let _ = session.close().await;
     let rtt = Percentiles::of(&mut rtts).context("no round trip completed")?;
     Ok(PingReport { rtt, lost })
+}
+
+/// A session with an express real-time publisher on `out` and a subscriber on `back`.
+async fn open_leg(
+    config: &BusConfig,
+    out: String,
+    back: String,
+) -> Result<(
+    zenoh::Session,
+    zenoh::pubsub::Publisher<'static>,
+    zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+)> {
+    let err = |e: zenoh::Error| anyhow::anyhow!("{e}");
+    let session = zenoh::open(config.to_zenoh()?).await.map_err(err)?;
+    let publisher = session
+        .declare_publisher(out)
+        .priority(Priority::RealTime)
+        .congestion_control(CongestionControl::Block)
+        .express(true)
+        .await
+        .map_err(err)?;
+    let sub = session.declare_subscriber(back).await.map_err(err)?;
+    Ok((session, publisher, sub))
 }
 
 fn state(sequence: u64) -> JointState {

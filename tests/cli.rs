@@ -130,9 +130,13 @@ fn fake_services(name: &str, body: &str) -> PathBuf {
     dir
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn demo_launcher_starts_supervises_and_stops_services() {
-    let bin = fake_services("pong", &format!("exec {HANDSYNC} \"$@\" bus pong"));
+/// Runs `handsync demo --services <services> --duration <seconds>` with the fake services
+/// folder, on its own rendezvous port.
+async fn demo(
+    bin: &PathBuf,
+    services: &str,
+    seconds: &str,
+) -> (std::process::ExitStatus, String, String) {
     let rendezvous = format!("tcp/127.0.0.1:{}", free_port().unwrap());
     let child = Command::new(HANDSYNC)
         .args([
@@ -140,17 +144,23 @@ async fn demo_launcher_starts_supervises_and_stops_services() {
             &rendezvous,
             "demo",
             "--services",
-            "pong,absent",
+            services,
             "--duration",
-            "2",
+            seconds,
         ])
-        .env("HANDSYNC_BIN_DIR", &bin)
+        .env("HANDSYNC_BIN_DIR", bin)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .kill_on_drop(true)
         .spawn()
         .unwrap();
-    let (status, out, err) = output(child, Duration::from_secs(60)).await;
+    output(child, DEFAULT_WAIT * 6).await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn demo_launcher_starts_supervises_and_stops_services() {
+    let bin = fake_services("pong", &format!("exec {HANDSYNC} \"$@\" bus pong"));
+    let (status, out, err) = demo(&bin, "pong,absent", "2").await;
     assert!(status.success(), "demo failed:\n{out}\n{err}");
     assert!(out.contains("started pong"), "{out}");
     assert!(out.contains("absent is not built"), "{out}");
@@ -162,24 +172,7 @@ async fn demo_launcher_starts_supervises_and_stops_services() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn demo_launcher_reports_a_service_that_dies_at_start() {
     let bin = fake_services("crashy", "echo 'crashy: cannot start' >&2; exit 3");
-    let rendezvous = format!("tcp/127.0.0.1:{}", free_port().unwrap());
-    let child = Command::new(HANDSYNC)
-        .args([
-            "--listen",
-            &rendezvous,
-            "demo",
-            "--services",
-            "crashy",
-            "--duration",
-            "5",
-        ])
-        .env("HANDSYNC_BIN_DIR", &bin)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .kill_on_drop(true)
-        .spawn()
-        .unwrap();
-    let (status, _out, err) = output(child, DEFAULT_WAIT * 3).await;
+    let (status, _out, err) = demo(&bin, "crashy", "5").await;
     assert!(!status.success());
     assert!(err.contains("[crashy] crashy: cannot start"), "{err}");
     assert!(err.contains("crashy exited during start-up"), "{err}");
