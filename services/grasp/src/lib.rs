@@ -7,7 +7,9 @@
 //!   (Section VI-A5);
 //! - [`ForceClosureSolver`], [`solve_force_closure`]: the force-closure LP of Eq 15 with
 //!   clarabel, planar or spatial, returning an explicit [`GraspOutcome`];
-//! - [`grasp_attractor`], [`manipulation_attractor`]: Eq 16 and Eq 17.
+//! - [`grasp_attractor`], [`manipulation_attractor`]: Eq 16 and Eq 17;
+//! - [`GraspPlanner`]: the service's re-solve step (contact observations → problem → LP updated
+//!   in place → attractors).
 //!
 //! No bus here: the service binary wraps this library.
 
@@ -18,6 +20,7 @@ mod friction;
 mod grasp_matrix;
 mod lp;
 mod outcome;
+mod planner;
 mod problem;
 mod solver;
 mod virtual_frame;
@@ -28,6 +31,10 @@ pub use error::GraspError;
 pub use friction::{Friction, FrictionPyramid, TABLE_IV_NORMAL_ERROR_DEG};
 pub use grasp_matrix::{grasp_matrix_block, planar_grasp_matrix_block, skew};
 pub use outcome::{GraspOutcome, GraspSolution, NoForceClosureReason, SolveTiming, SolverStatus};
+pub use planner::{
+    ContactObservation, ContactPlan, DesiredObjectVelocity, GraspPlanner, ModelChoice, PlanOutput,
+    PlannerConfig,
+};
 pub use problem::{
     DEFAULT_MIN_CONTACT_SEPARATION, GraspProblem, GraspProblemBuilder, MAX_CONTACTS, MotionModel,
 };
