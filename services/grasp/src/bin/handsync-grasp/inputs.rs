@@ -1,0 +1,264 @@
+//! The latest inputs of the streaming planner, written by the bus callbacks and read by the
+//! re-solve loop: per-finger contacts, fingertip positions (FK of the joint state), object
+//! state and task goal. Everything is in the palm frame; messages naming another frame are
+//! rejected.
+
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use handsync_bus::parse_finger;
+use handsync_hand::HandModel;
+use handsync_proto::v1 as pb;
+use nalgebra::{Quaternion, SVector, UnitQuaternion, Vector3};
+use tokio::sync::Notify;
+
+use crate::rejects::Rejects;
+use crate::wire::{self, InputError};
+
+/// The only frame the streaming planner accepts (an empty `frame` string is read as palm).
+pub const PALM: &str = "palm";
+
+fn check_frame(frame: &str) -> Result<(), InputError> {
+    if frame.is_empty() || frame == PALM {
+        Ok(())
+    } else {
+        Err(InputError::Invalid(format!(
+            "frame {frame:?}: the grasp service works in the palm frame"
+        )))
+    }
+}
+
+/// The latest contact message of one finger.
+#[derive(Debug, Clone)]
+pub struct ContactSample {
+    pub message: pb::ContactFrame,
+    pub in_contact: bool,
+    pub received: Instant,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct ObjectSample {
+    pub position: Vector3<f64>,
+    pub orientation: Option<UnitQuaternion<f64>>,
+    pub received: Instant,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct GoalSample {
+    pub target_position: Option<Vector3<f64>>,
+    pub target_orientation: Option<UnitQuaternion<f64>>,
+    /// Per finger (ff, mf, rf, th).
+    pub roles: [pb::FingerRole; 4],
+}
+
+/// Everything the loop reads.
+#[derive(Debug, Clone, Default)]
+pub struct Inputs {
+    pub contacts: [Option<ContactSample>; 4],
+    pub last_contact_message: Option<Instant>,
+    pub fingertips: Option<([Vector3<f64>; 4], Instant)>,
+    pub object: Option<ObjectSample>,
+    pub goal: Option<GoalSample>,
+    /// Set by every accepted contact message, cleared by the loop when it re-solves.
+    pub new_contacts: bool,
+}
+
+/// Inputs + the loop's wake-up + the rejection counters, shared with the callbacks.
+pub struct Shared {
+    pub inputs: Mutex<Inputs>,
+    pub wake: Notify,
+    pub rejects: Rejects,
+    hand: HandModel,
+}
+
+impl Shared {
+    pub fn new() -> Arc<Shared> {
+        Arc::new(Shared {
+            inputs: Mutex::new(Inputs::default()),
+            wake: Notify::new(),
+            rejects: Rejects::default(),
+            hand: HandModel::allegro_left(),
+        })
+    }
+
+    fn update(&self, f: impl FnOnce(&mut Inputs)) {
+        if let Ok(mut i) = self.inputs.lock() {
+            f(&mut i);
+        }
+    }
+
+    /// A contact frame from `key` (`.../contact/<finger>` or `.../debug/contact/<finger>`).
+    pub fn on_contact(&self, m: pb::ContactFrame, key: &str) {
+        match contact_sample(m, key) {
+            Ok((index, sample)) => {
+                self.update(|i| {
+                    i.last_contact_message = Some(sample.received);
+                    i.contacts[index] = Some(sample);
+                    i.new_contacts = true;
+                });
+                self.wake.notify_one();
+            }
+            Err(e) => self.rejects.reject("contact frame", &e),
+        }
+    }
+
+    /// Joint state → the four fingertip positions (palm frame, `services/hand` FK).
+    pub fn on_joint_state(&self, m: pb::JointState) {
+        let Ok(q) = <[f64; 16]>::try_from(m.position.as_slice()) else {
+            self.rejects.reject("joint state", &"position does not have 16 values");
+            return;
+        };
+        let q = SVector::<f64, 16>::from(q);
+        let tips = handsync_hand::Finger::ALL.map(|f| {
+            self.hand
+                .fingertip_position(f, &HandModel::finger_joints(&q, f))
+        });
+        let now = Instant::now();
+        self.update(|i| i.fingertips = Some((tips, now)));
+    }
+
+    pub fn on_object_state(&self, m: pb::ObjectState) {
+        match object_sample(&m) {
+            Ok(s) => self.update(|i| i.object = Some(s)),
+            Err(e) => self.rejects.reject("object state", &e),
+        }
+    }
+
+    pub fn on_task_goal(&self, m: pb::TaskGoal) {
+        match goal_sample(&m) {
+            Ok(g) => self.update(|i| i.goal = Some(g)),
+            Err(e) => self.rejects.reject("task goal", &e),
+        }
+    }
+}
+
+fn contact_sample(m: pb::ContactFrame, key: &str) -> Result<(usize, ContactSample), InputError> {
+    let finger = wire::finger(m.finger)
+        .ok_or_else(|| InputError::Invalid(format!("finger {} is not a finger", m.finger)))?;
+    let from_key = key.rsplit('/').next().and_then(parse_finger);
+    if from_key != Some(finger) {
+        return Err(InputError::Invalid(format!(
+            "message for finger {:?} on key {key}",
+            finger
+        )));
+    }
+    check_frame(&m.frame)?;
+    let in_contact = wire::in_contact(&m)?;
+    if in_contact {
+        // validate now (the point may come from FK later: check the rest with a stand-in)
+        let stand_in = m.point.is_none().then(Vector3::zeros);
+        wire::contact_observation(&m, "contact", stand_in)?;
+    }
+    let index = wire::hand_finger(finger).map(|f| f.index()).unwrap_or(0);
+    Ok((
+        index,
+        ContactSample {
+            message: m,
+            in_contact,
+            received: Instant::now(),
+        },
+    ))
+}
+
+fn quaternion(q: &Option<pb::Quat>, what: &str) -> Result<Option<UnitQuaternion<f64>>, InputError> {
+    let Some(q) = q else { return Ok(None) };
+    let q = Quaternion::new(q.w, q.x, q.y, q.z);
+    let n = q.norm();
+    if !n.is_finite() || n < 1e-9 {
+        return Err(InputError::Invalid(format!("{what} is not a rotation (norm {n})")));
+    }
+    Ok(Some(UnitQuaternion::from_quaternion(q)))
+}
+
+fn object_sample(m: &pb::ObjectState) -> Result<ObjectSample, InputError> {
+    check_frame(&m.frame)?;
+    Ok(ObjectSample {
+        position: wire::vector(&m.position, "object position")?,
+        orientation: quaternion(&m.orientation, "object orientation")?,
+        received: Instant::now(),
+    })
+}
+
+fn goal_sample(m: &pb::TaskGoal) -> Result<GoalSample, InputError> {
+    let target_position = match &m.object_target_position {
+        None => None,
+        Some(_) => Some(wire::vector(&m.object_target_position, "object target position")?),
+    };
+    let mut roles = [pb::FingerRole::Unspecified; 4];
+    for a in &m.fingers {
+        let f = wire::finger(a.finger)
+            .and_then(wire::hand_finger)
+            .ok_or_else(|| InputError::Invalid(format!("task goal names finger {}", a.finger)))?;
+        roles[f.index()] = pb::FingerRole::try_from(a.role).unwrap_or(pb::FingerRole::Unspecified);
+    }
+    Ok(GoalSample {
+        target_position,
+        target_orientation: quaternion(&m.object_target_orientation, "object target orientation")?,
+        roles,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn contact(f: pb::Finger) -> pb::ContactFrame {
+        pb::ContactFrame {
+            finger: f as i32,
+            status: pb::ContactStatus::InContact as i32,
+            point: Some(pb::Vec3::default()),
+            normal: Some(pb::Vec3 {
+                x: 0.0,
+                y: 0.0,
+                z: 1.0,
+            }),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn contacts_are_checked_against_key_and_frame() {
+        let s = Shared::new();
+        s.on_contact(contact(pb::Finger::Thumb), "handsync/left/contact/thumb");
+        assert!(s.inputs.lock().unwrap().contacts[3].is_some());
+        s.on_contact(contact(pb::Finger::Thumb), "handsync/left/contact/index");
+        let mut world = contact(pb::Finger::Index);
+        world.frame = "world".into();
+        s.on_contact(world, "handsync/left/debug/contact/index");
+        let mut no_normal = contact(pb::Finger::Ring);
+        no_normal.normal = None;
+        s.on_contact(no_normal, "handsync/left/contact/ring");
+        assert_eq!(s.rejects.count("contact frame"), 3);
+        assert!(s.inputs.lock().unwrap().contacts[0].is_none());
+    }
+
+    #[test]
+    fn joint_state_gives_fingertips_and_goal_roles_map() {
+        let s = Shared::new();
+        s.on_joint_state(pb::JointState {
+            position: vec![0.0; 16],
+            velocity: vec![0.0; 16],
+            ..Default::default()
+        });
+        let tips = s.inputs.lock().unwrap().fingertips.unwrap().0;
+        let hand = HandModel::allegro_left();
+        let q0 = SVector::<f64, 4>::zeros();
+        assert_eq!(tips[3], hand.fingertip_position(handsync_hand::Finger::Thumb, &q0));
+        s.on_task_goal(pb::TaskGoal {
+            fingers: vec![pb::FingerAttractors {
+                finger: pb::Finger::Ring as i32,
+                role: pb::FingerRole::Detached as i32,
+                ..Default::default()
+            }],
+            ..Default::default()
+        });
+        let g = s.inputs.lock().unwrap().goal.unwrap();
+        assert_eq!(g.roles[2], pb::FingerRole::Detached);
+        s.on_object_state(pb::ObjectState {
+            position: Some(pb::Vec3::default()),
+            orientation: Some(pb::Quat::default()),
+            ..Default::default()
+        });
+        assert_eq!(s.rejects.count("object state"), 1);
+    }
+}

@@ -1,0 +1,77 @@
+//! `handsync-grasp`: the grasp optimisation of Section VI-A/B on the bus.
+//!
+//! Subscribes to contact frames (`contact/*`, or `debug/contact/*` with
+//! `--ground-truth-contacts`), joint state (fingertip FK), object state and task goals; re-solves
+//! the force-closure LP (Eq 15) on each new contact set, at most at `--rate-hz`, and publishes
+//! the GraspPlan on `grasp/plan`; answers GraspProblem queries on `grasp/solve`.
+//! See services/grasp/README.md.
+
+mod inputs;
+mod query;
+mod rejects;
+mod settings;
+mod stream;
+mod wire;
+
+use clap::Parser;
+use handsync_bus::Node;
+use handsync_bus::cli::{BusArgs, init_logging, shutdown_signal};
+use handsync_proto::v1 as pb;
+
+#[derive(Debug, Parser)]
+#[command(name = "handsync-grasp", about = "Grasp optimisation service (force closure, Eq 15-17)")]
+struct Cli {
+    #[command(flatten)]
+    bus: BusArgs,
+    #[command(flatten)]
+    grasp: settings::GraspArgs,
+}
+
+#[tokio::main]
+async fn main() -> anyhow::Result<()> {
+    init_logging();
+    let cli = Cli::parse();
+    let settings = settings::Settings::from_args(&cli.grasp)?;
+    let config = cli.bus.resolve()?;
+    let node = Node::start(&config, "grasp", &cli.grasp.instance).await?;
+    let keys = node.keys().clone();
+    let shared = inputs::Shared::new();
+
+    let contact_key = if cli.grasp.ground_truth_contacts {
+        keys.debug_contact_all()
+    } else {
+        keys.contact_all()
+    };
+    let s = shared.clone();
+    let _contacts = node
+        .subscribe::<pb::ContactFrame, _>(&contact_key, move |m, k| s.on_contact(m, k))
+        .await?;
+    let s = shared.clone();
+    let _joints = node
+        .subscribe::<pb::JointState, _>(&keys.joints_state(), move |m, _| s.on_joint_state(m))
+        .await?;
+    let s = shared.clone();
+    let _object = node
+        .subscribe::<pb::ObjectState, _>(&keys.object_state(), move |m, _| s.on_object_state(m))
+        .await?;
+    let s = shared.clone();
+    let _goal = node
+        .subscribe::<pb::TaskGoal, _>(&keys.task_goal(), move |m, _| s.on_task_goal(m))
+        .await?;
+    tracing::info!(
+        "grasp service up: contacts from {contact_key}, plans on {}, queries on {}",
+        keys.grasp_plan(),
+        keys.grasp_solve()
+    );
+
+    let source = node.source();
+    let solve_key = keys.grasp_solve();
+    let result = tokio::select! {
+        _ = shutdown_signal() => Ok(()),
+        r = stream::run(&node, &shared, settings) => r,
+        r = query::serve(node.session(), &solve_key, &settings, &source) => r,
+    };
+    drop((_contacts, _joints, _object, _goal));
+    node.stop().await?;
+    result
+}
