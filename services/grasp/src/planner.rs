@@ -218,6 +218,21 @@ impl GraspPlanner {
         let motion = self.config.model.for_contacts(n);
         self.positions.clear();
         self.positions.extend(observations.iter().map(|o| o.position));
+        // Coincident contacts first: they would otherwise surface as an undetermined plane.
+        let min = self.config.min_contact_separation;
+        for a in 0..n {
+            for b in a + 1..n {
+                let distance = (self.positions[a] - self.positions[b]).norm();
+                if distance < min {
+                    return Err(GraspError::CoincidentContacts {
+                        a,
+                        b,
+                        distance,
+                        min_separation: min,
+                    });
+                }
+            }
+        }
         let plane = match (motion, self.config.plane_normal) {
             (MotionModel::Planar, Some(normal)) => Some(normal),
             (MotionModel::Planar, None) => {

@@ -15,7 +15,7 @@ use crate::wire::{self, InputError};
 
 /// Answers one query payload (never panics; every failure is an INVALID_INPUT plan).
 pub fn answer(payload: Option<&[u8]>, settings: &Settings) -> pb::GraspPlan {
-    let Some(bytes) = payload else {
+    let Some(bytes) = payload.filter(|b| !b.is_empty()) else {
         return wire::invalid_plan("empty query: expected a handsync.v1.GraspProblem payload");
     };
     let problem = match handsync_bus::decode::<pb::GraspProblem>(bytes) {

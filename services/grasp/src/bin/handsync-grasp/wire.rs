@@ -1,9 +1,9 @@
 //! Protobuf ↔ library: contact frames, vectors, matrices and plans, validated at the boundary.
 
 use handsync_bus::finger_chunk;
-use handsync_grasp::{
-    ContactFrame, ContactObservation, GraspOutcome, NoForceClosureReason, PlanOutput,
-};
+#[cfg(test)]
+use handsync_grasp::ContactFrame;
+use handsync_grasp::{ContactObservation, GraspOutcome, NoForceClosureReason, PlanOutput};
 use handsync_proto::v1 as pb;
 use nalgebra::{DMatrix, Vector3};
 

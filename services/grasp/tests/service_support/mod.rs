@@ -1,0 +1,161 @@
+//! Shared helpers of the service tests: the real `handsync-grasp` binary on an isolated
+//! loopback bus, queries, and an independent check of a returned plan's LP constraints.
+#![allow(dead_code)]
+
+use std::process::{ExitStatus, Stdio};
+use std::time::Duration;
+
+use handsync_bus::testing::{DEFAULT_WAIT, listening_peer, within};
+use handsync_bus::zenoh;
+use handsync_grasp::ContactFrame;
+use handsync_proto::v1 as pb;
+use nalgebra::{DMatrix, DVector, Vector3};
+use prost::Message;
+use tokio::process::{Child, Command};
+
+/// Constraint tolerance (clarabel's tolerances are 1e-8).
+pub const TOL: f64 = 1e-6;
+
+/// The service under test and the test's own session on the same loopback bus.
+pub struct Service {
+    pub child: Child,
+    pub session: zenoh::Session,
+}
+
+/// Starts the binary connected to a fresh listening peer (listening nowhere itself).
+pub async fn start(extra: &[&str]) -> Service {
+    let (session, endpoint) = listening_peer().await.expect("loopback peer");
+    let child = Command::new(env!("CARGO_BIN_EXE_handsync-grasp"))
+        .args(["--hand", "left", "--connect", &endpoint])
+        .args(extra)
+        .env("HANDSYNC_ZENOH_LISTEN", "")
+        .env("HANDSYNC_ZENOH_MULTICAST", "false")
+        .env_remove("HANDSYNC_CONFIG")
+        .env_remove("HANDSYNC_ZENOH_CONFIG")
+        .env("RUST_LOG", "warn")
+        .stdin(Stdio::null())
+        .kill_on_drop(true)
+        .spawn()
+        .expect("spawning handsync-grasp");
+    Service { child, session }
+}
+
+pub fn keys() -> handsync_bus::Keys {
+    handsync_bus::Keys::new("left").unwrap()
+}
+
+/// One query on `grasp/solve`; `None` when no reply came within `limit`.
+pub async fn try_query(
+    session: &zenoh::Session,
+    payload: Vec<u8>,
+    limit: Duration,
+) -> Option<pb::GraspPlan> {
+    let replies = session
+        .get(keys().grasp_solve())
+        .payload(payload)
+        .timeout(limit)
+        .await
+        .ok()?;
+    let reply = within(limit + Duration::from_millis(200), replies.recv_async())
+        .await
+        .ok()?
+        .ok()?;
+    let sample = reply.result().ok()?;
+    handsync_bus::decode::<pb::GraspPlan>(&sample.payload().to_bytes()).ok()
+}
+
+/// Queries until the service answers (it may still be starting), at most [`DEFAULT_WAIT`].
+pub async fn query(session: &zenoh::Session, payload: Vec<u8>) -> pb::GraspPlan {
+    let t0 = std::time::Instant::now();
+    loop {
+        if let Some(plan) = try_query(session, payload.clone(), Duration::from_millis(500)).await {
+            return plan;
+        }
+        assert!(t0.elapsed() < DEFAULT_WAIT, "no reply on grasp/solve");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+pub fn query_problem(p: &pb::GraspProblem) -> Vec<u8> {
+    p.encode_to_vec()
+}
+
+pub fn vec3(v: &Vector3<f64>) -> pb::Vec3 {
+    pb::Vec3 {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+pub fn vector(v: &Option<pb::Vec3>) -> Vector3<f64> {
+    let v = v.as_ref().expect("vector present");
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// A library contact frame as the proto message a sensor would publish (full frame).
+pub fn contact_message(c: &ContactFrame, finger: pb::Finger) -> pb::ContactFrame {
+    pb::ContactFrame {
+        finger: finger as i32,
+        status: pb::ContactStatus::InContact as i32,
+        point: Some(vec3(&c.position())),
+        normal: Some(vec3(&c.normal())),
+        tangent: Some(vec3(&c.tangent())),
+        bitangent: Some(vec3(&c.other_tangent())),
+        frame: "palm".into(),
+        ..Default::default()
+    }
+}
+
+pub fn dense(m: &Option<pb::Matrix>) -> DMatrix<f64> {
+    let m = m.as_ref().expect("matrix present");
+    assert_eq!(m.data.len(), (m.rows * m.cols) as usize, "matrix size");
+    DMatrix::from_row_slice(m.rows as usize, m.cols as usize, &m.data)
+}
+
+/// Checks every constraint of Eq 15 on the plan's λ with the plan's own G and F:
+/// Gλ ≈ 0, Fλ ≥ η 1, η > 0, eλ ≤ n_f. Returns η.
+pub fn check_constraints(plan: &pb::GraspPlan) -> f64 {
+    assert_eq!(
+        plan.status,
+        pb::GraspStatus::ForceClosure as i32,
+        "{}",
+        plan.message
+    );
+    let n = plan.fingers.len();
+    let g = dense(&plan.grasp_matrix);
+    let f = dense(&plan.friction_matrix);
+    assert_eq!(g.ncols(), 3 * n);
+    assert_eq!(f.ncols(), 3 * n);
+    let lambda = DVector::from_iterator(
+        3 * n,
+        plan.fingers.iter().flat_map(|fp| {
+            let l = vector(&fp.lambda);
+            [l.x, l.y, l.z]
+        }),
+    );
+    let eta = plan.eta;
+    assert!(eta > 0.0, "eta {eta}");
+    let wrench = &g * &lambda;
+    assert!(wrench.amax() < TOL, "G lambda = {wrench}");
+    let slack = &f * &lambda;
+    assert!(
+        slack.iter().all(|s| *s >= eta - TOL),
+        "F lambda = {slack}, eta = {eta}"
+    );
+    let normal_sum: f64 = plan.fingers.iter().map(|fp| vector(&fp.lambda).x).sum();
+    assert!(normal_sum <= n as f64 + TOL, "e lambda = {normal_sum}");
+    eta
+}
+
+/// SIGTERM, then the exit status (must come within 5 s).
+pub async fn terminate(child: &mut Child) -> ExitStatus {
+    let pid = child.id().expect("child still running") as i32;
+    // SAFETY: kill(2) on our own child's pid with a valid signal number.
+    let rc = unsafe { libc::kill(pid, libc::SIGTERM) };
+    assert_eq!(rc, 0, "kill failed");
+    within(Duration::from_secs(5), child.wait())
+        .await
+        .expect("exit within 5 s after SIGTERM")
+        .expect("wait")
+}
