@@ -5,11 +5,19 @@
 //!
 //! Run: `cargo bench -p handsync-grasp` (optionally `-- <iterations>`). setup/solve columns are
 //! the library's own `SolveTiming` (LP setup incl. G, F, rank check; clarabel `solve()`).
+//!
+//! The `service` rows are the steady-state re-solve inside `handsync-grasp`: one
+//! [`GraspPlanner`] (clarabel updated in place) fed a SLOWLY MOVING contact set (synthetic: each
+//! contact drifts by ≤ 0.5 mm and its normal by ≤ 2° along smooth sinusoids, a step per tactile
+//! frame), normals only as the tactile service sends them, frames completed in the fitted
+//! plane, then Eq 16 attractors: exactly the `GraspPlanner::plan` call the service makes per
+//! contact set (protobuf decoding/encoding and the bus are not in the span).
 
 use std::time::{Duration, Instant};
 
 use handsync_grasp::{
-    ContactFrame, ForceClosureSolver, Friction, GraspProblem, SolverOptions, SolverReuse,
+    ContactFrame, ContactObservation, DesiredObjectVelocity, ForceClosureSolver, Friction,
+    GraspPlanner, GraspProblem, ModelChoice, PlannerConfig, SolverOptions, SolverReuse, Stiffness,
     solve_force_closure,
 };
 use nalgebra::Vector3;
@@ -112,9 +120,94 @@ enum Mode {
     Stateless,
     Fresh,
     InPlace,
+    Service,
+}
+
+/// Contact k of a slowly moving set at step `step` (outside the timed span).
+fn drifting_contacts(step: usize, n: usize, planar: bool) -> Vec<ContactObservation> {
+    let t = step as f64;
+    (0..n)
+        .map(|i| {
+            let (p0, n0) = if planar && i == 3 {
+                PLANAR_FOURTH
+            } else {
+                (BASE_POSITIONS[i], BASE_NORMALS[i])
+            };
+            let ph = i as f64 * 1.3;
+            let mut p = Vector3::from(p0)
+                + Vector3::new(
+                    (0.011 * t + ph).sin(),
+                    (0.007 * t + ph).cos(),
+                    (0.005 * t + ph).sin(),
+                ) * 0.0005;
+            let angle = 2f64.to_radians() * (0.013 * t + ph).sin();
+            let axis = if planar {
+                Vector3::z_axis()
+            } else {
+                nalgebra::Unit::new_normalize(Vector3::new(ph.cos(), ph.sin(), 1.0))
+            };
+            let mut nn =
+                nalgebra::Rotation3::from_axis_angle(&axis, angle) * Vector3::from(n0).normalize();
+            if planar {
+                p.z = 0.0;
+                nn.z = 0.0;
+            }
+            ContactObservation {
+                position: p,
+                normal: nn,
+                tangents: None,
+            }
+        })
+        .collect()
+}
+
+fn run_service(n: usize, planar: bool, iters: usize) -> Stats {
+    let mut config = PlannerConfig::new(
+        Friction::new(0.8, 5.7f64.to_radians()).unwrap(),
+        Stiffness::isotropic(200.0).unwrap(),
+    );
+    config.model = if planar {
+        ModelChoice::Planar
+    } else {
+        ModelChoice::Spatial
+    };
+    let mut planner = GraspPlanner::new(config).unwrap();
+    let warmup = 200;
+    let mut s = Stats {
+        total: Vec::with_capacity(iters),
+        cpu: Vec::with_capacity(iters),
+        setup: Vec::with_capacity(iters),
+        solve: Vec::with_capacity(iters),
+        iterations: Vec::with_capacity(iters),
+        force_closure: 0,
+    };
+    let com = Vector3::zeros();
+    for k in 0..warmup + iters {
+        let obs = drifting_contacts(k, n, planar);
+        let c0 = thread_cpu_time();
+        let t0 = Instant::now();
+        let out = planner
+            .plan(&obs, &com, &DesiredObjectVelocity::Hold)
+            .unwrap();
+        let total = t0.elapsed();
+        let cpu = thread_cpu_time() - c0;
+        if k >= warmup {
+            assert!(out.reused_solver, "steady state must reuse the solver");
+            s.total.push(total);
+            s.cpu.push(cpu);
+            s.setup.push(out.lp_timing.setup);
+            s.solve.push(out.lp_timing.solve);
+            s.iterations.push(out.iterations);
+            s.force_closure += out.outcome.is_force_closure() as usize;
+        }
+    }
+    s
 }
 
 fn run(mode: &Mode, n: usize, planar: bool, iters: usize) -> Stats {
+    if matches!(mode, Mode::Service) {
+        return run_service(n, planar, iters);
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let mut solver = ForceClosureSolver::new(SolverOptions {
         reuse: if matches!(mode, Mode::InPlace) {
@@ -171,6 +264,9 @@ fn main() {
     println!("force-closure LP (Eq 15), {iters} solves each after 200 warm-up; times in µs");
     println!("span timed: contact frames + GraspProblem::build + LP setup + clarabel solve");
     println!(
+        "service = GraspPlanner::plan on a slowly moving contact set (in place; + plane fit, Eq 16)"
+    );
+    println!(
         "wall = Instant; cpu = this thread's CPU time over the same span (excludes preemption)"
     );
     println!(
@@ -197,6 +293,7 @@ fn main() {
             (Mode::Stateless, "stateless"),
             (Mode::Fresh, "fresh"),
             (Mode::InPlace, "in-place"),
+            (Mode::Service, "service"),
         ] {
             let mut s = run(&mode, n, planar, iters);
             println!(

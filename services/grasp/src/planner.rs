@@ -11,7 +11,7 @@ use crate::attractor::{ObjectTwist, Stiffness, grasp_attractor, manipulation_att
 use crate::contact_frame::ContactFrame;
 use crate::error::{GraspError, check_finite, check_positive};
 use crate::friction::{Friction, FrictionPyramid};
-use crate::outcome::GraspOutcome;
+use crate::outcome::{GraspOutcome, SolveTiming};
 use crate::problem::{DEFAULT_MIN_CONTACT_SEPARATION, GraspProblem, MotionModel};
 use crate::solver::{ForceClosureSolver, SolverOptions, SolverReuse};
 use crate::virtual_frame::VirtualFrame;
@@ -140,6 +140,10 @@ pub struct PlanOutput {
     pub friction_matrix: DMatrix<f64>,
     /// Whether clarabel was updated in place (same problem shape as the previous solve).
     pub reused_solver: bool,
+    /// The LP's own setup and solve time (inside `elapsed`).
+    pub lp_timing: SolveTiming,
+    /// Interior-point iterations of the LP.
+    pub iterations: u32,
     /// Wall time of the whole re-solve: frames, problem build, LP, attractors.
     pub elapsed: Duration,
 }
@@ -185,6 +189,8 @@ impl GraspPlanner {
                 grasp_matrix: DMatrix::zeros(0, 0),
                 friction_matrix: DMatrix::zeros(0, 0),
                 reused_solver: false,
+                lp_timing: SolveTiming::default(),
+                iterations: 0,
                 elapsed: Duration::ZERO,
             },
         })
@@ -217,7 +223,8 @@ impl GraspPlanner {
         }
         let motion = self.config.model.for_contacts(n);
         self.positions.clear();
-        self.positions.extend(observations.iter().map(|o| o.position));
+        self.positions
+            .extend(observations.iter().map(|o| o.position));
         // Coincident contacts first: they would otherwise surface as an undetermined plane.
         let min = self.config.min_contact_separation;
         for a in 0..n {
@@ -271,6 +278,8 @@ impl GraspPlanner {
         out.motion = motion;
         out.manipulation = twist.is_some();
         out.reused_solver = sol.reused_solver;
+        out.lp_timing = sol.timing;
+        out.iterations = sol.iterations;
         out.grasp_matrix.clone_from(&sol.grasp_matrix);
         out.friction_matrix.clone_from(&sol.friction_matrix);
         out.outcome.clone_from(&sol.outcome);
@@ -356,7 +365,9 @@ mod tests {
     fn ring_plans_push_along_the_normals_and_reuse_the_solver() {
         let mut p = planner();
         let com = Vector3::zeros();
-        let first = p.plan(&ring(3, 0.04), &com, &DesiredObjectVelocity::Hold).unwrap();
+        let first = p
+            .plan(&ring(3, 0.04), &com, &DesiredObjectVelocity::Hold)
+            .unwrap();
         assert!(first.outcome.is_force_closure());
         assert!(!first.reused_solver);
         assert_eq!(first.motion, MotionModel::Planar);
@@ -364,9 +375,13 @@ mod tests {
             // λ ≈ [1, 0, 0] and K_x = 100: x2 = x1 + n̂ / 100
             assert!((c.x2 - c.x1 - c.contact.normal() * 0.01).norm() < 1e-5);
         }
-        let again = p.plan(&ring(3, 0.041), &com, &DesiredObjectVelocity::Hold).unwrap();
+        let again = p
+            .plan(&ring(3, 0.041), &com, &DesiredObjectVelocity::Hold)
+            .unwrap();
         assert!(again.reused_solver);
-        let four = p.plan(&ring(4, 0.04), &com, &DesiredObjectVelocity::Hold).unwrap();
+        let four = p
+            .plan(&ring(4, 0.04), &com, &DesiredObjectVelocity::Hold)
+            .unwrap();
         assert_eq!(four.motion, MotionModel::Spatial);
         assert!(four.outcome.is_force_closure());
         assert!(!four.reused_solver);

@@ -71,12 +71,22 @@ async fn solve_queries_satisfy_every_constraint_and_match_the_library() {
     )
     .await;
     let eta = check_constraints(&plan);
-    let lib = GraspProblem::planar(contacts.clone(), Vector3::zeros(), Friction::exact(mu).unwrap())
-        .build()
-        .unwrap();
+    let lib = GraspProblem::planar(
+        contacts.clone(),
+        Vector3::zeros(),
+        Friction::exact(mu).unwrap(),
+    )
+    .build()
+    .unwrap();
     let lib_eta = solve_force_closure(&lib).unwrap().outcome.eta().unwrap();
-    assert!((eta - lib_eta).abs() < TOL, "service {eta} vs library {lib_eta}");
-    assert!((eta - mu / 2f64.sqrt()).abs() < TOL, "symmetric optimum mu cos(pi/4)");
+    assert!(
+        (eta - lib_eta).abs() < TOL,
+        "service {eta} vs library {lib_eta}"
+    );
+    assert!(
+        (eta - mu / 2f64.sqrt()).abs() < TOL,
+        "symmetric optimum mu cos(pi/4)"
+    );
     assert_eq!(dense(&plan.grasp_matrix).shape(), (3, 9));
     assert_eq!(dense(&plan.friction_matrix).shape(), (12, 9));
     assert!(plan.solve_time_us > 0.0);
@@ -120,7 +130,10 @@ async fn solve_queries_satisfy_every_constraint_and_match_the_library() {
         .build()
         .unwrap();
     let lib_eta = solve_force_closure(&lib).unwrap().outcome.eta().unwrap();
-    assert!((eta - lib_eta).abs() < TOL, "service {eta} vs library {lib_eta}");
+    assert!(
+        (eta - lib_eta).abs() < TOL,
+        "service {eta} vs library {lib_eta}"
+    );
 
     let status = terminate(&mut svc.child).await;
     assert!(status.success(), "exit status {status}");

@@ -46,7 +46,11 @@ fn fingertips() -> [Vector3<f64>; 4] {
     Finger::ALL.map(|f| hand.fingertip_position(f, &HandModel::finger_joints(&q, f)))
 }
 
-fn contact(finger: pb::Finger, point: Option<Vector3<f64>>, normal: Vector3<f64>) -> pb::ContactFrame {
+fn contact(
+    finger: pb::Finger,
+    point: Option<Vector3<f64>>,
+    normal: Vector3<f64>,
+) -> pb::ContactFrame {
     pb::ContactFrame {
         finger: finger as i32,
         status: pb::ContactStatus::InContact as i32,
@@ -80,7 +84,11 @@ async fn plans_stream_then_go_stale_when_contacts_stop() {
     let mut svc = start(&[]).await;
     let keys = keys();
     let tips = fingertips();
-    let centroid = USED.iter().map(|(f, _)| tips[f.index()]).sum::<Vector3<f64>>() / 3.0;
+    let centroid = USED
+        .iter()
+        .map(|(f, _)| tips[f.index()])
+        .sum::<Vector3<f64>>()
+        / 3.0;
 
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
     let _plans = svc
@@ -136,20 +144,25 @@ async fn plans_stream_then_go_stale_when_contacts_stop() {
             };
             for m in msgs {
                 let f = pb::Finger::try_from(m.finger).unwrap();
-                let _ = session
-                    .put(keys.contact(f), m.encode_to_vec())
-                    .await;
+                let _ = session.put(keys.contact(f), m.encode_to_vec()).await;
             }
         }
     });
 
     // 1. force-closure plans over the three fingers, x1 from FK
-    let plan = next_plan(&mut rx, Duration::from_secs(10), "with force closure", |p| {
-        p.status == pb::GraspStatus::ForceClosure as i32 && !p.stale
-    })
+    let plan = next_plan(
+        &mut rx,
+        Duration::from_secs(10),
+        "with force closure",
+        |p| p.status == pb::GraspStatus::ForceClosure as i32 && !p.stale,
+    )
     .await;
     let eta = check_constraints(&plan);
-    assert_eq!(dense(&plan.grasp_matrix).shape(), (3, 9), "planar, 3 contacts");
+    assert_eq!(
+        dense(&plan.grasp_matrix).shape(),
+        (3, 9),
+        "planar, 3 contacts"
+    );
     let mut seen: Vec<i32> = plan.fingers.iter().map(|f| f.finger).collect();
     seen.sort();
     assert_eq!(
@@ -161,15 +174,25 @@ async fn plans_stream_then_go_stale_when_contacts_stop() {
         ]
     );
     for fp in &plan.fingers {
-        let f = USED.iter().find(|(_, pf)| *pf as i32 == fp.finger).unwrap().0;
-        assert!((vector(&fp.x1) - tips[f.index()]).norm() < 1e-12, "x1 of {f:?}");
+        let f = USED
+            .iter()
+            .find(|(_, pf)| *pf as i32 == fp.finger)
+            .unwrap()
+            .0;
+        assert!(
+            (vector(&fp.x1) - tips[f.index()]).norm() < 1e-12,
+            "x1 of {f:?}"
+        );
         assert!(fp.coupled);
     }
     assert!(plan.header.as_ref().is_some_and(|h| h.source == "grasp/0"));
 
     // 2. contacts stop: the last plan comes back flagged stale, repeatedly
     *phase.lock().unwrap() = Phase::Stopped;
-    let stale = next_plan(&mut rx, Duration::from_secs(3), "flagged stale", |p| p.stale).await;
+    let stale = next_plan(&mut rx, Duration::from_secs(3), "flagged stale", |p| {
+        p.stale
+    })
+    .await;
     assert_eq!(stale.status, pb::GraspStatus::ForceClosure as i32);
     assert!((stale.eta - eta).abs() < 1e-9);
     assert_eq!(stale.fingers.len(), 3);
@@ -182,7 +205,11 @@ async fn plans_stream_then_go_stale_when_contacts_stop() {
         !p.stale && p.status == pb::GraspStatus::InvalidInput as i32
     })
     .await;
-    assert!(invalid.message.contains("at least 2"), "{}", invalid.message);
+    assert!(
+        invalid.message.contains("at least 2"),
+        "{}",
+        invalid.message
+    );
     assert!(invalid.message.contains("thumb"), "{}", invalid.message);
     assert!(invalid.fingers.is_empty());
 

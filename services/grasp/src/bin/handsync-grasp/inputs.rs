@@ -105,7 +105,8 @@ impl Shared {
     /// Joint state → the four fingertip positions (palm frame, `services/hand` FK).
     pub fn on_joint_state(&self, m: pb::JointState) {
         let Ok(q) = <[f64; 16]>::try_from(m.position.as_slice()) else {
-            self.rejects.reject("joint state", &"position does not have 16 values");
+            self.rejects
+                .reject("joint state", &"position does not have 16 values");
             return;
         };
         let q = SVector::<f64, 16>::from(q);
@@ -165,7 +166,9 @@ fn quaternion(q: &Option<pb::Quat>, what: &str) -> Result<Option<UnitQuaternion<
     let q = Quaternion::new(q.w, q.x, q.y, q.z);
     let n = q.norm();
     if !n.is_finite() || n < 1e-9 {
-        return Err(InputError::Invalid(format!("{what} is not a rotation (norm {n})")));
+        return Err(InputError::Invalid(format!(
+            "{what} is not a rotation (norm {n})"
+        )));
     }
     Ok(Some(UnitQuaternion::from_quaternion(q)))
 }
@@ -182,7 +185,10 @@ fn object_sample(m: &pb::ObjectState) -> Result<ObjectSample, InputError> {
 fn goal_sample(m: &pb::TaskGoal) -> Result<GoalSample, InputError> {
     let target_position = match &m.object_target_position {
         None => None,
-        Some(_) => Some(wire::vector(&m.object_target_position, "object target position")?),
+        Some(_) => Some(wire::vector(
+            &m.object_target_position,
+            "object target position",
+        )?),
     };
     let mut roles = [pb::FingerRole::Unspecified; 4];
     for a in &m.fingers {
@@ -243,7 +249,10 @@ mod tests {
         let tips = s.inputs.lock().unwrap().fingertips.unwrap().0;
         let hand = HandModel::allegro_left();
         let q0 = SVector::<f64, 4>::zeros();
-        assert_eq!(tips[3], hand.fingertip_position(handsync_hand::Finger::Thumb, &q0));
+        assert_eq!(
+            tips[3],
+            hand.fingertip_position(handsync_hand::Finger::Thumb, &q0)
+        );
         s.on_task_goal(pb::TaskGoal {
             fingers: vec![pb::FingerAttractors {
                 finger: pb::Finger::Ring as i32,

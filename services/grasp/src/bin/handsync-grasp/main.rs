@@ -19,7 +19,10 @@ use handsync_bus::cli::{BusArgs, init_logging, shutdown_signal};
 use handsync_proto::v1 as pb;
 
 #[derive(Debug, Parser)]
-#[command(name = "handsync-grasp", about = "Grasp optimisation service (force closure, Eq 15-17)")]
+#[command(
+    name = "handsync-grasp",
+    about = "Grasp optimisation service (force closure, Eq 15-17)"
+)]
 struct Cli {
     #[command(flatten)]
     bus: BusArgs,

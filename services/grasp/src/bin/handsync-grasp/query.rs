@@ -40,7 +40,11 @@ pub fn answer(payload: Option<&[u8]>, settings: &Settings) -> pb::GraspPlan {
 fn solve(p: &pb::GraspProblem, settings: &Settings) -> Result<pb::GraspPlan, InputError> {
     let bad = |m: String| InputError::Invalid(m);
     let com = wire::vector(&p.object_com, "object_com")?;
-    let mu_n = or_default(p.nominal_friction, settings.nominal_friction, "nominal_friction")?;
+    let mu_n = or_default(
+        p.nominal_friction,
+        settings.nominal_friction,
+        "nominal_friction",
+    )?;
     let k = or_default(p.stiffness, settings.stiffness, "stiffness")?;
     let delta = or_default(p.time_step, settings.delta, "time_step")?;
     let friction = Friction::new(mu_n, p.normal_error_rad).map_err(|e| bad(e.to_string()))?;
@@ -104,7 +108,9 @@ fn or_default(value: f64, default: f64, what: &str) -> Result<f64, InputError> {
     } else if value > 0.0 && value.is_finite() {
         Ok(value)
     } else {
-        Err(InputError::Invalid(format!("{what} must be > 0, got {value}")))
+        Err(InputError::Invalid(format!(
+            "{what} must be > 0, got {value}"
+        )))
     }
 }
 
@@ -169,7 +175,12 @@ mod tests {
     fn ring_is_force_closure_and_garbage_is_invalid() {
         let s = Settings::default();
         let ok = answer(Some(&ring_problem().encode_to_vec()), &s);
-        assert_eq!(ok.status, pb::GraspStatus::ForceClosure as i32, "{}", ok.message);
+        assert_eq!(
+            ok.status,
+            pb::GraspStatus::ForceClosure as i32,
+            "{}",
+            ok.message
+        );
         assert!((ok.eta - 0.5 / 2f64.sqrt()).abs() < 1e-6);
         for bad in [None, Some(&[0xffu8, 0xff, 0xff][..])] {
             assert_eq!(answer(bad, &s).status, pb::GraspStatus::InvalidInput as i32);
@@ -186,7 +197,11 @@ mod tests {
         );
         let mut p = ring_problem();
         p.contacts[2].frame = "world".into();
-        assert!(answer(Some(&p.encode_to_vec()), &s).message.contains("one frame"));
+        assert!(
+            answer(Some(&p.encode_to_vec()), &s)
+                .message
+                .contains("one frame")
+        );
         let mut p = ring_problem();
         p.model = pb::GraspModel::Spatial as i32;
         p.desired_object_velocity = Some(pb::Vec3 {
@@ -194,6 +209,10 @@ mod tests {
             y: 0.0,
             z: 0.0,
         });
-        assert!(answer(Some(&p.encode_to_vec()), &s).message.contains("6-D twist"));
+        assert!(
+            answer(Some(&p.encode_to_vec()), &s)
+                .message
+                .contains("6-D twist")
+        );
     }
 }

@@ -116,7 +116,9 @@ pub fn compute(
             }
             Err(e) => {
                 shared.rejects.reject("contact frame", &e);
-                notes.push(format!("{name} not used: {e} (no fresh joint state for FK)"));
+                notes.push(format!(
+                    "{name} not used: {e} (no fresh joint state for FK)"
+                ));
             }
         }
     }
@@ -137,14 +139,15 @@ pub fn compute(
         }
         return wire::invalid_plan(msg);
     }
-    let object = inputs
-        .object
-        .filter(|o| fresh(o.received, now, settings));
+    let object = inputs.object.filter(|o| fresh(o.received, now, settings));
     let com = match &object {
         Some(o) => o.position,
         None => {
             notes.push("COM: contact centroid (no fresh object state)".into());
-            observations.iter().map(|o| o.position).sum::<Vector3<f64>>()
+            observations
+                .iter()
+                .map(|o| o.position)
+                .sum::<Vector3<f64>>()
                 / observations.len() as f64
         }
     };

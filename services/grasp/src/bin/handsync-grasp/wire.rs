@@ -234,12 +234,18 @@ mod tests {
 
     #[test]
     fn contact_round_trip_keeps_the_frame() {
-        let lib = ContactFrame::from_normal(Vector3::new(0.01, 0.02, 0.03), Vector3::new(1.0, 2.0, 0.5))
-            .unwrap();
+        let lib =
+            ContactFrame::from_normal(Vector3::new(0.01, 0.02, 0.03), Vector3::new(1.0, 2.0, 0.5))
+                .unwrap();
         let m = contact_frame_message(&lib, pb::Finger::Index, "palm");
         let o = contact_observation(&m, "c", None).unwrap();
-        let back = ContactFrame::new(o.position, o.normal, o.tangents.unwrap().0, o.tangents.unwrap().1)
-            .unwrap();
+        let back = ContactFrame::new(
+            o.position,
+            o.normal,
+            o.tangents.unwrap().0,
+            o.tangents.unwrap().1,
+        )
+        .unwrap();
         assert!((back.rotation() - lib.rotation()).norm() < 1e-15);
         assert_eq!(back.position(), lib.position());
     }
@@ -256,7 +262,10 @@ mod tests {
         m.point = None;
         assert!(contact_observation(&m, "thumb", None).is_err());
         let fk = Vector3::new(0.1, 0.2, 0.3);
-        assert_eq!(contact_observation(&m, "thumb", Some(fk)).unwrap().position, fk);
+        assert_eq!(
+            contact_observation(&m, "thumb", Some(fk)).unwrap().position,
+            fk
+        );
         let mut m = msg();
         m.tangent = Some(pb::Vec3::default());
         assert!(matches!(
@@ -290,7 +299,10 @@ mod tests {
         assert_eq!(finger(0), None);
         assert_eq!(finger(42), None);
         assert_eq!(finger(4), Some(pb::Finger::Thumb));
-        assert_eq!(hand_finger(pb::Finger::Ring), Some(handsync_hand::Finger::Ring));
+        assert_eq!(
+            hand_finger(pb::Finger::Ring),
+            Some(handsync_hand::Finger::Ring)
+        );
     }
 
     #[test]
