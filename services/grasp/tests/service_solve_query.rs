@@ -135,6 +135,49 @@ async fn solve_queries_satisfy_every_constraint_and_match_the_library() {
         "service {eta} vs library {lib_eta}"
     );
 
+    // the README's worked example (thumb-index-middle, mu_n 0.8, eps_nm 5.70°), full frames
+    let z = Vector3::z();
+    let contacts = vec![
+        ContactFrame::from_normal_in_plane(
+            Vector3::new(0.035, 0.0, 0.0),
+            Vector3::new(-1.0, 0.1, 0.0),
+            z,
+        )
+        .unwrap(),
+        ContactFrame::from_normal_in_plane(
+            Vector3::new(-0.02, 0.025, 0.0),
+            Vector3::new(0.6, -1.0, 0.0),
+            z,
+        )
+        .unwrap(),
+        ContactFrame::from_normal_in_plane(
+            Vector3::new(-0.025, -0.018, 0.0),
+            Vector3::new(0.7, 0.8, 0.0),
+            z,
+        )
+        .unwrap(),
+    ];
+    let com = Vector3::new(0.002, 0.001, 0.0);
+    let eps = handsync_grasp::TABLE_IV_NORMAL_ERROR_DEG.to_radians();
+    let mut p = problem(&contacts, 0.8, pb::GraspModel::Planar);
+    p.object_com = Some(vec3(&com));
+    p.normal_error_rad = eps;
+    let plan = query(&svc.session, query_problem(&p)).await;
+    let eta = check_constraints(&plan);
+    let lib = GraspProblem::planar(contacts, com, Friction::new(0.8, eps).unwrap())
+        .plane_normal(z)
+        .build()
+        .unwrap();
+    let lib_eta = solve_force_closure(&lib).unwrap().outcome.eta().unwrap();
+    assert!(
+        (eta - lib_eta).abs() < TOL,
+        "service {eta} vs library {lib_eta}"
+    );
+    assert!(
+        (eta - 0.465336).abs() < 1e-6,
+        "README's worked example: eta {eta}"
+    );
+
     let status = terminate(&mut svc.child).await;
     assert!(status.success(), "exit status {status}");
 }
