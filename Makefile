@@ -31,7 +31,7 @@ demo: build-release
 	./target/release/handsync demo --duration $(DEMO_SECONDS)
 
 test: setup
-	cargo test --workspace
+	cargo test --workspace --no-fail-fast
 
 bench: setup-mujoco
 	cargo bench --workspace

@@ -31,7 +31,8 @@ impl Percentiles {
         let us = |d: Duration| d.as_secs_f64() * 1e6;
         // Nearest-rank percentile.
         let at = |p: f64| {
-            let rank = ((p / 100.0) * samples.len() as f64).ceil() as usize;
+            // The epsilon keeps 0.999 × 1000 from rounding up past 999.
+            let rank = ((p / 100.0) * samples.len() as f64 - 1e-9).ceil() as usize;
             us(samples[rank.clamp(1, samples.len()) - 1])
         };
         let mean = samples.iter().map(|d| us(*d)).sum::<f64>() / samples.len() as f64;
