@@ -28,7 +28,7 @@ impl Percentiles {
             return None;
         }
         samples.sort_unstable();
-        let us = |d: Duration| d.as_secs_f64() * 1e6;
+        let us = |d: Duration| d.as_nanos() as f64 / 1e3;
         // Nearest-rank percentile.
         let at = |p: f64| {
             // The epsilon keeps 0.999 × 1000 from rounding up past 999.
