@@ -78,6 +78,12 @@ impl Lockstep {
         }
     }
 
+    /// The state whose answer is awaited, if any (so a caller can check a command before
+    /// accepting it as the answer).
+    pub fn awaiting(&self) -> Option<u64> {
+        self.awaiting.filter(|_| !self.answered).map(|(seq, _)| seq)
+    }
+
     /// Latest time to poll again while waiting.
     pub fn deadline(&self) -> Option<Duration> {
         self.awaiting.map(|(_, t)| t + self.timeout)
@@ -145,6 +151,43 @@ impl RealTime {
     }
 }
 
+/// A fixed-rate schedule in simulated time (object pose at 250 Hz, contacts at 60 Hz): due
+/// at `period`, `2·period`, ... and at `0` when `from_start`. When a call comes late it is due
+/// once and the schedule skips to the next multiple (no bursts).
+#[derive(Debug, Clone)]
+pub struct SimSchedule {
+    period: f64,
+    next: f64,
+}
+
+impl SimSchedule {
+    /// Tolerance on simulated time comparisons (timesteps accumulate rounding).
+    const EPS: f64 = 1e-9;
+
+    /// `rate_hz` must be finite and positive (`None` otherwise).
+    pub fn new(rate_hz: f64, from_start: bool) -> Option<SimSchedule> {
+        (rate_hz.is_finite() && rate_hz > 0.0).then(|| SimSchedule {
+            period: 1.0 / rate_hz,
+            next: if from_start { 0.0 } else { 1.0 / rate_hz },
+        })
+    }
+
+    /// Whether an output is due at simulated time `t` (s); consumes it.
+    pub fn due(&mut self, t: f64) -> bool {
+        if t + Self::EPS < self.next {
+            return false;
+        }
+        while self.next <= t + Self::EPS {
+            self.next += self.period;
+        }
+        true
+    }
+
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -169,6 +212,33 @@ mod tests {
         assert_eq!(l.poll(MS(80)), StepDecision::StepAfterTimeout);
         assert_eq!(l.timeouts(), 1);
         assert_eq!(l.poll(MS(81)), StepDecision::Step);
+    }
+
+    #[test]
+    fn awaiting_names_the_unanswered_state() {
+        let mut l = Lockstep::new(MS(5));
+        assert_eq!(l.awaiting(), None);
+        l.state_published(7, MS(0));
+        assert_eq!(l.awaiting(), Some(7));
+        assert!(l.command_received(7));
+        assert_eq!(l.awaiting(), None, "answered");
+    }
+
+    #[test]
+    fn sim_schedule_counts_outputs_per_simulated_second() {
+        let mut s = SimSchedule::new(250.0, true).expect("rate");
+        let dt = 0.001;
+        let n = (0..=1000).filter(|k| s.due(*k as f64 * dt)).count();
+        assert_eq!(n, 251, "t = 0, 4 ms, ..., 1000 ms");
+        let mut s = SimSchedule::new(60.0, false).expect("rate");
+        let n = (0..1000).filter(|k| s.due(*k as f64 * dt)).count();
+        assert_eq!(n, 59, "1/60 s ... 59/60 s within [0, 1) s");
+        let mut s = SimSchedule::new(100.0, false).expect("rate");
+        assert!(s.due(0.05), "late: due once");
+        assert!(!s.due(0.0505));
+        assert!(s.due(0.06));
+        assert!(SimSchedule::new(0.0, true).is_none());
+        assert!(SimSchedule::new(f64::NAN, true).is_none());
     }
 
     #[test]

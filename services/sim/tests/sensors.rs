@@ -100,3 +100,42 @@ fn contacts_point_out_of_the_fingertip_and_the_object_pose_is_in_the_palm() {
         assert!((c.point - centre).norm() < cap.half_length + cap.radius + 0.01);
     }
 }
+
+/// While the wrist turns, the object's twist relative to the palm (palm coordinates) matches
+/// the finite difference of its palm-frame pose.
+#[test]
+fn object_twist_in_the_palm_matches_the_pose_derivative_while_the_wrist_turns() {
+    let mut config = SceneConfig::named(ObjectKind::Cuboid.name()).expect("scene");
+    config.gravity = GravityPose::Y;
+    let mut p = Plant::new(config, PlantOptions::default()).expect("compiles");
+    p.start().expect("start");
+    p.set_wrist_profile(handsync_sim::QUARTER_TURN_CLOCKWISE, 0.5)
+        .expect("profile");
+    p.advance(0.2).expect("turning");
+    let dt = p.timestep();
+    let mut checked = 0;
+    for _ in 0..50 {
+        let a = p.object_state().expect("object").pose_palm;
+        let (va, wa) = p.object_twist_in_palm().expect("object");
+        p.step().expect("step");
+        let b = p.object_state().expect("object").pose_palm;
+        let (vb, wb) = p.object_twist_in_palm().expect("object");
+        let v_fd = (b.translation.vector - a.translation.vector) / dt;
+        let w_fd = (b.rotation * a.rotation.inverse()).scaled_axis() / dt;
+        let (v, w) = ((va + vb) / 2.0, (wa + wb) / 2.0);
+        assert!(
+            w.norm() > 0.5,
+            "the palm turns, so the object turns relative to it: {w:?}"
+        );
+        assert!(
+            (v - v_fd).norm() < 1e-3 * (1.0 + v.norm()),
+            "{v:?} vs {v_fd:?}"
+        );
+        assert!(
+            (w - w_fd).norm() < 1e-3 * (1.0 + w.norm()),
+            "{w:?} vs {w_fd:?}"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 50);
+}

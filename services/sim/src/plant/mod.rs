@@ -192,6 +192,12 @@ impl Plant {
         self.gate.admit(seq, tau, &mut self.torque)
     }
 
+    /// Forget the last accepted command sequence number: the next command starts a new
+    /// session (a restarted controller numbers its commands from 1 again).
+    pub fn reset_command_sequence(&mut self) {
+        self.gate.reset_sequence();
+    }
+
     pub fn command_stats(&self) -> CommandStats {
         self.gate.stats()
     }

@@ -94,6 +94,25 @@ impl Plant {
         })
     }
 
+    /// The object's twist relative to the palm, in palm coordinates: `(v, ω)` with `v` the
+    /// velocity of the object frame's origin as seen from the (turning) palm and `ω` the
+    /// angular velocity relative to the palm. The palm turns with the wrist hinge about its own
+    /// z axis through [`crate::WRIST_PIVOT_IN_PALM`], at the wrist's angular velocity.
+    pub fn object_twist_in_palm(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let o = self.object_state()?;
+        let palm = self.palm_pose();
+        let omega_palm = palm.rotation * Vector3::z() * self.wrist_velocity();
+        let pivot = palm
+            .transform_point(&crate::scene::WRIST_PIVOT_IN_PALM.into())
+            .coords;
+        let carried = omega_palm.cross(&(o.pose_world.translation.vector - pivot));
+        let inv = palm.rotation.inverse();
+        Some((
+            inv * (o.linear_velocity - carried),
+            inv * (o.angular_velocity - omega_palm),
+        ))
+    }
+
     /// Ground-truth fingertip contacts of the last step, world frame (model finger order).
     /// Positions are those at the start of the step, forces the step's solved contact forces.
     pub fn fingertip_contacts(&self) -> &[Option<FingertipContact>; 4] {

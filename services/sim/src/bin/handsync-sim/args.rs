@@ -1,0 +1,184 @@
+//! Command-line flags of `handsync-sim` and their validation into a [`LoopConfig`].
+
+use anyhow::{Result, bail};
+use handsync_sim::{DEFAULT_TIMESTEP, GravityPose, SceneConfig};
+use std::time::Duration;
+
+/// How simulated time advances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Stepping {
+    /// Wall-clock loop at --rate-hz, zero-order hold of the last command.
+    Realtime,
+    /// One control period per answered joint state (or per --lockstep-timeout-ms).
+    Lockstep,
+}
+
+/// Gravity pose of Fig 9: gravity along the palm's x, y or z.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GravityArg {
+    X,
+    Y,
+    Z,
+}
+
+/// handsync-sim: the MuJoCo plant (Allegro left hand on a wrist, with an object) on the bus.
+#[derive(Debug, clap::Parser)]
+#[command(name = "handsync-sim", version, about)]
+pub struct Args {
+    #[command(flatten)]
+    pub bus: handsync_bus::cli::BusArgs,
+    /// Scene: hand (no object), cuboid, baseball, tumbler, ring or glass.
+    #[arg(long, default_value = "cuboid")]
+    pub scene: String,
+    /// Gravity along the palm's x, y or z axis (Fig 9).
+    #[arg(long, value_enum, default_value = "z")]
+    pub gravity: GravityArg,
+    /// realtime or lockstep (named --stepping because --mode is the bus's zenoh mode).
+    #[arg(long, value_enum, default_value = "realtime")]
+    pub stepping: Stepping,
+    /// Control rate: joint state published and a command read once per period (Hz). The
+    /// physics step is 1 ms, so the rate must divide 1000.
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate_hz: f64,
+    /// Lockstep: how long to wait for the command answering a state before stepping anyway
+    /// with the last accepted command held (ms).
+    #[arg(long, default_value_t = 20)]
+    pub lockstep_timeout_ms: u64,
+    /// Stop (exit 0) after this many seconds of SIMULATED time.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Object pose rate (Hz of simulated time).
+    #[arg(long, default_value_t = 250.0)]
+    pub object_rate_hz: f64,
+    /// Ground-truth contact rate (Hz of simulated time).
+    #[arg(long, default_value_t = 60.0)]
+    pub contact_rate_hz: f64,
+    /// Release the object this many simulated seconds after the first accepted command
+    /// (the scene holds it welded in place until then).
+    #[arg(long, default_value_t = 1.0)]
+    pub release_after: f64,
+    /// Never release the object.
+    #[arg(long)]
+    pub hold_object: bool,
+    /// Seed of the synthetic BioTac noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Validated settings of the simulation loop.
+#[derive(Debug, Clone)]
+pub struct LoopConfig {
+    pub scene_name: String,
+    pub scene: SceneConfig,
+    pub stepping: Stepping,
+    pub rate_hz: f64,
+    /// Physics steps per control period.
+    pub steps_per_period: usize,
+    pub lockstep_timeout: Duration,
+    pub duration: Option<f64>,
+    pub object_rate_hz: f64,
+    pub contact_rate_hz: f64,
+    pub release_after: Option<f64>,
+    pub seed: u64,
+}
+
+fn positive(name: &str, v: f64) -> Result<f64> {
+    if !(v.is_finite() && v > 0.0) {
+        bail!("--{name} {v} must be a finite number > 0");
+    }
+    Ok(v)
+}
+
+impl Args {
+    pub fn loop_config(&self) -> Result<LoopConfig> {
+        let mut scene = SceneConfig::named(&self.scene)?;
+        scene.gravity = match self.gravity {
+            GravityArg::X => GravityPose::X,
+            GravityArg::Y => GravityPose::Y,
+            GravityArg::Z => GravityPose::Z,
+        };
+        let rate_hz = positive("rate-hz", self.rate_hz)?;
+        let ratio = 1.0 / (rate_hz * DEFAULT_TIMESTEP);
+        let steps_per_period = ratio.round();
+        if steps_per_period < 1.0 || (ratio - steps_per_period).abs() > 1e-9 {
+            bail!(
+                "--rate-hz {rate_hz}: the control period must be a whole number of {} ms physics steps",
+                DEFAULT_TIMESTEP * 1e3
+            );
+        }
+        if let Some(d) = self.duration {
+            positive("duration", d)?;
+        }
+        if self.lockstep_timeout_ms == 0 {
+            bail!("--lockstep-timeout-ms must be at least 1");
+        }
+        let release_after = self.release_after;
+        if !(release_after.is_finite() && release_after >= 0.0) {
+            bail!("--release-after {release_after} must be a finite number >= 0");
+        }
+        Ok(LoopConfig {
+            scene_name: self.scene.clone(),
+            scene,
+            stepping: self.stepping,
+            rate_hz,
+            steps_per_period: steps_per_period as usize,
+            lockstep_timeout: Duration::from_millis(self.lockstep_timeout_ms),
+            duration: self.duration,
+            object_rate_hz: positive("object-rate-hz", self.object_rate_hz)?,
+            contact_rate_hz: positive("contact-rate-hz", self.contact_rate_hz)?,
+            release_after: (!self.hold_object).then_some(release_after),
+            seed: self.seed,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    fn parse(extra: &[&str]) -> Result<LoopConfig> {
+        let mut argv = vec!["handsync-sim"];
+        argv.extend_from_slice(extra);
+        Args::try_parse_from(argv)?.loop_config()
+    }
+
+    #[test]
+    fn defaults_and_rates() {
+        let c = parse(&[]).expect("defaults");
+        assert_eq!(c.scene_name, "cuboid");
+        assert_eq!(c.stepping, Stepping::Realtime);
+        assert_eq!(c.steps_per_period, 1);
+        assert_eq!(c.release_after, Some(1.0));
+        let c = parse(&[
+            "--rate-hz",
+            "200",
+            "--stepping",
+            "lockstep",
+            "--hold-object",
+        ])
+        .expect("200 Hz");
+        assert_eq!(c.steps_per_period, 5);
+        assert_eq!(c.release_after, None);
+        assert_eq!(c.stepping, Stepping::Lockstep);
+        let c = parse(&["--gravity", "y", "--scene", "hand", "--mode", "client"]).expect("y");
+        assert_eq!(c.scene.gravity, GravityPose::Y);
+        assert!(c.scene.object.is_none());
+    }
+
+    #[test]
+    fn bad_flags_are_clear_errors() {
+        for bad in [
+            &["--rate-hz", "300"][..],
+            &["--rate-hz", "0"],
+            &["--rate-hz", "2000"],
+            &["--duration", "-1"],
+            &["--scene", "teapot"],
+            &["--lockstep-timeout-ms", "0"],
+            &["--release-after", "-0.5"],
+            &["--object-rate-hz", "nan"],
+        ] {
+            assert!(parse(bad).is_err(), "{bad:?} accepted");
+        }
+    }
+}

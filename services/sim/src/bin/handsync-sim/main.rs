@@ -1,0 +1,133 @@
+//! `handsync-sim`: the MuJoCo plant on the bus. See services/sim/README.md ("The service").
+//!
+//! The plant runs on its own OS thread ([`sim_loop`]); this async side starts the node,
+//! declares publishers and subscribers, keeps the health detail current and stops everything
+//! on SIGINT/SIGTERM (or when `--duration` of simulated time has run).
+
+mod args;
+mod convert;
+mod counters;
+mod outputs;
+mod sim_loop;
+
+use anyhow::{Context, Result, anyhow};
+use clap::Parser;
+use counters::{CommandDrops, Counters};
+use handsync_bus::{Node, latest_value_handler};
+use handsync_proto::v1 as pb;
+use handsync_sim::{Plant, PlantOptions};
+use sim_loop::{CommandSlot, Inputs, SimLoop};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+use std::time::Duration;
+
+/// How often the health detail is refreshed (the node publishes health every second).
+const HEALTH_REFRESH: Duration = Duration::from_millis(250);
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() -> Result<()> {
+    handsync_bus::cli::init_logging();
+    let args = args::Args::parse();
+    let cfg = args.loop_config()?;
+    let bus = args.bus.resolve()?;
+    let plant = Plant::new(
+        cfg.scene.clone(),
+        PlantOptions {
+            seed: cfg.seed,
+            ..PlantOptions::default()
+        },
+    )
+    .with_context(|| format!("building scene {}", cfg.scene_name))?;
+
+    let node = Node::start(&bus, "sim", &bus.hand).await?;
+    node.set_state("starting", "");
+    let keys = node.keys().clone();
+    let outputs = outputs::Outputs::declare(&node, &cfg.scene_name).await?;
+
+    // Torque commands: the bus subscriber validates (16 finite values) and writes the latest
+    // into a wait-free slot; it also unparks the sim thread, which waits for it in lockstep.
+    let waker: Arc<OnceLock<std::thread::Thread>> = Arc::new(OnceLock::new());
+    let (to_slot, commands) = latest_value_handler(CommandSlot::EMPTY, CommandSlot::from_message);
+    let wake = waker.clone();
+    let command_sub = node
+        .subscribe::<pb::TorqueCommand, _>(&keys.joints_command(), move |m, key| {
+            to_slot(m, key);
+            if let Some(t) = wake.get() {
+                t.unpark();
+            }
+        })
+        .await?;
+    let (_dist_sub, disturbances) = node
+        .subscribe_channel::<pb::Disturbance>(&keys.sim_disturbance(), 64)
+        .await?;
+    let (_wrist_sub, wrist) = node
+        .subscribe_channel::<pb::WristProfile>(&keys.sim_wrist(), 16)
+        .await?;
+
+    let counters = Arc::new(Counters::default());
+    let stop = Arc::new(AtomicBool::new(false));
+    let inputs = Inputs {
+        commands,
+        waker: waker.clone(),
+        disturbances,
+        wrist,
+    };
+    let sim = SimLoop::new(
+        cfg.clone(),
+        plant,
+        outputs,
+        inputs,
+        counters.clone(),
+        stop.clone(),
+    )?;
+    let (done_tx, mut done_rx) = tokio::sync::oneshot::channel();
+    let thread = std::thread::Builder::new()
+        .name("handsync-sim-plant".into())
+        .spawn(move || {
+            let result = sim.run();
+            let _ = done_tx.send(());
+            result
+        })
+        .context("starting the simulation thread")?;
+    tracing::info!(
+        "sim: scene {}, {:?} at {} Hz ({} physics step(s) per period), hand {}",
+        cfg.scene_name,
+        cfg.stepping,
+        cfg.rate_hz,
+        cfg.steps_per_period,
+        bus.hand
+    );
+
+    let drops = |s: &handsync_bus::TypedSubscriber| CommandDrops {
+        invalid: s.stats().invalid(),
+        undecodable: s.stats().decode_errors(),
+    };
+    let mut tick = tokio::time::interval(HEALTH_REFRESH);
+    let signalled = loop {
+        tokio::select! {
+            _ = tick.tick() => node.set_state("running", &counters.detail(drops(&command_sub))),
+            _ = &mut done_rx => break false,
+            _ = handsync_bus::cli::shutdown_signal() => break true,
+        }
+    };
+    stop.store(true, Ordering::Relaxed);
+    if let Some(t) = waker.get() {
+        t.unpark();
+    }
+    let result = tokio::task::spawn_blocking(move || thread.join())
+        .await
+        .map_err(|e| anyhow!("joining the simulation thread: {e}"))?
+        .map_err(|_| anyhow!("the simulation thread panicked"))?;
+    let detail = counters.detail(drops(&command_sub));
+    tracing::info!(
+        "sim stopped ({}): {detail}",
+        if signalled {
+            "signal"
+        } else {
+            "duration reached or error"
+        }
+    );
+    drop(command_sub);
+    node.stop().await?;
+    result.map_err(|e| anyhow!("the simulation failed: {e}"))
+}

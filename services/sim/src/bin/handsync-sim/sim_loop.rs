@@ -1,0 +1,323 @@
+//! The simulation thread: a dedicated OS thread (not a tokio task) that owns the plant, steps
+//! it in lockstep or real time, applies what arrived from the bus and publishes what it sees.
+
+use crate::args::{LoopConfig, Stepping};
+use crate::convert::{DisturbanceRequest, disturbance};
+use crate::counters::{BurstLog, Counters, add};
+use crate::outputs::Outputs;
+use handsync_bus::SlotReader;
+use handsync_proto::v1 as pb;
+use handsync_sim::stepping::{Lockstep, RealTime, SimSchedule, StepDecision};
+use handsync_sim::{CommandError, Plant, SimError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+use std::thread::Thread;
+use std::time::{Duration, Instant};
+use tokio::sync::mpsc::Receiver;
+
+/// The latest torque command, as plain data for the wait-free slot.
+#[derive(Debug, Clone, Copy)]
+pub struct CommandSlot {
+    pub torque: [f64; 16],
+    /// The command's own header sequence (stale check).
+    pub sequence: u64,
+    /// The JointState sequence it answers (lockstep).
+    pub state_sequence: u64,
+    /// Hash of the header source: a new source starts a new command session.
+    pub source: u64,
+}
+
+impl CommandSlot {
+    pub const EMPTY: CommandSlot = CommandSlot {
+        torque: [0.0; 16],
+        sequence: 0,
+        state_sequence: 0,
+        source: 0,
+    };
+
+    /// From a TorqueCommand the bus subscriber already validated (16 finite values).
+    pub fn from_message(m: &pb::TorqueCommand) -> Option<CommandSlot> {
+        use std::hash::{Hash, Hasher};
+        let torque: [f64; 16] = m.torque.as_slice().try_into().ok()?;
+        let header = m.header.as_ref();
+        let mut h = std::hash::DefaultHasher::new();
+        header.map_or("", |h| h.source.as_str()).hash(&mut h);
+        Some(CommandSlot {
+            torque,
+            sequence: header.map_or(0, |h| h.sequence),
+            state_sequence: m.state_sequence,
+            source: h.finish(),
+        })
+    }
+}
+
+/// Inputs from the bus.
+pub struct Inputs {
+    pub commands: SlotReader<CommandSlot>,
+    /// The sim thread registers itself here; the command subscriber unparks it (lockstep).
+    pub waker: Arc<OnceLock<Thread>>,
+    pub disturbances: Receiver<(String, pb::Disturbance)>,
+    pub wrist: Receiver<(String, pb::WristProfile)>,
+}
+
+/// Most real-time periods run back to back when the loop is late; the rest are dropped.
+const MAX_CATCH_UP: u64 = 10;
+
+pub struct SimLoop {
+    cfg: LoopConfig,
+    plant: Plant,
+    out: Outputs,
+    inputs: Inputs,
+    counters: Arc<Counters>,
+    stop: Arc<AtomicBool>,
+    object_due: SimSchedule,
+    contact_due: SimSchedule,
+    release_at: Option<f64>,
+    commanded: bool,
+    source: Option<u64>,
+    reject_log: BurstLog,
+    request_log: BurstLog,
+}
+
+impl SimLoop {
+    pub fn new(
+        cfg: LoopConfig,
+        plant: Plant,
+        out: Outputs,
+        inputs: Inputs,
+        counters: Arc<Counters>,
+        stop: Arc<AtomicBool>,
+    ) -> Result<SimLoop, SimError> {
+        let bad_rate = |what: &str| SimError::Config(format!("{what} rate must be > 0"));
+        Ok(SimLoop {
+            object_due: SimSchedule::new(cfg.object_rate_hz, true)
+                .ok_or_else(|| bad_rate("object"))?,
+            contact_due: SimSchedule::new(cfg.contact_rate_hz, true)
+                .ok_or_else(|| bad_rate("contact"))?,
+            cfg,
+            plant,
+            out,
+            inputs,
+            counters,
+            stop,
+            release_at: None,
+            commanded: false,
+            source: None,
+            reject_log: BurstLog::new("torque command rejected"),
+            request_log: BurstLog::new("sim request rejected"),
+        })
+    }
+
+    /// Runs until the stop flag or `--duration` of simulated time.
+    pub fn run(mut self) -> Result<(), SimError> {
+        let _ = self.inputs.waker.set(std::thread::current());
+        self.plant.start()?;
+        self.publish_sensors();
+        match self.cfg.stepping {
+            Stepping::Lockstep => self.run_lockstep(),
+            Stepping::Realtime => self.run_realtime(),
+        }
+    }
+
+    fn finished(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+            || self
+                .cfg
+                .duration
+                .is_some_and(|d| self.plant.time() >= d - 1e-9)
+    }
+
+    /// Lockstep: publish state k, wait (bounded) for the command with state_sequence == k,
+    /// then run one control period. On timeout the last accepted command is held (zero torque
+    /// before the first).
+    fn run_lockstep(&mut self) -> Result<(), SimError> {
+        let origin = Instant::now();
+        let mut lock = Lockstep::new(self.cfg.lockstep_timeout);
+        while !self.finished() {
+            let k = self.out.joint_state(&self.plant, &self.counters);
+            lock.state_published(k, origin.elapsed());
+            loop {
+                let (cmd, fresh) = self.inputs.commands.read();
+                if fresh {
+                    match lock.awaiting() {
+                        Some(k) if cmd.state_sequence == k => {
+                            if self.admit(&cmd) {
+                                lock.command_received(k);
+                            }
+                        }
+                        _ => {
+                            lock.command_received(cmd.state_sequence);
+                        }
+                    }
+                }
+                match lock.poll(origin.elapsed()) {
+                    StepDecision::Step | StepDecision::StepAfterTimeout => break,
+                    StepDecision::Wait => {
+                        if self.stop.load(Ordering::Relaxed) {
+                            return Ok(());
+                        }
+                        let left = lock
+                            .deadline()
+                            .map_or(Duration::ZERO, |d| d.saturating_sub(origin.elapsed()));
+                        std::thread::park_timeout(left);
+                    }
+                }
+            }
+            self.counters
+                .lockstep_timeouts
+                .store(lock.timeouts(), Ordering::Relaxed);
+            self.counters
+                .lockstep_ignored
+                .store(lock.ignored(), Ordering::Relaxed);
+            self.period()?;
+        }
+        if !self.stop.load(Ordering::Relaxed) {
+            // --duration reached: the final state (t = duration), answered by nobody.
+            self.out.joint_state(&self.plant, &self.counters);
+        }
+        Ok(())
+    }
+
+    /// Real time: control periods follow the wall clock; each reads the latest command
+    /// (zero-order hold between commands), steps, publishes the state.
+    fn run_realtime(&mut self) -> Result<(), SimError> {
+        let origin = Instant::now();
+        let period = 1.0 / self.cfg.rate_hz;
+        let mut rt = RealTime::new(period, MAX_CATCH_UP);
+        rt.steps_due(Duration::ZERO);
+        self.out.joint_state(&self.plant, &self.counters);
+        let mut max_late = Duration::ZERO;
+        while !self.finished() {
+            let next = rt.next_due().unwrap_or_default();
+            let now = origin.elapsed();
+            if next > now {
+                std::thread::sleep(next - now);
+            }
+            let now = origin.elapsed();
+            let due = rt.steps_due(now);
+            if due == 0 {
+                continue;
+            }
+            let late = now.saturating_sub(next);
+            if late > max_late {
+                max_late = late;
+                self.counters
+                    .max_late_us
+                    .store(late.as_micros() as u64, Ordering::Relaxed);
+            }
+            add(&self.counters.overruns, due - 1);
+            self.counters
+                .dropped_periods
+                .store(rt.dropped(), Ordering::Relaxed);
+            for _ in 0..due {
+                let (cmd, fresh) = self.inputs.commands.read();
+                if fresh {
+                    self.admit(&cmd);
+                }
+                self.period()?;
+                self.out.joint_state(&self.plant, &self.counters);
+                if self.finished() {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Hands a command to the plant's gate (which rejects stale sequences and clamps).
+    fn admit(&mut self, cmd: &CommandSlot) -> bool {
+        if self.source != Some(cmd.source) || cmd.sequence == 1 {
+            // A new publisher, or one that restarted: its sequence numbers start over.
+            self.plant.reset_command_sequence();
+            self.source = Some(cmd.source);
+        }
+        let clamped_before = self.plant.command_stats().clamped_commands;
+        match self.plant.command(Some(cmd.sequence), &cmd.torque) {
+            Ok(()) => {
+                add(&self.counters.commands_accepted, 1);
+                if self.plant.command_stats().clamped_commands > clamped_before {
+                    add(&self.counters.commands_clamped, 1);
+                }
+                if !self.commanded {
+                    self.commanded = true;
+                    self.release_at = self.cfg.release_after.map(|s| self.plant.time() + s);
+                }
+                true
+            }
+            Err(e) => {
+                match e {
+                    CommandError::Stale { .. } => add(&self.counters.commands_stale, 1),
+                    // The bus subscriber already drops these; counted as stale would mislead.
+                    _ => add(&self.counters.commands_invalid, 1),
+                }
+                self.reject_log.record(&e);
+                false
+            }
+        }
+    }
+
+    /// Disturbances and wrist profiles that arrived since the last period.
+    fn apply_requests(&mut self) {
+        while let Ok((_, m)) = self.inputs.disturbances.try_recv() {
+            let result = disturbance(&m).and_then(|r| {
+                match r {
+                    DisturbanceRequest::Apply(d) => self.plant.disturb(d),
+                    DisturbanceRequest::Clear => self.plant.clear_disturbances(),
+                }
+                .map_err(|e| e.to_string())
+            });
+            match result {
+                Ok(()) => add(&self.counters.disturbances_applied, 1),
+                Err(e) => {
+                    add(&self.counters.disturbances_rejected, 1);
+                    self.request_log.record(&format!("disturbance: {e}"));
+                }
+            }
+        }
+        while let Ok((_, m)) = self.inputs.wrist.try_recv() {
+            match self.plant.set_wrist_profile(m.target_angle, m.duration_s) {
+                Ok(()) => add(&self.counters.disturbances_applied, 1),
+                Err(e) => {
+                    add(&self.counters.disturbances_rejected, 1);
+                    self.request_log.record(&format!("wrist profile: {e}"));
+                }
+            }
+        }
+    }
+
+    /// One control period: requests, release, physics steps with the sensor outputs due.
+    fn period(&mut self) -> Result<(), SimError> {
+        self.apply_requests();
+        if self
+            .release_at
+            .is_some_and(|t| self.plant.time() + 1e-9 >= t)
+        {
+            self.release_at = None;
+            if self.plant.object_held() {
+                self.plant.release_object()?;
+                tracing::info!("object released at t = {:.3} s", self.plant.time());
+            }
+        }
+        for _ in 0..self.cfg.steps_per_period {
+            self.plant.step()?;
+            self.publish_sensors();
+        }
+        add(&self.counters.periods, 1);
+        self.counters
+            .sim_time_ns
+            .store(crate::convert::sim_ns(self.plant.time()), Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Object pose, tactile and contact outputs due at the plant's current time.
+    fn publish_sensors(&mut self) {
+        let t = self.plant.time();
+        if self.object_due.due(t) {
+            self.out.object(&self.plant, &self.counters);
+        }
+        self.out.tactile(&mut self.plant, &self.counters);
+        if self.contact_due.due(t) {
+            self.out.contacts(&self.plant, &self.counters);
+        }
+    }
+}

@@ -1,0 +1,385 @@
+//! The real `handsync-sim` binary on an isolated loopback zenoh session: lockstep follows
+//! MuJoCo exactly, bad commands are rejected and counted while the sim keeps running, and the
+//! sensor streams come at their rates in simulated time.
+
+use handsync_bus::testing::{DEFAULT_WAIT, free_port, listening_peer, wait_until, within};
+use handsync_bus::{Keys, Node, NodeOptions, Qos, TypedPublisher};
+use handsync_proto::{
+    Clock, ContactFrame, ContactStatus, Header, Health, JointState, ObjectState, TactileFrame,
+    TorqueCommand,
+};
+use handsync_sim::{GravityPose, Plant, PlantOptions, SceneConfig};
+use prost::Message;
+use std::process::Stdio;
+use std::time::Duration;
+use tokio::process::{Child, Command};
+
+/// A constant torque: flexes every finger; joint 0 and the thumb's base beyond the motor
+/// limits, so the plant has to clamp them.
+const TAU: [f64; 16] = [
+    5.0, 0.25, 0.2, 0.15, 0.0, 0.25, 0.2, 0.15, 0.0, 0.25, 0.2, 0.15, -5.0, 0.2, 0.2, 0.15,
+];
+
+fn spawn_sim(endpoint: &str, args: &[&str]) -> Child {
+    let listen = format!("tcp/127.0.0.1:{}", free_port().expect("a free port"));
+    Command::new(env!("CARGO_BIN_EXE_handsync-sim"))
+        .args(["--hand", "left", "--connect", endpoint, "--listen", &listen])
+        .args(args)
+        .env_remove("HANDSYNC_CONFIG")
+        .env_remove("HANDSYNC_HAND")
+        .env_remove("HANDSYNC_ZENOH_CONNECT")
+        .env_remove("HANDSYNC_ZENOH_LISTEN")
+        .env_remove("HANDSYNC_ZENOH_CONFIG")
+        .env("RUST_LOG", "error")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .kill_on_drop(true)
+        .spawn()
+        .expect("handsync-sim starts")
+}
+
+async fn test_node() -> (Node, String, Keys) {
+    let (session, endpoint) = listening_peer().await.expect("loopback peer");
+    let node = Node::with_session(session, "left", "simtest", "ctl", NodeOptions::default())
+        .await
+        .expect("node");
+    let keys = node.keys().clone();
+    (node, endpoint, keys)
+}
+
+fn sim_seconds(h: &Option<Header>) -> f64 {
+    h.as_ref().map_or(f64::NAN, |h| h.stamp_ns as f64 * 1e-9)
+}
+
+async fn exit_code(child: &mut Child, limit: Duration) -> Option<i32> {
+    within(limit, child.wait())
+        .await
+        .expect("the sim exits in time")
+        .expect("wait")
+        .code()
+}
+
+/// (a) Lockstep, a scripted constant torque answering every state: the published joint states
+/// equal an in-process MuJoCo run fed the same torques step for step.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lockstep_joint_states_follow_mujoco_step_for_step() {
+    let (node, endpoint, keys) = test_node().await;
+    let (_sub, mut states) = node
+        .subscribe_channel::<JointState>(&keys.joints_state(), 4096)
+        .await
+        .expect("subscribe");
+    let command = node
+        .publisher::<TorqueCommand>(&keys.joints_command(), Qos::Control)
+        .await
+        .expect("publisher");
+    let duration = 0.3;
+    let mut child = spawn_sim(
+        &endpoint,
+        &[
+            "--scene",
+            "hand",
+            "--stepping",
+            "lockstep",
+            "--lockstep-timeout-ms",
+            "500",
+            "--duration",
+            "0.3",
+        ],
+    );
+    let mut got: Vec<JointState> = Vec::new();
+    within(Duration::from_secs(20), async {
+        while let Some((_, js)) = states.recv().await {
+            let seq = js.header.as_ref().map_or(0, |h| h.sequence);
+            command
+                .put(TorqueCommand {
+                    torque: TAU.to_vec(),
+                    state_sequence: seq,
+                    ..Default::default()
+                })
+                .await
+                .expect("put");
+            let t = sim_seconds(&js.header);
+            got.push(js);
+            if t >= duration - 1e-9 {
+                break;
+            }
+        }
+    })
+    .await
+    .unwrap_or_else(|e| {
+        panic!(
+            "the sim publishes every state up to --duration within 20 s: {e}; got {} states, last at {:?} s",
+            got.len(),
+            got.last().map(|js| sim_seconds(&js.header))
+        )
+    });
+    assert_eq!(exit_code(&mut child, DEFAULT_WAIT).await, Some(0));
+
+    let dt = 0.001;
+    let step_of = |js: &JointState| (sim_seconds(&js.header) / dt).round() as usize;
+    for w in got.windows(2) {
+        assert_eq!(step_of(&w[1]), step_of(&w[0]) + 1, "one period per state");
+        assert_eq!(
+            w[1].header.as_ref().map(|h| h.sequence),
+            w[0].header.as_ref().map(|h| h.sequence + 1),
+            "no state lost"
+        );
+    }
+    assert!(got.iter().all(|js| {
+        js.header
+            .as_ref()
+            .is_some_and(|h| h.clock == Clock::Sim as i32 && h.source == "sim/left")
+    }));
+    let first = step_of(&got[0]);
+    assert!(first <= 5, "discovery took {first} timeouts");
+    assert!(got.len() >= 295, "{} states", got.len());
+
+    // The same run in process: zero torque until the first answered state, then whatever the
+    // sim reports it applied (measured_torque of the next state = the step's torque).
+    let mut config = SceneConfig::named("hand").expect("scene");
+    config.gravity = GravityPose::Z;
+    let mut plant = Plant::new(config, PlantOptions::default()).expect("plant");
+    plant.start().expect("start");
+    plant.command(None, &TAU).expect("command");
+    let clamped = *plant.held_torque();
+    assert!(
+        clamped[0] < 5.0 && clamped[12] > -5.0,
+        "TAU exceeds the limits"
+    );
+    plant.command(None, &[0.0; 16]).expect("zero");
+    let mut by_step = vec![None; step_of(got.last().expect("states")) + 1];
+    for js in &got {
+        by_step[step_of(js)] = Some(js);
+    }
+    let mut worst: f64 = 0.0;
+    for (k, js) in by_step.iter().enumerate() {
+        if let Some(js) = js {
+            let s = plant.joint_state();
+            assert!((s.time - k as f64 * dt).abs() < 1e-9);
+            for j in 0..16 {
+                worst = worst
+                    .max((s.q[j] - js.position[j]).abs())
+                    .max((s.qd[j] - js.velocity[j]).abs());
+            }
+            assert!((plant.wrist_angle() - js.wrist_angle).abs() < 1e-9);
+        }
+        if let Some(Some(next)) = by_step.get(k + 1) {
+            plant.command(None, &next.measured_torque).expect("replay");
+            if k > first {
+                assert_eq!(
+                    next.measured_torque,
+                    clamped.to_vec(),
+                    "state {k}: the answer to the previous state was applied, clamped"
+                );
+            }
+        }
+        if k + 1 < by_step.len() {
+            plant.step().expect("step");
+        }
+    }
+    assert!(
+        worst < 1e-9,
+        "published state differs from MuJoCo by {worst}"
+    );
+    let (q0, q1) = (&got[0].position, &got[got.len() - 1].position);
+    assert!(
+        q1[1] - q0[1] > 0.05,
+        "the index finger flexes under +0.25 N·m: {} → {}",
+        q0[1],
+        q1[1]
+    );
+}
+
+fn rejected_in(h: &Health) -> Option<u64> {
+    h.detail
+        .strip_prefix("rejected commands: ")?
+        .split(' ')
+        .next()?
+        .parse()
+        .ok()
+}
+
+async fn put_raw(p: &TypedPublisher<TorqueCommand>, torque: Vec<f64>, seq: u64) {
+    let m = TorqueCommand {
+        header: Some(Header {
+            sequence: seq,
+            source: "simtest/raw".into(),
+            ..Default::default()
+        }),
+        torque,
+        ..Default::default()
+    };
+    p.put_raw(m.encode_to_vec()).await.expect("put");
+}
+
+/// (b) Wrong length, NaN, undecodable and stale commands are rejected and counted in health;
+/// the sim keeps running, applies the next good command and stops cleanly on SIGTERM.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_commands_are_rejected_and_counted_and_the_sim_keeps_running() {
+    let (node, endpoint, keys) = test_node().await;
+    let (_s1, mut states) = node
+        .subscribe_channel::<JointState>(&keys.joints_state(), 8192)
+        .await
+        .expect("subscribe");
+    let (_s2, mut health) = node
+        .subscribe_channel::<Health>(&keys.health("sim", "left").expect("key"), 64)
+        .await
+        .expect("subscribe");
+    let command = node
+        .publisher::<TorqueCommand>(&keys.joints_command(), Qos::Reliable)
+        .await
+        .expect("publisher");
+    let mut child = spawn_sim(&endpoint, &["--scene", "hand", "--stepping", "realtime"]);
+    within(DEFAULT_WAIT, states.recv())
+        .await
+        .expect("a first state");
+    wait_until(DEFAULT_WAIT, async || command.has_subscribers().await)
+        .await
+        .expect("the sim subscribes to commands");
+
+    put_raw(&command, vec![0.1; 15], 10).await;
+    let mut nan = vec![0.0; 16];
+    nan[4] = f64::NAN;
+    put_raw(&command, nan, 11).await;
+    command
+        .put_raw(vec![0xff, 0xff, 0xff, 0x01])
+        .await
+        .expect("put");
+    // Accepted, and seen applied before the stale one goes out (the slot keeps only the
+    // latest command, so sending both at once could hide the first).
+    let mut marked = [0.0; 16];
+    marked[2] = 0.01;
+    put_raw(&command, marked.to_vec(), 12).await;
+    within(Duration::from_secs(10), async {
+        while states.recv().await.expect("state").1.measured_torque[2] != 0.01 {}
+    })
+    .await
+    .expect("command 12 applied");
+    marked[2] = 0.02;
+    put_raw(&command, marked.to_vec(), 9).await; // stale: 9 after 12
+
+    let h = within(Duration::from_secs(10), async {
+        loop {
+            let (_, h) = health.recv().await.expect("health");
+            if rejected_in(&h) == Some(4) {
+                break h;
+            }
+        }
+    })
+    .await
+    .expect("health reports 4 rejected commands");
+    assert_eq!(h.state, "running");
+    assert!(
+        h.detail
+            .contains("(invalid 2, undecodable 1, stale 1); sim time"),
+        "{}",
+        h.detail
+    );
+
+    // Still running: a good command is applied (clamped) and shows up as applied torque.
+    let mut good = [0.0; 16];
+    good[1] = 0.3;
+    good[0] = 9.0;
+    put_raw(&command, good.to_vec(), 13).await;
+    let applied = within(Duration::from_secs(10), async {
+        loop {
+            let (_, js) = states.recv().await.expect("state");
+            if js.measured_torque[1] == 0.3 {
+                break js;
+            }
+        }
+    })
+    .await
+    .expect("the good command is applied");
+    assert!(applied.measured_torque[0] > 0.0 && applied.measured_torque[0] < 9.0);
+
+    let pid = child.id().expect("pid").to_string();
+    let killed = std::process::Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    assert_eq!(
+        exit_code(&mut child, Duration::from_secs(5)).await,
+        Some(0),
+        "exits 0 within 5 s of SIGTERM"
+    );
+}
+
+/// (c) Object pose at 250 Hz, tactile frames at 60 Hz per finger and contacts at 60 Hz, counted
+/// over half a second of simulated time (lockstep with no controller: it advances on timeouts).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sensor_streams_come_at_their_rates_in_simulated_time() {
+    let (node, endpoint, keys) = test_node().await;
+    let (_a, mut objects) = node
+        .subscribe_channel::<ObjectState>(&keys.object_state(), 8192)
+        .await
+        .expect("subscribe");
+    let (_b, mut tactile) = node
+        .subscribe_channel::<TactileFrame>(&keys.tactile_raw_all(), 8192)
+        .await
+        .expect("subscribe");
+    let (_c, mut contacts) = node
+        .subscribe_channel::<ContactFrame>(&keys.debug_contact_all(), 8192)
+        .await
+        .expect("subscribe");
+    let mut child = spawn_sim(
+        &endpoint,
+        &[
+            "--scene",
+            "cuboid",
+            "--stepping",
+            "lockstep",
+            "--lockstep-timeout-ms",
+            "1",
+            "--duration",
+            "2.0",
+        ],
+    );
+    assert_eq!(
+        exit_code(&mut child, Duration::from_secs(20)).await,
+        Some(0)
+    );
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let window = |h: &Option<Header>| (1.0 - 1e-9..1.5 - 1e-9).contains(&sim_seconds(h));
+
+    let mut n_object = 0;
+    while let Ok((_, o)) = objects.try_recv() {
+        let h = o.header.as_ref().expect("header");
+        assert_eq!(h.clock, Clock::Sim as i32);
+        assert_eq!((o.frame.as_str(), o.name.as_str()), ("palm", "cuboid"));
+        n_object += usize::from(window(&o.header));
+    }
+    assert_eq!(n_object, 125, "250 Hz over 0.5 s");
+
+    let mut n_tactile = [0usize; 5];
+    while let Ok((key, f)) = tactile.try_recv() {
+        assert!(f.synthetic && f.electrodes.len() == 19, "{key}");
+        assert!(key.ends_with("/raw"));
+        n_tactile[f.finger as usize] += usize::from(window(&f.header));
+    }
+    for (finger, n) in n_tactile.iter().enumerate().skip(1) {
+        assert!((29..=31).contains(n), "finger {finger}: {n} tactile frames");
+    }
+
+    let mut n_contact = [0usize; 5];
+    let mut touching = 0;
+    while let Ok((_, c)) = contacts.try_recv() {
+        assert_eq!(c.frame, "palm");
+        if c.status == ContactStatus::InContact as i32 {
+            touching += 1;
+            let n = c.normal.expect("normal");
+            let t = c.tangent.expect("tangent");
+            let norm = (n.x * n.x + n.y * n.y + n.z * n.z).sqrt();
+            assert!((norm - 1.0).abs() < 1e-9 && (n.x * t.x + n.y * t.y + n.z * t.z).abs() < 1e-9);
+            assert!(c.force > 0.0);
+        }
+        n_contact[c.finger as usize] += usize::from(window(&c.header));
+    }
+    for (finger, n) in n_contact.iter().enumerate().skip(1) {
+        assert!((29..=31).contains(n), "finger {finger}: {n} contact frames");
+    }
+    // No controller: the fingers rest in the pre-grasp; whether they touch the held cuboid is
+    // the scene's business, so only the frames' consistency is checked above.
+    let _ = touching;
+}
