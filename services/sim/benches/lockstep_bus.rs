@@ -58,7 +58,14 @@ async fn over_the_bus(scene: &str) -> Result<(f64, Percentiles), Box<dyn std::er
     let duration = format!("{}", (WARMUP + STEPS) as f64 * 1e-3);
     let listen = format!("tcp/127.0.0.1:{}", free_port()?);
     let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_handsync-sim"))
-        .args(["--hand", "left", "--connect", &endpoint, "--listen", &listen])
+        .args([
+            "--hand",
+            "left",
+            "--connect",
+            &endpoint,
+            "--listen",
+            &listen,
+        ])
         .args(["--scene", scene, "--stepping", "lockstep"])
         .args(["--lockstep-timeout-ms", "1000", "--duration", &duration])
         .env("RUST_LOG", "error")
@@ -98,7 +105,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .skip(1)
         .find(|a| !a.starts_with('-'))
         .unwrap_or_else(|| "cuboid".into());
-    println!("scene {scene}, 1 ms physics step, 1 step per lockstep period; {WARMUP} untimed then {STEPS} timed");
+    println!(
+        "scene {scene}, 1 ms physics step, 1 step per lockstep period; {WARMUP} untimed then {STEPS} timed"
+    );
     let (rate_local, p_local) = in_process(&scene)?;
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -107,7 +116,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (rate_bus, p_bus) = runtime.block_on(over_the_bus(&scene))?;
     println!("{:<40} {:>10}", "", "steps/s");
     println!("{:<40} {:>10.0}", "in process (Plant, no bus)", rate_local);
-    println!("{:<40} {:>10.0}", "lockstep over zenoh (binary + ctl)", rate_bus);
+    println!(
+        "{:<40} {:>10.0}",
+        "lockstep over zenoh (binary + ctl)", rate_bus
+    );
     println!("{}", Percentiles::header());
     println!("{}", p_local.row("per step, in process"));
     println!("{}", p_bus.row("per step, lockstep over zenoh"));
