@@ -109,20 +109,23 @@ fn object_twist_in_the_palm_matches_the_pose_derivative_while_the_wrist_turns() 
     config.gravity = GravityPose::Y;
     let mut p = Plant::new(config, PlantOptions::default()).expect("compiles");
     p.start().expect("start");
-    p.set_wrist_profile(handsync_sim::QUARTER_TURN_CLOCKWISE, 0.5)
+    // A 2 s quarter turn; checked around mid-profile (ω ≈ 1.5 rad/s), where the finite
+    // difference's own error (~ ω²·r·dt) stays well under the tolerance.
+    p.set_wrist_profile(handsync_sim::QUARTER_TURN_CLOCKWISE, 2.0)
         .expect("profile");
-    p.advance(0.2).expect("turning");
+    p.advance(1.0).expect("turning");
     let dt = p.timestep();
     let mut checked = 0;
     for _ in 0..50 {
         let a = p.object_state().expect("object").pose_palm;
-        let (va, wa) = p.object_twist_in_palm().expect("object");
         p.step().expect("step");
         let b = p.object_state().expect("object").pose_palm;
         let (vb, wb) = p.object_twist_in_palm().expect("object");
         let v_fd = (b.translation.vector - a.translation.vector) / dt;
         let w_fd = (b.rotation * a.rotation.inverse()).scaled_axis() / dt;
-        let (v, w) = ((va + vb) / 2.0, (wa + wb) / 2.0);
+        // MuJoCo integrates positions with the step's new velocities (semi-implicit), so the
+        // difference over the step matches the twist after it.
+        let (v, w) = (vb, wb);
         assert!(
             w.norm() > 0.5,
             "the palm turns, so the object turns relative to it: {w:?}"
