@@ -224,7 +224,9 @@ impl Node {
         if let Some(t) = self.health_task.take() {
             t.abort();
         }
-        self.set_state("stopping", "");
+        if let Ok(mut s) = self.state.lock() {
+            s.state = "stopping".into(); // the detail (counters a service keeps there) stays
+        }
         let msg = health_message(
             &self.service,
             &self.instance,
