@@ -176,13 +176,16 @@ async fn main() -> Result<()> {
             } else {
                 services
             };
+            let tactile_built = names.iter().any(|n| n == "tactile")
+                && launcher::service_binary("tactile")?.is_some();
             let specs = names
                 .into_iter()
                 .map(|name| {
-                    let args = if name == "sim" {
-                        vec!["--scene".to_string(), scene.clone()]
-                    } else {
-                        vec![]
+                    let args = match name.as_str() {
+                        "sim" => vec!["--scene".to_string(), scene.clone()],
+                        // Without the tactile service, plan from the sim's ground-truth contacts.
+                        "grasp" if !tactile_built => vec!["--ground-truth-contacts".to_string()],
+                        _ => vec![],
                     };
                     ServiceSpec { name, args }
                 })
