@@ -25,7 +25,7 @@ $(PY): examples/python/requirements.txt
 setup-python: $(PY)
 
 build-release: setup-mujoco
-	cargo build --release --bins
+	cargo build --release --workspace --bins
 
 demo: build-release
 	./target/release/handsync demo --duration $(DEMO_SECONDS)

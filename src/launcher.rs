@@ -370,7 +370,7 @@ async fn print_telemetry(
 /// arguments given, forwarding SIGINT/SIGTERM to it.
 pub async fn run_one(name: &str, bus_layer: &BusLayer, args: &[String]) -> Result<i32> {
     let bin = service_binary(name)?.ok_or_else(|| {
-        anyhow!("service {name:?} is not built: no handsync-{name} in {} (build it with cargo build --bins)", bin_dir().map(|d| d.display().to_string()).unwrap_or_default())
+        anyhow!("service {name:?} is not built: no handsync-{name} in {} (build it with cargo build --workspace --bins)", bin_dir().map(|d| d.display().to_string()).unwrap_or_default())
     })?;
     let mut child = Command::new(&bin)
         .args(BusArgs::to_child_args(bus_layer))
