@@ -1,1 +1,45 @@
-//! handsync-tactile (work in progress)
+//! handsync-tactile: BioTac electrode impedances ρ ∈ ℝ¹⁹ → contact normal n̂ (Appendix C) and
+//! the contact frame {C_i} = {n̂_i, t̂_i, ô_i} in the palm frame (Section VI-A6, Eq. 28).
+//!
+//! - [`dataset`]: CSV loaders (electrodes + unit normal, or the paper's raw form with fingertip
+//!   and contact-plane quaternions), bad rows reported by line; a SYNTHETIC generator from the
+//!   hand crate's BioTac forward model.
+//! - [`ContactNormalNet`]: the paper's network family (fully connected, ReLU, unit-length
+//!   output) on tch/libtorch, with its [`InputNormalization`]; [`train_report`] runs the
+//!   Table IV protocol (75/25 random split × 20 folds, plus a blocked split) and saves the model.
+//! - [`TorchScriptModel`]: a module exported from PyTorch (`torch.jit.save`), loaded with
+//!   `tch::CModule`.
+//! - [`ContactEstimator`]: per-finger tare, contact detection, input checks and Eq. 28.
+//!
+//! Nothing here uses the bus; the `handsync-tactile` binary wires it to zenoh.
+
+pub mod dataset;
+mod error;
+mod estimator;
+mod frame;
+mod metrics;
+mod model_file;
+mod network;
+mod normalization;
+mod report;
+mod splits;
+mod torchscript;
+mod train_cli;
+pub(crate) mod training;
+
+pub use dataset::{BadRow, Dataset, LoadOptions, Sample};
+pub use error::TactileError;
+pub use estimator::{ContactEstimate, ContactEstimator, EstimatorConfig, Rejection};
+pub use frame::{ContactFrameEstimate, contact_frame_in_palm, contact_point_on_capsule};
+pub use metrics::{MeanStd, angle_deg};
+pub use model_file::{ModelMetadata, SavedModel};
+pub use network::{Architecture, ContactNormalNet, NormalModel};
+pub use normalization::InputNormalization;
+pub use report::{GridRow, SplitReport, TrainOptions, TrainReport, train_report};
+pub use splits::{Split, blocked_splits, random_splits};
+pub use torchscript::TorchScriptModel;
+pub use train_cli::{TrainArgs, TrainOutcome, default_biotac_csv, default_model_dir, run_train};
+pub use training::{FitOptions, angle_errors, fit, mean_angle_error};
+
+/// Electrodes of a BioTac.
+pub const ELECTRODE_COUNT: usize = 19;

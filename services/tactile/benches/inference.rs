@@ -1,0 +1,137 @@
+//! Inference latency of f_NN: one finger (batch 1) and all four in one batch (batch 4), with the
+//! tch nn module and with the TorchScript module (tch::CModule), on the SAME weights (the
+//! committed fixture tests/fixtures/contact_normal_2x200.pt, 2 × 200), next to PyTorch in Python
+//! on those weights, measured in the same run when a full-PyTorch Python exists
+//! ($HANDSYNC_TORCH_PYTHON, else /tmp/venv-torch/bin/python). Prints p50/p99 after criterion.
+//! libtorch intra-op threads: 1 (set here and in the Python script) for comparable numbers.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use criterion::{Criterion, criterion_group};
+use handsync_tactile::{
+    Architecture, ContactNormalNet, InputNormalization, NormalModel, TorchScriptModel,
+};
+
+fn fixture() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/contact_normal_2x200.pt")
+}
+
+fn models() -> (ContactNormalNet, TorchScriptModel) {
+    let ts = TorchScriptModel::load(&fixture()).expect("fixture loads");
+    let mut net = ContactNormalNet::new(Architecture::PAPER, &InputNormalization::identity())
+        .expect("network");
+    net.copy_from_named(&ts.named_parameters().expect("parameters"))
+        .expect("same shapes");
+    (net, ts)
+}
+
+fn inputs(batch: usize) -> Vec<[f32; 19]> {
+    (0..batch)
+        .map(|b| std::array::from_fn(|i| ((i * 7 + b * 13) % 17) as f32 - 8.0))
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    tch::set_num_threads(1);
+    let (net, ts) = models();
+    let mut group = c.benchmark_group("contact_normal_forward");
+    for batch in [1usize, 4] {
+        let x = inputs(batch);
+        let mut out = vec![[0f32; 3]; batch];
+        group.bench_function(format!("tch nn, batch {batch}"), |b| {
+            b.iter(|| net.predict_into(black_box(&x), &mut out).unwrap())
+        });
+        group.bench_function(format!("tch CModule, batch {batch}"), |b| {
+            b.iter(|| ts.predict_into(black_box(&x), &mut out).unwrap())
+        });
+    }
+    group.finish();
+}
+
+fn percentiles(model: &dyn NormalModel, batch: usize, iters: usize) -> (f64, f64) {
+    let x = inputs(batch);
+    let mut out = vec![[0f32; 3]; batch];
+    for _ in 0..500 {
+        model.predict_into(&x, &mut out).unwrap();
+    }
+    let mut t: Vec<f64> = (0..iters)
+        .map(|_| {
+            let t0 = Instant::now();
+            model.predict_into(black_box(&x), &mut out).unwrap();
+            t0.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    (t[iters / 2], t[(iters * 99 / 100).min(iters - 1)])
+}
+
+fn python() -> Option<PathBuf> {
+    let p = std::env::var_os("HANDSYNC_TORCH_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/tmp/venv-torch/bin/python"));
+    p.is_file().then_some(p)
+}
+
+fn summary() {
+    tch::set_num_threads(1);
+    let (net, ts) = models();
+    let iters = 5000;
+    println!(
+        "\ncontact-normal forward latency, 2×200, libtorch 1 thread, {iters} iterations (µs):"
+    );
+    println!(
+        "{:<34} {:>5} {:>9} {:>9}",
+        "implementation", "batch", "p50", "p99"
+    );
+    for batch in [1usize, 4] {
+        let (p50, p99) = percentiles(&net, batch, iters);
+        println!("{:<34} {batch:>5} {p50:>9.1} {p99:>9.1}", "tch nn (Rust)");
+        let (p50, p99) = percentiles(&ts, batch, iters);
+        println!(
+            "{:<34} {batch:>5} {p50:>9.1} {p99:>9.1}",
+            "tch CModule (Rust)"
+        );
+    }
+    let Some(py) = python() else {
+        println!("(no full-PyTorch Python: set HANDSYNC_TORCH_PYTHON to time PyTorch eager)");
+        return;
+    };
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scripts/bench_pytorch.py");
+    match std::process::Command::new(&py)
+        .arg(&script)
+        .arg(fixture())
+        .arg(iters.to_string())
+        .arg("1")
+        .output()
+    {
+        Ok(o) if o.status.success() => {
+            for line in String::from_utf8_lossy(&o.stdout).lines() {
+                let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else {
+                    continue;
+                };
+                println!(
+                    "{:<34} {:>5} {:>9.1} {:>9.1}",
+                    format!("{} (Python)", v["name"].as_str().unwrap_or("?")),
+                    v["batch"].as_u64().unwrap_or(0),
+                    v["p50_us"].as_f64().unwrap_or(f64::NAN),
+                    v["p99_us"].as_f64().unwrap_or(f64::NAN)
+                );
+            }
+        }
+        Ok(o) => println!(
+            "PyTorch timing failed: {}",
+            String::from_utf8_lossy(&o.stderr)
+        ),
+        Err(e) => println!("PyTorch timing failed: {e}"),
+    }
+}
+
+criterion_group!(benches, bench);
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    summary();
+}

@@ -1,0 +1,257 @@
+//! The contact-normal network f_NN (Appendix C): fully connected, ReLU hidden layers, a linear
+//! 3-output layer normalised to unit length, n̂ᴮ = f_NN(ρ) / ‖f_NN(ρ)‖. The input normalisation
+//! (μ, σ) lives in the same VarStore as non-trainable variables, so one `.safetensors` file
+//! holds everything the network needs.
+
+use serde::{Deserialize, Serialize};
+use tch::nn::{self, Module};
+use tch::{Device, Kind, Tensor};
+
+use crate::normalization::InputNormalization;
+use crate::{ELECTRODE_COUNT, TactileError};
+
+/// Hidden layers × neurons per layer (Table IV selected 2 × 200 by grid search).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Architecture {
+    pub hidden_layers: usize,
+    pub width: usize,
+}
+
+impl Architecture {
+    /// The paper's selection (Table IV).
+    pub const PAPER: Architecture = Architecture {
+        hidden_layers: 2,
+        width: 200,
+    };
+
+    /// Trainable parameters (weights and biases).
+    pub fn parameter_count(&self) -> usize {
+        let mut n = 0;
+        let mut fan_in = ELECTRODE_COUNT;
+        for _ in 0..self.hidden_layers {
+            n += fan_in * self.width + self.width;
+            fan_in = self.width;
+        }
+        n + fan_in * 3 + 3
+    }
+}
+
+impl std::fmt::Display for Architecture {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}×{}", self.hidden_layers, self.width)
+    }
+}
+
+/// Anything that maps electrode readings to unit normals in the sensor frame.
+pub trait NormalModel {
+    /// Unit normals for a batch of readings, written into `out` (same length as `electrodes`).
+    fn predict_into(
+        &self,
+        electrodes: &[[f32; ELECTRODE_COUNT]],
+        out: &mut [[f32; 3]],
+    ) -> Result<(), TactileError>;
+
+    /// One reading.
+    fn predict(&self, electrodes: &[f32; ELECTRODE_COUNT]) -> Result<[f32; 3], TactileError> {
+        let mut out = [[0f32; 3]; 1];
+        self.predict_into(std::slice::from_ref(electrodes), &mut out)?;
+        Ok(out[0])
+    }
+}
+
+/// Rows of `electrodes` as an (n × 19) f32 tensor.
+pub(crate) fn input_tensor(electrodes: &[[f32; ELECTRODE_COUNT]]) -> Tensor {
+    let flat: &[f32] = electrodes.as_flattened();
+    Tensor::from_slice(flat).view([electrodes.len() as i64, ELECTRODE_COUNT as i64])
+}
+
+/// Copies an (n × 3) tensor into `out`, checking its shape and values.
+pub(crate) fn output_into(t: &Tensor, out: &mut [[f32; 3]]) -> Result<(), TactileError> {
+    let size = t.size();
+    if size != [out.len() as i64, 3] {
+        return Err(TactileError::Invalid(format!(
+            "model output has shape {size:?}, expected [{}, 3]",
+            out.len()
+        )));
+    }
+    let t = t.to_kind(Kind::Float).contiguous();
+    let numel = out.len() * 3;
+    t.f_copy_data(out.as_flattened_mut(), numel)?;
+    if out.as_flattened().iter().any(|v| !v.is_finite()) {
+        return Err(TactileError::Invalid("model output is not finite".into()));
+    }
+    Ok(())
+}
+
+/// Divides each row by its length (floored at 1e-12).
+pub(crate) fn unit_rows(y: &Tensor) -> Tensor {
+    let norm = (y * y)
+        .sum_dim_intlist([1i64].as_slice(), true, Kind::Float)
+        .sqrt()
+        .clamp_min(1e-12);
+    y / norm
+}
+
+/// f_NN on tch: its VarStore (weights + normalisation) and layers.
+pub struct ContactNormalNet {
+    vs: nn::VarStore,
+    layers: Vec<nn::Linear>,
+    mean: Tensor,
+    std: Tensor,
+    architecture: Architecture,
+}
+
+impl std::fmt::Debug for ContactNormalNet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ContactNormalNet")
+            .field("architecture", &self.architecture)
+            .finish_non_exhaustive()
+    }
+}
+
+impl ContactNormalNet {
+    /// A freshly initialised network (PyTorch's default init; seed with `tch::manual_seed`).
+    pub fn new(
+        architecture: Architecture,
+        normalization: &InputNormalization,
+    ) -> Result<ContactNormalNet, TactileError> {
+        if architecture.hidden_layers == 0 || architecture.width == 0 {
+            return Err(TactileError::Invalid(format!(
+                "architecture {architecture} needs at least one hidden layer and neuron"
+            )));
+        }
+        normalization.validate()?;
+        let vs = nn::VarStore::new(Device::Cpu);
+        let root = vs.root();
+        let mut layers = Vec::with_capacity(architecture.hidden_layers + 1);
+        let mut fan_in = ELECTRODE_COUNT as i64;
+        for k in 0..architecture.hidden_layers {
+            let w = architecture.width as i64;
+            layers.push(nn::linear(
+                &root / format!("l{k}"),
+                fan_in,
+                w,
+                Default::default(),
+            ));
+            fan_in = w;
+        }
+        let out = &root / format!("l{}", architecture.hidden_layers);
+        layers.push(nn::linear(out, fan_in, 3, Default::default()));
+        let mut mean = root.zeros_no_train("norm_mean", &[ELECTRODE_COUNT as i64]);
+        let mut std = root.ones_no_train("norm_std", &[ELECTRODE_COUNT as i64]);
+        tch::no_grad(|| {
+            mean.copy_(&Tensor::from_slice(&normalization.mean));
+            std.copy_(&Tensor::from_slice(&normalization.std));
+        });
+        Ok(ContactNormalNet {
+            vs,
+            layers,
+            mean,
+            std,
+            architecture,
+        })
+    }
+
+    pub fn architecture(&self) -> Architecture {
+        self.architecture
+    }
+
+    pub fn var_store(&self) -> &nn::VarStore {
+        &self.vs
+    }
+
+    pub fn var_store_mut(&mut self) -> &mut nn::VarStore {
+        &mut self.vs
+    }
+
+    /// The normalisation currently in the VarStore.
+    pub fn normalization(&self) -> Result<InputNormalization, TactileError> {
+        let get = |t: &Tensor| -> Result<Vec<f32>, TactileError> {
+            let mut v = vec![0f32; ELECTRODE_COUNT];
+            t.f_copy_data(&mut v, ELECTRODE_COUNT)?;
+            Ok(v)
+        };
+        Ok(InputNormalization {
+            mean: get(&self.mean)?,
+            std: get(&self.std)?,
+        })
+    }
+
+    /// Raw network output before unit normalisation, on an (n × 19) tensor of electrodes.
+    pub fn forward_raw(&self, xs: &Tensor) -> Tensor {
+        let mut h = (xs - &self.mean) / &self.std;
+        let last = self.layers.len() - 1;
+        for (k, layer) in self.layers.iter().enumerate() {
+            h = layer.forward(&h);
+            if k < last {
+                h = h.relu();
+            }
+        }
+        h
+    }
+
+    /// n̂ᴮ = f_NN(ρ)/‖f_NN(ρ)‖ on an (n × 19) tensor.
+    pub fn forward(&self, xs: &Tensor) -> Tensor {
+        unit_rows(&self.forward_raw(xs))
+    }
+
+    /// Copies weights named like this net's (`l0.weight`, ..., `norm_mean`, `norm_std`) or like a
+    /// PyTorch `nn.Sequential` export (`net.0.weight`, `net.2.weight`, ..., `mean`, `std`) from
+    /// `named` into the VarStore.
+    pub fn copy_from_named(&mut self, named: &[(String, Tensor)]) -> Result<(), TactileError> {
+        let find = |names: &[String]| {
+            named
+                .iter()
+                .find(|(n, _)| names.iter().any(|m| m == n))
+                .map(|(_, t)| t)
+        };
+        let mut vars = self.vs.variables();
+        let keys: Vec<String> = vars.keys().cloned().collect();
+        tch::no_grad(|| -> Result<(), TactileError> {
+            for key in keys {
+                let alias: Vec<String> = match key.as_str() {
+                    "norm_mean" => vec!["norm_mean".into(), "mean".into()],
+                    "norm_std" => vec!["norm_std".into(), "std".into()],
+                    k => {
+                        let (layer, what) = k.split_once('.').unwrap_or((k, ""));
+                        let idx: usize = layer.trim_start_matches('l').parse().unwrap_or(0);
+                        vec![k.to_string(), format!("net.{}.{what}", 2 * idx)]
+                    }
+                };
+                let src = find(&alias).ok_or_else(|| {
+                    TactileError::Invalid(format!("no tensor named {} in the source", alias[0]))
+                })?;
+                let dst = vars
+                    .get_mut(&key)
+                    .ok_or_else(|| TactileError::Invalid(format!("variable {key} vanished")))?;
+                if src.size() != dst.size() {
+                    return Err(TactileError::Invalid(format!(
+                        "{key}: source shape {:?}, expected {:?}",
+                        src.size(),
+                        dst.size()
+                    )));
+                }
+                dst.f_copy_(&src.to_kind(Kind::Float))?;
+            }
+            Ok(())
+        })
+    }
+}
+
+impl NormalModel for ContactNormalNet {
+    fn predict_into(
+        &self,
+        electrodes: &[[f32; ELECTRODE_COUNT]],
+        out: &mut [[f32; 3]],
+    ) -> Result<(), TactileError> {
+        if electrodes.len() != out.len() || electrodes.is_empty() {
+            return Err(TactileError::Invalid(format!(
+                "{} inputs for {} outputs",
+                electrodes.len(),
+                out.len()
+            )));
+        }
+        let y = tch::no_grad(|| self.forward(&input_tensor(electrodes)));
+        output_into(&y, out)
+    }
+}

@@ -1,0 +1,191 @@
+//! `handsync-tactile train` (and `handsync tactile train`, which flattens [`TrainArgs`]): load a
+//! CSV (or generate SYNTHETIC data), run [`train_report`], print the Table IV report, save the
+//! final model under `models/tactile/`.
+
+use std::path::{Path, PathBuf};
+
+use handsync_hand::HandModel;
+use handsync_hand::biotac::BiotacParams;
+
+use crate::dataset::{Dataset, LoadOptions, SyntheticOptions, load_csv, synthetic_dataset};
+use crate::model_file::SavedModel;
+use crate::network::Architecture;
+use crate::report::{TrainOptions, TrainReport, train_report};
+use crate::training::FitOptions;
+use crate::{ELECTRODE_COUNT, TactileError};
+
+/// The shared BioTac recording: `$HANDSYNC_SHARED_DIR/data/biotac/trial1.csv`, by default
+/// `<repo>/../shared/data/biotac/trial1.csv`.
+pub fn default_biotac_csv() -> PathBuf {
+    let shared = std::env::var_os("HANDSYNC_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")));
+    shared.join("data/biotac/trial1.csv")
+}
+
+/// The repository's `models/tactile/` folder.
+pub fn default_model_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/tactile"))
+}
+
+/// Arguments of `train`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct TrainArgs {
+    /// CSV of e1..e19,nx,ny,nz (or the raw quaternion form); default: the shared BioTac trial.
+    #[arg(long, conflicts_with = "synthetic")]
+    pub data: Option<PathBuf>,
+    /// Train on this many SYNTHETIC samples from the BioTac forward model instead.
+    #[arg(long)]
+    pub synthetic: Option<usize>,
+    /// Skip bad CSV rows (they are listed) instead of failing.
+    #[arg(long)]
+    pub skip_bad_rows: bool,
+    /// 75/25 folds of each split kind (Table IV: 20).
+    #[arg(long, default_value_t = 20)]
+    pub folds: usize,
+    /// Grid search over hidden layers {1,2,3} × width {50,100,200} first.
+    #[arg(long)]
+    pub grid: bool,
+    /// Random folds per grid cell.
+    #[arg(long, default_value_t = 3)]
+    pub grid_folds: usize,
+    /// Hidden layers (without --grid).
+    #[arg(long, default_value_t = 2)]
+    pub layers: usize,
+    /// Neurons per hidden layer (without --grid).
+    #[arg(long, default_value_t = 200)]
+    pub width: usize,
+    #[arg(long, default_value_t = FitOptions::default().epochs)]
+    pub epochs: usize,
+    #[arg(long, default_value_t = FitOptions::default().batch_size)]
+    pub batch: usize,
+    #[arg(long, default_value_t = FitOptions::default().learning_rate)]
+    pub lr: f64,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Where the model goes (default: <repo>/models/tactile).
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
+    /// Model file stem (default: biotac_trial1, or synthetic for --synthetic).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Do not save the model.
+    #[arg(long)]
+    pub no_save: bool,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// What a `train` run produced.
+#[derive(Debug)]
+pub struct TrainOutcome {
+    pub report: TrainReport,
+    pub saved: Option<PathBuf>,
+    pub dataset: Dataset,
+}
+
+/// Runs `train` (see the module docs).
+pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome, TactileError> {
+    let (dataset, rest) = match args.synthetic {
+        Some(n) => {
+            let hand = HandModel::allegro_left();
+            let params = BiotacParams::default();
+            let data = synthetic_dataset(
+                &hand,
+                params,
+                SyntheticOptions {
+                    samples: n,
+                    seed: args.seed.wrapping_add(1),
+                    ..Default::default()
+                },
+            )?;
+            // the forward model's resting values, for the service's tare
+            let model = handsync_hand::biotac::BiotacModel::new(
+                hand.fingertip_capsule(handsync_hand::Finger::Index),
+                nalgebra::Vector3::x(),
+                params,
+                0,
+            );
+            let rest: Vec<f32> = model.baselines().iter().map(|v| *v as f32).collect();
+            debug_assert_eq!(rest.len(), ELECTRODE_COUNT);
+            (data, (Some(rest), Some(params.pressure_baseline)))
+        }
+        None => {
+            let path = args.data.clone().unwrap_or_else(default_biotac_csv);
+            let data = load_csv(
+                &path,
+                LoadOptions {
+                    skip_bad_rows: args.skip_bad_rows,
+                    unit_tolerance: None,
+                },
+            )?;
+            (data, (None, None))
+        }
+    };
+    for bad in &dataset.skipped {
+        eprintln!("skipped {bad}");
+    }
+    let options = TrainOptions {
+        folds: args.folds,
+        grid: args.grid,
+        grid_folds: args.grid_folds,
+        architecture: Architecture {
+            hidden_layers: args.layers,
+            width: args.width,
+        },
+        fit: FitOptions {
+            epochs: args.epochs,
+            batch_size: args.batch,
+            learning_rate: args.lr,
+            seed: args.seed,
+            ..Default::default()
+        },
+        progress: !args.quiet,
+        ..Default::default()
+    };
+    let (report, net) = train_report(&dataset, &options)?;
+    let saved = if args.no_save {
+        None
+    } else {
+        let dir = args.out_dir.clone().unwrap_or_else(default_model_dir);
+        let default_name = if dataset.synthetic {
+            "synthetic"
+        } else {
+            "biotac_trial1"
+        };
+        let name = args.name.as_deref().unwrap_or(default_name);
+        let source = display_source(&dataset.source);
+        Some(SavedModel::save(
+            &net,
+            &dir,
+            name,
+            Some(&report),
+            (&source, &dataset.sha256, dataset.synthetic),
+            rest,
+        )?)
+    };
+    Ok(TrainOutcome {
+        report,
+        saved,
+        dataset,
+    })
+}
+
+/// A data path as stored in metadata: relative to the repository when it is inside or next to
+/// it (`../shared/...`), so committed metadata holds no machine paths.
+fn display_source(source: &str) -> String {
+    let repo = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let (Ok(repo), Ok(path)) = (repo.canonicalize(), Path::new(source).canonicalize()) else {
+        return source.to_string();
+    };
+    if let Ok(rel) = path.strip_prefix(&repo) {
+        return rel.display().to_string();
+    }
+    if let Some(parent) = repo.parent()
+        && let Ok(rel) = path.strip_prefix(parent)
+    {
+        return format!("../{}", rel.display());
+    }
+    source.to_string()
+}
