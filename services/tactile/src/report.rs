@@ -118,8 +118,8 @@ fn run_folds(
         };
         let mut mean_normal = [0f32; 3];
         for s in &train {
-            for k in 0..3 {
-                mean_normal[k] += s.normal[k];
+            for (m, v) in mean_normal.iter_mut().zip(s.normal) {
+                *m += v;
             }
         }
         baseline.extend(test.iter().map(|s| angle_deg(mean_normal, s.normal)));

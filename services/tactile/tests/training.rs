@@ -47,8 +47,8 @@ fn synthetic_data_is_labelled_and_learnable() {
     // best constant guess: the mean normal
     let mut m = [0f32; 3];
     for s in &test.samples {
-        for k in 0..3 {
-            m[k] += s.normal[k];
+        for (a, v) in m.iter_mut().zip(s.normal) {
+            *a += v;
         }
     }
     let constant: f64 = test
