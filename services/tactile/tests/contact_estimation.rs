@@ -77,6 +77,7 @@ fn synthetic_contacts_give_palm_frame_normals() {
         assert!((frame.point - pose.translation.vector).norm() < 0.05);
     }
     let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    eprintln!("palm-frame normal errors (deg): {errors:.2?}");
     assert!(mean < 15.0, "palm-frame normal errors {errors:?}");
 }
 
