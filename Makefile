@@ -2,6 +2,7 @@
 #   make demo   every service in peer mode on loopback with the simulated hand
 #   make test   the whole test suite
 # Set-up installs, inside the repository only: MuJoCo 3.17.0 (PyPI wheel) in .deps/mujoco,
+# libtorch 2.13.0 (PyPI torch wheel, CPU use, ~540 MB) in .deps/torch,
 # and a Python venv in .venv for the Python interop example and test.
 
 PYTHON ?= python3
@@ -10,12 +11,15 @@ PY := $(VENV)/bin/python
 DEMO_SECONDS ?= 30
 export HANDSYNC_PYTHON := $(abspath $(PY))
 
-.PHONY: demo test setup setup-mujoco setup-python build-release bench clean-deps
+.PHONY: demo test setup setup-mujoco setup-libtorch setup-python build-release bench clean-deps
 
-setup: setup-mujoco setup-python
+setup: setup-mujoco setup-libtorch setup-python
 
 setup-mujoco:
 	@bash services/sim/scripts/install-mujoco.sh >/dev/null
+
+setup-libtorch:
+	@bash services/tactile/scripts/install-libtorch.sh >/dev/null
 
 $(PY): examples/python/requirements.txt
 	$(PYTHON) -m venv $(VENV)
@@ -24,7 +28,7 @@ $(PY): examples/python/requirements.txt
 
 setup-python: $(PY)
 
-build-release: setup-mujoco
+build-release: setup-mujoco setup-libtorch
 	cargo build --release --workspace --bins
 
 demo: build-release
@@ -33,7 +37,7 @@ demo: build-release
 test: setup
 	cargo test --workspace --no-fail-fast
 
-bench: setup-mujoco
+bench: setup-mujoco setup-libtorch
 	cargo bench --workspace
 
 clean-deps:

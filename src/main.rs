@@ -57,6 +57,18 @@ enum Command {
         #[arg(long, default_value_t = 1.0)]
         speed: f64,
     },
+    /// The tactile service's tools: `handsync tactile train --data FILE` (Table IV report).
+    Tactile {
+        /// Arguments of `handsync-tactile` (e.g. `train --data ../shared/data/biotac/trial1.csv`).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Segment demonstrations with the sticky HDP-HMM: `handsync segment --demo synthetic`.
+    Segment {
+        /// Arguments of `handsync-segmenter segment`.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Run one service in the foreground: `handsync run sim --scene cuboid`.
     Run {
         /// Service name (sim, controller, grasp, tactile, segmenter, monitor).
@@ -223,6 +235,15 @@ async fn main() -> Result<()> {
         Command::Replay { path, speed } => {
             let n = record::replay(&bus, record::ReplayOptions { path, speed }).await?;
             println!("replayed {n} messages");
+        }
+        Command::Tactile { args } => {
+            let code = launcher::run_one("tactile", &cli.bus.layer()?, &args).await?;
+            std::process::exit(code);
+        }
+        Command::Segment { args } => {
+            let args: Vec<String> = std::iter::once("segment".to_string()).chain(args).collect();
+            let code = launcher::run_one("segmenter", &cli.bus.layer()?, &args).await?;
+            std::process::exit(code);
         }
         Command::Run { service, args } => {
             let code = launcher::run_one(&service, &cli.bus.layer()?, &args).await?;
