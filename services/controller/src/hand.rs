@@ -134,6 +134,16 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> HandContr
         self.plan.as_ref()
     }
 
+    /// The plan, mutable (e.g. [`AttractorSequence::assign`] in place, no allocation).
+    pub fn plan_mut(&mut self) -> Option<&mut AttractorSequence<FINGERS>> {
+        self.plan.as_mut()
+    }
+
+    /// The hand-level settings.
+    pub fn config(&self) -> &HandConfig {
+        &self.config
+    }
+
     /// Sets the fingers' roles (coupled / independent / inactive).
     pub fn set_roles(&mut self, roles: [FingerRole; FINGERS]) {
         self.coupled.set_roles(roles);

@@ -11,8 +11,11 @@
 //!   the same QP condensed: [`CondensedQpRegulation`].
 //! * e = ζ − ζ_r in Eq. 14, S with the joint error in its exponent, ι, κ readout:
 //!   [`AdaptiveLaw`].
+//! * The service's real-time cycle over plain `Copy` inputs/outputs (no bus): [`ControlLoop`];
+//!   the built-in grasp approach when no plan arrived: [`approach_plan`].
 //! * Passive-DS basis completion and f ≈ 0: [`PassiveDs`], [`damping_basis`].
 
+mod control_loop;
 mod coordination;
 mod error;
 mod finger;
@@ -23,6 +26,13 @@ mod regulation;
 mod telemetry;
 mod types;
 
+pub use control_loop::approach::{DEFAULT_APPROACH_DEPTH, approach_plan};
+pub use control_loop::cycle::{ControlLoop, LoopConfig, LoopIo, Trigger};
+pub use control_loop::samples::{
+    CommandOut, LoopMode, LoopTelemetry, MAX_WAYPOINTS, ObjectSample, PlanInput, PlanSource,
+    StateSample,
+};
+pub use control_loop::timing::{CycleTiming, Watchdog};
 pub use coordination::attractor_pair::{AttractorPair, MIN_SEGMENT_LENGTH};
 pub use coordination::coupled_ds::{Coordination, CoupledDs, FingerCoordination, FingerRole};
 pub use coordination::coupling::coupling_variable;

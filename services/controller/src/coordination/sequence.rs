@@ -63,6 +63,51 @@ impl<const N: usize> AttractorSequence<N> {
         })
     }
 
+    /// Replaces the waypoints and z^d in place and rewinds to the first segment. Validates
+    /// everything before touching `self` (on error the old plan stays). Reuses the segment
+    /// buffer: no allocation when `waypoints.len() - 1` fits the capacity the sequence was
+    /// built with (a real-time loop builds its sequence once with its largest plan).
+    pub fn assign(
+        &mut self,
+        waypoints: &[[TaskVector; N]],
+        z_desired: f64,
+    ) -> Result<(), ControllerError> {
+        if waypoints.len() < 2 {
+            return Err(ControllerError::InvalidParameter {
+                name: "waypoints",
+                reason: "need at least two hand-wide attractors",
+            });
+        }
+        ensure_finite(&[z_desired], "z^d")?;
+        if !(0.0..=1.0).contains(&z_desired) {
+            return Err(ControllerError::InvalidParameter {
+                name: "z^d",
+                reason: "must lie in [0, 1]",
+            });
+        }
+        for w in waypoints {
+            for x in w {
+                ensure_finite(x.as_slice(), "attractor")?;
+            }
+        }
+        self.segments.clear();
+        for w in waypoints.windows(2) {
+            let mut seg = [AttractorPair::new(TaskVector::zeros(), TaskVector::zeros())?; N];
+            for i in 0..N {
+                seg[i] = AttractorPair::new(w[0][i], w[1][i])?;
+            }
+            self.segments.push(seg);
+        }
+        self.z_desired = z_desired;
+        self.current = 0;
+        Ok(())
+    }
+
+    /// Segments the buffer holds without reallocating.
+    pub fn capacity(&self) -> usize {
+        self.segments.capacity()
+    }
+
     /// One segment (x⁽¹⁾ → x⁽²⁾) with a given z^d.
     pub fn single(pairs: [AttractorPair; N], z_desired: f64) -> Result<Self, ControllerError> {
         let mut s = Self::new(&[[TaskVector::zeros(); N], [TaskVector::x(); N]], z_desired)?;

@@ -1,0 +1,77 @@
+//! Command-line flags of handsync-controller.
+
+use std::path::PathBuf;
+
+/// Which low-level controller drives the fingers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControllerArg {
+    /// The paper's adaptive joint-space controller (Eq. 11–14).
+    Adaptive,
+    /// The Passive-DS baseline (Kronander & Billard).
+    PassiveDs,
+}
+
+/// Which IK path produces the regulation signal r (adaptive controller only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum IkArg {
+    /// Damped-least-squares pseudo-inverse: allocation-free.
+    Pinv,
+    /// The QP of Eq. 23 (condensed form, clarabel; allocates once per solve inside clarabel).
+    Qp,
+}
+
+/// What releases a cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TriggerArg {
+    /// As soon as a new joint state arrives (the watchdog still runs once per period).
+    State,
+    /// Fixed rate with absolute deadlines.
+    Timer,
+}
+
+/// handsync-controller: the coupled-DS adaptive finger controller on the bus.
+#[derive(Debug, clap::Parser)]
+#[command(name = "handsync-controller", version)]
+pub struct Args {
+    #[command(flatten)]
+    pub bus: handsync_bus::cli::BusArgs,
+    /// Instance name (liveliness, health).
+    #[arg(long, default_value = "main")]
+    pub instance: String,
+    /// Low-level controller.
+    #[arg(long, value_enum, default_value = "adaptive")]
+    pub controller: ControllerArg,
+    /// IK path of the adaptive controller.
+    #[arg(long, value_enum, default_value = "pinv")]
+    pub ik: IkArg,
+    /// What releases a cycle.
+    #[arg(long, value_enum, default_value = "state")]
+    pub trigger: TriggerArg,
+    /// Loop rate, Hz (timer trigger; the nominal period for the watchdog and dt otherwise).
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate_hz: f64,
+    /// Joint state older than this many periods → SAFE_STOP.
+    #[arg(long, default_value_t = 5)]
+    pub stale_periods: u32,
+    /// SCHED_FIFO priority of the loop thread (1–99); 0 leaves the default scheduler.
+    #[arg(long, default_value_t = 0)]
+    pub rt_priority: i32,
+    /// Pin the loop thread to this CPU.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Telemetry publication rate, Hz (≥ 100 recommended).
+    #[arg(long, default_value_t = 100.0)]
+    pub telemetry_hz: f64,
+    /// Adaptive gains file (default: models/controller/gains-<hand>.json); loaded if present.
+    #[arg(long)]
+    pub gains: Option<PathBuf>,
+    /// Save the adaptive gains to the gains file on stop.
+    #[arg(long)]
+    pub save_gains: bool,
+    /// Depth of the built-in approach's x⁽²⁾ inside the object, m.
+    #[arg(long, default_value_t = handsync_controller::DEFAULT_APPROACH_DEPTH)]
+    pub approach_depth: f64,
+    /// Print a status line (mode, z^c, α, tracking error) every this many seconds; 0 = never.
+    #[arg(long, default_value_t = 1.0)]
+    pub status_every: f64,
+}

@@ -1,0 +1,324 @@
+//! handsync-controller: the coupled-DS adaptive finger controller (Khadivar & Billard,
+//! Sections IV–V) wired to the bus.
+//!
+//! Threads: the real-time loop (std thread, SCHED_FIFO/pinned where permitted, `rt_loop`),
+//! the command publisher (`publisher`), zenoh's callback threads (writing the wait-free input
+//! slots) and tokio (telemetry, status, health). See the crate README for the data flow.
+
+mod args;
+mod convert;
+mod kinematics;
+mod publisher;
+mod rt;
+mod rt_loop;
+mod telemetry;
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+use anyhow::Context;
+use clap::Parser;
+use handsync_bus::{Node, Qos, latest_slot};
+use handsync_controller::{
+    AdaptiveFinger, AnyFingerController, CommandOut, ControlLoop, CoupledDs, HAND_JOINTS,
+    HandConfig, HandController, IkPath, LoopConfig, LoopTelemetry, NoGravity, ObjectSample,
+    PassiveDsFinger, PassiveDsParams, PlanInput, QpWeights, StateSample, Trigger,
+    default_models_dir, load_gains, save_gains,
+};
+use handsync_hand::{Finger, HandModel};
+use handsync_proto::v1 as pb;
+
+use args::{Args, ControllerArg, IkArg, TriggerArg};
+use kinematics::HandFinger;
+
+type Loop = ControlLoop<HandFinger, AnyFingerController, NoGravity>;
+
+fn build_loop(args: &Args, model: Arc<HandModel>) -> anyhow::Result<(Loop, [f64; HAND_JOINTS])> {
+    anyhow::ensure!(
+        args.rate_hz.is_finite() && args.rate_hz > 0.0,
+        "--rate-hz must be > 0"
+    );
+    let period_ns = (1e9 / args.rate_hz).round() as u64;
+    let dt = period_ns as f64 * 1e-9;
+    let mut torque_limit = [0.0; HAND_JOINTS];
+    for f in Finger::ALL {
+        let l = model.torque_limit(f);
+        torque_limit[f.index() * 4..f.index() * 4 + 4].copy_from_slice(&l);
+    }
+    let config = HandConfig {
+        torque_limit,
+        ..HandConfig::default()
+    };
+    let mut fingers = Vec::with_capacity(4);
+    for _ in 0..4 {
+        fingers.push(match args.controller {
+            ControllerArg::Adaptive => {
+                let ik = match args.ik {
+                    IkArg::Pinv => IkPath::PseudoInverse(Default::default()),
+                    IkArg::Qp => IkPath::condensed_qp(QpWeights::default(), dt)?,
+                };
+                AnyFingerController::Adaptive(AdaptiveFinger::with_defaults(ik)?)
+            }
+            ControllerArg::PassiveDs => {
+                AnyFingerController::PassiveDs(PassiveDsFinger::new(PassiveDsParams::default())?)
+            }
+        });
+    }
+    let fingers: [AnyFingerController; 4] = fingers
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("four fingers"))?;
+    let hand = HandController::new(
+        HandFinger::all(model),
+        fingers,
+        CoupledDs::default(),
+        NoGravity,
+        config,
+    )?;
+    let trigger = match args.trigger {
+        TriggerArg::State => Trigger::State,
+        TriggerArg::Timer => Trigger::Timer,
+    };
+    let control = ControlLoop::new(
+        hand,
+        LoopConfig {
+            period_ns,
+            stale_periods: args.stale_periods,
+            trigger,
+            approach_depth: args.approach_depth,
+        },
+    )?;
+    Ok((control, torque_limit))
+}
+
+fn gains_path(args: &Args, hand: &str) -> PathBuf {
+    args.gains
+        .clone()
+        .unwrap_or_else(|| default_models_dir().join(format!("gains-{hand}.json")))
+}
+
+fn load_initial_gains(control: &mut Loop, path: &std::path::Path) {
+    if !path.exists() {
+        tracing::info!(path = %path.display(), "no gains file: adaptive gains start at zero");
+        return;
+    }
+    match load_gains(path) {
+        Ok(gains) => {
+            let mut n = 0;
+            for (f, g) in control.hand_mut().fingers_mut().iter_mut().zip(gains) {
+                if let AnyFingerController::Adaptive(a) = f {
+                    if let Err(e) = a.law_mut().set_gains(g) {
+                        tracing::warn!("gains rejected: {e}");
+                    } else {
+                        n += 1;
+                    }
+                }
+            }
+            tracing::info!(path = %path.display(), fingers = n, "adaptive gains loaded");
+        }
+        Err(e) => tracing::warn!(path = %path.display(), "gains file unusable ({e}); starting at zero"),
+    }
+}
+
+fn save_final_gains(control: &Loop, path: &std::path::Path) {
+    let fingers = control.hand().fingers();
+    let mut gains = [handsync_controller::AdaptiveGains::default(); 4];
+    for (g, f) in gains.iter_mut().zip(fingers) {
+        match f {
+            AnyFingerController::Adaptive(a) => *g = *a.law().gains(),
+            AnyFingerController::PassiveDs(_) => {
+                tracing::info!("passive-ds has no adaptive gains to save");
+                return;
+            }
+        }
+    }
+    let note = format!(
+        "saved by handsync-controller after {} cycles",
+        control.telemetry().cycles
+    );
+    match save_gains(path, &gains, &note) {
+        Ok(()) => tracing::info!(path = %path.display(), "adaptive gains saved"),
+        Err(e) => tracing::warn!("saving gains failed: {e}"),
+    }
+}
+
+#[tokio::main]
+async fn main() -> anyhow::Result<()> {
+    handsync_bus::cli::init_logging();
+    let args = Args::parse();
+    let bus = args.bus.resolve()?;
+    rt_loop::now_ns();
+    let model = Arc::new(HandModel::allegro_left());
+    let (mut control, limits) = build_loop(&args, model)?;
+    let gains_file = gains_path(&args, &bus.hand);
+    if args.controller == ControllerArg::Adaptive {
+        load_initial_gains(&mut control, &gains_file);
+    }
+    let controller_name = match args.controller {
+        ControllerArg::Adaptive => "coupled-adaptive",
+        ControllerArg::PassiveDs => "passive-ds",
+    };
+
+    let node = Node::start(&bus, "controller", &args.instance)
+        .await
+        .context("starting the bus node")?;
+    let keys = node.keys().clone();
+    let stop = Arc::new(AtomicBool::new(false));
+
+    // Slots: bus side → loop, loop → publisher / telemetry.
+    let (state_w, state_r) = latest_slot(StateSample::NONE);
+    let (object_w, object_r) = latest_slot(ObjectSample::default());
+    let (plan_w, plan_r) = latest_slot(PlanInput::NONE);
+    let (cmd_w, cmd_r) = latest_slot(CommandOut::IDLE);
+    let (tel_w, tel_r) = latest_slot(LoopTelemetry::default());
+
+    // Command publisher thread.
+    let cmd_pub = node
+        .publisher::<pb::TorqueCommand>(&keys.joints_command(), Qos::Control)
+        .await?;
+    let runtime = tokio::runtime::Handle::current();
+    let publisher_thread = {
+        let stop = stop.clone();
+        std::thread::Builder::new()
+            .name("ctrl-publish".into())
+            .spawn(move || publisher::run(cmd_pub, cmd_r, limits, runtime, stop))?
+    };
+
+    // The real-time loop thread.
+    let io = rt_loop::SlotIo {
+        state: state_r,
+        object: object_r,
+        plan: plan_r,
+        command: cmd_w,
+        telemetry: tel_w,
+        publisher: publisher_thread.thread().clone(),
+    };
+    let (prio, cpu) = (args.rt_priority, args.cpu);
+    let loop_thread = {
+        let stop = stop.clone();
+        std::thread::Builder::new()
+            .name("ctrl-loop".into())
+            .spawn(move || {
+                rt::configure_current_thread(prio, cpu);
+                rt_loop::run(control, io, stop)
+            })?
+    };
+
+    // Inputs: zenoh callbacks write the slots (writer behind a mutex the loop never touches).
+    let loop_handle = loop_thread.thread().clone();
+    let state_w = Mutex::new(state_w);
+    let rejected_states = Arc::new(AtomicU64::new(0));
+    let rejected = rejected_states.clone();
+    let _state_sub = node
+        .subscribe::<pb::JointState, _>(&keys.joints_state(), move |m, _| {
+            let arrival = rt_loop::now_ns();
+            match convert::state_sample(&m, arrival) {
+                Some(s) => {
+                    if let Ok(mut w) = state_w.lock() {
+                        w.write(s);
+                    }
+                    loop_handle.unpark();
+                }
+                None => {
+                    if rejected.fetch_add(1, Ordering::Relaxed) % 1000 == 0 {
+                        tracing::warn!("joint state without header/sequence rejected");
+                    }
+                }
+            }
+        })
+        .await?;
+    let object_w = Mutex::new(object_w);
+    let _object_sub = node
+        .subscribe::<pb::ObjectState, _>(&keys.object_state(), move |m, _| {
+            if let (Some(o), Ok(mut w)) = (convert::object_sample(&m), object_w.lock()) {
+                w.write(o);
+            }
+        })
+        .await?;
+    let plan_w = Arc::new(Mutex::new(plan_w));
+    let generation = Arc::new(AtomicU64::new(0));
+    let (pw, gen_) = (plan_w.clone(), generation.clone());
+    let _grasp_sub = node
+        .subscribe::<pb::GraspPlan, _>(&keys.grasp_plan(), move |m, _| {
+            let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
+            match convert::grasp_plan(&m, g) {
+                Ok(p) => {
+                    if let Ok(mut w) = pw.lock() {
+                        w.write(p);
+                    }
+                    tracing::info!(generation = g, "grasp plan applied");
+                }
+                Err(why) => tracing::warn!("grasp plan ignored: {why}"),
+            }
+        })
+        .await?;
+    let (pw, gen_) = (plan_w.clone(), generation.clone());
+    let _goal_sub = node
+        .subscribe::<pb::TaskGoal, _>(&keys.task_goal(), move |m, _| {
+            let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
+            match convert::task_goal(&m, g) {
+                Ok(p) => {
+                    if let Ok(mut w) = pw.lock() {
+                        w.write(p);
+                    }
+                    tracing::info!(generation = g, name = %m.name, "task goal applied");
+                }
+                Err(why) => tracing::warn!("task goal ignored: {why}"),
+            }
+        })
+        .await?;
+
+    // Telemetry and status (non-real-time, tokio).
+    let tel_pub = node
+        .publisher::<pb::ControllerTelemetry>(&keys.controller_telemetry(), Qos::Stream)
+        .await?;
+    let (health_tx, mut health_rx) = tokio::sync::mpsc::channel(16);
+    let telemetry_task = tokio::spawn(telemetry::run(
+        tel_pub,
+        tel_r,
+        telemetry::Settings {
+            rate_hz: args.telemetry_hz,
+            status_every_s: args.status_every,
+            controller: controller_name,
+        },
+        health_tx,
+    ));
+    tracing::info!(
+        controller = controller_name,
+        trigger = ?args.trigger,
+        rate_hz = args.rate_hz,
+        "handsync-controller running"
+    );
+
+    let shutdown = handsync_bus::cli::shutdown_signal();
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            Some((state, detail)) = health_rx.recv() => node.set_state(state, &detail),
+        }
+    }
+    tracing::info!("stopping");
+    telemetry_task.abort();
+    stop.store(true, Ordering::Release);
+    loop_thread.thread().unpark();
+    let control = loop_thread
+        .join()
+        .map_err(|_| anyhow::anyhow!("control loop thread panicked"))?;
+    publisher_thread.thread().unpark();
+    let _ = publisher_thread.join();
+    if args.save_gains && args.controller == ControllerArg::Adaptive {
+        save_final_gains(&control, &gains_file);
+    }
+    let t = control.telemetry();
+    tracing::info!(
+        cycles = t.cycles,
+        deadline_misses = t.deadline_misses,
+        stale_events = t.stale_events,
+        rejected_states = rejected_states.load(Ordering::Relaxed),
+        "loop stopped"
+    );
+    node.stop().await?;
+    Ok(())
+}
+

@@ -1,0 +1,213 @@
+//! The service's cycle with no bus: modes (IDLE → ACTIVE → SAFE_STOP → ACTIVE), the answered
+//! sequence, plans applied in place, the built-in approach's geometry, deadline accounting.
+
+mod common;
+
+use common::chain::SpatialChain;
+use handsync_controller::{
+    AdaptiveFinger, CommandOut, ControlLoop, CoupledDs, CycleTiming, FingerKinematics, FingerRole,
+    HandConfig, HandController, IkPath, JointVector, LoopConfig, LoopIo, LoopMode, LoopTelemetry,
+    NoGravity, ObjectSample, PlanInput, PlanSource, StateSample, TaskVector, Trigger, Watchdog,
+    approach_plan,
+};
+
+#[derive(Default)]
+struct FakeIo {
+    state: Option<StateSample>,
+    fresh: bool,
+    object: ObjectSample,
+    plan: Option<PlanInput>,
+    commands: Vec<CommandOut>,
+    telemetry: Option<LoopTelemetry>,
+}
+
+impl LoopIo for FakeIo {
+    fn read_state(&mut self) -> (StateSample, bool) {
+        let f = std::mem::take(&mut self.fresh);
+        (self.state.unwrap_or(StateSample::NONE), f)
+    }
+    fn read_object(&mut self) -> ObjectSample {
+        self.object
+    }
+    fn read_plan(&mut self) -> PlanInput {
+        self.plan.unwrap_or(PlanInput::NONE)
+    }
+    fn write_command(&mut self, c: &CommandOut) {
+        self.commands.push(*c);
+    }
+    fn write_telemetry(&mut self, t: &LoopTelemetry) {
+        self.telemetry = Some(*t);
+    }
+}
+
+const PERIOD: u64 = 1_000_000;
+
+fn make_loop(trigger: Trigger) -> ControlLoop<SpatialChain, AdaptiveFinger, NoGravity> {
+    let fingers = std::array::from_fn(|_| {
+        AdaptiveFinger::with_defaults(IkPath::PseudoInverse(Default::default())).unwrap()
+    });
+    let hand = HandController::new(
+        SpatialChain::hand(),
+        fingers,
+        CoupledDs::default(),
+        NoGravity,
+        HandConfig::default(),
+    )
+    .unwrap();
+    ControlLoop::new(
+        hand,
+        LoopConfig {
+            period_ns: PERIOD,
+            stale_periods: 5,
+            trigger,
+            approach_depth: 0.01,
+        },
+    )
+    .unwrap()
+}
+
+fn q0() -> [f64; 16] {
+    let mut q = [0.0; 16];
+    for i in 0..4 {
+        q[i * 4..i * 4 + 4].copy_from_slice(&[0.0, 0.3, 0.3, 0.3]);
+    }
+    q
+}
+
+fn sample(seq: u64, arrival: u64, qd: f64) -> StateSample {
+    StateSample::new(&q0(), &[qd; 16], seq, seq * PERIOD, arrival).unwrap()
+}
+
+#[test]
+fn modes_follow_state_freshness() {
+    let mut l = make_loop(Trigger::State);
+    let mut io = FakeIo::default();
+    let clock_at = |t: u64| move || t;
+    // No state ever: IDLE, zero torque, nothing answered.
+    l.cycle(0, &clock_at(0), &mut io);
+    let c = io.commands.last().unwrap();
+    assert_eq!((c.mode, c.state_sequence), (LoopMode::Idle, 0));
+    assert!(c.torque.iter().all(|t| *t == 0.0));
+    // State but no plan and no object: still IDLE, answering the state.
+    io.state = Some(sample(1, PERIOD, 0.0));
+    io.fresh = true;
+    l.cycle(PERIOD, &clock_at(PERIOD), &mut io);
+    assert_eq!(io.commands.last().unwrap().mode, LoopMode::Idle);
+    assert_eq!(io.commands.last().unwrap().state_sequence, 1);
+    // Object known: the built-in approach starts, ACTIVE.
+    let chains = SpatialChain::hand();
+    let mut centre = TaskVector::zeros();
+    for (i, ch) in chains.iter().enumerate() {
+        centre += ch.position(&JointVector::from_column_slice(&q0()[i * 4..i * 4 + 4])) / 4.0;
+    }
+    io.object = ObjectSample {
+        position: [centre[0], centre[1], centre[2]],
+        valid: true,
+    };
+    for k in 2..50u64 {
+        io.state = Some(sample(k, k * PERIOD, 0.0));
+        io.fresh = true;
+        l.cycle(k * PERIOD, &clock_at(k * PERIOD), &mut io);
+        let c = io.commands.last().unwrap();
+        assert_eq!((c.mode, c.state_sequence), (LoopMode::Active, k));
+    }
+    let t = io.telemetry.unwrap();
+    assert_eq!(t.plan_source, PlanSource::BuiltInApproach);
+    // A timeout without a new state, not yet stale: no command, still ACTIVE.
+    let n = io.commands.len();
+    l.cycle(50 * PERIOD, &clock_at(50 * PERIOD), &mut io);
+    assert_eq!(io.commands.len(), n);
+    // Last state at 49 ms with q̇ = 0.2; at 49 + 6 ms it is older than 5 periods: SAFE_STOP.
+    io.state = Some(sample(49, 49 * PERIOD, 0.2));
+    let now = 55 * PERIOD + 1;
+    l.cycle(now, &clock_at(now), &mut io);
+    let c = io.commands.last().unwrap();
+    assert_eq!(c.mode, LoopMode::SafeStop);
+    let damping = HandConfig::default().safe_stop_damping;
+    assert!(c.torque.iter().all(|t| (t + damping * 0.2).abs() < 1e-12));
+    assert_eq!(io.telemetry.unwrap().stale_events, 1);
+    // Fresh again: ACTIVE.
+    io.state = Some(sample(60, 60 * PERIOD, 0.0));
+    io.fresh = true;
+    l.cycle(60 * PERIOD, &clock_at(60 * PERIOD), &mut io);
+    assert_eq!(io.commands.last().unwrap().mode, LoopMode::Active);
+    assert_eq!(io.telemetry.unwrap().stale_events, 1);
+}
+
+#[test]
+fn bus_plan_is_applied_once_in_place() {
+    let mut l = make_loop(Trigger::Timer);
+    let mut io = FakeIo::default();
+    let a = [[0.1, 0.0, 0.0]; 4];
+    let b = [[0.1, 0.0, 0.05]; 4];
+    let roles = [
+        FingerRole::Coupled,
+        FingerRole::Coupled,
+        FingerRole::Independent,
+        FingerRole::Inactive,
+    ];
+    io.plan = Some(PlanInput::new(7, &[a, b, a], roles, 0.25).unwrap());
+    io.state = Some(sample(1, 0, 0.0));
+    io.fresh = true;
+    let capacity = l.hand().plan().unwrap().capacity();
+    l.cycle(0, &|| 0, &mut io);
+    let plan = l.hand().plan().unwrap();
+    assert_eq!(plan.len(), 2);
+    assert_eq!(plan.z_desired(), 0.25);
+    assert_eq!(plan.capacity(), capacity, "assigned in place");
+    let t = io.telemetry.unwrap();
+    assert_eq!(t.plan_source, PlanSource::Bus);
+    assert_eq!(t.roles, roles);
+    assert_eq!(t.mode, LoopMode::Active);
+    // Timer trigger steps every cycle even without a fresh state.
+    l.cycle(PERIOD, &|| PERIOD, &mut io);
+    assert_eq!(io.telemetry.unwrap().steps, 2);
+}
+
+#[test]
+fn approach_targets_lie_inside_the_object_towards_each_finger() {
+    let tips = [
+        TaskVector::new(0.05, 0.0, 0.0),
+        TaskVector::new(0.0, 0.05, 0.0),
+        TaskVector::new(0.0, 0.0, 0.05),
+        TaskVector::new(-0.03, 0.0, 0.04),
+    ];
+    let c = [0.0, 0.0, 0.0];
+    let p = approach_plan(1, &tips, &c, 0.01).unwrap();
+    assert_eq!(p.count, 2);
+    assert_eq!(p.z_desired, 0.0, "z^d = 0: x^d = x(2)");
+    for i in 0..4 {
+        let x1 = TaskVector::from(p.waypoints[0][i]);
+        let x2 = TaskVector::from(p.waypoints[1][i]);
+        assert_eq!(x1, tips[i]);
+        assert!((x2.norm() - 0.01).abs() < 1e-12, "x(2) 1 cm from the centre");
+        assert!(x2.dot(&tips[i]) > 0.0, "on the finger's side");
+    }
+    assert!(approach_plan(1, &tips, &[f64::NAN, 0.0, 0.0], 0.01).is_err());
+}
+
+#[test]
+fn bad_samples_and_plans_are_rejected() {
+    assert!(StateSample::new(&[0.0; 15], &[0.0; 16], 1, 0, 0).is_err());
+    let mut q = [0.0; 16];
+    q[3] = f64::NAN;
+    assert!(StateSample::new(&q, &[0.0; 16], 1, 0, 0).is_err());
+    assert!(StateSample::new(&[0.0; 16], &[0.0; 16], 0, 0, 0).is_err());
+    let w = [[0.0; 3]; 4];
+    assert!(PlanInput::new(1, &[w], [FingerRole::Coupled; 4], 0.0).is_err());
+    assert!(PlanInput::new(1, &[w, w], [FingerRole::Coupled; 4], 1.5).is_err());
+    assert!(PlanInput::new(0, &[w, w], [FingerRole::Coupled; 4], 0.0).is_err());
+    assert!(PlanInput::new(1, &[w; 9], [FingerRole::Coupled; 4], 0.0).is_err());
+}
+
+#[test]
+fn deadline_and_watchdog_accounting() {
+    let mut t = CycleTiming::new(1000);
+    assert!(!t.record(0, 10, 900));
+    assert!(t.record(1000, 1100, 2100), "ends after release + period");
+    assert_eq!(t.last_jitter_ns(), 90);
+    assert_eq!(t.deadline_misses(), 1);
+    let w = Watchdog::new(1000, 5);
+    assert!(!w.is_stale(0, 5000));
+    assert!(w.is_stale(0, 5001));
+}

@@ -1,0 +1,168 @@
+//! The real handsync-controller binary against a stand-in plant on an isolated loopback bus:
+//! what a user of the service sees on joints/command and in health.
+
+mod support;
+
+use std::time::Duration;
+
+use handsync_bus::testing::within;
+use handsync_proto::v1 as pb;
+use prost::Message;
+use support::plant::{Plant, WAIT, pose, torque_limits};
+
+fn within_limits(c: &pb::TorqueCommand) -> bool {
+    let l = torque_limits();
+    c.torque.len() == 16 && c.torque.iter().zip(l).all(|(t, l)| t.is_finite() && t.abs() <= l)
+}
+
+/// No joint state ever: the controller publishes IDLE, zero torque, answering nothing.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn idle_zero_torque_before_any_state() {
+    let mut p = Plant::start(&[]).await;
+    let c = p.command_where(WAIT, |_| true).await;
+    assert_eq!(c.mode, pb::ControlMode::Idle as i32);
+    assert_eq!(c.state_sequence, 0);
+    assert_eq!(c.torque, vec![0.0; 16]);
+    assert_eq!(p.stop().await, Some(0));
+}
+
+/// Each command answers the state it was computed from; with the object known the built-in
+/// approach turns the loop ACTIVE; torques stay within the model's limits while the stand-in
+/// plant (a crude joint-space integrator) moves.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn commands_answer_the_right_state_within_limits() {
+    let mut p = Plant::start(&[]).await;
+    let mut q = pose();
+    p.until_mode(&q, pb::ControlMode::Active).await;
+    let mut qd = [0.0; 16];
+    let dt = 1e-3;
+    let mut nonzero = 0;
+    for _ in 0..300 {
+        let seq = p.publish_state(&q, &qd).await;
+        let c = p
+            .command_where(Duration::from_secs(2), |c| c.state_sequence >= seq)
+            .await;
+        assert_eq!(c.state_sequence, seq, "the command answers the state just sent");
+        assert_eq!(c.mode, pb::ControlMode::Active as i32);
+        assert!(within_limits(&c), "torque beyond limits: {:?}", c.torque);
+        if c.torque.iter().any(|t| *t != 0.0) {
+            nonzero += 1;
+        }
+        for k in 0..16 {
+            qd[k] += (20.0 * c.torque[k] - 2.0 * qd[k]) * dt;
+            q[k] += qd[k] * dt;
+        }
+    }
+    assert!(nonzero > 0, "the controller commanded some torque");
+    assert_eq!(p.stop().await, Some(0));
+}
+
+/// Joint state stops → SAFE_STOP (damping only) within a few periods; state resumes → ACTIVE.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn stale_state_safe_stop_then_active_again() {
+    let mut p = Plant::start(&["--stale-periods", "5"]).await;
+    let q = pose();
+    p.until_mode(&q, pb::ControlMode::Active).await;
+    let qd = [0.1; 16];
+    let last = p.publish_state(&q, &qd).await;
+    // Silence: the watchdog (park_timeout = one period) must switch to SAFE_STOP.
+    let c = p
+        .command_where(WAIT, |c| c.mode == pb::ControlMode::SafeStop as i32)
+        .await;
+    assert_eq!(c.state_sequence, last, "safe stop answers the last state seen");
+    let damping = HandConfigDamping::default_damping();
+    for (t, l) in c.torque.iter().zip(torque_limits()) {
+        let expected = (-damping * 0.1f64).clamp(-l, l);
+        assert!((t - expected).abs() < 1e-12, "damping-only torque {t} vs {expected}");
+    }
+    // Fresh state again → ACTIVE.
+    let c = p.until_mode(&q, pb::ControlMode::Active).await;
+    assert!(c.state_sequence > last);
+    assert!(within_limits(&c));
+    assert_eq!(p.stop().await, Some(0));
+}
+
+struct HandConfigDamping;
+impl HandConfigDamping {
+    fn default_damping() -> f64 {
+        handsync_controller::HandConfig::default().safe_stop_damping
+    }
+}
+
+/// NaN and short joint states are rejected at the boundary: never answered, counted as
+/// invalid in the controller's health; the loop carries on with good states.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_joint_states_are_rejected_and_counted() {
+    let mut p = Plant::start(&[]).await;
+    let q = pose();
+    p.until_mode(&q, pb::ControlMode::Active).await;
+    let (_health_sub, mut health) = p
+        .node
+        .subscribe_channel::<pb::Health>(&p.keys.health_all(), 64)
+        .await
+        .expect("health subscriber");
+    let mut nan = Plant::joint_state(&q, &[0.0; 16]);
+    nan.velocity[3] = f64::NAN;
+    let mut short = Plant::joint_state(&q, &[0.0; 16]);
+    short.position.pop();
+    let mut bad_seqs = Vec::new();
+    for mut m in [nan, short] {
+        bad_seqs.push(p.state.stamp(&mut m));
+        p.state.put_raw(m.encode_to_vec()).await.expect("put");
+    }
+    let good = p.publish_state(&q, &[0.0; 16]).await;
+    let c = p
+        .command_where(WAIT, |c| c.state_sequence == good)
+        .await;
+    assert!(within_limits(&c));
+    let state_key = p.keys.joints_state();
+    let invalid = within(WAIT, async {
+        loop {
+            let (_, h) = health.recv().await.expect("health");
+            if h.service != "controller" {
+                continue;
+            }
+            if let Some(k) = h.counters.iter().find(|k| k.key == state_key)
+                && k.invalid >= 2
+            {
+                return k.invalid;
+            }
+        }
+    })
+    .await
+    .expect("health reports the invalid states");
+    assert_eq!(invalid, 2);
+    // Nothing ever answered the bad ones.
+    while let Ok((_, c)) = p.commands.try_recv() {
+        assert!(!bad_seqs.contains(&c.state_sequence), "answered a rejected state");
+    }
+    assert_eq!(p.stop().await, Some(0));
+}
+
+/// Telemetry arrives with the controller's name, four fingers and the loop counters.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn telemetry_is_published() {
+    let mut p = Plant::start(&["--controller", "passive-ds"]).await;
+    let (_sub, mut tel) = p
+        .node
+        .subscribe_channel::<pb::ControllerTelemetry>(&p.keys.controller_telemetry(), 256)
+        .await
+        .expect("telemetry subscriber");
+    let q = pose();
+    p.until_mode(&q, pb::ControlMode::Active).await;
+    let t = within(WAIT, async {
+        loop {
+            let (_, t) = tel.recv().await.expect("telemetry");
+            if t.mode == pb::ControlMode::Active as i32 {
+                return t;
+            }
+        }
+    })
+    .await
+    .expect("active telemetry");
+    assert_eq!(t.controller, "passive-ds");
+    assert_eq!(t.fingers.len(), 4);
+    assert!(t.cycles > 0);
+    assert!(t.fingers.iter().all(|f| f.torque.len() == 4 && f.coupled));
+    assert_eq!(p.stop().await, Some(0));
+}
