@@ -150,11 +150,15 @@ async fn telemetry_is_published() {
         .expect("telemetry subscriber");
     let q = pose();
     p.until_mode(&q, pb::ControlMode::Active).await;
+    // Keep the state fresh (1 ms) while waiting for an ACTIVE telemetry sample.
     let t = within(WAIT, async {
         loop {
-            let (_, t) = tel.recv().await.expect("telemetry");
-            if t.mode == pb::ControlMode::Active as i32 {
-                return t;
+            p.publish_state(&q, &[0.0; 16]).await;
+            tokio::time::sleep(Duration::from_millis(1)).await;
+            while let Ok((_, t)) = tel.try_recv() {
+                if t.mode == pb::ControlMode::Active as i32 {
+                    return t;
+                }
             }
         }
     })
