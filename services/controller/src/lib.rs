@@ -32,7 +32,7 @@ pub use control_loop::samples::{
     CommandOut, LoopMode, LoopTelemetry, MAX_WAYPOINTS, ObjectSample, PlanInput, PlanSource,
     StateSample,
 };
-pub use control_loop::timing::{CycleTiming, Watchdog};
+pub use control_loop::timing::{CycleTiming, JITTER_BUCKETS, JitterHistogram, Watchdog};
 pub use coordination::attractor_pair::{AttractorPair, MIN_SEGMENT_LENGTH};
 pub use coordination::coupled_ds::{Coordination, CoupledDs, FingerCoordination, FingerRole};
 pub use coordination::coupling::coupling_variable;

@@ -211,3 +211,17 @@ fn deadline_and_watchdog_accounting() {
     assert!(!w.is_stale(0, 5000));
     assert!(w.is_stale(0, 5001));
 }
+
+#[test]
+fn jitter_histogram_quantiles() {
+    let mut h = handsync_controller::JitterHistogram::default();
+    assert_eq!(h.quantile_us(0.5), None);
+    for k in 0..1000u64 {
+        h.record(k * 10); // 0 .. 9.99 µs
+    }
+    h.record(50_000_000); // 50 ms: the open last bucket
+    assert_eq!(h.total(), 1001);
+    assert_eq!(h.quantile_us(0.5), Some(6));
+    assert_eq!(h.quantile_us(1.0), Some(handsync_controller::JITTER_BUCKETS as u64));
+    assert_eq!(h.max_ns(), 50_000_000);
+}

@@ -114,6 +114,11 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
         &self.config
     }
 
+    /// Deadline and jitter accounting (the histogram is read after `stop`).
+    pub fn timing(&self) -> &CycleTiming {
+        &self.timing
+    }
+
     /// The mode of the last cycle.
     pub fn mode(&self) -> LoopMode {
         self.mode

@@ -318,6 +318,21 @@ async fn main() -> anyhow::Result<()> {
         rejected_states = rejected_states.load(Ordering::Relaxed),
         "loop stopped"
     );
+    let h = control.timing().jitter_histogram();
+    // One machine-readable line on stdout (the jitter bench parses it).
+    println!(
+        "jitter: cycles {} p50_us {} p99_us {} p999_us {} max_us {:.1} deadline_misses {} trigger {:?} rate_hz {}",
+        h.total(),
+        h.quantile_us(0.5).unwrap_or(0),
+        h.quantile_us(0.99).unwrap_or(0),
+        h.quantile_us(0.999).unwrap_or(0),
+        h.max_ns() as f64 * 1e-3,
+        t.deadline_misses,
+        args.trigger,
+        args.rate_hz
+    );
+    let hist: Vec<String> = h.buckets().map(|(us, n)| format!("{us}:{n}")).collect();
+    println!("jitter_hist_us: {}", hist.join(" "));
     node.stop().await?;
     Ok(())
 }
