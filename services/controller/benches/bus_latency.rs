@@ -13,12 +13,12 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use handsync_bus::testing::{free_port, listening_peer};
+use handsync_bus::zenoh::qos::{CongestionControl, Priority};
+use handsync_bus::zenoh::{self, Wait};
 use handsync_bus::{Keys, Percentiles};
 use handsync_hand::{Finger, HandModel};
 use handsync_proto::v1 as pb;
 use prost::Message;
-use handsync_bus::zenoh::qos::{CongestionControl, Priority};
-use handsync_bus::zenoh::{self, Wait};
 
 fn pose() -> [f64; 16] {
     let mut q = [0.0; 16];
@@ -33,7 +33,8 @@ fn centre(q: &[f64; 16]) -> [f64; 3] {
     let m = HandModel::allegro_left();
     let mut c = [0.0; 3];
     for f in Finger::ALL {
-        let qi = nalgebra::SVector::<f64, 4>::from_column_slice(&q[f.index() * 4..f.index() * 4 + 4]);
+        let qi =
+            nalgebra::SVector::<f64, 4>::from_column_slice(&q[f.index() * 4..f.index() * 4 + 4]);
         let x = m.fingertip_position(f, &qi);
         for k in 0..3 {
             c[k] += x[k] / 4.0;
@@ -72,7 +73,9 @@ fn isolated_connect(endpoint: &str) -> zenoh::Config {
 /// The pong child: echoes each joint state's bytes on the pong key.
 fn pong(endpoint: &str) {
     let keys = Keys::new("left").expect("keys");
-    let session = zenoh::open(isolated_connect(endpoint)).wait().expect("session");
+    let session = zenoh::open(isolated_connect(endpoint))
+        .wait()
+        .expect("session");
     let publisher = session
         .declare_publisher(keys.bus_pong())
         .priority(Priority::RealTime)
@@ -200,16 +203,28 @@ fn main() {
         .spawn()
         .expect("pong child");
     std::thread::sleep(Duration::from_millis(500));
-    let (bare, bare_lost) = measure(&plant, keys.bus_pong(), |b| {
-        pb::JointState::decode(b).ok()?.header.map(|h| h.sequence)
-    }, warmup, count, &|| {});
+    let (bare, bare_lost) = measure(
+        &plant,
+        keys.bus_pong(),
+        |b| pb::JointState::decode(b).ok()?.header.map(|h| h.sequence),
+        warmup,
+        count,
+        &|| {},
+    );
     kill(pong_child);
 
     // 2. The controller (release build of the real binary), state trigger, ACTIVE.
     let listen = format!("tcp/127.0.0.1:{}", free_port().expect("port"));
     let models = std::env::temp_dir().join(format!("handsync-ctrl-bench-{}", std::process::id()));
     let ctrl = Command::new(env!("CARGO_BIN_EXE_handsync-controller"))
-        .args(["--connect", &endpoint, "--listen", &listen, "--status-every", "0"])
+        .args([
+            "--connect",
+            &endpoint,
+            "--listen",
+            &listen,
+            "--status-every",
+            "0",
+        ])
         .args(["--trigger", "state"])
         .env("HANDSYNC_MODELS_DIR", &models)
         .env("RUST_LOG", "warn")
@@ -219,7 +234,11 @@ fn main() {
     std::thread::sleep(Duration::from_millis(500));
     let c = centre(&pose());
     let object = pb::ObjectState {
-        position: Some(pb::Vec3 { x: c[0], y: c[1], z: c[2] }),
+        position: Some(pb::Vec3 {
+            x: c[0],
+            y: c[1],
+            z: c[2],
+        }),
         name: "bench".into(),
         frame: "palm".into(),
         ..Default::default()
@@ -231,10 +250,17 @@ fn main() {
         let _ = session.put(obj_key.clone(), object.clone()).wait();
     };
     // Commands must be ACTIVE ones: only those are accepted as answers.
-    let (ctrl_rtt, ctrl_lost) = measure(&plant, keys.joints_command(), |b| {
-        let c = pb::TorqueCommand::decode(b).ok()?;
-        (c.mode == pb::ControlMode::Active as i32).then_some(c.state_sequence)
-    }, warmup, count, &publish_object);
+    let (ctrl_rtt, ctrl_lost) = measure(
+        &plant,
+        keys.joints_command(),
+        |b| {
+            let c = pb::TorqueCommand::decode(b).ok()?;
+            (c.mode == pb::ControlMode::Active as i32).then_some(c.state_sequence)
+        },
+        warmup,
+        count,
+        &publish_object,
+    );
     kill(ctrl);
     let _ = std::fs::remove_dir_all(&models);
 

@@ -46,12 +46,19 @@ fn main() {
     let listen = format!("tcp/127.0.0.1:{}", free_port().expect("port"));
     let models = std::env::temp_dir().join(format!("handsync-ctrl-jitter-{}", std::process::id()));
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_handsync-controller"));
-    cmd.args(["--connect", &endpoint, "--listen", &listen, "--status-every", "0"])
-        .args(["--trigger", "timer", "--rate-hz", &rate.to_string()])
-        .args(["--rt-priority", &prio.to_string()])
-        .env("HANDSYNC_MODELS_DIR", &models)
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped());
+    cmd.args([
+        "--connect",
+        &endpoint,
+        "--listen",
+        &listen,
+        "--status-every",
+        "0",
+    ])
+    .args(["--trigger", "timer", "--rate-hz", &rate.to_string()])
+    .args(["--rt-priority", &prio.to_string()])
+    .env("HANDSYNC_MODELS_DIR", &models)
+    .env("RUST_LOG", "warn")
+    .stdout(Stdio::piped());
     if cpu >= 0 {
         cmd.args(["--cpu", &cpu.to_string()]);
     }
@@ -74,7 +81,11 @@ fn main() {
         }
     }
     let object = pb::ObjectState {
-        position: Some(pb::Vec3 { x: c[0], y: c[1], z: c[2] }),
+        position: Some(pb::Vec3 {
+            x: c[0],
+            y: c[1],
+            z: c[2],
+        }),
         frame: "palm".into(),
         ..Default::default()
     }
@@ -109,7 +120,9 @@ fn main() {
     }
     let _ = child.wait();
     let _ = std::fs::remove_dir_all(&models);
-    println!("handsync-controller --trigger timer --rate-hz {rate} for ~{seconds} s (+1 s start-up)");
+    println!(
+        "handsync-controller --trigger timer --rate-hz {rate} for ~{seconds} s (+1 s start-up)"
+    );
     for line in out.lines() {
         if let Some(rest) = line.strip_prefix("jitter: ") {
             println!("period jitter |actual − nominal| (µs, 1 µs buckets, upper edges): {rest}");

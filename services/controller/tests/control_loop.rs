@@ -180,7 +180,10 @@ fn approach_targets_lie_inside_the_object_towards_each_finger() {
         let x1 = TaskVector::from(p.waypoints[0][i]);
         let x2 = TaskVector::from(p.waypoints[1][i]);
         assert_eq!(x1, tips[i]);
-        assert!((x2.norm() - 0.01).abs() < 1e-12, "x(2) 1 cm from the centre");
+        assert!(
+            (x2.norm() - 0.01).abs() < 1e-12,
+            "x(2) 1 cm from the centre"
+        );
         assert!(x2.dot(&tips[i]) > 0.0, "on the finger's side");
     }
     assert!(approach_plan(1, &tips, &[f64::NAN, 0.0, 0.0], 0.01).is_err());
@@ -222,6 +225,9 @@ fn jitter_histogram_quantiles() {
     h.record(50_000_000); // 50 ms: the open last bucket
     assert_eq!(h.total(), 1001);
     assert_eq!(h.quantile_us(0.5), Some(6));
-    assert_eq!(h.quantile_us(1.0), Some(handsync_controller::JITTER_BUCKETS as u64));
+    assert_eq!(
+        h.quantile_us(1.0),
+        Some(handsync_controller::JITTER_BUCKETS as u64)
+    );
     assert_eq!(h.max_ns(), 50_000_000);
 }

@@ -107,14 +107,24 @@ fn pose() -> [f64; 16] {
 
 /// Runs `warm_up` then `cycles` cycles (state trigger: a new state before each cycle, moved
 /// by a crude joint plant) and returns (allocations during `cycles`, final telemetry).
-fn count(fingers: [AnyFingerController; 4], warm_up: usize, cycles: usize) -> (usize, LoopTelemetry) {
+fn count(
+    fingers: [AnyFingerController; 4],
+    warm_up: usize,
+    cycles: usize,
+) -> (usize, LoopTelemetry) {
     let model = Arc::new(HandModel::allegro_left());
     let kin = Finger::ALL.map(|finger| HandFinger {
         model: model.clone(),
         finger,
     });
-    let hand = HandController::new(kin, fingers, CoupledDs::default(), NoGravity, HandConfig::default())
-        .unwrap();
+    let hand = HandController::new(
+        kin,
+        fingers,
+        CoupledDs::default(),
+        NoGravity,
+        HandConfig::default(),
+    )
+    .unwrap();
     let mut control = ControlLoop::new(
         hand,
         LoopConfig {
@@ -145,18 +155,30 @@ fn count(fingers: [AnyFingerController; 4], warm_up: usize, cycles: usize) -> (u
     // Object centre = mean fingertip (the built-in approach needs one).
     let mut c = [0.0; 3];
     for f in Finger::ALL {
-        let x = model.fingertip_position(f, &JointVector::from_column_slice(&q[f.index() * 4..f.index() * 4 + 4]));
+        let x = model.fingertip_position(
+            f,
+            &JointVector::from_column_slice(&q[f.index() * 4..f.index() * 4 + 4]),
+        );
         for k in 0..3 {
             c[k] += x[k] / 4.0;
         }
     }
-    object_w.write(ObjectSample { position: c, valid: true });
+    object_w.write(ObjectSample {
+        position: c,
+        valid: true,
+    });
     let mut seq = 0;
     let mut run = |n: usize, q: &mut [f64; 16], qd: &mut [f64; 16]| {
         for _ in 0..n {
             seq += 1;
             let now = clock();
-            state_w.write(StateSample { q: *q, qd: *qd, sequence: seq, stamp_ns: seq * 1_000_000, arrival_ns: now });
+            state_w.write(StateSample {
+                q: *q,
+                qd: *qd,
+                sequence: seq,
+                stamp_ns: seq * 1_000_000,
+                arrival_ns: now,
+            });
             control.cycle(now, &clock, &mut io);
             let (cmd, fresh) = cmd_r.read();
             assert!(fresh && cmd.state_sequence == seq);
@@ -181,7 +203,11 @@ fn pinv_loop_cycle_allocates_nothing() {
         )
     });
     let (n, t) = count(fingers, 200, 3_000);
-    assert_eq!(t.mode, LoopMode::Active, "the loop really ran the controller");
+    assert_eq!(
+        t.mode,
+        LoopMode::Active,
+        "the loop really ran the controller"
+    );
     assert_eq!(t.steps, 3_200);
     assert_eq!(n, 0, "allocations in 3000 cycles");
 }
@@ -201,8 +227,10 @@ fn passive_ds_loop_cycle_allocates_nothing() {
 fn qp_loop_cycle_allocates_only_inside_clarabel() {
     let fingers = std::array::from_fn(|_| {
         AnyFingerController::Adaptive(
-            AdaptiveFinger::with_defaults(IkPath::condensed_qp(QpWeights::default(), 1e-3).unwrap())
-                .unwrap(),
+            AdaptiveFinger::with_defaults(
+                IkPath::condensed_qp(QpWeights::default(), 1e-3).unwrap(),
+            )
+            .unwrap(),
         )
     });
     let cycles = 300;

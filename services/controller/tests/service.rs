@@ -12,7 +12,11 @@ use support::plant::{Plant, WAIT, pose, torque_limits};
 
 fn within_limits(c: &pb::TorqueCommand) -> bool {
     let l = torque_limits();
-    c.torque.len() == 16 && c.torque.iter().zip(l).all(|(t, l)| t.is_finite() && t.abs() <= l)
+    c.torque.len() == 16
+        && c.torque
+            .iter()
+            .zip(l)
+            .all(|(t, l)| t.is_finite() && t.abs() <= l)
 }
 
 /// No joint state ever: the controller publishes IDLE, zero torque, answering nothing.
@@ -42,7 +46,10 @@ async fn commands_answer_the_right_state_within_limits() {
         let c = p
             .command_where(Duration::from_secs(2), |c| c.state_sequence >= seq)
             .await;
-        assert_eq!(c.state_sequence, seq, "the command answers the state just sent");
+        assert_eq!(
+            c.state_sequence, seq,
+            "the command answers the state just sent"
+        );
         assert_eq!(c.mode, pb::ControlMode::Active as i32);
         assert!(within_limits(&c), "torque beyond limits: {:?}", c.torque);
         if c.torque.iter().any(|t| *t != 0.0) {
@@ -69,11 +76,17 @@ async fn stale_state_safe_stop_then_active_again() {
     let c = p
         .command_where(WAIT, |c| c.mode == pb::ControlMode::SafeStop as i32)
         .await;
-    assert_eq!(c.state_sequence, last, "safe stop answers the last state seen");
+    assert_eq!(
+        c.state_sequence, last,
+        "safe stop answers the last state seen"
+    );
     let damping = HandConfigDamping::default_damping();
     for (t, l) in c.torque.iter().zip(torque_limits()) {
         let expected = (-damping * 0.1f64).clamp(-l, l);
-        assert!((t - expected).abs() < 1e-12, "damping-only torque {t} vs {expected}");
+        assert!(
+            (t - expected).abs() < 1e-12,
+            "damping-only torque {t} vs {expected}"
+        );
     }
     // Fresh state again → ACTIVE.
     let c = p.until_mode(&q, pb::ControlMode::Active).await;
@@ -111,9 +124,7 @@ async fn bad_joint_states_are_rejected_and_counted() {
         p.state.put_raw(m.encode_to_vec()).await.expect("put");
     }
     let good = p.publish_state(&q, &[0.0; 16]).await;
-    let c = p
-        .command_where(WAIT, |c| c.state_sequence == good)
-        .await;
+    let c = p.command_where(WAIT, |c| c.state_sequence == good).await;
     assert!(within_limits(&c));
     let state_key = p.keys.joints_state();
     let invalid = within(WAIT, async {
@@ -134,7 +145,10 @@ async fn bad_joint_states_are_rejected_and_counted() {
     assert_eq!(invalid, 2);
     // Nothing ever answered the bad ones.
     while let Ok((_, c)) = p.commands.try_recv() {
-        assert!(!bad_seqs.contains(&c.state_sequence), "answered a rejected state");
+        assert!(
+            !bad_seqs.contains(&c.state_sequence),
+            "answered a rejected state"
+        );
     }
     assert_eq!(p.stop().await, Some(0));
 }

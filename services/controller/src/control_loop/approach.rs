@@ -37,9 +37,18 @@ pub fn approach_plan(
         ensure_finite(x1.as_slice(), "fingertip position")?;
         let away = x1 - c;
         let n = away.norm();
-        let x2 = if n > depth { c + away * (depth / n) } else { x1 };
+        let x2 = if n > depth {
+            c + away * (depth / n)
+        } else {
+            x1
+        };
         start[i] = [x1[0], x1[1], x1[2]];
         end[i] = [x2[0], x2[1], x2[2]];
     }
-    PlanInput::new(generation, &[start, end], [FingerRole::Coupled; FINGERS], 0.0)
+    PlanInput::new(
+        generation,
+        &[start, end],
+        [FingerRole::Coupled; FINGERS],
+        0.0,
+    )
 }

@@ -70,7 +70,10 @@ pub struct ControlLoop<K, C, G> {
 
 impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLoop<K, C, G> {
     /// Wraps `hand` (its plan buffer is replaced by one sized for [`MAX_WAYPOINTS`]).
-    pub fn new(mut hand: HandController<K, C, G>, config: LoopConfig) -> Result<Self, ControllerError> {
+    pub fn new(
+        mut hand: HandController<K, C, G>,
+        config: LoopConfig,
+    ) -> Result<Self, ControllerError> {
         if config.period_ns == 0 {
             return Err(ControllerError::InvalidParameter {
                 name: "period",
@@ -80,9 +83,8 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
         crate::error::ensure_positive(config.approach_depth, "approach depth")?;
         // A placeholder plan whose buffer holds the largest plan: later plans are assigned in
         // place without allocating. The loop stays IDLE until a real plan is applied.
-        let placeholder: [[TaskVector; FINGERS]; MAX_WAYPOINTS] = std::array::from_fn(|k| {
-            [TaskVector::new(0.0, 0.0, k as f64 * 0.01); FINGERS]
-        });
+        let placeholder: [[TaskVector; FINGERS]; MAX_WAYPOINTS] =
+            std::array::from_fn(|k| [TaskVector::new(0.0, 0.0, k as f64 * 0.01); FINGERS]);
         hand.set_plan(AttractorSequence::new(&placeholder, 0.0)?);
         Ok(Self {
             hand,
@@ -217,7 +219,10 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
         };
         self.last_stepped_stamp_ns = state.stamp_ns;
         self.telemetry.steps += 1;
-        match self.hand.step(&state.q, &state.qd, dt, &mut self.command.torque) {
+        match self
+            .hand
+            .step(&state.q, &state.qd, dt, &mut self.command.torque)
+        {
             Ok(_) => LoopMode::Active,
             Err(_) => {
                 // The library already wrote the safe-stop torques into `command.torque`.
@@ -232,7 +237,11 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
         let limits = self.hand.config().torque_limit;
         let mut clamps = 0;
         for (t, lim) in self.command.torque.iter_mut().zip(limits) {
-            let v = if t.is_finite() { t.clamp(-lim, lim) } else { 0.0 };
+            let v = if t.is_finite() {
+                t.clamp(-lim, lim)
+            } else {
+                0.0
+            };
             if v != *t {
                 clamps += 1;
                 *t = v;
@@ -250,7 +259,12 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
             let q = JointVector::from_column_slice(&state.q[i * NJ..(i + 1) * NJ]);
             *tip = self.hand.kinematics()[i].position(&q);
         }
-        match approach_plan(u64::MAX, &tips, &object.position, self.config.approach_depth) {
+        match approach_plan(
+            u64::MAX,
+            &tips,
+            &object.position,
+            self.config.approach_depth,
+        ) {
             Ok(plan) => self.apply_plan(&plan, PlanSource::BuiltInApproach),
             Err(_) => self.telemetry.rejected_plans += 1,
         }

@@ -29,7 +29,8 @@ pub fn object_centre(q: &[f64; 16]) -> [f64; 3] {
     let m = HandModel::allegro_left();
     let mut c = [0.0; 3];
     for f in Finger::ALL {
-        let qi = nalgebra::SVector::<f64, 4>::from_column_slice(&q[f.index() * 4..f.index() * 4 + 4]);
+        let qi =
+            nalgebra::SVector::<f64, 4>::from_column_slice(&q[f.index() * 4..f.index() * 4 + 4]);
         let x = m.fingertip_position(f, &qi);
         for k in 0..3 {
             c[k] += x[k] / 4.0;
@@ -87,7 +88,14 @@ impl Plant {
         ));
         let listen = format!("tcp/127.0.0.1:{}", free_port().expect("port"));
         let child = Command::new(env!("CARGO_BIN_EXE_handsync-controller"))
-            .args(["--hand", "left", "--connect", &endpoint, "--listen", &listen])
+            .args([
+                "--hand",
+                "left",
+                "--connect",
+                &endpoint,
+                "--listen",
+                &listen,
+            ])
             .args(["--status-every", "0"])
             .args(extra)
             .env("HANDSYNC_MODELS_DIR", &models_dir)

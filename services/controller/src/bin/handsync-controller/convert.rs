@@ -39,7 +39,10 @@ fn v3(v: &Option<pb::Vec3>) -> Option<[f64; 3]> {
 /// (reach x⁽²⁾); `coupled = false` → independent; fingers absent from the plan are inactive.
 pub fn grasp_plan(m: &pb::GraspPlan, generation: u64) -> Result<PlanInput, String> {
     if m.status != pb::GraspStatus::ForceClosure as i32 {
-        return Err(format!("grasp plan status {} is not FORCE_CLOSURE", m.status));
+        return Err(format!(
+            "grasp plan status {} is not FORCE_CLOSURE",
+            m.status
+        ));
     }
     if m.stale {
         return Err("grasp plan marked stale".into());
@@ -76,7 +79,10 @@ pub fn task_goal(m: &pb::TaskGoal, generation: u64) -> Result<PlanInput, String>
             return Err("finger attractors need x1 and x2".into());
         }
         if n + 1 > MAX_WAYPOINTS {
-            return Err(format!("{n} steps: at most {} supported", MAX_WAYPOINTS - 1));
+            return Err(format!(
+                "{n} steps: at most {} supported",
+                MAX_WAYPOINTS - 1
+            ));
         }
         if *steps.get_or_insert(n) != n {
             return Err("fingers have different numbers of steps".into());

@@ -116,7 +116,9 @@ fn load_initial_gains(control: &mut Loop, path: &std::path::Path) {
             }
             tracing::info!(path = %path.display(), fingers = n, "adaptive gains loaded");
         }
-        Err(e) => tracing::warn!(path = %path.display(), "gains file unusable ({e}); starting at zero"),
+        Err(e) => {
+            tracing::warn!(path = %path.display(), "gains file unusable ({e}); starting at zero")
+        }
     }
 }
 
@@ -336,4 +338,3 @@ async fn main() -> anyhow::Result<()> {
     node.stop().await?;
     Ok(())
 }
-

@@ -35,7 +35,10 @@ pub fn configure_current_thread(priority: i32, cpu: Option<usize>) {
             tracing::info!(cpu, "loop thread pinned");
         } else {
             let err = std::io::Error::last_os_error();
-            tracing::warn!(cpu, "could not pin the loop thread ({err}); it runs unpinned");
+            tracing::warn!(
+                cpu,
+                "could not pin the loop thread ({err}); it runs unpinned"
+            );
         }
     }
 }

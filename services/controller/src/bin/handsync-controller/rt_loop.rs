@@ -11,8 +11,8 @@ use std::time::{Duration, Instant};
 
 use handsync_bus::{SlotReader, SlotWriter};
 use handsync_controller::{
-    CommandOut, ControlLoop, FingerController, FingerKinematics, GravityCompensation,
-    LoopIo, LoopTelemetry, ObjectSample, PlanInput, StateSample, Trigger,
+    CommandOut, ControlLoop, FingerController, FingerKinematics, GravityCompensation, LoopIo,
+    LoopTelemetry, ObjectSample, PlanInput, StateSample, Trigger,
 };
 
 static EPOCH: OnceLock<Instant> = OnceLock::new();
@@ -117,7 +117,9 @@ fn sleep_until(deadline: Instant) {
     let wait = deadline - now;
     let total = ts.tv_nsec as i64 + wait.subsec_nanos() as i64;
     let target = libc::timespec {
-        tv_sec: ts.tv_sec + wait.as_secs() as libc::time_t + (total / 1_000_000_000) as libc::time_t,
+        tv_sec: ts.tv_sec
+            + wait.as_secs() as libc::time_t
+            + (total / 1_000_000_000) as libc::time_t,
         tv_nsec: (total % 1_000_000_000) as _,
     };
     loop {

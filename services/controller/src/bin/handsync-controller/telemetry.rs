@@ -47,7 +47,10 @@ pub async fn run(
             tracing::info!(mode = ?t.mode, "controller mode");
             let _ = health.try_send(report);
         }
-        if let Err(e) = publisher.put(convert::telemetry(&t, settings.controller)).await {
+        if let Err(e) = publisher
+            .put(convert::telemetry(&t, settings.controller))
+            .await
+        {
             tracing::debug!("telemetry publish failed: {e}");
         }
         if status_every > 0 && n.is_multiple_of(status_every) {

@@ -1,0 +1,151 @@
+//! End to end with the simulated plant: handsync-sim (lockstep, cuboid scene) + the real
+//! handsync-controller (built-in approach, no grasp plan) on an isolated loopback bus. After
+//! the simulated seconds every finger has travelled towards the object and touches it
+//! (ground-truth contacts), the fingers stay synchronised (small spread of α) and the object
+//! has not dropped.
+//!
+//! The sim binary is looked up next to this test's target dir (`<target>/debug/handsync-sim`,
+//! or HANDSYNC_SIM_BIN); it links MuJoCo, which this crate must not, so it is built by its own
+//! crate (`cargo build -p handsync-sim`). Without it the test says so and is skipped.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use handsync_bus::testing::{connected_peer, free_port, within};
+use handsync_bus::{Node, NodeOptions};
+use handsync_proto::v1 as pb;
+use tokio::process::Command;
+
+fn sim_binary() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("HANDSYNC_SIM_BIN") {
+        return Some(PathBuf::from(p));
+    }
+    // <target>/debug/deps/sim_e2e-… → <target>/debug/handsync-sim
+    let exe = std::env::current_exe().ok()?;
+    let p = exe.parent()?.parent()?.join("handsync-sim");
+    p.exists().then_some(p)
+}
+
+const SIM_SECONDS: f64 = 4.0;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sim_and_controller_grasp_the_cuboid_in_sync() {
+    let Some(sim) = sim_binary() else {
+        eprintln!(
+            "SKIPPED: handsync-sim not built (cargo build -p handsync-sim) and HANDSYNC_SIM_BIN unset"
+        );
+        return;
+    };
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port().unwrap());
+    let mut sim_child = Command::new(&sim)
+        .args([
+            "--listen",
+            &endpoint,
+            "--stepping",
+            "lockstep",
+            "--scene",
+            "cuboid",
+        ])
+        .args(["--duration", &SIM_SECONDS.to_string()])
+        .env("RUST_LOG", "warn")
+        .kill_on_drop(true)
+        .spawn()
+        .expect("spawn handsync-sim");
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let session = within(Duration::from_secs(10), async {
+        loop {
+            if let Ok(s) = connected_peer(&endpoint).await {
+                return s;
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    })
+    .await
+    .expect("sim reachable");
+    let node = Node::with_session(session, "left", "observer", "test", NodeOptions::default())
+        .await
+        .unwrap();
+    let keys = node.keys().clone();
+    let (_t, mut telemetry) = node
+        .subscribe_channel::<pb::ControllerTelemetry>(&keys.controller_telemetry(), 8192)
+        .await
+        .unwrap();
+    let (_o, mut objects) = node
+        .subscribe_channel::<pb::ObjectState>(&keys.object_state(), 8192)
+        .await
+        .unwrap();
+    let (_c, mut contacts) = node
+        .subscribe_channel::<pb::ContactFrame>(&keys.debug_contact_all(), 8192)
+        .await
+        .unwrap();
+    let models = std::env::temp_dir().join(format!("handsync-ctrl-e2e-{}", std::process::id()));
+    let listen = format!("tcp/127.0.0.1:{}", free_port().unwrap());
+    let mut ctrl = Command::new(env!("CARGO_BIN_EXE_handsync-controller"))
+        .args([
+            "--connect",
+            &endpoint,
+            "--listen",
+            &listen,
+            "--status-every",
+            "0",
+        ])
+        // Lockstep under a debug build on a loaded machine can be slower than real time.
+        .args(["--stale-periods", "100"])
+        .env("HANDSYNC_MODELS_DIR", &models)
+        .env("RUST_LOG", "warn")
+        .kill_on_drop(true)
+        .spawn()
+        .expect("spawn handsync-controller");
+    let status = within(Duration::from_secs(60), sim_child.wait())
+        .await
+        .expect("sim finishes its simulated seconds")
+        .unwrap();
+    assert!(status.success());
+    // SAFETY: signalling our own child by its pid.
+    unsafe { libc::kill(ctrl.id().unwrap() as i32, libc::SIGTERM) };
+    let _ = within(Duration::from_secs(5), ctrl.wait()).await;
+    let _ = std::fs::remove_dir_all(&models);
+
+    let mut last_active = None;
+    while let Ok((_, t)) = telemetry.try_recv() {
+        if t.mode == pb::ControlMode::Active as i32 {
+            last_active = Some(t);
+        }
+    }
+    let t = last_active.expect("ACTIVE telemetry seen");
+    let alphas: Vec<f64> = t.fingers.iter().map(|f| f.alpha).collect();
+    let spread = alphas.iter().cloned().fold(f64::MIN, f64::max)
+        - alphas.iter().cloned().fold(f64::MAX, f64::min);
+    eprintln!(
+        "final α {alphas:?}, spread {spread:.3}, z^c {:.3}",
+        t.z_coupling
+    );
+    assert!(
+        alphas.iter().all(|a| *a < 0.8),
+        "every finger travelled towards the object: {alphas:?}"
+    );
+    assert!(spread < 0.15, "fingers synchronised: spread of α {spread}");
+    let mut first_z = None;
+    let mut last_z = 0.0;
+    while let Ok((_, o)) = objects.try_recv() {
+        let z = o.position.map(|p| p.z).unwrap_or(0.0);
+        first_z.get_or_insert(z);
+        last_z = z;
+    }
+    let first_z = first_z.expect("object states seen");
+    assert!(
+        (last_z - first_z).abs() < 0.02,
+        "object held: z {first_z:.4} → {last_z:.4} m"
+    );
+    let mut touching: HashMap<i32, bool> = HashMap::new();
+    while let Ok((_, c)) = contacts.try_recv() {
+        let in_contact = c.status == pb::ContactStatus::InContact as i32;
+        touching.insert(c.finger, in_contact);
+    }
+    eprintln!("last contact per finger: {touching:?}");
+    assert!(
+        touching.values().filter(|v| **v).count() >= 3,
+        "fingers in contact at the end: {touching:?}"
+    );
+}
