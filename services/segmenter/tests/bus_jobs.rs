@@ -34,6 +34,22 @@ async fn wait_workers(session: &zenoh::Session, n: usize) {
         .expect("workers never appeared");
 }
 
+/// A peer connected to every endpoint (peers do not forward between their neighbours).
+async fn mesh_peer(endpoints: &[&str]) -> zenoh::Session {
+    let mut c = zenoh::Config::default();
+    let list = serde_json::to_string(endpoints).unwrap();
+    for (k, v) in [
+        ("mode", "\"peer\""),
+        ("connect/endpoints", list.as_str()),
+        ("listen/endpoints", "[]"),
+        ("scouting/multicast/enabled", "false"),
+        ("scouting/gossip/enabled", "false"),
+    ] {
+        c.insert_json5(k, v).unwrap();
+    }
+    zenoh::open(c).await.expect("probe session")
+}
+
 fn outcome_json(path: &std::path::Path) -> serde_json::Value {
     let mut v: serde_json::Value =
         serde_json::from_slice(&std::fs::read(path).expect("read outcome")).expect("json");
@@ -49,7 +65,7 @@ async fn killed_worker_mid_job_still_gives_the_single_worker_result() {
     let (ea, eb) = (endpoint(), endpoint());
     let mut a = worker("wa", &ea, &[], &dir);
     let mut b = worker("wb", &eb, &[&ea], &dir);
-    let probe = testing::connected_peer(&ea).await.expect("probe session");
+    let probe = mesh_peer(&[&ea, &eb]).await;
     wait_workers(&probe, 2).await;
 
     let (trials, iterations, seed) = (8, 40, 11);
