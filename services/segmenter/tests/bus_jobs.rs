@@ -73,7 +73,11 @@ async fn killed_worker_mid_job_still_gives_the_single_worker_result() {
     args.extend(["--job-id".into(), "kill1".into()]);
     let (mut sub, mut lines) = submit(&[&ea, &eb], &args);
     let head = read_until(&mut lines, "accepted by segmenter/").await;
-    let coordinator = if head.iter().any(|l| l.contains("segmenter/wa")) { "wa" } else { "wb" };
+    let coordinator = if head.iter().any(|l| l.contains("segmenter/wa")) {
+        "wa"
+    } else {
+        "wb"
+    };
     // Mid-job: at least one trial finished, more to run.
     let _ = read_until(&mut lines, "1/8 trials").await;
     let victim = if coordinator == "wa" { &mut b } else { &mut a };
@@ -98,8 +102,14 @@ async fn killed_worker_mid_job_still_gives_the_single_worker_result() {
         .expect("segment ran");
     assert!(st.success());
     let (dist, single) = (outcome_json(&persisted), outcome_json(&local));
-    assert_eq!(dist["trials"].as_array().map(Vec::len), Some(trials as usize));
-    assert_eq!(dist, single, "distributed result differs from the single-worker run");
+    assert_eq!(
+        dist["trials"].as_array().map(Vec::len),
+        Some(trials as usize)
+    );
+    assert_eq!(
+        dist, single,
+        "distributed result differs from the single-worker run"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -135,7 +145,11 @@ async fn submit_progress_result_and_cancel() {
     assert_eq!(r.state, pb::JobState::Done as i32);
     assert_eq!(r.state_sequences.len(), 2);
     assert!(r.num_states >= 1);
-    assert!((0.0..=1.0).contains(&r.hamming_error), "labels are known: {}", r.hamming_error);
+    assert!(
+        (0.0..=1.0).contains(&r.hamming_error),
+        "labels are known: {}",
+        r.hamming_error
+    );
     let plan = r.plan.expect("a plan");
     assert!(!plan.segments.is_empty());
     assert!(plan.segments.iter().all(|s| s.roles.len() == 4));
@@ -185,40 +199,86 @@ async fn malformed_jobs_get_a_clear_error() {
     let probe = testing::connected_peer(&ea).await.expect("probe session");
     wait_workers(&probe, 1).await;
 
-    let e = submit_raw(&probe, vec![0xff, 0x01, 0x02]).await.unwrap_err();
+    let e = submit_raw(&probe, vec![0xff, 0x01, 0x02])
+        .await
+        .unwrap_err();
     assert!(e.contains("malformed handsync.v1.SegmentationJob"), "{e}");
 
-    let seq = |dim: u32, data: Vec<f64>| pb::Sequence { dim, data, labels: vec![] };
+    let seq = |dim: u32, data: Vec<f64>| pb::Sequence {
+        dim,
+        data,
+        labels: vec![],
+    };
     let job = |demos: Vec<pb::Demonstration>, trials: u32| pb::SegmentationJob {
         demonstrations: demos,
-        settings: Some(pb::SegmentationSettings { trials, iterations: 4, ..Default::default() }),
+        settings: Some(pb::SegmentationSettings {
+            trials,
+            iterations: 4,
+            ..Default::default()
+        }),
         ..Default::default()
     };
-    let demo = |seqs| pb::Demonstration { name: "d".into(), rate_hz: 50.0, sequences: seqs, ..Default::default() };
+    let demo = |seqs| pb::Demonstration {
+        name: "d".into(),
+        rate_hz: 50.0,
+        sequences: seqs,
+        ..Default::default()
+    };
     let cases = [
         (job(vec![], 2), "no demonstrations"),
-        (job(vec![demo(vec![seq(2, vec![0.0, f64::NAN, 1.0, 2.0])])], 2), "not finite"),
-        (job(vec![demo(vec![seq(3, vec![0.0; 7])])], 2), "multiple of dim"),
-        (job(vec![demo(vec![seq(2, vec![0.0; 8])]), demo(vec![seq(3, vec![0.0; 9])])], 2), "differs"),
+        (
+            job(vec![demo(vec![seq(2, vec![0.0, f64::NAN, 1.0, 2.0])])], 2),
+            "not finite",
+        ),
+        (
+            job(vec![demo(vec![seq(3, vec![0.0; 7])])], 2),
+            "multiple of dim",
+        ),
+        (
+            job(
+                vec![
+                    demo(vec![seq(2, vec![0.0; 8])]),
+                    demo(vec![seq(3, vec![0.0; 9])]),
+                ],
+                2,
+            ),
+            "differs",
+        ),
         (job(vec![demo(vec![])], 2), "no sequences"),
     ];
     for (j, why) in cases {
         let e = submit_raw(&probe, j.encode_to_vec()).await.unwrap_err();
         assert!(e.contains(why), "expected {why:?} in {e:?}");
     }
-    let mut bad_id = job(vec![demo(vec![seq(2, (0..40).map(f64::from).collect())])], 2);
+    let mut bad_id = job(
+        vec![demo(vec![seq(2, (0..40).map(f64::from).collect())])],
+        2,
+    );
     bad_id.job_id = "a/b".into();
-    let e = submit_raw(&probe, bad_id.encode_to_vec()).await.unwrap_err();
+    let e = submit_raw(&probe, bad_id.encode_to_vec())
+        .await
+        .unwrap_err();
     assert!(e.contains("invalid job id"), "{e}");
 
     // Still serving: a valid ψ-only job (no kinematics: no plan) is accepted and finishes.
-    let mut ok = job(vec![demo(vec![seq(2, (0..80).map(|i| (i % 7) as f64).collect())])], 2);
+    let mut ok = job(
+        vec![demo(vec![seq(
+            2,
+            (0..80).map(|i| (i % 7) as f64).collect(),
+        )])],
+        2,
+    );
     ok.job_id = "psi-only".into();
-    let reply = submit_raw(&probe, ok.encode_to_vec()).await.expect("accepted");
+    let reply = submit_raw(&probe, ok.encode_to_vec())
+        .await
+        .expect("accepted");
     let p = pb::JobProgress::decode(&*reply).expect("JobProgress");
     assert_eq!(p.job_id, "psi-only");
     assert_eq!(p.state, pb::JobState::Queued as i32);
     wait_file(&dir.join("psi-only.json")).await;
-    assert!(a.try_wait().unwrap().is_none(), "the service must still run");
+    assert!(
+        a.try_wait().unwrap().is_none(),
+        "the service must still run"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -49,20 +49,18 @@ pub fn worker(instance: &str, listen: &str, connect: &[&str], plans: &Path) -> C
 
 /// The small synthetic job's arguments (2 short demonstrations, few sweeps: debug-build sized).
 pub fn job_args(trials: u32, iterations: u32, seed: u64) -> Vec<String> {
-    [
-        "--demo", "synthetic", "--demos", "2", "--cycles", "1",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .chain([
-        "--trials".into(),
-        trials.to_string(),
-        "--iterations".into(),
-        iterations.to_string(),
-        "--seed".into(),
-        seed.to_string(),
-    ])
-    .collect()
+    ["--demo", "synthetic", "--demos", "2", "--cycles", "1"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([
+            "--trials".into(),
+            trials.to_string(),
+            "--iterations".into(),
+            iterations.to_string(),
+            "--seed".into(),
+            seed.to_string(),
+        ])
+        .collect()
 }
 
 /// `submit` connected to `connect`, stdout piped line by line.

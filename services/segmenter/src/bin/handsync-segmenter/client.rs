@@ -40,9 +40,7 @@ pub async fn ask(
     if let Some(p) = payload {
         get = get.payload(p);
     }
-    let replies = get
-        .await
-        .map_err(|e| anyhow::anyhow!("query {key}: {e}"))?;
+    let replies = get.await.map_err(|e| anyhow::anyhow!("query {key}: {e}"))?;
     let mut errors = Vec::new();
     while let Ok(reply) = replies.recv_async().await {
         match reply.result() {
@@ -128,7 +126,14 @@ pub async fn submit(session: &zenoh::Session, args: &SubmitArgs) -> anyhow::Resu
             _ = tokio::time::sleep_until(deadline) => bail!("no result within {} s", args.timeout_s),
         }
     }
-    let bytes = ask(session, &result_key, None, QueryTarget::All, Duration::from_secs(30)).await?;
+    let bytes = ask(
+        session,
+        &result_key,
+        None,
+        QueryTarget::All,
+        Duration::from_secs(30),
+    )
+    .await?;
     let r: pb::SegmentationResult = decode(&bytes)?;
     if args.json {
         let seqs: Vec<Vec<u32>> = r
@@ -189,7 +194,10 @@ pub async fn submit(session: &zenoh::Session, args: &SubmitArgs) -> anyhow::Resu
     {
         std::fs::write(path, plan.encode_to_vec())
             .with_context(|| format!("writing {}", path.display()))?;
-        println!("plan (handsync.v1.TaskPlan, protobuf) written to {}", path.display());
+        println!(
+            "plan (handsync.v1.TaskPlan, protobuf) written to {}",
+            path.display()
+        );
     }
     Ok(())
 }

@@ -274,13 +274,13 @@ impl Coordinator {
                     let path = self.plans_dir.join(format!("{}.json", job.id));
                     let saved = std::fs::create_dir_all(&self.plans_dir)
                         .map_err(|e| e.to_string())
-                        .and_then(|_| {
-                            serde_json::to_vec_pretty(&o).map_err(|e| e.to_string())
-                        })
+                        .and_then(|_| serde_json::to_vec_pretty(&o).map_err(|e| e.to_string()))
                         .and_then(|b| std::fs::write(&path, b).map_err(|e| e.to_string()));
                     let mut s = lock(&job.status);
                     s.message = match saved {
-                        Ok(()) => format!("done: {} states, saved {}", o.num_states, path.display()),
+                        Ok(()) => {
+                            format!("done: {} states, saved {}", o.num_states, path.display())
+                        }
                         Err(e) => format!("done: {} states, NOT saved: {e}", o.num_states),
                     };
                     s.best = o.log_likelihood;

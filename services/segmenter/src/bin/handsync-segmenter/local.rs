@@ -124,7 +124,9 @@ pub fn segment_locally(args: &JobArgs) -> anyhow::Result<JobOutcome> {
             ..
         } = p
         {
-            eprintln!("trial {trial} done ({finished}/{of}): joint log-lik {joint_log_likelihood:.3}");
+            eprintln!(
+                "trial {trial} done ({finished}/{of}): joint log-lik {joint_log_likelihood:.3}"
+            );
         }
     };
     let out = run_protocol(

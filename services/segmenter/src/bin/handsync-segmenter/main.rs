@@ -17,7 +17,10 @@ use handsync_bus::Node;
 use handsync_bus::cli::{BusArgs, init_logging, shutdown_signal};
 
 #[derive(Parser)]
-#[command(name = "handsync-segmenter", about = "Sticky HDP-HMM segmentation jobs")]
+#[command(
+    name = "handsync-segmenter",
+    about = "Sticky HDP-HMM segmentation jobs"
+)]
 struct Cli {
     #[command(flatten)]
     bus: BusArgs,
@@ -97,9 +100,9 @@ async fn serve(bus: &BusArgs, args: &ServeArgs) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| format!("seg-{}", std::process::id()));
     handsync_bus::check_part(&instance)?;
-    let threads = args.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    });
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let node = Arc::new(Node::start(&config, "segmenter", &instance).await?);
     let cancels = worker::CancelFlags::default();
     let mut tasks = vec![worker::serve(node.session(), &instance, threads, cancels.clone()).await?];

@@ -168,7 +168,10 @@ pub fn result_to_wire(o: &JobOutcome) -> pb::SegmentationResult {
                 labels: vec![],
             })
             .collect(),
-        plan: o.plan.as_ref().map(|p| plan_to_wire(p, &o.job_id, o.rate_hz)),
+        plan: o
+            .plan
+            .as_ref()
+            .map(|p| plan_to_wire(p, &o.job_id, o.rate_hz)),
         hamming_error: o.hamming.unwrap_or(-1.0),
     }
 }

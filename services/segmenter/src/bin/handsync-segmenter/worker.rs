@@ -59,7 +59,11 @@ impl CancelFlags {
 }
 
 /// Runs one trial of a work order (blocking).
-pub fn run_order(order: &WorkOrder, trial: u32, cancel: &AtomicBool) -> Result<TrialResult, String> {
+pub fn run_order(
+    order: &WorkOrder,
+    trial: u32,
+    cancel: &AtomicBool,
+) -> Result<TrialResult, String> {
     order
         .sampler
         .validate(order.data.dim())
@@ -75,7 +79,11 @@ pub fn run_order(order: &WorkOrder, trial: u32, cancel: &AtomicBool) -> Result<T
     .map_err(|e| e.to_string())
 }
 
-async fn handle(query: zenoh::query::Query, permits: Arc<tokio::sync::Semaphore>, cancels: CancelFlags) {
+async fn handle(
+    query: zenoh::query::Query,
+    permits: Arc<tokio::sync::Semaphore>,
+    cancels: CancelFlags,
+) {
     let trial = query
         .parameters()
         .get("trial")
