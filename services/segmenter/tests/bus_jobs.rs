@@ -92,6 +92,7 @@ async fn killed_worker_mid_job_still_gives_the_single_worker_result() {
     let local = dir.join("local.json");
     let mut cmd = tokio::process::Command::new(BIN);
     bus_env(&mut cmd)
+        .stdout(std::process::Stdio::null())
         .arg("segment")
         .args(job_args(trials, iterations, seed))
         .arg("--outcome")

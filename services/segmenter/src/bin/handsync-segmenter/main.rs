@@ -111,7 +111,7 @@ async fn serve(bus: &BusArgs, args: &ServeArgs) -> anyhow::Result<()> {
         &instance,
         args.plans_dir.clone(),
         args.slots_per_worker,
-        cancels,
+        cancels.clone(),
     );
     tasks.extend(coordinator.serve().await?);
     // Announced only once the run queryable exists, so a coordinator never queries too early.
@@ -124,6 +124,8 @@ async fn serve(bus: &BusArgs, args: &ServeArgs) -> anyhow::Result<()> {
     tracing::info!(%instance, threads, "segmenter serving");
     shutdown_signal().await;
     tracing::info!("stopping");
+    // Running trials stop at their next sweep (their coordinators re-run them elsewhere).
+    cancels.cancel_all();
     let _ = token.undeclare().await;
     for t in &tasks {
         t.abort();

@@ -123,7 +123,7 @@ pub fn plan_to_wire(plan: &TaskPlan, job_id: &str, rate_hz: f64) -> pb::TaskPlan
         }
     }
     let mut detached_attractors = Vec::new();
-    for f in 0..FINGERS.len() {
+    for (f, finger) in WIRE_FINGER.iter().enumerate() {
         let x2: Vec<pb::Vec3> = plan
             .order
             .iter()
@@ -136,7 +136,7 @@ pub fn plan_to_wire(plan: &TaskPlan, job_id: &str, rate_hz: f64) -> pb::TaskPlan
             .collect();
         if !x2.is_empty() {
             detached_attractors.push(pb::FingerAttractors {
-                finger: WIRE_FINGER[f] as i32,
+                finger: *finger as i32,
                 role: pb::FingerRole::Detached as i32,
                 x1: vec![],
                 x2,

@@ -88,7 +88,7 @@ fn rows(seq: &pb::Sequence, what: &str) -> Result<usize, String> {
     if dim == 0 {
         return Err(format!("{what}: dim is 0"));
     }
-    if seq.data.is_empty() || seq.data.len() % dim != 0 {
+    if seq.data.is_empty() || !seq.data.len().is_multiple_of(dim) {
         return Err(format!(
             "{what}: {} values is not a positive multiple of dim {dim}",
             seq.data.len()

@@ -56,6 +56,15 @@ impl CancelFlags {
             Err(_) => Arc::new(AtomicBool::new(false)),
         }
     }
+
+    /// Stops every trial of every job (shutdown).
+    pub fn cancel_all(&self) {
+        if let Ok(m) = self.0.lock() {
+            for f in m.values() {
+                f.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
+        }
+    }
 }
 
 /// Runs one trial of a work order (blocking).
