@@ -242,3 +242,66 @@ pub fn demonstration_to(d: &ProcessedDemonstration) -> pb::Demonstration {
         synthetic: false,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use handsync_segmenter::{ObservationSettings, SyntheticGaiting, process_demonstration};
+
+    #[test]
+    fn zero_settings_mean_the_defaults() {
+        let s = settings_from(Some(&pb::SegmentationSettings {
+            iterations: 40,
+            ..Default::default()
+        }))
+        .unwrap();
+        let d = SegmentSettings::default();
+        assert_eq!(s.sampler.truncation, d.sampler.truncation);
+        assert_eq!(s.protocol.trials, d.protocol.trials);
+        assert_eq!(s.sampler.concentrations, d.sampler.concentrations);
+        assert_eq!((s.sampler.iterations, s.sampler.burn_in), (40, 20));
+    }
+
+    #[test]
+    fn bad_settings_are_rejected() {
+        for bad in [
+            pb::SegmentationSettings {
+                kappa: -1.0,
+                ..Default::default()
+            },
+            pb::SegmentationSettings {
+                alpha: f64::NAN,
+                ..Default::default()
+            },
+            pb::SegmentationSettings {
+                trials: 1_000_000,
+                ..Default::default()
+            },
+        ] {
+            assert!(settings_from(Some(&bad)).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn a_processed_demonstration_survives_the_wire() {
+        let raw = SyntheticGaiting {
+            cycles: 1,
+            ..Default::default()
+        }
+        .generate("d");
+        let p = process_demonstration(&raw, &ObservationSettings::default()).unwrap();
+        let job = pb::SegmentationJob {
+            demonstrations: vec![demonstration_to(&p)],
+            ..Default::default()
+        };
+        let input = job_input(&job).unwrap();
+        let back = &input.processed.as_ref().unwrap()[0];
+        assert_eq!(back.psi(), p.psi());
+        assert_eq!(back.positions, p.positions);
+        assert_eq!(back.velocities, p.velocities);
+        assert_eq!(back.object_twist, p.object_twist);
+        assert_eq!(back.labels, p.labels);
+        assert_eq!(input.labels.as_ref().map(Vec::len), Some(1));
+        assert_eq!(input.observations.total_len(), p.len());
+    }
+}
