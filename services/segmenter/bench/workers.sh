@@ -10,7 +10,7 @@ ITERS=${3:-400}
 PA=$((20000 + RANDOM % 20000)); PB=$((PA + 1))
 EA=tcp/127.0.0.1:$PA; EB=tcp/127.0.0.1:$PB
 PLANS=$(mktemp -d)
-export HANDSYNC_ZENOH_LISTEN= HANDSYNC_ZENOH_CONNECT= HANDSYNC_ZENOH_MULTICAST=false RUST_LOG=warn
+export HANDSYNC_ZENOH_LISTEN= HANDSYNC_ZENOH_CONNECT= HANDSYNC_ZENOH_MULTICAST=false RUST_LOG=${RUST_LOG:-warn}
 W="--threads 1 --slots-per-worker 1 --plans-dir $PLANS"
 JOB="--demo synthetic --demos 3 --cycles 4 --trials $TRIALS --iterations $ITERS --seed 1"
 pids=()
