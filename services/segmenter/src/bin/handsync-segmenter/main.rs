@@ -3,6 +3,7 @@
 
 mod client;
 mod coordinator;
+mod dispatch;
 mod local;
 mod outcome;
 mod wire;
