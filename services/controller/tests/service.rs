@@ -35,7 +35,9 @@ async fn idle_zero_torque_before_any_state() {
 /// plant (a crude joint-space integrator) moves.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn commands_answer_the_right_state_within_limits() {
-    let mut p = Plant::start(&[]).await;
+    // Generous watchdog: this test is about answers and limits, not staleness, and a loaded
+    // machine can delay a state past 5 ms between its arrival and the cycle.
+    let mut p = Plant::start(&["--stale-periods", "200"]).await;
     let mut q = pose();
     p.until_mode(&q, pb::ControlMode::Active).await;
     let mut qd = [0.0; 16];
@@ -72,14 +74,15 @@ async fn stale_state_safe_stop_then_active_again() {
     p.until_mode(&q, pb::ControlMode::Active).await;
     let qd = [0.1; 16];
     let last = p.publish_state(&q, &qd).await;
-    // Silence: the watchdog (park_timeout = one period) must switch to SAFE_STOP.
+    // Silence: the watchdog (park_timeout = one period) must switch to SAFE_STOP, answering
+    // the last state seen. On a loaded machine the watchdog may already have fired once in the
+    // gap before `last` was published (a safe stop answering an older state), so wait for the
+    // one that answers `last`.
     let c = p
-        .command_where(WAIT, |c| c.mode == pb::ControlMode::SafeStop as i32)
+        .command_where(WAIT, |c| {
+            c.mode == pb::ControlMode::SafeStop as i32 && c.state_sequence == last
+        })
         .await;
-    assert_eq!(
-        c.state_sequence, last,
-        "safe stop answers the last state seen"
-    );
     let damping = HandConfigDamping::default_damping();
     for (t, l) in c.torque.iter().zip(torque_limits()) {
         let expected = (-damping * 0.1f64).clamp(-l, l);

@@ -147,6 +147,8 @@ fn save_final_gains(control: &Loop, path: &std::path::Path) {
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
     handsync_bus::cli::init_logging();
+    // Installed first: a SIGTERM during start-up still gets the clean stop.
+    let shutdown = handsync_bus::cli::shutdown_signal();
     let args = Args::parse();
     let bus = args.bus.resolve()?;
     rt_loop::now_ns();
@@ -292,7 +294,6 @@ async fn main() -> anyhow::Result<()> {
         "handsync-controller running"
     );
 
-    let shutdown = handsync_bus::cli::shutdown_signal();
     tokio::pin!(shutdown);
     loop {
         tokio::select! {
