@@ -4,14 +4,20 @@
 # Set-up installs, inside the repository only: MuJoCo 3.17.0 (PyPI wheel) in .deps/mujoco,
 # libtorch 2.13.0 (PyPI torch wheel, CPU use, ~540 MB) in .deps/torch,
 # and a Python venv in .venv for the Python interop example and test.
+# Deployment (deploy/): zenohd 1.10.2 built once into .deps/zenohd; images made locally.
+#   make deploy-up / deploy-down   the compose stack (release binaries) on this machine
+#   make compose-test              the compose test (debug binaries of `cargo test`)
 
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 DEMO_SECONDS ?= 30
 export HANDSYNC_PYTHON := $(abspath $(PY))
+ZENOHD_DIR ?= .deps/zenohd
+export ZENOHD := $(abspath $(ZENOHD_DIR))/bin/zenohd
+COMPOSE := docker-compose -p handsync -f deploy/docker-compose.yml
 
-.PHONY: demo test setup setup-mujoco setup-libtorch setup-python build-release bench clean-deps
+.PHONY: demo test compose-test deploy-up deploy-down zenohd images setup setup-mujoco setup-libtorch setup-python build-release bench clean-deps
 
 setup: setup-mujoco setup-libtorch setup-python
 
@@ -34,8 +40,29 @@ build-release: setup-mujoco setup-libtorch
 demo: build-release
 	./target/release/handsync demo --duration $(DEMO_SECONDS)
 
-test: setup
+zenohd:
+	@bash deploy/install-zenohd.sh $(ZENOHD_DIR)
+
+# The compose test reuses the debug binaries `cargo test` built; it skips without Docker.
+test: setup zenohd
 	cargo test --workspace --no-fail-fast
+	$(MAKE) --no-print-directory compose-test
+
+compose-test: setup zenohd
+	@if docker info >/dev/null 2>&1; then \
+	  cargo build --workspace --bins && bash deploy/build-images.sh --profile debug; \
+	else echo "compose-test: no Docker engine: the test will say SKIPPED"; fi
+	cargo test -p handsync --test compose -- --ignored --nocapture
+
+images: build-release zenohd
+	bash deploy/build-images.sh --profile release
+
+deploy-up: images
+	$(COMPOSE) up -d
+	@echo "stack up: handsync bus echo --mode client --connect tcp/127.0.0.1:7447 'handsync/left/**'"
+
+deploy-down:
+	$(COMPOSE) down -v
 
 bench: setup-mujoco setup-libtorch
 	cargo bench --workspace

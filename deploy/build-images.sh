@@ -1,0 +1,127 @@
+#!/usr/bin/env bash
+# Builds handsync's container images from binaries already built on this machine, with no
+# registry: nothing is pulled.
+#
+#   handsync-base:<tag>      glibc, libstdc++, libgcc_s (from this machine, found with ldd),
+#                            /etc/passwd with an unprivileged user; made by `tar | docker import`
+#   handsync-<svc>:<tag>     FROM handsync-base: one service binary, the extra shared libraries
+#                            it needs (libmujoco for sim, libtorch for tactile, from .deps), the
+#                            models it reads
+#   handsync-zenohd:<tag>    FROM handsync-base: zenohd
+#
+# Usage: deploy/build-images.sh [--profile debug|release] [--tag TAG] [--zenohd PATH]
+#   --profile  which target/<profile>/handsync-* binaries to package (default: release if
+#              built, else debug; `make test` reuses the debug binaries it already built)
+#   --zenohd   the zenohd binary (default: $ZENOHD, else .deps/zenohd/bin/zenohd)
+# Where images CAN be pulled, deploy/docker/service.Dockerfile builds the same images from
+# source FROM debian:bookworm-slim instead.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+repo="$(cd "$here/.." && pwd)"
+cd "$repo"
+
+profile=""
+tag="local"
+zenohd="${ZENOHD:-$repo/.deps/zenohd/bin/zenohd}"
+while [ $# -gt 0 ]; do
+    case "$1" in
+    --profile) profile="$2"; shift 2 ;;
+    --tag) tag="$2"; shift 2 ;;
+    --zenohd) zenohd="$2"; shift 2 ;;
+    -h | --help) sed -n '2,18p' "$0"; exit 0 ;;
+    *) echo "build-images.sh: unknown argument $1" >&2; exit 2 ;;
+    esac
+done
+target="${CARGO_TARGET_DIR:-$repo/target}"
+if [ -z "$profile" ]; then
+    if [ -x "$target/release/handsync-sim" ]; then profile=release; else profile=debug; fi
+fi
+bindir="$target/$profile"
+prefix="${HANDSYNC_IMAGE_PREFIX:-handsync}"
+SERVICES=(sim tactile grasp controller segmenter monitor)
+
+command -v docker >/dev/null || { echo "build-images.sh: docker not found" >&2; exit 1; }
+[ -x "$zenohd" ] || { echo "build-images.sh: no zenohd at $zenohd (make zenohd)" >&2; exit 1; }
+[ -x "$bindir/handsync-sim" ] || {
+    echo "build-images.sh: no binaries in $bindir (cargo build --workspace --bins${profile:+ --$profile})" >&2
+    exit 1
+}
+
+stage="$(mktemp -d "${TMPDIR:-/tmp}/handsync-images.XXXXXX")"
+trap 'rm -rf "$stage"' EXIT
+t0=$(date +%s)
+
+# Shared libraries of an ELF file, as resolved on this machine (absolute paths).
+libs_of() { ldd "$1" | awk '/=> \//{print $3} /^\s*\/[^ ]+ \(/{print $1}' | sort -u; }
+
+# The base: glibc's loader and libraries, libstdc++ and libgcc_s at their usual paths.
+base="$stage/base"
+mkdir -p "$base"/{etc,tmp,var/lib/handsync/plans,opt/handsync/bin,opt/handsync/lib}
+chmod 1777 "$base/tmp"
+is_system() { case "$1" in /lib/* | /lib64/* | /usr/lib/*) return 0 ;; *) return 1 ;; esac; }
+{
+    for b in "$bindir"/handsync-* "$zenohd"; do [ -x "$b" ] && [ -f "$b" ] && libs_of "$b"; done
+    # Loaded at run time by glibc (name service, DNS: the router's hostname in compose).
+    ls /lib/x86_64-linux-gnu/libnss_{files,dns}.so.2 /lib/x86_64-linux-gnu/libresolv.so.2 2>/dev/null || true
+} | sort -u | while read -r lib; do
+    if is_system "$lib"; then cp --parents -L "$lib" "$base/"; fi
+done
+printf 'root:x:0:0:root:/root:/bin/false\nhandsync:x:10001:10001:handsync:/var/lib/handsync:/bin/false\n' >"$base/etc/passwd"
+printf 'root:x:0:\nhandsync:x:10001:\n' >"$base/etc/group"
+printf 'hosts: files dns\n' >"$base/etc/nsswitch.conf"
+chown -R 10001:10001 "$base/var/lib/handsync" 2>/dev/null || chmod -R 777 "$base/var/lib/handsync"
+tar -C "$base" --numeric-owner -c . | docker import \
+    --change 'ENV LD_LIBRARY_PATH=/opt/handsync/lib' \
+    --change 'ENV PATH=/opt/handsync/bin' \
+    --change 'WORKDIR /opt/handsync' \
+    --change 'USER 10001:10001' \
+    - "$prefix-base:$tag" >/dev/null
+echo "built $prefix-base:$tag"
+
+# One image FROM the base: $1 name, $2 binary, $3 entrypoint JSON, $4 CMD JSON, then extra
+# "src:dest-in-/opt/handsync" folders.
+image() {
+    local name="$1" bin="$2" entry="$3" cmd="$4"
+    shift 4
+    local ctx="$stage/$name"
+    mkdir -p "$ctx/bin" "$ctx/lib"
+    cp -L "$bin" "$ctx/bin/"
+    libs_of "$bin" | while read -r lib; do
+        is_system "$lib" || cp -L "$lib" "$ctx/lib/"
+    done
+    local copies=""
+    for extra in "$@"; do
+        local src="${extra%%:*}" dest="${extra#*:}"
+        mkdir -p "$ctx/extra/$dest"
+        cp -a "$src/." "$ctx/extra/$dest/"
+        copies+="COPY extra/$dest /opt/handsync/$dest"$'\n'
+    done
+    cat >"$ctx/Dockerfile" <<EOF
+FROM $prefix-base:$tag
+COPY bin/ /opt/handsync/bin/
+COPY lib/ /opt/handsync/lib/
+$copies
+ENV HANDSYNC_MODELS_DIR=/opt/handsync/models/controller
+LABEL org.opencontainers.image.title="$name" org.opencontainers.image.source="handsync"
+ENTRYPOINT $entry
+CMD $cmd
+EOF
+    docker build -q -t "$prefix-$name:$tag" "$ctx" >/dev/null
+    echo "built $prefix-$name:$tag ($(du -sh "$ctx" | cut -f1) added)"
+}
+
+image zenohd "$zenohd" '["/opt/handsync/bin/zenohd"]' '["--config", "/etc/handsync/zenoh/router.json5"]'
+for svc in "${SERVICES[@]}"; do
+    bin="$bindir/handsync-$svc"
+    if [ ! -x "$bin" ]; then
+        echo "skipped $svc: $bin not built"
+        continue
+    fi
+    case "$svc" in
+    controller) image "$svc" "$bin" "[\"/opt/handsync/bin/handsync-$svc\"]" '[]' "models/controller:models/controller" ;;
+    tactile) image "$svc" "$bin" "[\"/opt/handsync/bin/handsync-$svc\"]" '["--model", "/opt/handsync/models/tactile/synthetic.json"]' "models/tactile:models/tactile" ;;
+    segmenter) image "$svc" "$bin" "[\"/opt/handsync/bin/handsync-$svc\"]" '["--plans-dir", "/var/lib/handsync/plans"]' ;;
+    *) image "$svc" "$bin" "[\"/opt/handsync/bin/handsync-$svc\"]" '[]' ;;
+    esac
+done
+echo "images ($profile binaries) built in $(($(date +%s) - t0)) s"

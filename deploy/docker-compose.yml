@@ -1,0 +1,66 @@
+# handsync on one machine: a zenoh router and every service in its own container, each a
+# zenoh *client* of the router. Images come from deploy/build-images.sh (no registry needed)
+# or from deploy/docker/*.Dockerfile (where images can be pulled). Start it with
+# `make deploy-up` (README); the router's port is published on the host so that `handsync
+# bus echo --mode client --connect tcp/127.0.0.1:7447 'handsync/**'` or a dashboard on the
+# host (or another machine) can join.
+#
+# On several machines: run the router (or one per site, see zenoh/sites/) and give each
+# service ONE thing: HANDSYNC_ZENOH_CONNECT=tcp/<its site's router>:7447.
+version: "2.4"
+
+x-service: &service
+  restart: "no"
+  depends_on: [router]
+  environment: &bus
+    HANDSYNC_HAND: ${HANDSYNC_HAND:-left}
+    HANDSYNC_ZENOH_MODE: client
+    HANDSYNC_ZENOH_CONNECT: ${HANDSYNC_ZENOH_CONNECT:-tcp/router:7447}
+    RUST_LOG: ${RUST_LOG:-info}
+  # The controller's loop runs better without being throttled; nothing here needs privileges.
+  init: true
+  stop_grace_period: 5s
+
+services:
+  router:
+    image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-zenohd:${HANDSYNC_IMAGE_TAG:-local}
+    command: ["--config", "/etc/handsync/zenoh/router.json5"]
+    volumes:
+      - ${HANDSYNC_ROUTER_CONFIG_DIR:-./zenoh}:/etc/handsync/zenoh:ro
+    ports:
+      - "${HANDSYNC_ROUTER_BIND:-127.0.0.1}:${HANDSYNC_ROUTER_PORT:-7447}:7447"
+    init: true
+    stop_grace_period: 5s
+
+  sim:
+    <<: *service
+    image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-sim:${HANDSYNC_IMAGE_TAG:-local}
+    command: ["--scene", "${HANDSYNC_SCENE:-cuboid}"]
+
+  tactile:
+    <<: *service
+    image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-tactile:${HANDSYNC_IMAGE_TAG:-local}
+
+  grasp:
+    <<: *service
+    image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-grasp:${HANDSYNC_IMAGE_TAG:-local}
+    # Plans from the sim's ground-truth contacts; drop the flag to plan from tactile's estimates.
+    command: ["--ground-truth-contacts"]
+
+  controller:
+    <<: *service
+    image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-controller:${HANDSYNC_IMAGE_TAG:-local}
+    # A container shares the CPU with the others: a joint state is "stale" after 100 periods
+    # (100 ms at 1 kHz) rather than the bare-metal default of 5.
+    command: ["--stale-periods", "${HANDSYNC_STALE_PERIODS:-100}", "--status-every", "5"]
+
+  segmenter:
+    <<: *service
+    image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-segmenter:${HANDSYNC_IMAGE_TAG:-local}
+    command: ["--plans-dir", "/var/lib/handsync/plans", "--threads", "1"]
+
+  # The web dashboard (services/monitor), where it is built: `--profile monitor`.
+  monitor:
+    <<: *service
+    image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-monitor:${HANDSYNC_IMAGE_TAG:-local}
+    profiles: [monitor]

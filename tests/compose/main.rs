@@ -1,0 +1,297 @@
+//! The compose test (issue 7, part 2): deploy/docker-compose.yml brought up with the images of
+//! deploy/build-images.sh, watched from the host by a zenoh client on the router's published
+//! port.
+//!
+//! 1. every service's liveliness shows on the bus;
+//! 2. the simulated hand grasps the cuboid: joint states, grasp plans (from the sim's contacts)
+//!    and ACTIVE torque commands flow;
+//! 3. the grasp container is stopped mid-grasp: its liveliness goes, plans stop, and the
+//!    controller stays ACTIVE on the last plan; started again, it rejoins and plans flow again;
+//! 4. the sim container is stopped: the controller's telemetry and commands go to SAFE_STOP;
+//! 5. everything comes down (also on failure). A failed step prints the logs of the services
+//!    it concerns and the router's.
+//!
+//! Ignored in `cargo test`: it needs a Docker engine and the images; `make compose-test`
+//! builds them (reusing the debug binaries of `cargo test`) and runs it. Without a Docker
+//! engine it prints SKIPPED and passes.
+//!
+//! The quality of the grasp itself (contacts made, object held) is printed, not asserted: the
+//! controller's tuning is tracked separately (services/controller/tests/sim_e2e.rs).
+
+mod observer;
+mod stack;
+
+use handsync_proto::v1 as pb;
+use observer::Observer;
+use stack::{SERVICES, Stack};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs one step; on failure prints the logs of `services` and panics with the reason.
+async fn step<T>(
+    stack: &Stack,
+    name: &str,
+    services: &[&str],
+    fut: impl std::future::Future<Output = Result<T, String>>,
+) -> T {
+    let t0 = Instant::now();
+    match fut.await {
+        Ok(v) => {
+            eprintln!(
+                "compose test: {name}: ok ({:.1} s)",
+                t0.elapsed().as_secs_f64()
+            );
+            v
+        }
+        Err(e) => {
+            eprintln!("compose test: {name}: FAILED: {e}");
+            eprintln!("{}", stack.logs(services));
+            panic!("compose test step {name:?} failed: {e}");
+        }
+    }
+}
+
+#[ignore = "needs a Docker engine and the images of deploy/build-images.sh: run `make compose-test`"]
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_plant() {
+    if let Some(why) = stack::unavailable() {
+        eprintln!("SKIPPED: the compose test needs Docker: {why}");
+        return;
+    }
+    let prefix = std::env::var("HANDSYNC_IMAGE_PREFIX").unwrap_or_else(|_| "handsync".into());
+    let tag = std::env::var("HANDSYNC_IMAGE_TAG").unwrap_or_else(|_| "local".into());
+    let missing = stack::missing_images(&prefix, &tag);
+    assert!(
+        missing.is_empty(),
+        "images missing: {missing:?}; build them with deploy/build-images.sh (make compose-test does)"
+    );
+    let port = handsync_bus::testing::free_port().expect("a free port");
+    let mut stack = Stack::new(&repo(), port);
+    let t_up = Instant::now();
+    step(&stack, "compose up", SERVICES, async {
+        stack.compose(&["up", "-d"]).map(|_| ())
+    })
+    .await;
+
+    let obs = step(&stack, "observer connects", &[], async {
+        let t0 = Instant::now();
+        loop {
+            match Observer::connect(&stack.endpoint()).await {
+                Ok(o) => return Ok(o),
+                Err(e) if t0.elapsed() > Duration::from_secs(30) => return Err(e),
+                Err(_) => tokio::time::sleep(Duration::from_millis(300)).await,
+            }
+        }
+    })
+    .await;
+
+    // 1. Liveliness of every service.
+    step(&stack, "every service alive", SERVICES, async {
+        obs.wait_alive(
+            "sim, tactile, grasp, controller, segmenter",
+            Duration::from_secs(60),
+            |a| SERVICES.iter().all(|s| a.contains(*s)),
+        )
+        .await
+    })
+    .await;
+    eprintln!(
+        "compose test: stack up and alive after {:.1} s",
+        t_up.elapsed().as_secs_f64()
+    );
+
+    // 2. The grasp: states, plans and ACTIVE control flow.
+    let t_grasp = Instant::now();
+    step(&stack, "joint states flow", &["sim"], async {
+        obs.wait_for("joint states", Duration::from_secs(20), |s| {
+            s.joint_states > 100
+        })
+        .await
+    })
+    .await;
+    step(&stack, "controller ACTIVE", &["controller", "sim"], async {
+        obs.wait_for(
+            "ACTIVE telemetry and commands",
+            Duration::from_secs(30),
+            |s| {
+                s.last_mode
+                    .is_some_and(|(m, _)| m == pb::ControlMode::Active)
+                    && s.command_modes
+                        .get(&(pb::ControlMode::Active as i32))
+                        .is_some_and(|n| *n > 50)
+            },
+        )
+        .await
+    })
+    .await;
+    step(&stack, "grasp plans flow", &["grasp", "sim"], async {
+        obs.wait_for("grasp plans", Duration::from_secs(30), |s| s.plans >= 5)
+            .await
+    })
+    .await;
+    // Let the grasp go on for a few seconds before disturbing it.
+    tokio::time::sleep(Duration::from_secs(4)).await;
+    eprintln!(
+        "compose test: grasp after {:.1} s: {}",
+        t_grasp.elapsed().as_secs_f64(),
+        obs.summary()
+    );
+
+    // 3. The planner stops mid-grasp; the controller holds with the last plan.
+    step(&stack, "stop grasp", &["grasp"], async {
+        stack
+            .compose(&["stop", "--timeout", "5", "grasp"])
+            .map(|_| ())
+    })
+    .await;
+    step(&stack, "grasp's liveliness gone", &["grasp"], async {
+        obs.wait_alive("grasp gone", Duration::from_secs(15), |a| {
+            !a.contains("grasp")
+        })
+        .await
+    })
+    .await;
+    let plans_at_stop = obs.seen.lock().unwrap().plans;
+    tokio::time::sleep(Duration::from_secs(3)).await;
+    step(
+        &stack,
+        "controller holds without the planner",
+        &["controller"],
+        async {
+            let s = obs.seen.lock().unwrap();
+            let fresh_active = s.last_mode.is_some_and(|(m, at)| {
+                m == pb::ControlMode::Active && at.elapsed() < Duration::from_millis(500)
+            });
+            let new_plans = s.plans - plans_at_stop;
+            let safe_stops = s
+                .mode_changes
+                .iter()
+                .filter(|(_, m)| *m == pb::ControlMode::SafeStop)
+                .count();
+            if !fresh_active {
+                Err(format!(
+                    "controller not ACTIVE with the planner down: {:?}",
+                    s.last_mode
+                ))
+            } else if new_plans > 0 {
+                Err(format!("{new_plans} plans arrived from a stopped planner"))
+            } else if safe_stops > 0 {
+                Err(format!("controller went to SAFE_STOP {safe_stops} times"))
+            } else {
+                Ok(())
+            }
+        },
+    )
+    .await;
+    step(&stack, "start grasp again", &["grasp"], async {
+        stack.compose(&["start", "grasp"]).map(|_| ())
+    })
+    .await;
+    step(&stack, "grasp rejoins", &["grasp"], async {
+        obs.wait_alive("grasp back", Duration::from_secs(30), |a| {
+            a.contains("grasp")
+        })
+        .await?;
+        obs.wait_for("new plans", Duration::from_secs(30), |s| {
+            s.plans >= plans_at_stop + 5
+        })
+        .await
+    })
+    .await;
+    eprintln!(
+        "compose test: after the planner's restart: {}",
+        obs.summary()
+    );
+
+    // 4. The plant stops: the controller goes to SAFE_STOP.
+    let safe_before = obs
+        .seen
+        .lock()
+        .unwrap()
+        .command_modes
+        .get(&(pb::ControlMode::SafeStop as i32))
+        .copied()
+        .unwrap_or(0);
+    let t_stop = Instant::now();
+    step(&stack, "stop sim", &["sim"], async {
+        stack
+            .compose(&["stop", "--timeout", "5", "sim"])
+            .map(|_| ())
+    })
+    .await;
+    let to_safe = step(
+        &stack,
+        "controller SAFE_STOP",
+        &["controller", "sim"],
+        async {
+            obs.wait_for(
+                "SAFE_STOP telemetry and commands",
+                Duration::from_secs(10),
+                |s| {
+                    s.last_mode
+                        .is_some_and(|(m, _)| m == pb::ControlMode::SafeStop)
+                        && s.command_modes
+                            .get(&(pb::ControlMode::SafeStop as i32))
+                            .is_some_and(|n| *n > safe_before)
+                },
+            )
+            .await
+        },
+    )
+    .await;
+    eprintln!(
+        "compose test: SAFE_STOP seen {:.2} s after `stop sim` returned ({:.1} s after it was issued)",
+        to_safe.as_secs_f64(),
+        t_stop.elapsed().as_secs_f64()
+    );
+    step(&stack, "sim's liveliness gone", &["sim"], async {
+        obs.wait_alive("sim gone", Duration::from_secs(15), |a| !a.contains("sim"))
+            .await
+    })
+    .await;
+    {
+        let s = obs.seen.lock().unwrap();
+        if let Some(t) = &s.last_active {
+            let alphas: Vec<String> = t
+                .fingers
+                .iter()
+                .map(|f| format!("{:.2}", f.alpha))
+                .collect();
+            let err: Vec<String> = t
+                .fingers
+                .iter()
+                .map(|f| format!("{:.1}", f.tracking_error * 1e3))
+                .collect();
+            eprintln!(
+                "compose test: last ACTIVE telemetry: α [{}], tracking error mm [{}], z^c {:.3}",
+                alphas.join(" "),
+                err.join(" "),
+                t.z_coupling
+            );
+        }
+        let touching = s
+            .contacts
+            .values()
+            .filter(|c| **c == pb::ContactStatus::InContact as i32)
+            .count();
+        eprintln!(
+            "compose test: grasp quality (reported, not asserted): {touching} fingers in contact at the end, object z {:?}",
+            s.object_z
+        );
+    }
+    eprintln!("compose test: final: {}", obs.summary());
+
+    // 5. Down.
+    obs.close().await;
+    let t_down = Instant::now();
+    stack.down();
+    eprintln!(
+        "compose test: down in {:.1} s; whole run {:.1} s",
+        t_down.elapsed().as_secs_f64(),
+        t_up.elapsed().as_secs_f64()
+    );
+}

@@ -1,0 +1,222 @@
+//! What the test sees of the stack: a zenoh client on the host, connected to the router's
+//! published port, recording what the services expose on the bus (liveliness, controller
+//! telemetry and commands, grasp plans, joint and object states, ground-truth contacts).
+
+use handsync_bus::{BusConfig, BusLayer, Mode, Node, TypedSubscriber, alive_services};
+use handsync_proto::v1 as pb;
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Everything recorded so far.
+#[derive(Debug, Default)]
+pub struct Seen {
+    /// Controller telemetry samples per mode.
+    pub telemetry_modes: BTreeMap<i32, u64>,
+    /// Mode of the last telemetry and when it arrived.
+    pub last_mode: Option<(pb::ControlMode, Instant)>,
+    /// Mode changes in telemetry: (when, new mode).
+    pub mode_changes: Vec<(Instant, pb::ControlMode)>,
+    /// The last ACTIVE telemetry.
+    pub last_active: Option<pb::ControllerTelemetry>,
+    /// Torque commands per mode.
+    pub command_modes: BTreeMap<i32, u64>,
+    /// Grasp plans received, and when the last one arrived.
+    pub plans: u64,
+    pub last_plan: Option<(pb::GraspPlan, Instant)>,
+    /// Grasp plans per status.
+    pub plan_status: BTreeMap<i32, u64>,
+    /// Joint states received.
+    pub joint_states: u64,
+    pub last_joint_state: Option<Instant>,
+    /// First and last object height (m).
+    pub object_z: Option<(f64, f64)>,
+    /// Last ground-truth contact status per finger.
+    pub contacts: BTreeMap<i32, i32>,
+}
+
+/// The observer's session and subscriptions.
+pub struct Observer {
+    node: Node,
+    pub seen: Arc<Mutex<Seen>>,
+    _subs: Vec<TypedSubscriber>,
+}
+
+fn mode_of(m: i32) -> pb::ControlMode {
+    pb::ControlMode::try_from(m).unwrap_or(pb::ControlMode::Unspecified)
+}
+
+impl Observer {
+    /// Connects to the router at `endpoint` as a client.
+    pub async fn connect(endpoint: &str) -> Result<Observer, String> {
+        let layer = BusLayer {
+            mode: Some(Mode::Client),
+            connect: Some(vec![endpoint.to_string()]),
+            listen: Some(vec![]),
+            multicast_scouting: Some(false),
+            ..Default::default()
+        };
+        let cfg = BusConfig::from_layers(BusLayer::default(), BusLayer::default(), layer)
+            .map_err(|e| e.to_string())?;
+        let node = Node::start(&cfg, "observer", "compose-test")
+            .await
+            .map_err(|e| format!("observer client to {endpoint}: {e}"))?;
+        let keys = node.keys().clone();
+        let seen = Arc::new(Mutex::new(Seen::default()));
+        let mut subs = Vec::new();
+        let s = seen.clone();
+        subs.push(
+            node.subscribe::<pb::ControllerTelemetry, _>(
+                &keys.controller_telemetry(),
+                move |t, _| {
+                    let mut s = s.lock().unwrap();
+                    let mode = mode_of(t.mode);
+                    *s.telemetry_modes.entry(t.mode).or_insert(0) += 1;
+                    if s.last_mode.map(|(m, _)| m) != Some(mode) {
+                        s.mode_changes.push((Instant::now(), mode));
+                    }
+                    s.last_mode = Some((mode, Instant::now()));
+                    if mode == pb::ControlMode::Active {
+                        s.last_active = Some(t);
+                    }
+                },
+            )
+            .await
+            .map_err(|e| e.to_string())?,
+        );
+        let s = seen.clone();
+        subs.push(
+            node.subscribe::<pb::TorqueCommand, _>(&keys.joints_command(), move |c, _| {
+                *s.lock().unwrap().command_modes.entry(c.mode).or_insert(0) += 1;
+            })
+            .await
+            .map_err(|e| e.to_string())?,
+        );
+        let s = seen.clone();
+        subs.push(
+            node.subscribe::<pb::GraspPlan, _>(&keys.grasp_plan(), move |p, _| {
+                let mut s = s.lock().unwrap();
+                s.plans += 1;
+                *s.plan_status.entry(p.status).or_insert(0) += 1;
+                s.last_plan = Some((p, Instant::now()));
+            })
+            .await
+            .map_err(|e| e.to_string())?,
+        );
+        let s = seen.clone();
+        subs.push(
+            node.subscribe::<pb::JointState, _>(&keys.joints_state(), move |_, _| {
+                let mut s = s.lock().unwrap();
+                s.joint_states += 1;
+                s.last_joint_state = Some(Instant::now());
+            })
+            .await
+            .map_err(|e| e.to_string())?,
+        );
+        let s = seen.clone();
+        subs.push(
+            node.subscribe::<pb::ObjectState, _>(&keys.object_state(), move |o, _| {
+                let z = o.position.map(|p| p.z).unwrap_or(f64::NAN);
+                let mut s = s.lock().unwrap();
+                let first = s.object_z.map_or(z, |(f, _)| f);
+                s.object_z = Some((first, z));
+            })
+            .await
+            .map_err(|e| e.to_string())?,
+        );
+        let s = seen.clone();
+        subs.push(
+            node.subscribe::<pb::ContactFrame, _>(&keys.debug_contact_all(), move |c, _| {
+                s.lock().unwrap().contacts.insert(c.finger, c.status);
+            })
+            .await
+            .map_err(|e| e.to_string())?,
+        );
+        Ok(Observer {
+            node,
+            seen,
+            _subs: subs,
+        })
+    }
+
+    /// Services with a liveliness token on the bus now.
+    pub async fn alive(&self) -> BTreeSet<String> {
+        alive_services(
+            self.node.session(),
+            self.node.keys(),
+            Duration::from_millis(500),
+        )
+        .await
+        .map(|v| v.into_iter().map(|(s, _)| s).collect())
+        .unwrap_or_default()
+    }
+
+    /// Polls `cond` on what was seen every 100 ms, up to `limit`; Err says what was awaited.
+    pub async fn wait_for(
+        &self,
+        what: &str,
+        limit: Duration,
+        cond: impl Fn(&Seen) -> bool,
+    ) -> Result<Duration, String> {
+        let t0 = Instant::now();
+        loop {
+            if cond(&self.seen.lock().unwrap()) {
+                return Ok(t0.elapsed());
+            }
+            if t0.elapsed() > limit {
+                return Err(format!(
+                    "timed out after {limit:?} waiting for {what}; seen: {}",
+                    self.summary()
+                ));
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
+    /// Polls liveliness until `cond(alive set)` holds, up to `limit`.
+    pub async fn wait_alive(
+        &self,
+        what: &str,
+        limit: Duration,
+        cond: impl Fn(&BTreeSet<String>) -> bool,
+    ) -> Result<Duration, String> {
+        let t0 = Instant::now();
+        loop {
+            let alive = self.alive().await;
+            if cond(&alive) {
+                return Ok(t0.elapsed());
+            }
+            if t0.elapsed() > limit {
+                return Err(format!(
+                    "timed out after {limit:?} waiting for {what}; alive: {alive:?}"
+                ));
+            }
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
+    }
+
+    /// One line of what was seen, for reports.
+    pub fn summary(&self) -> String {
+        let s = self.seen.lock().unwrap();
+        let named = |m: &BTreeMap<i32, u64>| -> BTreeMap<String, u64> {
+            m.iter()
+                .map(|(k, v)| (format!("{:?}", mode_of(*k)), *v))
+                .collect()
+        };
+        format!(
+            "telemetry {:?}, commands {:?}, plans {} {:?}, joint states {}, object z {:?}, contacts {:?}",
+            named(&s.telemetry_modes),
+            named(&s.command_modes),
+            s.plans,
+            s.plan_status,
+            s.joint_states,
+            s.object_z,
+            s.contacts
+        )
+    }
+
+    /// Closes the observer's session.
+    pub async fn close(self) {
+        let _ = self.node.stop().await;
+    }
+}

@@ -1,0 +1,131 @@
+//! The compose stack under test: `docker-compose` on deploy/docker-compose.yml with its own
+//! project name and host port, brought down (with its volumes) when dropped, and the logs of
+//! a service that broke.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Services every compose run starts (the dashboard is an opt-in profile).
+pub const SERVICES: &[&str] = &["sim", "tactile", "grasp", "controller", "segmenter"];
+
+/// Why the stack cannot run here (the test is then skipped), or `None`.
+pub fn unavailable() -> Option<String> {
+    match Command::new("docker")
+        .args(["info", "--format", "{{.ServerVersion}}"])
+        .output()
+    {
+        Err(e) => return Some(format!("no docker client ({e})")),
+        Ok(o) if !o.status.success() => {
+            return Some(format!(
+                "docker engine not reachable: {}",
+                String::from_utf8_lossy(&o.stderr).trim()
+            ));
+        }
+        Ok(_) => {}
+    }
+    match Command::new("docker-compose").arg("version").output() {
+        Ok(o) if o.status.success() => None,
+        _ => Some("no docker-compose".into()),
+    }
+}
+
+/// Images the stack needs that are not in the local engine.
+pub fn missing_images(prefix: &str, tag: &str) -> Vec<String> {
+    std::iter::once("zenohd")
+        .chain(SERVICES.iter().copied())
+        .map(|s| format!("{prefix}-{s}:{tag}"))
+        .filter(|img| {
+            !Command::new("docker")
+                .args(["image", "inspect", img])
+                .output()
+                .is_ok_and(|o| o.status.success())
+        })
+        .collect()
+}
+
+/// One compose project.
+pub struct Stack {
+    project: String,
+    file: PathBuf,
+    port: u16,
+    down: bool,
+}
+
+impl Stack {
+    /// A project on `deploy/docker-compose.yml` publishing the router on 127.0.0.1:`port`.
+    pub fn new(repo: &Path, port: u16) -> Stack {
+        Stack {
+            project: format!("handsync-test-{}", std::process::id()),
+            file: repo.join("deploy/docker-compose.yml"),
+            port,
+            down: false,
+        }
+    }
+
+    /// The router's endpoint as seen from the host.
+    pub fn endpoint(&self) -> String {
+        format!("tcp/127.0.0.1:{}", self.port)
+    }
+
+    fn command(&self, args: &[&str]) -> Command {
+        let mut c = Command::new("docker-compose");
+        c.arg("--no-ansi")
+            .args(["-p", &self.project, "-f"])
+            .arg(&self.file)
+            .args(args)
+            .env("HANDSYNC_ROUTER_PORT", self.port.to_string())
+            .env("RUST_LOG", "info");
+        c
+    }
+
+    /// Runs `docker-compose <args>`; Err carries its output.
+    pub fn compose(&self, args: &[&str]) -> Result<Output, String> {
+        let out = self
+            .command(args)
+            .output()
+            .map_err(|e| format!("docker-compose {args:?}: {e}"))?;
+        if out.status.success() {
+            Ok(out)
+        } else {
+            Err(format!(
+                "docker-compose {args:?} failed ({}):\n{}{}",
+                out.status,
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            ))
+        }
+    }
+
+    /// The last lines each of `services` logged (and the router's), for a failure report.
+    pub fn logs(&self, services: &[&str]) -> String {
+        let mut text = String::new();
+        for s in services.iter().chain(std::iter::once(&"router")) {
+            let o = self
+                .command(&["logs", "--no-color", "--tail", "80", s])
+                .output();
+            text += &format!("\n===== logs of {s} =====\n");
+            match o {
+                Ok(o) => {
+                    text += &String::from_utf8_lossy(&o.stdout);
+                    text += &String::from_utf8_lossy(&o.stderr);
+                }
+                Err(e) => text += &format!("(docker-compose logs failed: {e})\n"),
+            }
+        }
+        text
+    }
+
+    /// `docker-compose down -v`, once.
+    pub fn down(&mut self) {
+        if !self.down {
+            self.down = true;
+            let _ = self.command(&["down", "-v", "--timeout", "5"]).output();
+        }
+    }
+}
+
+impl Drop for Stack {
+    fn drop(&mut self) {
+        self.down();
+    }
+}
