@@ -52,7 +52,7 @@ trap 'rm -rf "$stage"' EXIT
 t0=$(date +%s)
 
 # Shared libraries of an ELF file, as resolved on this machine (absolute paths).
-libs_of() { ldd "$1" | awk '/=> \//{print $3} /^\s*\/[^ ]+ \(/{print $1}' | sort -u; }
+libs_of() { ldd "$1" | awk '/=> \//{print $3} /^[ \t]*\/[^ ]+ \(/{print $1}' | sort -u; }
 
 # The base: glibc's loader and libraries, libstdc++ and libgcc_s at their usual paths.
 base="$stage/base"
@@ -78,36 +78,36 @@ tar -C "$base" --numeric-owner -c . | docker import \
     - "$prefix-base:$tag" >/dev/null
 echo "built $prefix-base:$tag"
 
-# One image FROM the base: $1 name, $2 binary, $3 entrypoint JSON, $4 CMD JSON, then extra
-# "src:dest-in-/opt/handsync" folders.
+# One image FROM the base, in one layer: $1 name, $2 binary, $3 entrypoint JSON, $4 CMD JSON,
+# then "src:dest" folders copied to /opt/handsync/dest. The binary is copied without its debug
+# information (debug builds carry hundreds of MB of it).
 image() {
     local name="$1" bin="$2" entry="$3" cmd="$4"
     shift 4
-    local ctx="$stage/$name"
-    mkdir -p "$ctx/bin" "$ctx/lib"
-    cp -L "$bin" "$ctx/bin/"
+    local ctx="$stage/$name" opt="$stage/$name/root/opt/handsync"
+    mkdir -p "$opt/bin" "$opt/lib"
+    objcopy --strip-debug "$bin" "$opt/bin/$(basename "$bin")"
     libs_of "$bin" | while read -r lib; do
-        is_system "$lib" || cp -L "$lib" "$ctx/lib/"
+        is_system "$lib" || cp -L "$lib" "$opt/lib/"
     done
-    local copies=""
     for extra in "$@"; do
-        local src="${extra%%:*}" dest="${extra#*:}"
-        mkdir -p "$ctx/extra/$dest"
-        cp -a "$src/." "$ctx/extra/$dest/"
-        copies+="COPY extra/$dest /opt/handsync/$dest"$'\n'
+        mkdir -p "$opt/${extra#*:}"
+        cp -a "${extra%%:*}/." "$opt/${extra#*:}/"
     done
     cat >"$ctx/Dockerfile" <<EOF
 FROM $prefix-base:$tag
-COPY bin/ /opt/handsync/bin/
-COPY lib/ /opt/handsync/lib/
-$copies
+COPY root/ /
 ENV HANDSYNC_MODELS_DIR=/opt/handsync/models/controller
 LABEL org.opencontainers.image.title="$name" org.opencontainers.image.source="handsync"
 ENTRYPOINT $entry
 CMD $cmd
 EOF
-    docker build -q -t "$prefix-$name:$tag" "$ctx" >/dev/null
-    echo "built $prefix-$name:$tag ($(du -sh "$ctx" | cut -f1) added)"
+    if ! docker build -q -t "$prefix-$name:$tag" "$ctx" >"$stage/$name.log" 2>&1; then
+        cat "$stage/$name.log" >&2
+        echo "build-images.sh: building $prefix-$name:$tag failed" >&2
+        exit 1
+    fi
+    echo "built $prefix-$name:$tag ($(du -sh "$ctx/root" | cut -f1) on the base)"
 }
 
 image zenohd "$zenohd" '["/opt/handsync/bin/zenohd"]' '["--config", "/etc/handsync/zenoh/router.json5"]'

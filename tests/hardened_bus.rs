@@ -36,8 +36,11 @@ async fn open_as(dir: &Path, user: &str, port: u16) -> Result<zenoh::Session, St
     let text = std::fs::read_to_string(dir.join(format!("clients/{user}.json5")))
         .map_err(|e| e.to_string())?;
     let path = dir.join(format!("{user}-local.json5"));
-    std::fs::write(&path, text.replace("tls/router:7447", &format!("tls/localhost:{port}")))
-        .map_err(|e| e.to_string())?;
+    std::fs::write(
+        &path,
+        text.replace("tls/router:7447", &format!("tls/localhost:{port}")),
+    )
+    .map_err(|e| e.to_string())?;
     open_file(&path).await
 }
 
@@ -49,7 +52,7 @@ async fn open_file(path: &Path) -> Result<zenoh::Session, String> {
     let cfg = BusConfig::from_layers(BusLayer::default(), BusLayer::default(), layer)
         .and_then(|c| c.to_zenoh())
         .map_err(|e| e.to_string())?;
-    match within(Duration::from_secs(10), zenoh::open(cfg)).await {
+    match within(Duration::from_secs(10), async { zenoh::open(cfg).await }).await {
         Ok(Ok(s)) => Ok(s),
         Ok(Err(e)) => Err(e.to_string()),
         Err(e) => Err(e.to_string()),
@@ -104,21 +107,29 @@ async fn hardened_router_lets_only_the_controller_command_torques() {
         eprintln!("SKIPPED: no zenohd (make zenohd, or ZENOHD=path)");
         return;
     };
-    if std::process::Command::new("openssl").arg("version").output().is_err() {
+    if std::process::Command::new("openssl")
+        .arg("version")
+        .output()
+        .is_err()
+    {
         eprintln!("SKIPPED: no openssl to make the test certificates");
         return;
     }
     let dir = std::env::temp_dir().join(format!("handsync-hardened-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let gen = Command::new("bash")
+    let secrets = Command::new("bash")
         .arg(repo().join("deploy/zenoh/hardened/gen-secrets.sh"))
         .arg(&dir)
         .arg(&dir)
         .output()
         .await
         .unwrap();
-    assert!(gen.status.success(), "gen-secrets.sh: {}", String::from_utf8_lossy(&gen.stderr));
+    assert!(
+        secrets.status.success(),
+        "gen-secrets.sh: {}",
+        String::from_utf8_lossy(&secrets.stderr)
+    );
 
     let port = free_port().unwrap();
     let router_cfg = std::fs::read_to_string(repo().join("deploy/zenoh/hardened/router.json5"))
@@ -153,13 +164,23 @@ async fn hardened_router_lets_only_the_controller_command_torques() {
     let controller = controller.unwrap_or_else(|| panic!("no TLS session:\n{}", router_log()));
     let sim = open_as(&dir, "sim", port).await.expect("sim session");
     let grasp = open_as(&dir, "grasp", port).await.expect("grasp session");
-    let monitor = open_as(&dir, "monitor", port).await.expect("monitor session");
+    let monitor = open_as(&dir, "monitor", port)
+        .await
+        .expect("monitor session");
+    // The plant's subscriber in its own session: a session delivers its own puts locally,
+    // without the router.
+    let plant = open_as(&dir, "sim", port).await.expect("plant session");
 
     // Torque commands: only the controller's reach the plant.
     let cmd = format!("{HAND}/joints/command");
-    let (_s1, got) = collect(&sim, &cmd).await;
+    let (_s1, got) = collect(&plant, &cmd).await;
     let arrived = exchange(
-        &[(&monitor, "monitor"), (&grasp, "grasp"), (&sim, "sim"), (&controller, "controller")],
+        &[
+            (&monitor, "monitor"),
+            (&grasp, "grasp"),
+            (&sim, "sim"),
+            (&controller, "controller"),
+        ],
         &cmd,
         "controller",
         &got,
@@ -176,24 +197,46 @@ async fn hardened_router_lets_only_the_controller_command_torques() {
     let state = format!("{HAND}/joints/state");
     let (_s2, got) = collect(&monitor, &state).await;
     let arrived = exchange(&[(&sim, "state")], &state, "state", &got).await;
-    assert!(arrived.contains("state"), "the dashboard read no joint state");
+    assert!(
+        arrived.contains("state"),
+        "the dashboard read no joint state"
+    );
 
     // ... and publishes nothing, while a service may publish a task goal.
     let goal = format!("{HAND}/task/goal");
     let (_s3, got) = collect(&controller, &goal).await;
-    let arrived = exchange(&[(&monitor, "monitor"), (&grasp, "grasp")], &goal, "grasp", &got).await;
-    assert_eq!(arrived, BTreeSet::from(["grasp".to_string()]), "task goals that arrived");
+    let arrived = exchange(
+        &[(&monitor, "monitor"), (&grasp, "grasp")],
+        &goal,
+        "grasp",
+        &got,
+    )
+    .await;
+    assert_eq!(
+        arrived,
+        BTreeSet::from(["grasp".to_string()]),
+        "task goals that arrived"
+    );
 
     // A wrong password and a client without TLS are refused.
     let text = std::fs::read_to_string(dir.join("sim-local.json5")).unwrap();
-    let pw_line = text.lines().find(|l| l.contains("password")).unwrap().to_string();
+    let pw_line = text
+        .lines()
+        .find(|l| l.contains("password"))
+        .unwrap()
+        .to_string();
     let bad = dir.join("bad-password.json5");
     std::fs::write(
         &bad,
-        text.replace(&pw_line, r#"    auth: { usrpwd: { user: "sim", password: "not-the-password" } },"#),
+        text.replace(
+            &pw_line,
+            r#"    auth: { usrpwd: { user: "sim", password: "not-the-password" } },"#,
+        ),
     )
     .unwrap();
-    assert!(open_file(&bad).await.is_err(), "a wrong password opened a session");
+    let refused = open_file(&bad).await.err();
+    eprintln!("a wrong password: refused with {refused:?}");
+    assert!(refused.is_some(), "a wrong password opened a session");
     let plain = dir.join("plain-tcp.json5");
     std::fs::write(
         &plain,
@@ -202,9 +245,11 @@ async fn hardened_router_lets_only_the_controller_command_torques() {
         ),
     )
     .unwrap();
-    assert!(open_file(&plain).await.is_err(), "a plain-TCP client opened a session");
+    let refused = open_file(&plain).await.err();
+    eprintln!("a plain-TCP client: refused with {refused:?}");
+    assert!(refused.is_some(), "a plain-TCP client opened a session");
 
-    for s in [controller, sim, grasp, monitor] {
+    for s in [controller, sim, grasp, monitor, plant] {
         let _ = s.close().await;
     }
     let _ = router.kill().await;

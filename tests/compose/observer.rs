@@ -17,8 +17,9 @@ pub struct Seen {
     pub last_mode: Option<(pb::ControlMode, Instant)>,
     /// Mode changes in telemetry: (when, new mode).
     pub mode_changes: Vec<(Instant, pb::ControlMode)>,
-    /// The last ACTIVE telemetry.
+    /// The last ACTIVE telemetry, and when it arrived.
     pub last_active: Option<pb::ControllerTelemetry>,
+    pub last_active_at: Option<Instant>,
     /// Torque commands per mode.
     pub command_modes: BTreeMap<i32, u64>,
     /// Grasp plans received, and when the last one arrived.
@@ -78,6 +79,7 @@ impl Observer {
                     s.last_mode = Some((mode, Instant::now()));
                     if mode == pb::ControlMode::Active {
                         s.last_active = Some(t);
+                        s.last_active_at = Some(Instant::now());
                     }
                 },
             )

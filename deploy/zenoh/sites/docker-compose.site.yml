@@ -4,12 +4,10 @@
 #              up -d router sim controller
 #   site B:  HANDSYNC_SITE=b docker-compose -f docker-compose.yml -f zenoh/sites/docker-compose.site.yml \
 #              up -d router grasp tactile segmenter
-# after editing the other site's address in zenoh/sites/router-site-<a|b>.json5. Services
+# with HANDSYNC_ROUTER_BIND=0.0.0.0 (the other site's router must reach this one), after editing the other site's address in zenoh/sites/router-site-<a|b>.json5. Services
 # reach their own site's router by the compose name `router`; a service on a machine without a
 # router gets HANDSYNC_ZENOH_CONNECT=tcp/<site router>:7447 instead (its only setting).
 version: "2.4"
 services:
   router:
     command: ["--config", "/etc/handsync/zenoh/sites/router-site-${HANDSYNC_SITE:-a}.json5"]
-    ports:
-      - "${HANDSYNC_ROUTER_BIND:-0.0.0.0}:${HANDSYNC_ROUTER_PORT:-7447}:7447"
