@@ -124,4 +124,6 @@ for svc in "${SERVICES[@]}"; do
     *) image "$svc" "$bin" "[\"/opt/handsync/bin/handsync-$svc\"]" '[]' ;;
     esac
 done
+# The images these replaced, now untagged.
+docker image prune -f --filter "label=org.opencontainers.image.source=handsync" >/dev/null 2>&1 || true
 echo "images ($profile binaries) built in $(($(date +%s) - t0)) s"

@@ -254,7 +254,7 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
         .find(|(at, m)| *at >= t_stop && *m == pb::ControlMode::SafeStop)
         .map(|(at, _)| at.duration_since(t_stop).as_secs_f64());
     eprintln!(
-        "compose test: SAFE_STOP from {first_safe:?} s after `stop sim` was issued (held {:.1} s later)",
+        "compose test: first SAFE_STOP telemetry {first_safe:?} s after `stop sim` was issued; held with no ACTIVE for 1 s, {:.1} s after the stop returned",
         to_safe.as_secs_f64()
     );
     step(&stack, "sim's liveliness gone", &["sim"], async {
