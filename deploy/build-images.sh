@@ -75,6 +75,7 @@ tar -C "$base" --numeric-owner -c . | docker import \
     --change 'ENV PATH=/opt/handsync/bin' \
     --change 'WORKDIR /opt/handsync' \
     --change 'USER 10001:10001' \
+    --change 'LABEL org.opencontainers.image.source=handsync' \
     - "$prefix-base:$tag" >/dev/null
 echo "built $prefix-base:$tag"
 
