@@ -18,7 +18,7 @@ RUN case "${SERVICE}" in \
       sim) PYTHON=python3 PIP_BREAK_SYSTEM_PACKAGES=1 bash services/sim/scripts/install-mujoco.sh ;; \
       tactile) PYTHON=python3 PIP_BREAK_SYSTEM_PACKAGES=1 bash services/tactile/scripts/install-libtorch.sh ;; \
     esac
-RUN cargo build --release --bin handsync-${SERVICE} \
+RUN cargo build --release -p handsync-${SERVICE} --bin handsync-${SERVICE} \
     && mkdir -p /out/bin /out/lib \
     && cp target/release/handsync-${SERVICE} /out/bin/ \
     && ldd /out/bin/handsync-${SERVICE} | awk '/=> \/src\//{print $3}' | xargs -r -I{} cp -L {} /out/lib/
