@@ -148,6 +148,10 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
             .map(|_| ())
     })
     .await;
+    eprintln!(
+        "compose test: grasp container exit code after stop: {:?} (137: killed after the grace period)",
+        stack.exit_code("grasp")
+    );
     step(&stack, "grasp's liveliness gone", &["grasp"], async {
         obs.wait_alive("grasp gone", Duration::from_secs(15), |a| {
             !a.contains("grasp")
@@ -256,6 +260,10 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
     eprintln!(
         "compose test: first SAFE_STOP telemetry {first_safe:?} s after `stop sim` was issued; held with no ACTIVE for 1 s, {:.1} s after the stop returned",
         to_safe.as_secs_f64()
+    );
+    eprintln!(
+        "compose test: sim container exit code after stop: {:?}",
+        stack.exit_code("sim")
     );
     step(&stack, "sim's liveliness gone", &["sim"], async {
         obs.wait_alive("sim gone", Duration::from_secs(15), |a| !a.contains("sim"))

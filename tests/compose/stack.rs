@@ -115,6 +115,17 @@ impl Stack {
         text
     }
 
+    /// The exit code of `service`'s (stopped) container, if docker tells.
+    pub fn exit_code(&self, service: &str) -> Option<i64> {
+        let id = self.compose(&["ps", "-q", service]).ok()?;
+        let id = String::from_utf8_lossy(&id.stdout).trim().to_string();
+        let o = Command::new("docker")
+            .args(["inspect", "-f", "{{.State.ExitCode}}", &id])
+            .output()
+            .ok()?;
+        String::from_utf8_lossy(&o.stdout).trim().parse().ok()
+    }
+
     /// `docker-compose down -v`, once.
     pub fn down(&mut self) {
         if !self.down {
