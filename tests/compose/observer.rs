@@ -2,7 +2,7 @@
 //! published port, recording what the services expose on the bus (liveliness, controller
 //! telemetry and commands, grasp plans, joint and object states, ground-truth contacts).
 
-use handsync_bus::{BusConfig, BusLayer, Mode, Node, TypedSubscriber, alive_services};
+use handsync_bus::{BusConfig, BusLayer, Mode, Node, TypedSubscriber, zenoh};
 use handsync_proto::v1 as pb;
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::{Arc, Mutex};
@@ -34,6 +34,9 @@ pub struct Seen {
     pub object_z: Option<(f64, f64)>,
     /// Last ground-truth contact status per finger.
     pub contacts: BTreeMap<i32, i32>,
+    /// Services with a liveliness token now (`alive/<service>/<instance>`), from the
+    /// liveliness subscriber: (service, instance).
+    pub alive: BTreeSet<(String, String)>,
 }
 
 /// The observer's session and subscriptions.
@@ -41,6 +44,7 @@ pub struct Observer {
     node: Node,
     pub seen: Arc<Mutex<Seen>>,
     _subs: Vec<TypedSubscriber>,
+    _alive: zenoh::pubsub::Subscriber<()>,
 }
 
 fn mode_of(m: i32) -> pb::ControlMode {
@@ -134,23 +138,39 @@ impl Observer {
             .await
             .map_err(|e| e.to_string())?,
         );
+        // Liveliness as events (tokens appearing and going, with the ones already there),
+        // rather than repeated queries that a loaded machine can time out.
+        let s = seen.clone();
+        let alive = node
+            .session()
+            .liveliness()
+            .declare_subscriber(keys.alive_all())
+            .history(true)
+            .callback(move |sample| {
+                let parts: Vec<&str> = sample.key_expr().as_str().rsplitn(3, '/').collect();
+                if parts.len() == 3 {
+                    let id = (parts[1].to_string(), parts[0].to_string());
+                    let mut s = s.lock().unwrap();
+                    match sample.kind() {
+                        zenoh::sample::SampleKind::Put => s.alive.insert(id),
+                        zenoh::sample::SampleKind::Delete => s.alive.remove(&id),
+                    };
+                }
+            })
+            .await
+            .map_err(|e| e.to_string())?;
         Ok(Observer {
             node,
             seen,
             _subs: subs,
+            _alive: alive,
         })
     }
 
     /// Services with a liveliness token on the bus now.
-    pub async fn alive(&self) -> BTreeSet<String> {
-        alive_services(
-            self.node.session(),
-            self.node.keys(),
-            Duration::from_millis(500),
-        )
-        .await
-        .map(|v| v.into_iter().map(|(s, _)| s).collect())
-        .unwrap_or_default()
+    pub fn alive(&self) -> BTreeSet<String> {
+        let s = self.seen.lock().unwrap();
+        s.alive.iter().map(|(svc, _)| svc.clone()).collect()
     }
 
     /// Polls `cond` on what was seen every 100 ms, up to `limit`; Err says what was awaited.
@@ -184,7 +204,7 @@ impl Observer {
     ) -> Result<Duration, String> {
         let t0 = Instant::now();
         loop {
-            let alive = self.alive().await;
+            let alive = self.alive();
             if cond(&alive) {
                 return Ok(t0.elapsed());
             }
