@@ -62,8 +62,15 @@ fn desired(t: f64) -> JointState {
 fn run(scale: f64, seconds: f64, window: f64) -> Vec<f64> {
     let dt = 1e-3;
     let model = ReferenceModel::default();
-    let mut law =
-        AdaptiveLaw::new(model, AdaptationParams::default(), AdaptiveGains::default()).unwrap();
+    // This synthetic plant (inertias 0.3–4 g·m², no damping) was tuned with Λ = 0.05; the
+    // default (1.0) is tuned for the simulated Allegro hand, whose 0.1 N·m·s/rad joint damping
+    // this plant lacks.
+    let params = AdaptationParams {
+        lambda_zeta: [0.05; 4],
+        lambda_r: [0.05; 4],
+        ..AdaptationParams::default()
+    };
+    let mut law = AdaptiveLaw::new(model, params, AdaptiveGains::default()).unwrap();
     let mut plant = TestPlant::new(scale);
     law.reset(&joint_state(&plant.q, &plant.qd));
     let steps = (seconds / dt) as usize;

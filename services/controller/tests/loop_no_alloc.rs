@@ -195,12 +195,28 @@ fn count(
     (n, tel_r.read().0)
 }
 
+/// An adaptive finger with Λ = 0.05: the default rate (tuned for the simulated hand's damped
+/// joints) drives this test's undamped toy plant unstable within 3 000 cycles, and a diverged
+/// cycle would not exercise the normal path whose allocations are counted.
+fn slow_adaptive(ik: IkPath) -> AdaptiveFinger {
+    let params = handsync_controller::AdaptationParams {
+        lambda_zeta: [0.05; 4],
+        lambda_r: [0.05; 4],
+        ..Default::default()
+    };
+    let law = handsync_controller::AdaptiveLaw::new(
+        handsync_controller::ReferenceModel::default(),
+        params,
+        handsync_controller::AdaptiveGains::default(),
+    )
+    .unwrap();
+    AdaptiveFinger::new(law, ik)
+}
+
 #[test]
 fn pinv_loop_cycle_allocates_nothing() {
     let fingers = std::array::from_fn(|_| {
-        AnyFingerController::Adaptive(
-            AdaptiveFinger::with_defaults(IkPath::PseudoInverse(Default::default())).unwrap(),
-        )
+        AnyFingerController::Adaptive(slow_adaptive(IkPath::PseudoInverse(Default::default())))
     });
     let (n, t) = count(fingers, 200, 3_000);
     assert_eq!(
@@ -226,12 +242,9 @@ fn passive_ds_loop_cycle_allocates_nothing() {
 #[test]
 fn qp_loop_cycle_allocates_only_inside_clarabel() {
     let fingers = std::array::from_fn(|_| {
-        AnyFingerController::Adaptive(
-            AdaptiveFinger::with_defaults(
-                IkPath::condensed_qp(QpWeights::default(), 1e-3).unwrap(),
-            )
-            .unwrap(),
-        )
+        AnyFingerController::Adaptive(slow_adaptive(
+            IkPath::condensed_qp(QpWeights::default(), 1e-3).unwrap(),
+        ))
     });
     let cycles = 300;
     let (n, t) = count(fingers, 50, cycles);

@@ -29,12 +29,10 @@ fn sim_binary() -> Option<PathBuf> {
 
 const SIM_SECONDS: f64 = 8.0;
 
-/// IGNORED because it FAILS today (run: `cargo test -p handsync-controller --test sim_e2e --
-/// --ignored --nocapture`): after 8 simulated s (debug build, loaded 2-core machine) the
-/// fingers had only travelled part way (α ≈ [0.78, 0.85, 0.78, 0.63], spread 0.22, from 1.0 at
-/// start) with the adaptive gains starting at zero; a longer manual run (6 s sim) reached
-/// α ≈ 0.52–0.55, spread 0.03. The thresholds below are the goal, not weakened to pass.
-#[ignore = "fails: the built-in approach does not reach contact within 8 simulated s yet"]
+/// Zero adaptive gains at start (the paper's Section VII-A1), adaptation rate Λ of
+/// `AdaptationParams::default()`. Before Λ was retuned for the simulated hand (0.05 → 1.0) this
+/// failed: after 8 simulated s the fingers were only at α ≈ [0.78, 0.85, 0.78, 0.63] and the
+/// object, released 1 s after the first command, fell.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sim_and_controller_grasp_the_cuboid_in_sync() {
     let Some(sim) = sim_binary() else {

@@ -60,10 +60,15 @@ pub struct AdaptationParams {
 impl Default for AdaptationParams {
     fn default() -> Self {
         Self {
-            // Tuned on the synthetic test plant of tests/adaptive_control.rs (inertias
-            // 0.3–4 g·m²); the paper gives no values. Retune on the simulated hand.
-            lambda_zeta: [0.05; NJ],
-            lambda_r: [0.05; NJ],
+            // The paper gives no values ("the adaptation rate has to be faster than the actual
+            // dynamics"). Tuned on the simulated Allegro hand (handsync-sim, cuboid grasp from
+            // zero gains, services/controller/tests/sim_e2e.rs): 0.05 (the earlier value, from
+            // a synthetic plant) left the fingers at α ≈ 0.8 after 8 s and the object fell;
+            // 1.0 reaches contact with all four fingers in ≈ 2 s; 20 makes the thumb chatter
+            // against its limits. With B_rᵀP ≈ [0.5, 5] per joint (default reference model)
+            // and r ≈ q ~ 1 rad, Λ = 1 moves a gain by ~0.1 per second per 0.1 rad of error.
+            lambda_zeta: [1.0; NJ],
+            lambda_r: [1.0; NJ],
             kappa_star: PAPER_KAPPA_STAR,
             epsilon: [PAPER_EPSILON; NJ],
             sigma: [PAPER_EPSILON; NJ],

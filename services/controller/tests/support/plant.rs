@@ -97,6 +97,9 @@ impl Plant {
                 &listen,
             ])
             .args(["--status-every", "0"])
+            // The stand-in plant (q̈ = 20 τ − 2 q̇, a joint 100× heavier than the Allegro's)
+            // is tuned for Λ = 0.05; the default rate is tuned for the simulated hand.
+            .args(["--adaptation-rate", "0.05"])
             .args(extra)
             .env("HANDSYNC_MODELS_DIR", &models_dir)
             .env("RUST_LOG", "warn")

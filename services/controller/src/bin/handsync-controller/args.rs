@@ -65,6 +65,9 @@ pub struct Args {
     /// Adaptive gains file (default: models/controller/gains-<hand>.json); loaded if present.
     #[arg(long)]
     pub gains: Option<PathBuf>,
+    /// Adaptation rate Λ_ζ = Λ_r (Eq. 14, every joint); default: `AdaptationParams::default()`.
+    #[arg(long)]
+    pub adaptation_rate: Option<f64>,
     /// Save the adaptive gains to the gains file on stop.
     #[arg(long)]
     pub save_gains: bool,

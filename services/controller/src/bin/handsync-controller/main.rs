@@ -21,10 +21,10 @@ use anyhow::Context;
 use clap::Parser;
 use handsync_bus::{Node, Qos, latest_slot};
 use handsync_controller::{
-    AdaptiveFinger, AnyFingerController, CommandOut, ControlLoop, CoupledDs, HAND_JOINTS,
-    HandConfig, HandController, IkPath, LoopConfig, LoopTelemetry, NoGravity, ObjectSample,
-    PassiveDsFinger, PassiveDsParams, PlanInput, QpWeights, StateSample, Trigger,
-    default_models_dir, load_gains, save_gains,
+    AdaptationParams, AdaptiveFinger, AdaptiveGains, AdaptiveLaw, AnyFingerController, CommandOut,
+    ControlLoop, CoupledDs, HAND_JOINTS, HandConfig, HandController, IkPath, LoopConfig,
+    LoopTelemetry, NoGravity, ObjectSample, PassiveDsFinger, PassiveDsParams, PlanInput, QpWeights,
+    ReferenceModel, StateSample, Trigger, default_models_dir, load_gains, save_gains,
 };
 use handsync_hand::{Finger, HandModel};
 use handsync_proto::v1 as pb;
@@ -58,7 +58,15 @@ fn build_loop(args: &Args, model: Arc<HandModel>) -> anyhow::Result<(Loop, [f64;
                     IkArg::Pinv => IkPath::PseudoInverse(Default::default()),
                     IkArg::Qp => IkPath::condensed_qp(QpWeights::default(), dt)?,
                 };
-                AnyFingerController::Adaptive(AdaptiveFinger::with_defaults(ik)?)
+                let mut params = AdaptationParams::default();
+                if let Some(rate) = args.adaptation_rate {
+                    params.lambda_zeta = [rate; 4];
+                    params.lambda_r = [rate; 4];
+                }
+                let law =
+                    AdaptiveLaw::new(ReferenceModel::default(), params, AdaptiveGains::default())
+                        .context("--adaptation-rate")?;
+                AnyFingerController::Adaptive(AdaptiveFinger::new(law, ik))
             }
             ControllerArg::PassiveDs => {
                 AnyFingerController::PassiveDs(PassiveDsFinger::new(PassiveDsParams::default())?)
