@@ -11,9 +11,9 @@ PY := $(VENV)/bin/python
 DEMO_SECONDS ?= 30
 export HANDSYNC_PYTHON := $(abspath $(PY))
 
-.PHONY: demo test setup setup-mujoco setup-libtorch setup-python build-release bench clean-deps
+.PHONY: demo test setup setup-mujoco setup-libtorch setup-python setup-chromium build-release bench clean-deps
 
-setup: setup-mujoco setup-libtorch setup-python
+setup: setup-mujoco setup-libtorch setup-python setup-chromium
 
 setup-mujoco:
 	@bash services/sim/scripts/install-mujoco.sh >/dev/null
@@ -27,6 +27,10 @@ $(PY): examples/python/requirements.txt
 	@touch $(PY)
 
 setup-python: $(PY)
+
+# Headless Chromium for the monitor's browser test (Debian's package; the test skips without it).
+setup-chromium:
+	@bash services/monitor/scripts/install-chromium.sh
 
 build-release: setup-mujoco setup-libtorch
 	cargo build --release --workspace --bins

@@ -72,6 +72,28 @@ impl BusArgs {
     }
 }
 
+/// The Prometheus endpoint of a service binary.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct MetricsArgs {
+    /// Serve counters in Prometheus text format on this address, e.g. 127.0.0.1:9100
+    /// (also HANDSYNC_METRICS; default: off).
+    #[arg(long = "metrics", env = "HANDSYNC_METRICS", value_name = "ADDR")]
+    pub metrics: Option<std::net::SocketAddr>,
+}
+
+impl MetricsArgs {
+    /// Starts `node`'s metrics endpoint when an address was given; keep the result alive.
+    pub async fn serve(
+        &self,
+        node: &crate::Node,
+    ) -> BusResult<Option<crate::metrics::MetricsServer>> {
+        match self.metrics {
+            Some(addr) => node.serve_metrics(addr).await.map(Some),
+            None => Ok(None),
+        }
+    }
+}
+
 /// Resolves when the process receives SIGINT (Ctrl-C) or SIGTERM.
 pub async fn shutdown_signal() {
     #[cfg(unix)]

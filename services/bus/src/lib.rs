@@ -9,6 +9,7 @@
 //! - [`TypedSubscriber`]: a payload that fails to decode or validate is counted, logged once per
 //!   burst and dropped; never a panic.
 //! - [`latest_slot`]: the wait-free latest-value hand-over to a real-time loop.
+//! - [`metrics`]: the node's counters and a service's own gauges in Prometheus text format.
 //! - [`testing`]: isolated loopback sessions for tests, every wait bounded.
 
 #[cfg(feature = "cli")]
@@ -18,6 +19,7 @@ mod error;
 mod keys;
 mod latency;
 mod message;
+pub mod metrics;
 mod node;
 mod publisher;
 mod slot;

@@ -9,6 +9,7 @@ use crate::config::BusConfig;
 use crate::error::{BusError, BusResult};
 use crate::keys::Keys;
 use crate::message::BusMessage;
+use crate::metrics::{MetricsRegistry, MetricsServer, MetricsSource, serve_metrics};
 use crate::publisher::{Qos, TypedPublisher, wall_clock_ns};
 use crate::slot::SlotReader;
 use crate::stats::StatsRegistry;
@@ -46,6 +47,7 @@ pub struct Node {
     service: String,
     instance: String,
     stats: StatsRegistry,
+    metrics: MetricsRegistry,
     state: Arc<Mutex<HealthState>>,
     token: Option<zenoh::liveliness::LivelinessToken>,
     health_task: Option<tokio::task::JoinHandle<()>>,
@@ -91,6 +93,7 @@ impl Node {
             service: service.to_string(),
             instance: instance.to_string(),
             stats: StatsRegistry::default(),
+            metrics: MetricsRegistry::default(),
             state: Arc::new(Mutex::new(HealthState {
                 state: "running".into(),
                 detail: String::new(),
@@ -146,6 +149,27 @@ impl Node {
     /// Counters of every key this node publishes or subscribes.
     pub fn stats(&self) -> &StatsRegistry {
         &self.stats
+    }
+
+    /// The service's own Prometheus counters and gauges (rendered beside the key counters).
+    pub fn metrics(&self) -> &MetricsRegistry {
+        &self.metrics
+    }
+
+    /// What this node's metrics endpoint renders.
+    pub fn metrics_source(&self) -> MetricsSource {
+        MetricsSource {
+            service: self.service.clone(),
+            instance: self.instance.clone(),
+            started: self.started,
+            stats: self.stats.clone(),
+            metrics: self.metrics.clone(),
+        }
+    }
+
+    /// Serves this node's counters in Prometheus text format on `addr` (`GET /metrics`).
+    pub async fn serve_metrics(&self, addr: std::net::SocketAddr) -> BusResult<MetricsServer> {
+        serve_metrics(addr, self.metrics_source()).await
     }
 
     /// Sets the state and detail reported in health ("running", "degraded", ...).
