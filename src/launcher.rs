@@ -55,6 +55,8 @@ pub struct LaunchOptions {
     pub stop_grace: Duration,
     /// Print the controller's tracking error as it goes.
     pub print_telemetry: bool,
+    /// The monitor's dashboard URL, printed once every service is alive (when it started).
+    pub dashboard: Option<String>,
 }
 
 impl Default for LaunchOptions {
@@ -65,6 +67,7 @@ impl Default for LaunchOptions {
             max_restarts: 3,
             stop_grace: Duration::from_secs(5),
             print_telemetry: true,
+            dashboard: None,
         }
     }
 }
@@ -170,6 +173,13 @@ pub async fn launch(
         "handsync launcher: all {} services alive; Ctrl-C stops them",
         expected.len()
     );
+    if let Some(url) = opts
+        .dashboard
+        .as_ref()
+        .filter(|_| expected.contains("monitor"))
+    {
+        println!("handsync launcher: dashboard at {url}");
+    }
 
     let deadline = opts.duration.map(|d| tokio::time::Instant::now() + d);
     let outcome = supervise(&mut running, &child_layer, &opts, deadline, &mut report).await;
@@ -192,6 +202,8 @@ fn spawn(bin: &Path, spec: &ServiceSpec, layer: &BusLayer) -> Result<Child> {
     let mut cmd = Command::new(bin);
     cmd.args(BusArgs::to_child_args(layer))
         .args(&spec.args)
+        // One metrics port per process: an inherited HANDSYNC_METRICS would collide.
+        .env_remove("HANDSYNC_METRICS")
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -33,6 +33,9 @@ enum Command {
         /// Only these services (default: all that are built).
         #[arg(long, value_delimiter = ',')]
         services: Vec<String>,
+        /// Where the monitor serves its dashboard.
+        #[arg(long, default_value = "127.0.0.1:8080")]
+        monitor_http: std::net::SocketAddr,
     },
     /// Record every handsync message (with its protobuf schema) into an MCAP file.
     Record {
@@ -182,6 +185,7 @@ async fn main() -> Result<()> {
             duration,
             scene,
             services,
+            monitor_http,
         } => {
             let names: Vec<String> = if services.is_empty() {
                 DEMO_SERVICES.iter().map(|s| s.to_string()).collect()
@@ -197,6 +201,7 @@ async fn main() -> Result<()> {
                         "sim" => vec!["--scene".to_string(), scene.clone()],
                         // Without the tactile service, plan from the sim's ground-truth contacts.
                         "grasp" if !tactile_built => vec!["--ground-truth-contacts".to_string()],
+                        "monitor" => vec!["--http".to_string(), monitor_http.to_string()],
                         _ => vec![],
                     };
                     ServiceSpec { name, args }
@@ -204,6 +209,7 @@ async fn main() -> Result<()> {
                 .collect();
             let opts = LaunchOptions {
                 duration: duration.map(Duration::from_secs_f64),
+                dashboard: Some(format!("http://{monitor_http}/")),
                 ..Default::default()
             };
             launcher::launch(&bus, specs, opts).await?;
