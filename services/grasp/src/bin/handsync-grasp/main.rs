@@ -27,6 +27,8 @@ struct Cli {
     #[command(flatten)]
     bus: BusArgs,
     #[command(flatten)]
+    metrics: handsync_bus::cli::MetricsArgs,
+    #[command(flatten)]
     grasp: settings::GraspArgs,
 }
 
@@ -37,6 +39,7 @@ async fn main() -> anyhow::Result<()> {
     let settings = settings::Settings::from_args(&cli.grasp)?;
     let config = cli.bus.resolve()?;
     let node = Node::start(&config, "grasp", &cli.grasp.instance).await?;
+    let _metrics = cli.metrics.serve(&node).await?;
     let keys = node.keys().clone();
     let shared = inputs::Shared::new();
 

@@ -27,6 +27,8 @@ pub enum GravityArg {
 pub struct Args {
     #[command(flatten)]
     pub bus: handsync_bus::cli::BusArgs,
+    #[command(flatten)]
+    pub metrics: handsync_bus::cli::MetricsArgs,
     /// Scene: hand (no object), cuboid, baseball, tumbler, ring or glass.
     #[arg(long, default_value = "cuboid")]
     pub scene: String,

@@ -41,6 +41,7 @@ async fn main() -> Result<()> {
 
     let node = Node::start(&bus, "sim", &bus.hand).await?;
     node.set_state("starting", "");
+    let _metrics = args.metrics.serve(&node).await?;
     let keys = node.keys().clone();
     let outputs = outputs::Outputs::declare(&node, &cfg.scene_name).await?;
 
