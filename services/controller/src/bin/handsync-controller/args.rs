@@ -35,6 +35,8 @@ pub enum TriggerArg {
 pub struct Args {
     #[command(flatten)]
     pub bus: handsync_bus::cli::BusArgs,
+    #[command(flatten)]
+    pub metrics: handsync_bus::cli::MetricsArgs,
     /// Instance name (liveliness, health).
     #[arg(long, default_value = "main")]
     pub instance: String,

@@ -164,6 +164,7 @@ async fn main() -> anyhow::Result<()> {
     let node = Node::start(&bus, "controller", &args.instance)
         .await
         .context("starting the bus node")?;
+    let _metrics = args.metrics.serve(&node).await?;
     let keys = node.keys().clone();
     let stop = Arc::new(AtomicBool::new(false));
 
