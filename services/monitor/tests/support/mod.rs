@@ -159,7 +159,7 @@ pub fn telemetry(i: u64) -> pb::ControllerTelemetry {
             })
             .collect(),
         loop_time_us: 40.0 + 10.0 * s,
-        period_jitter_us: if i % 97 == 0 { 800.0 } else { 20.0 },
+        period_jitter_us: if i.is_multiple_of(97) { 800.0 } else { 20.0 },
         deadline_misses: i / 97,
         cycles: i,
         mode: pb::ControlMode::Active as i32,
