@@ -17,9 +17,9 @@ ZENOHD_DIR ?= .deps/zenohd
 export ZENOHD := $(abspath $(ZENOHD_DIR))/bin/zenohd
 COMPOSE := docker-compose -p handsync -f deploy/docker-compose.yml
 
-.PHONY: demo test compose-test deploy-up deploy-down zenohd images setup setup-mujoco setup-libtorch setup-python build-release bench clean-deps
+.PHONY: demo test compose-test deploy-up deploy-down zenohd images setup setup-mujoco setup-libtorch setup-python setup-chromium build-release bench clean-deps
 
-setup: setup-mujoco setup-libtorch setup-python
+setup: setup-mujoco setup-libtorch setup-python setup-chromium
 
 setup-mujoco:
 	@bash services/sim/scripts/install-mujoco.sh >/dev/null
@@ -33,6 +33,10 @@ $(PY): examples/python/requirements.txt
 	@touch $(PY)
 
 setup-python: $(PY)
+
+# Headless Chromium for the monitor's browser test (Debian's package; the test skips without it).
+setup-chromium:
+	@bash services/monitor/scripts/install-chromium.sh
 
 build-release: setup-mujoco setup-libtorch
 	cargo build --release --workspace --bins
