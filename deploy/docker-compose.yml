@@ -59,8 +59,11 @@ services:
     image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-segmenter:${HANDSYNC_IMAGE_TAG:-local}
     command: ["--plans-dir", "/var/lib/handsync/plans", "--threads", "1"]
 
-  # The web dashboard (services/monitor), where it is built: `--profile monitor`.
+  # The web dashboard (services/monitor): http://127.0.0.1:8080/ on the host. Read-only
+  # unless HANDSYNC_MONITOR_TOKEN is set (operator commands: task goals, sim disturbances).
   monitor:
     <<: *service
     image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-monitor:${HANDSYNC_IMAGE_TAG:-local}
-    profiles: [monitor]
+    command: ["--http", "0.0.0.0:8080"]
+    ports:
+      - "${HANDSYNC_MONITOR_BIND:-127.0.0.1}:${HANDSYNC_MONITOR_PORT:-8080}:8080"

@@ -4,7 +4,7 @@
 //!
 //! 1. every service's liveliness shows on the bus;
 //! 2. the simulated hand grasps the cuboid: joint states, grasp plans (from the sim's contacts)
-//!    and ACTIVE torque commands flow;
+//!    and ACTIVE torque commands flow, and the dashboard (monitor container) serves them live;
 //! 3. the grasp container is stopped mid-grasp: its liveliness goes, plans stop, and the
 //!    controller stays ACTIVE on the last plan; started again, it rejoins and plans flow again;
 //! 4. the sim container is stopped: the controller's telemetry and commands go to SAFE_STOP;
@@ -70,7 +70,8 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
         "images missing: {missing:?}; build them with deploy/build-images.sh (make compose-test does)"
     );
     let port = handsync_bus::testing::free_port().expect("a free port");
-    let mut stack = Stack::new(&repo(), port);
+    let monitor_port = handsync_bus::testing::free_port().expect("a free port");
+    let mut stack = Stack::new(&repo(), port, monitor_port);
     let t_up = Instant::now();
     step(&stack, "compose up", SERVICES, async {
         stack.compose(&["up", "-d"]).map(|_| ())
@@ -92,7 +93,7 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
     // 1. Liveliness of every service.
     step(&stack, "every service alive", SERVICES, async {
         obs.wait_alive(
-            "sim, tactile, grasp, controller, segmenter",
+            "sim, tactile, grasp, controller, segmenter, monitor",
             Duration::from_secs(60),
             |a| SERVICES.iter().all(|s| a.contains(*s)),
         )
@@ -132,6 +133,26 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
         obs.wait_for("grasp plans", Duration::from_secs(30), |s| s.plans >= 5)
             .await
     })
+    .await;
+    step(
+        &stack,
+        "dashboard shows the live grasp",
+        &["monitor"],
+        async {
+            let addr = stack.monitor_addr();
+            let t0 = Instant::now();
+            loop {
+                let seen = dashboard_frame(&addr).await;
+                match &seen {
+                    Ok(f) if dashboard_is_live(f) => return Ok(()),
+                    _ if t0.elapsed() > Duration::from_secs(20) => {
+                        return Err(format!("GET http://{addr}/api/frame: {seen:?}"));
+                    }
+                    _ => tokio::time::sleep(Duration::from_millis(500)).await,
+                }
+            }
+        },
+    )
     .await;
     // Let the grasp go on for a few seconds before disturbing it.
     tokio::time::sleep(Duration::from_secs(4)).await;
@@ -316,4 +337,39 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
         t_down.elapsed().as_secs_f64(),
         t_up.elapsed().as_secs_f64()
     );
+}
+
+/// `GET /api/frame` of the dashboard, as JSON (plain HTTP/1.0 over a socket; bounded).
+async fn dashboard_frame(addr: &str) -> Result<serde_json::Value, String> {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let io = async {
+        let mut s = tokio::net::TcpStream::connect(addr).await?;
+        s.write_all(b"GET /api/frame HTTP/1.0\r\nHost: monitor\r\n\r\n")
+            .await?;
+        let mut buf = Vec::new();
+        s.read_to_end(&mut buf).await?;
+        Ok::<_, std::io::Error>(buf)
+    };
+    let buf = tokio::time::timeout(Duration::from_secs(5), io)
+        .await
+        .map_err(|_| "timed out".to_string())?
+        .map_err(|e| e.to_string())?;
+    let text = String::from_utf8_lossy(&buf);
+    let body = text
+        .split_once("\r\n\r\n")
+        .map(|(_, b)| b)
+        .ok_or("no HTTP body")?;
+    serde_json::from_str(body).map_err(|e| format!("{e}: {body:.200}"))
+}
+
+/// The dashboard's frame carries controller telemetry and shows the sim and controller up.
+fn dashboard_is_live(f: &serde_json::Value) -> bool {
+    let up = |svc: &str| {
+        f["services"].as_array().is_some_and(|a| {
+            a.iter().any(|s| {
+                s["name"].as_str().is_some_and(|n| n.starts_with(svc)) && s["status"] == "up"
+            })
+        })
+    };
+    !f["controller"].is_null() && up("sim/") && up("controller/")
 }

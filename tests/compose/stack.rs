@@ -6,7 +6,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// Services every compose run starts (the dashboard is an opt-in profile).
-pub const SERVICES: &[&str] = &["sim", "tactile", "grasp", "controller", "segmenter"];
+pub const SERVICES: &[&str] = &[
+    "sim",
+    "tactile",
+    "grasp",
+    "controller",
+    "segmenter",
+    "monitor",
+];
 
 /// Why the stack cannot run here (the test is then skipped), or `None`.
 pub fn unavailable() -> Option<String> {
@@ -48,18 +55,26 @@ pub struct Stack {
     project: String,
     file: PathBuf,
     port: u16,
+    monitor_port: u16,
     down: bool,
 }
 
 impl Stack {
-    /// A project on `deploy/docker-compose.yml` publishing the router on 127.0.0.1:`port`.
-    pub fn new(repo: &Path, port: u16) -> Stack {
+    /// A project on `deploy/docker-compose.yml` publishing the router on 127.0.0.1:`port` and
+    /// the dashboard on 127.0.0.1:`monitor_port`.
+    pub fn new(repo: &Path, port: u16, monitor_port: u16) -> Stack {
         Stack {
             project: format!("handsync-test-{}", std::process::id()),
             file: repo.join("deploy/docker-compose.yml"),
             port,
+            monitor_port,
             down: false,
         }
+    }
+
+    /// The dashboard's address as seen from the host.
+    pub fn monitor_addr(&self) -> String {
+        format!("127.0.0.1:{}", self.monitor_port)
     }
 
     /// The router's endpoint as seen from the host.
@@ -74,6 +89,7 @@ impl Stack {
             .arg(&self.file)
             .args(args)
             .env("HANDSYNC_ROUTER_PORT", self.port.to_string())
+            .env("HANDSYNC_MONITOR_PORT", self.monitor_port.to_string())
             .env("RUST_LOG", "info");
         c
     }
