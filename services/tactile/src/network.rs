@@ -238,19 +238,28 @@ impl ContactNormalNet {
     }
 }
 
+/// A batch for `NormalModel::predict_into`: one output row per input row, at least one.
+pub(crate) fn check_batch(
+    electrodes: &[[f32; ELECTRODE_COUNT]],
+    out: &[[f32; 3]],
+) -> Result<(), TactileError> {
+    if electrodes.len() != out.len() || electrodes.is_empty() {
+        return Err(TactileError::Invalid(format!(
+            "{} inputs for {} outputs",
+            electrodes.len(),
+            out.len()
+        )));
+    }
+    Ok(())
+}
+
 impl NormalModel for ContactNormalNet {
     fn predict_into(
         &self,
         electrodes: &[[f32; ELECTRODE_COUNT]],
         out: &mut [[f32; 3]],
     ) -> Result<(), TactileError> {
-        if electrodes.len() != out.len() || electrodes.is_empty() {
-            return Err(TactileError::Invalid(format!(
-                "{} inputs for {} outputs",
-                electrodes.len(),
-                out.len()
-            )));
-        }
+        check_batch(electrodes, out)?;
         let y = tch::no_grad(|| self.forward(&input_tensor(electrodes)));
         output_into(&y, out)
     }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use tch::{CModule, Device, Tensor};
 
-use crate::network::{NormalModel, input_tensor, output_into, unit_rows};
+use crate::network::{NormalModel, check_batch, input_tensor, output_into, unit_rows};
 use crate::{ELECTRODE_COUNT, TactileError};
 
 /// A loaded TorchScript module.
@@ -47,13 +47,7 @@ impl NormalModel for TorchScriptModel {
         electrodes: &[[f32; ELECTRODE_COUNT]],
         out: &mut [[f32; 3]],
     ) -> Result<(), TactileError> {
-        if electrodes.len() != out.len() || electrodes.is_empty() {
-            return Err(TactileError::Invalid(format!(
-                "{} inputs for {} outputs",
-                electrodes.len(),
-                out.len()
-            )));
-        }
+        check_batch(electrodes, out)?;
         let y = tch::no_grad(|| self.forward(&input_tensor(electrodes)))?;
         output_into(&unit_rows(&y), out)
     }
