@@ -9,6 +9,7 @@ mod args;
 mod convert;
 mod kinematics;
 mod publisher;
+mod repeat_log;
 mod rt;
 mod rt_loop;
 mod telemetry;
@@ -250,6 +251,7 @@ async fn main() -> anyhow::Result<()> {
     let plan_w = Arc::new(Mutex::new(plan_w));
     let generation = Arc::new(AtomicU64::new(0));
     let (pw, gen_) = (plan_w.clone(), generation.clone());
+    let plan_log = repeat_log::RepeatLog::new("grasp plan");
     let _grasp_sub = node
         .subscribe::<pb::GraspPlan, _>(&keys.grasp_plan(), move |m, _| {
             let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
@@ -260,11 +262,14 @@ async fn main() -> anyhow::Result<()> {
                     }
                     tracing::info!(generation = g, "grasp plan applied");
                 }
-                Err(why) => tracing::warn!("grasp plan ignored: {why}"),
+                Err(why) => {
+                    plan_log.record(&why);
+                }
             }
         })
         .await?;
     let (pw, gen_) = (plan_w.clone(), generation.clone());
+    let goal_log = repeat_log::RepeatLog::new("task goal");
     let _goal_sub = node
         .subscribe::<pb::TaskGoal, _>(&keys.task_goal(), move |m, _| {
             let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
@@ -275,7 +280,9 @@ async fn main() -> anyhow::Result<()> {
                     }
                     tracing::info!(generation = g, name = %m.name, "task goal applied");
                 }
-                Err(why) => tracing::warn!("task goal ignored: {why}"),
+                Err(why) => {
+                    goal_log.record(&why);
+                }
             }
         })
         .await?;
