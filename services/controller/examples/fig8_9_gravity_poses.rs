@@ -1,0 +1,696 @@
+//! Fig. 8 and Fig. 9 of Khadivar & Billard (Section VII-A), against the simulated hand over
+//! the bus: the hand fixed in the three gravity poses (`handsync-sim --gravity x|y|z`, scene
+//! `hand`, lockstep), fingertips driven rest → ready → a sequence of targets by task goals
+//! (coupled DS, Eq. 5–10, z^d = 0), once with the adaptive controller (Eq. 11–14, gains from
+//! zero, κ* = [0.15, 0.12, 0.1, 0.05], ε = 0.02) and once with Passive-DS
+//! (`--controller passive-ds`).
+//!
+//! ```text
+//! cargo build -p handsync-sim -p handsync-controller --bins
+//! cargo run -p handsync-controller --example fig8_9_gravity_poses -- --replicates 20
+//! ```
+//! (`HANDSYNC_SIM_BIN=target/release/handsync-sim` runs the release binaries, much faster.)
+//!
+//! Targets: fingertip positions (palm frame) of fixed joint configurations, each perturbed
+//! per replicate by a seeded uniform ±`--jitter` rad per joint (the simulation is
+//! deterministic, so replicates differ only by that); both controllers and all poses see the
+//! same targets in a replicate. Segment m (a TaskGoal x⁽ᵐ⁾ → x⁽ᵐ⁺¹⁾) lasts `--ready-s`
+//! (rest → ready, default 3) or `--segment-s` (each target, default 2) simulated seconds.
+//! Tracking error: x_i − x⁽ᵐ⁺¹⁾ per Cartesian axis; the Fig 9 RMSE is over the last
+//! `--window-s` (default 0.5) of each target segment, all four fingers.
+//!
+//! Writes under `out/fig8_9/`: `fig9_rmse.csv` (one row per pose × controller × replicate,
+//! mm), `fig8_trace.csv` (per telemetry sample: mean fingertip error, index-finger κ),
+//! `fig9_rmse.png`, `fig8_kappa.png`, `fig8_error.png`.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use handsync_bus::testing::{connected_peer, free_port, listening_peer, within};
+use handsync_bus::{Node, NodeOptions, Qos};
+use handsync_hand::{Finger, HandModel};
+use handsync_proto::v1 as pb;
+use nalgebra::SVector;
+use plotters::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use tokio::process::Command;
+
+const POSES: [&str; 3] = ["x", "y", "z"];
+const CONTROLLERS: [&str; 2] = ["adaptive", "passive-ds"];
+const KAPPA_STAR: [f64; 4] = [0.15, 0.12, 0.1, 0.05];
+
+/// The sim's start (handsync-sim's PREGRASP_Q), then ready and three targets (per finger:
+/// index, middle, ring, thumb).
+const REST: [[f64; 4]; 4] = [
+    [0.0, 0.3, 0.3, 0.3],
+    [0.0, 0.3, 0.3, 0.3],
+    [0.0, 0.3, 0.3, 0.3],
+    [1.2, 0.3, 0.2, 0.2],
+];
+const TARGETS: [[[f64; 4]; 4]; 4] = [
+    // ready
+    [
+        [0.0, 0.5, 0.5, 0.4],
+        [0.0, 0.5, 0.5, 0.4],
+        [0.0, 0.5, 0.5, 0.4],
+        [1.2, 0.5, 0.4, 0.4],
+    ],
+    [
+        [0.1, 0.7, 0.4, 0.3],
+        [0.05, 0.7, 0.4, 0.3],
+        [0.0, 0.7, 0.4, 0.3],
+        [1.3, 0.4, 0.5, 0.3],
+    ],
+    [
+        [-0.1, 0.4, 0.7, 0.5],
+        [-0.05, 0.4, 0.7, 0.5],
+        [0.0, 0.4, 0.7, 0.5],
+        [1.1, 0.6, 0.3, 0.5],
+    ],
+    [
+        [0.0, 0.6, 0.6, 0.5],
+        [0.0, 0.6, 0.6, 0.5],
+        [0.0, 0.6, 0.6, 0.5],
+        [1.25, 0.5, 0.5, 0.4],
+    ],
+];
+
+struct Opts {
+    replicates: usize,
+    jitter: f64,
+    ready_s: f64,
+    segment_s: f64,
+    window_s: f64,
+    seed: u64,
+}
+
+fn flag(args: &[String], name: &str, default: f64) -> Result<f64> {
+    match args.iter().position(|a| a == name) {
+        Some(i) => {
+            let v: f64 = args
+                .get(i + 1)
+                .context("flag value")?
+                .parse()
+                .with_context(|| format!("{name} takes a number"))?;
+            if !v.is_finite() || v < 0.0 {
+                bail!("{name} must be a finite number ≥ 0");
+            }
+            Ok(v)
+        }
+        None => Ok(default),
+    }
+}
+
+/// One telemetry sample of one run.
+struct Sample {
+    t: f64,
+    segment: usize,
+    /// x_i − target per finger, metres.
+    err: [[f64; 3]; 4],
+    kappa_index: [f64; 4],
+}
+
+struct Run {
+    pose: &'static str,
+    controller: &'static str,
+    replicate: usize,
+    samples: Vec<Sample>,
+    /// Steady-state RMSE per axis (mm).
+    rmse_mm: [f64; 3],
+}
+
+fn sim_binary() -> Result<PathBuf> {
+    if let Some(p) = std::env::var_os("HANDSYNC_SIM_BIN") {
+        return Ok(PathBuf::from(p));
+    }
+    let exe = std::env::current_exe()?;
+    let dir = exe
+        .parent()
+        .and_then(|p| p.parent())
+        .context("target dir")?;
+    let p = dir.join("handsync-sim");
+    if !p.exists() {
+        bail!(
+            "{} not built: cargo build -p handsync-sim --bins",
+            p.display()
+        );
+    }
+    Ok(p)
+}
+
+/// Fingertip waypoints (palm frame) of one replicate: rest, ready, targets.
+fn waypoints(model: &HandModel, replicate: usize, opts: &Opts) -> Vec<[[f64; 3]; 4]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed + replicate as u64);
+    let tip = |f: Finger, q: [f64; 4]| {
+        let p = model.fingertip_position(f, &SVector::<f64, 4>::from(q));
+        [p.x, p.y, p.z]
+    };
+    let mut out = vec![Finger::ALL.map(|f| tip(f, REST[f.index()]))];
+    for target in TARGETS {
+        out.push(Finger::ALL.map(|f| {
+            let limits = model.joint_limits(f);
+            let mut q = target[f.index()];
+            for (j, qj) in q.iter_mut().enumerate() {
+                let d = if opts.jitter > 0.0 {
+                    rng.random_range(-opts.jitter..opts.jitter)
+                } else {
+                    0.0
+                };
+                *qj = (*qj + d).clamp(limits[j].0, limits[j].1);
+            }
+            tip(f, q)
+        }));
+    }
+    out
+}
+
+fn goal(from: &[[f64; 3]; 4], to: &[[f64; 3]; 4], name: &str) -> pb::TaskGoal {
+    let v = |p: [f64; 3]| pb::Vec3 {
+        x: p[0],
+        y: p[1],
+        z: p[2],
+    };
+    pb::TaskGoal {
+        header: None,
+        z_desired: 0.0,
+        object_target_position: None,
+        object_target_orientation: None,
+        fingers: [
+            pb::Finger::Index,
+            pb::Finger::Middle,
+            pb::Finger::Ring,
+            pb::Finger::Thumb,
+        ]
+        .iter()
+        .enumerate()
+        .map(|(i, f)| pb::FingerAttractors {
+            finger: *f as i32,
+            role: pb::FingerRole::Contributing as i32,
+            x1: vec![v(from[i])],
+            x2: vec![v(to[i])],
+        })
+        .collect(),
+        name: name.into(),
+    }
+}
+
+async fn run_one(
+    sim: &Path,
+    pose: &'static str,
+    controller: &'static str,
+    replicate: usize,
+    way: &[[[f64; 3]; 4]],
+    opts: &Opts,
+) -> Result<Run> {
+    let ctrl_bin = sim.with_file_name("handsync-controller");
+    if !ctrl_bin.exists() {
+        bail!(
+            "{} not built: cargo build -p handsync-controller --bins",
+            ctrl_bin.display()
+        );
+    }
+    let segments = way.len() - 1;
+    let total = opts.ready_s + opts.segment_s * (segments - 1) as f64;
+    let (session, observer) = listening_peer().await.map_err(anyhow::Error::msg)?;
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+    let mut sim_child = Command::new(sim)
+        .args(["--listen", &endpoint, "--connect", &observer])
+        .args([
+            "--stepping",
+            "lockstep",
+            "--scene",
+            "hand",
+            "--gravity",
+            pose,
+        ])
+        .args(["--duration", &(total + 30.0).to_string()])
+        .env("RUST_LOG", "warn")
+        .kill_on_drop(true)
+        .spawn()
+        .context("spawn handsync-sim")?;
+    let node =
+        Node::with_session(session, "left", "observer", "fig8", NodeOptions::default()).await?;
+    let keys = node.keys().clone();
+    let models = std::env::temp_dir().join(format!(
+        "handsync-fig8-{}-{pose}-{controller}-{replicate}",
+        std::process::id()
+    ));
+    let listen = format!("tcp/127.0.0.1:{}", free_port()?);
+    let mut ctrl = Command::new(&ctrl_bin)
+        .args(["--connect", &endpoint, "--listen", &listen])
+        .args(["--status-every", "0", "--stale-periods", "100"])
+        .args(["--controller", controller])
+        .env("HANDSYNC_MODELS_DIR", &models)
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::null())
+        .kill_on_drop(true)
+        .spawn()
+        .context("spawn handsync-controller")?;
+    let ctrl_session = within(Duration::from_secs(10), async {
+        loop {
+            if let Ok(s) = connected_peer(&listen).await {
+                return s;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    })
+    .await
+    .map_err(anyhow::Error::msg)?;
+    let ctrl_node = Node::with_session(
+        ctrl_session,
+        "left",
+        "observer",
+        "fig8c",
+        NodeOptions::default(),
+    )
+    .await?;
+    // Goals go straight to the controller's session (the sim does not route between peers).
+    let goals = ctrl_node
+        .publisher::<pb::TaskGoal>(&keys.task_goal(), Qos::Reliable)
+        .await?;
+    let (_s, mut states) = node
+        .subscribe_channel::<pb::JointState>(&keys.joints_state(), 65536)
+        .await?;
+    let (_t, mut telemetry) = ctrl_node
+        .subscribe_channel::<pb::ControllerTelemetry>(&keys.controller_telemetry(), 65536)
+        .await?;
+
+    let mut samples = Vec::new();
+    let mut sim_t = 0.0;
+    // (segment index, its start in simulated time)
+    let mut current: Option<(usize, f64)> = None;
+    let start_of = |m: usize| {
+        if m == 0 {
+            0.0
+        } else {
+            opts.ready_s + opts.segment_s * (m - 1) as f64
+        }
+    };
+    let run = async {
+        loop {
+            tokio::select! {
+                status = sim_child.wait() => {
+                    let s = status?;
+                    bail!("handsync-sim exited early ({s})");
+                }
+                m = states.recv() => {
+                    if let Some(h) = m.and_then(|(_, st)| st.header) {
+                        sim_t = h.stamp_ns as f64 * 1e-9;
+                    }
+                }
+                m = telemetry.recv() => {
+                    let Some((_, t)) = m else { continue };
+                    let t0 = match current {
+                        None => {
+                            goals.put(goal(&way[0], &way[1], "ready")).await.map_err(anyhow::Error::msg)?;
+                            current = Some((0, sim_t));
+                            continue;
+                        }
+                        Some((_, t0)) => t0,
+                    };
+                    let rel = sim_t - t0;
+                    if rel >= total {
+                        return Ok(());
+                    }
+                    let (seg, _) = current.context("segment")?;
+                    if seg + 1 < segments && rel >= start_of(seg + 1) {
+                        let n = seg + 1;
+                        goals.put(goal(&way[n], &way[n + 1], &format!("target {n}"))).await.map_err(anyhow::Error::msg)?;
+                        current = Some((n, t0));
+                    }
+                    if t.mode != pb::ControlMode::Active as i32 || t.fingers.len() != 4 {
+                        continue;
+                    }
+                    let (seg, _) = current.context("segment")?;
+                    let target = &way[seg + 1];
+                    let mut err = [[0.0; 3]; 4];
+                    for (i, e) in err.iter_mut().enumerate() {
+                        let p = t.fingers[i].position.clone().unwrap_or_default();
+                        *e = [p.x - target[i][0], p.y - target[i][1], p.z - target[i][2]];
+                    }
+                    let mut kappa_index = [f64::NAN; 4];
+                    for (k, s) in t.fingers[0].stiffness.iter().take(4).enumerate() {
+                        kappa_index[k] = *s;
+                    }
+                    samples.push(Sample { t: rel, segment: seg, err, kappa_index });
+                }
+            }
+        }
+    };
+    let result = within(Duration::from_secs(900), run)
+        .await
+        .map_err(anyhow::Error::msg);
+    // SAFETY: signalling our own child by its pid.
+    unsafe { libc::kill(ctrl.id().unwrap_or(0) as i32, libc::SIGTERM) };
+    let _ = within(Duration::from_secs(5), ctrl.wait()).await;
+    let _ = sim_child.start_kill();
+    let _ = sim_child.wait().await;
+    let _ = std::fs::remove_dir_all(&models);
+    result??;
+
+    let mut sum = [0.0; 3];
+    let mut n = 0usize;
+    for s in &samples {
+        if s.segment == 0 {
+            continue;
+        }
+        let end = start_of(s.segment + 1).min(total);
+        if s.t < end - opts.window_s {
+            continue;
+        }
+        for e in &s.err {
+            for a in 0..3 {
+                sum[a] += e[a] * e[a];
+            }
+            n += 1;
+        }
+    }
+    if n == 0 {
+        bail!("{pose}/{controller}: no ACTIVE telemetry in the steady-state windows");
+    }
+    let rmse_mm = sum.map(|s| (s / n as f64).sqrt() * 1e3);
+    Ok(Run {
+        pose,
+        controller,
+        replicate,
+        samples,
+        rmse_mm,
+    })
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let opts = Opts {
+        replicates: flag(&args, "--replicates", 20.0)? as usize,
+        jitter: flag(&args, "--jitter", 0.05)?,
+        ready_s: flag(&args, "--ready-s", 3.0)?,
+        segment_s: flag(&args, "--segment-s", 2.0)?,
+        window_s: flag(&args, "--window-s", 0.5)?,
+        seed: flag(&args, "--seed", 1.0)? as u64,
+    };
+    if opts.replicates == 0 || opts.window_s >= opts.segment_s {
+        bail!("--replicates must be ≥ 1 and --window-s < --segment-s");
+    }
+    let sim = sim_binary()?;
+    let model = HandModel::allegro_left();
+    let mut runs = Vec::new();
+    for r in 0..opts.replicates {
+        let way = waypoints(&model, r, &opts);
+        for pose in POSES {
+            for controller in CONTROLLERS {
+                let run = run_one(&sim, pose, controller, r, &way, &opts).await?;
+                println!(
+                    "replicate {r} pose {pose} {controller:>10}: RMSE x {:.2} y {:.2} z {:.2} mm ({} samples)",
+                    run.rmse_mm[0],
+                    run.rmse_mm[1],
+                    run.rmse_mm[2],
+                    run.samples.len()
+                );
+                runs.push(run);
+            }
+        }
+    }
+
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../out/fig8_9");
+    std::fs::create_dir_all(&dir)?;
+    let mut w = csv::Writer::from_path(dir.join("fig9_rmse.csv"))?;
+    w.write_record([
+        "pose",
+        "controller",
+        "replicate",
+        "rmse_x_mm",
+        "rmse_y_mm",
+        "rmse_z_mm",
+    ])?;
+    for r in &runs {
+        w.write_record(
+            [
+                r.pose.to_string(),
+                r.controller.to_string(),
+                r.replicate.to_string(),
+            ]
+            .into_iter()
+            .chain(r.rmse_mm.iter().map(|v| format!("{v:.4}"))),
+        )?;
+    }
+    w.flush()?;
+    let mut w = csv::Writer::from_path(dir.join("fig8_trace.csv"))?;
+    w.write_record([
+        "pose",
+        "controller",
+        "replicate",
+        "t_s",
+        "segment",
+        "mean_error_mm",
+        "kappa_ff_j0",
+        "kappa_ff_j1",
+        "kappa_ff_j2",
+        "kappa_ff_j3",
+    ])?;
+    for r in &runs {
+        for s in &r.samples {
+            w.write_record(
+                [
+                    r.pose.to_string(),
+                    r.controller.to_string(),
+                    r.replicate.to_string(),
+                    format!("{:.4}", s.t),
+                    s.segment.to_string(),
+                    format!("{:.4}", mean_error_mm(s)),
+                ]
+                .into_iter()
+                .chain(s.kappa_index.iter().map(|k| format!("{k:.5}"))),
+            )?;
+        }
+    }
+    w.flush()?;
+
+    // Summary: mean ± sd over replicates.
+    let mut summary = Vec::new();
+    for pose in POSES {
+        for controller in CONTROLLERS {
+            let rs: Vec<&Run> = runs
+                .iter()
+                .filter(|r| r.pose == pose && r.controller == controller)
+                .collect();
+            let stats = [0, 1, 2].map(|a| mean_sd(rs.iter().map(|r| r.rmse_mm[a])));
+            println!(
+                "pose {pose} {controller:>10}: RMSE mm (mean ± sd over {}) x {:.2} ± {:.2}  y {:.2} ± {:.2}  z {:.2} ± {:.2}",
+                rs.len(),
+                stats[0].0,
+                stats[0].1,
+                stats[1].0,
+                stats[1].1,
+                stats[2].0,
+                stats[2].1
+            );
+            summary.push((pose, controller, stats));
+        }
+    }
+    for pose in POSES {
+        let final_kappa = runs
+            .iter()
+            .filter(|r| r.pose == pose && r.controller == "adaptive")
+            .filter_map(|r| r.samples.last().map(|s| s.kappa_index))
+            .collect::<Vec<_>>();
+        let mean = [0, 1, 2, 3]
+            .map(|j| final_kappa.iter().map(|k| k[j]).sum::<f64>() / final_kappa.len() as f64);
+        println!(
+            "pose {pose} adaptive: final index-finger κ (mean over replicates) {:?} vs κ* {KAPPA_STAR:?}",
+            mean.map(|k| (k * 1e4).round() / 1e4)
+        );
+    }
+    plot_rmse(&dir.join("fig9_rmse.png"), &summary)?;
+    plot_kappa(&dir.join("fig8_kappa.png"), &runs)?;
+    plot_error(&dir.join("fig8_error.png"), &runs)?;
+    println!("wrote {}", dir.display());
+    Ok(())
+}
+
+fn mean_error_mm(s: &Sample) -> f64 {
+    s.err
+        .iter()
+        .map(|e| (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt())
+        .sum::<f64>()
+        / 4.0
+        * 1e3
+}
+
+fn mean_sd(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let v: Vec<f64> = v.collect();
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (m, var.sqrt())
+}
+
+type Summary<'a> = [(&'a str, &'a str, [(f64, f64); 3])];
+
+fn plot_rmse(path: &Path, summary: &Summary) -> Result<()> {
+    let ymax = summary
+        .iter()
+        .flat_map(|s| s.2.iter().map(|(m, sd)| m + sd))
+        .fold(1.0, f64::max)
+        * 1.15;
+    let root = BitMapBackend::new(path, (1000, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Fig. 9: steady-state tracking RMSE per axis (red: adaptive, blue: Passive-DS)",
+            ("sans-serif", 20),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..12.0, 0.0..ymax)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(24)
+        .x_label_formatter(&|x: &f64| {
+            let k = x.floor() as usize;
+            if k < 12 && k % 4 < 3 && (x - k as f64 - 0.5).abs() < 0.01 {
+                format!("g{} {}", POSES[k / 4], ["x", "y", "z"][k % 4])
+            } else {
+                String::new()
+            }
+        })
+        .x_desc("gravity pose g and Cartesian axis")
+        .y_desc("RMSE [mm]")
+        .draw()?;
+    let colors = [RGBColor(200, 40, 40), RGBColor(30, 90, 200)];
+    for (p, pose) in POSES.iter().enumerate() {
+        for (c, controller) in CONTROLLERS.iter().enumerate() {
+            let Some(s) = summary.iter().find(|s| s.0 == *pose && s.1 == *controller) else {
+                continue;
+            };
+            for a in 0..3 {
+                let x0 = p as f64 * 4.0 + a as f64 + 0.1 + c as f64 * 0.4;
+                let (m, sd) = s.2[a];
+                chart.draw_series([Rectangle::new(
+                    [(x0, 0.0), (x0 + 0.38, m)],
+                    colors[c].filled(),
+                )])?;
+                chart.draw_series([PathElement::new(
+                    vec![(x0 + 0.19, m - sd), (x0 + 0.19, m + sd)],
+                    BLACK,
+                )])?;
+            }
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+fn plot_kappa(path: &Path, runs: &[Run]) -> Result<()> {
+    let root = BitMapBackend::new(path, (1200, 420)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((1, 3));
+    let colors = [
+        RGBColor(200, 40, 40),
+        RGBColor(30, 150, 60),
+        RGBColor(30, 90, 200),
+        RGBColor(160, 60, 160),
+    ];
+    for (panel, pose) in panels.iter().zip(POSES) {
+        let Some(run) = runs
+            .iter()
+            .find(|r| r.pose == pose && r.controller == "adaptive")
+        else {
+            continue;
+        };
+        let t_end = run.samples.last().map_or(1.0, |s| s.t);
+        let ymax = run
+            .samples
+            .iter()
+            .flat_map(|s| s.kappa_index)
+            .filter(|k| k.is_finite())
+            .fold(0.2, f64::max)
+            * 1.1;
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!("index κ (adaptive), gravity {pose}"),
+                ("sans-serif", 18),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..t_end, 0.0..ymax)?;
+        chart
+            .configure_mesh()
+            .x_desc("simulated time [s]")
+            .y_desc("κ")
+            .draw()?;
+        for j in 0..4 {
+            let c = colors[j];
+            chart.draw_series(LineSeries::new(
+                run.samples.iter().map(|s| (s.t, s.kappa_index[j])),
+                c.stroke_width(2),
+            ))?;
+            chart.draw_series(DashedLineSeries::new(
+                [(0.0, KAPPA_STAR[j]), (t_end, KAPPA_STAR[j])],
+                6,
+                4,
+                c.into(),
+            ))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+fn plot_error(path: &Path, runs: &[Run]) -> Result<()> {
+    let root = BitMapBackend::new(path, (1200, 420)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((1, 3));
+    let colors = [RGBColor(200, 40, 40), RGBColor(30, 90, 200)];
+    for (panel, pose) in panels.iter().zip(POSES) {
+        let of_pose: Vec<&Run> = runs
+            .iter()
+            .filter(|r| r.pose == pose && r.replicate == 0)
+            .collect();
+        let t_end = of_pose
+            .iter()
+            .filter_map(|r| r.samples.last().map(|s| s.t))
+            .fold(1.0, f64::max);
+        let ymax = of_pose
+            .iter()
+            .flat_map(|r| r.samples.iter().map(mean_error_mm))
+            .fold(1.0, f64::max)
+            * 1.05;
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!("mean fingertip error, gravity {pose} (replicate 0)"),
+                ("sans-serif", 16),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..t_end, 0.0..ymax)?;
+        chart
+            .configure_mesh()
+            .x_desc("simulated time [s]")
+            .y_desc("‖x − target‖ [mm]")
+            .draw()?;
+        for run in of_pose {
+            let c = if run.controller == "adaptive" {
+                colors[0]
+            } else {
+                colors[1]
+            };
+            chart.draw_series(LineSeries::new(
+                run.samples.iter().map(|s| (s.t, mean_error_mm(s))),
+                c.stroke_width(2),
+            ))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
