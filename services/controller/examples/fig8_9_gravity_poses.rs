@@ -225,6 +225,8 @@ async fn run_one(
             "--gravity",
             pose,
         ])
+        // Strict lockstep even on a loaded machine: wait for the answering command.
+        .args(["--lockstep-timeout-ms", "1000"])
         .args(["--duration", &(total + 30.0).to_string()])
         .env("RUST_LOG", "warn")
         .kill_on_drop(true)
@@ -553,15 +555,7 @@ fn plot_rmse(path: &Path, summary: &Summary) -> Result<()> {
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_labels(24)
-        .x_label_formatter(&|x: &f64| {
-            let k = x.floor() as usize;
-            if k < 12 && k % 4 < 3 && (x - k as f64 - 0.5).abs() < 0.01 {
-                format!("g{} {}", POSES[k / 4], ["x", "y", "z"][k % 4])
-            } else {
-                String::new()
-            }
-        })
+        .x_labels(0)
         .x_desc("gravity pose g and Cartesian axis")
         .y_desc("RMSE [mm]")
         .draw()?;
@@ -582,6 +576,13 @@ fn plot_rmse(path: &Path, summary: &Summary) -> Result<()> {
                     vec![(x0 + 0.19, m - sd), (x0 + 0.19, m + sd)],
                     BLACK,
                 )])?;
+                if c == 0 {
+                    chart.draw_series([Text::new(
+                        format!("g{pose}: {}", ["x", "y", "z"][a]),
+                        (x0 + 0.1, ymax * 0.97),
+                        ("sans-serif", 15),
+                    )])?;
+                }
             }
         }
     }
