@@ -18,6 +18,10 @@
 //! (rest → ready, default 3) or `--segment-s` (each target, default 2) simulated seconds.
 //! Tracking error: x_i − x⁽ᵐ⁺¹⁾ per Cartesian axis; the Fig 9 RMSE is over the last
 //! `--window-s` (default 0.5) of each target segment, all four fingers.
+//! Measured with the defaults (2 replicates, debug binaries): the adaptive controller's error
+//! is still falling at the end of each 2 s segment, Passive-DS's has flattened to an offset,
+//! so this "steady state" is the segment's tail, not a converged value (longer `--segment-s`
+//! would separate the two); the reported κⱼ = −(Ψ_ζ)ⱼⱼ stayed near 0, far from κ*.
 //!
 //! Writes under `out/fig8_9/`: `fig9_rmse.csv` (one row per pose × controller × replicate,
 //! mm), `fig8_trace.csv` (per telemetry sample: mean fingertip error, index-finger κ),
