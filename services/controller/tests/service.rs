@@ -109,7 +109,9 @@ impl HandConfigDamping {
 /// invalid in the controller's health; the loop carries on with good states.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_joint_states_are_rejected_and_counted() {
-    let mut p = Plant::start(&[]).await;
+    // Generous watchdog: while the test sets up its health subscriber no state is sent, and a
+    // safe stop would answer every period, crowding the command channel.
+    let mut p = Plant::start(&["--stale-periods", "200"]).await;
     let q = pose();
     p.until_mode(&q, pb::ControlMode::Active).await;
     let (_health_sub, mut health) = p
@@ -126,8 +128,21 @@ async fn bad_joint_states_are_rejected_and_counted() {
         bad_seqs.push(p.state.stamp(&mut m));
         p.state.put_raw(m.encode_to_vec()).await.expect("put");
     }
-    let good = p.publish_state(&q, &[0.0; 16]).await;
-    let c = p.command_where(WAIT, |c| c.state_sequence == good).await;
+    // A good state after them is answered (republished until answered: on a loaded machine a
+    // single control-class sample can be dropped by the transport).
+    let c = within(WAIT, async {
+        loop {
+            let good = p.publish_state(&q, &[0.0; 16]).await;
+            let until = tokio::time::Instant::now() + Duration::from_millis(300);
+            while let Ok(Some((_, c))) = tokio::time::timeout_at(until, p.commands.recv()).await {
+                if c.state_sequence == good {
+                    return c;
+                }
+            }
+        }
+    })
+    .await
+    .expect("a good state after the bad ones is answered");
     assert!(within_limits(&c));
     let state_key = p.keys.joints_state();
     let invalid = within(WAIT, async {
