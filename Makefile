@@ -47,16 +47,19 @@ demo: build-release
 zenohd:
 	@bash deploy/install-zenohd.sh $(ZENOHD_DIR)
 
-# The compose test reuses the debug binaries `cargo test` built; it skips without Docker.
+# The compose test reuses the debug binaries `cargo test` built (a plain `cargo build` would
+# rebuild much of the tree: without dev-dependencies the features differ); it skips without
+# Docker.
 test: setup zenohd
 	cargo test --workspace --no-fail-fast
-	$(MAKE) --no-print-directory compose-test
+	$(MAKE) --no-print-directory compose-test COMPOSE_REUSE_BINS=1
 
 compose-test: setup zenohd
 	@if docker info >/dev/null 2>&1; then \
-	  cargo build --workspace --bins && bash deploy/build-images.sh --profile debug; \
+	  if [ -z "$(COMPOSE_REUSE_BINS)" ]; then cargo build --workspace --bins; fi && \
+	  bash deploy/build-images.sh --profile debug; \
 	else echo "compose-test: no Docker engine: the test will say SKIPPED"; fi
-	cargo test -p handsync --test compose -- --ignored --nocapture
+	cargo test --workspace --test compose -- --ignored --nocapture
 
 images: build-release zenohd
 	bash deploy/build-images.sh --profile release
