@@ -380,6 +380,20 @@ async fn print_telemetry(
 
 /// `handsync run <service> [args]`: runs one service binary in the foreground with the bus
 /// arguments given, forwarding SIGINT/SIGTERM to it.
+/// On the embedded default (no `--connect`, no zenoh config file), `handsync run <service>`
+/// hosts the rendezvous the service connects to, as the demo launcher does, so that
+/// `handsync bus echo` and other default peers find it. When the rendezvous is already taken
+/// (a demo or another `run` is up) the service simply joins that one: `None`.
+pub async fn host_rendezvous(bus: &BusConfig) -> Option<zenoh::Session> {
+    if bus.layer.connect.is_some() || bus.layer.zenoh_config.is_some() {
+        return None;
+    }
+    let mut own = bus.clone();
+    own.layer.listen = Some(vec![handsync_bus::DEFAULT_RENDEZVOUS.to_string()]);
+    own.layer.connect = Some(Vec::new());
+    zenoh::open(own.to_zenoh().ok()?).await.ok()
+}
+
 pub async fn run_one(name: &str, bus_layer: &BusLayer, args: &[String]) -> Result<i32> {
     let bin = service_binary(name)?.ok_or_else(|| {
         anyhow!("service {name:?} is not built: no handsync-{name} in {} (build it with cargo build --workspace --bins)", bin_dir().map(|d| d.display().to_string()).unwrap_or_default())

@@ -252,6 +252,7 @@ async fn main() -> Result<()> {
             std::process::exit(code);
         }
         Command::Run { service, args } => {
+            let _rendezvous = launcher::host_rendezvous(&bus).await;
             let code = launcher::run_one(&service, &cli.bus.layer()?, &args).await?;
             std::process::exit(code);
         }
