@@ -47,6 +47,9 @@ async fn sim_and_controller_grasp_the_cuboid_in_sync() {
     let mut sim_child = Command::new(&sim)
         .args(["--listen", &endpoint, "--connect", &observer])
         .args(["--stepping", "lockstep", "--scene", "cuboid"])
+        // Wait for every answer (up to 1 s) so the run is deterministic however loaded the
+        // machine is: a timeout would hold the previous command for a period.
+        .args(["--lockstep-timeout-ms", "1000"])
         .args(["--duration", &SIM_SECONDS.to_string()])
         .env("RUST_LOG", "warn")
         .kill_on_drop(true)
@@ -75,8 +78,9 @@ async fn sim_and_controller_grasp_the_cuboid_in_sync() {
             "--status-every",
             "0",
         ])
-        // Lockstep under a debug build on a loaded machine can be slower than real time.
-        .args(["--stale-periods", "100"])
+        // Lockstep: the sim waits for every answer (below), so wall-clock staleness is not what
+        // this test is about; a loaded machine can take longer than 100 ms for a step.
+        .args(["--stale-periods", "5000"])
         .env("HANDSYNC_MODELS_DIR", &models)
         .env("RUST_LOG", "warn")
         .kill_on_drop(true)
