@@ -67,6 +67,23 @@ pub async fn connected_peer(endpoint: &str) -> BusResult<zenoh::Session> {
         .map_err(BusError::zenoh)
 }
 
+/// A peer connected to `endpoint` as soon as something listens there (a process still
+/// starting up), retrying every 50 ms for at most `limit`.
+pub async fn connected_peer_when_listening(
+    endpoint: &str,
+    limit: Duration,
+) -> BusResult<zenoh::Session> {
+    within(limit, async {
+        loop {
+            if let Ok(s) = connected_peer(endpoint).await {
+                return s;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    })
+    .await
+}
+
 /// `n` sessions in one isolated loopback mesh: the first listens, the others connect to it.
 pub async fn loopback_sessions(n: usize) -> BusResult<(Vec<zenoh::Session>, String)> {
     let (first, endpoint) = listening_peer().await?;

@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
-use handsync_bus::testing::{connected_peer, free_port, listening_peer, within};
+use handsync_bus::testing::{connected_peer_when_listening, free_port, listening_peer, within};
 use handsync_bus::{Node, NodeOptions, Qos};
 use handsync_proto::v1 as pb;
 use plotters::prelude::*;
@@ -115,16 +115,9 @@ async fn main() -> Result<()> {
         .kill_on_drop(true)
         .spawn()
         .context("spawn handsync-controller")?;
-    let ctrl_session = within(Duration::from_secs(10), async {
-        loop {
-            if let Ok(s) = connected_peer(&listen).await {
-                return s;
-            }
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-    })
-    .await
-    .map_err(anyhow::Error::msg)?;
+    let ctrl_session = connected_peer_when_listening(&listen, Duration::from_secs(10))
+        .await
+        .map_err(anyhow::Error::msg)?;
     let ctrl_node = Node::with_session(
         ctrl_session,
         "left",

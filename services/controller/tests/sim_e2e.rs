@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use handsync_bus::testing::{connected_peer, free_port, listening_peer, within};
+use handsync_bus::testing::{connected_peer_when_listening, free_port, listening_peer, within};
 use handsync_bus::{Node, NodeOptions};
 use handsync_proto::v1 as pb;
 use tokio::process::Command;
@@ -87,16 +87,9 @@ async fn sim_and_controller_grasp_the_cuboid_in_sync() {
         .spawn()
         .expect("spawn handsync-controller");
     // A second observer session linked straight to the controller, for its telemetry.
-    let ctrl_session = within(Duration::from_secs(10), async {
-        loop {
-            if let Ok(s) = connected_peer(&listen).await {
-                return s;
-            }
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-    })
-    .await
-    .expect("controller reachable");
+    let ctrl_session = connected_peer_when_listening(&listen, Duration::from_secs(10))
+        .await
+        .expect("controller reachable");
     let ctrl_node = Node::with_session(
         ctrl_session,
         "left",
