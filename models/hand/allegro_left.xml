@@ -12,7 +12,12 @@
   - angles in radians (compiler angle="radian");
   - the worldbody holds only the `palm` body (the sim wraps it in its wrist/mount);
   - each finger `f` in {ff, mf, rf, th} has joints fj0..fj3 and a body `f_tip` at the distal
-    body's origin carrying a site `f_tip` at its origin (the fingertip frame);
+    body's origin carrying a site `f_tip` (the fingertip frame, the point the controller
+    drives): on the tip capsule's axis at the centre of its distal hemisphere (0.019 + 0.01 m
+    for ff/mf/rf, 0.035 + 0.008 m for th), so that every contact on the fingertip lies within
+    the capsule radius (0.012 m) of it. (The Menagerie puts this site at the distal body's
+    origin, the last joint's axis: a point the last joint does not move, 29-43 mm short of
+    the fingertip.)
   - motors are named after their joint with an `a` (ffa0 ...) in the order ff, mf, rf, th.
 -->
 <mujoco model="allegro_left">
@@ -49,7 +54,7 @@
               <geom name="ff_distal" type="box" size="0.0098 0.01375 0.008" pos="0 0 0.008"/>
               <body name="ff_tip" pos="0 0 0" quat="1 0 0 0">
                 <geom name="ff_tip" class="tip" type="capsule" size="0.012 0.01" pos="0 0 0.019"/>
-                <site name="ff_tip" pos="0 0 0"/>
+                <site name="ff_tip" pos="0 0 0.029"/>
               </body>
             </body>
           </body>
@@ -71,7 +76,7 @@
               <geom name="mf_distal" type="box" size="0.0098 0.01375 0.008" pos="0 0 0.008"/>
               <body name="mf_tip" pos="0 0 0" quat="1 0 0 0">
                 <geom name="mf_tip" class="tip" type="capsule" size="0.012 0.01" pos="0 0 0.019"/>
-                <site name="mf_tip" pos="0 0 0"/>
+                <site name="mf_tip" pos="0 0 0.029"/>
               </body>
             </body>
           </body>
@@ -93,7 +98,7 @@
               <geom name="rf_distal" type="box" size="0.0098 0.01375 0.008" pos="0 0 0.008"/>
               <body name="rf_tip" pos="0 0 0" quat="1 0 0 0">
                 <geom name="rf_tip" class="tip" type="capsule" size="0.012 0.01" pos="0 0 0.019"/>
-                <site name="rf_tip" pos="0 0 0"/>
+                <site name="rf_tip" pos="0 0 0.029"/>
               </body>
             </body>
           </body>
@@ -115,7 +120,7 @@
               <geom name="th_distal" type="box" size="0.0098 0.01375 0.0157" pos="0 0 0.0157"/>
               <body name="th_tip" pos="0 0 0" quat="1 0 0 0">
                 <geom name="th_tip" class="tip" type="capsule" size="0.012 0.008" pos="0 0 0.035"/>
-                <site name="th_tip" pos="0 0 0"/>
+                <site name="th_tip" pos="0 0 0.043"/>
               </body>
             </body>
           </body>

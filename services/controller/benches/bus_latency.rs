@@ -148,11 +148,11 @@ fn measure(
             None => lost += 1,
         }
         i += 1;
-        // ~1 kHz pacing, like a plant.
+        // ~1 kHz pacing, like a plant. Sleeping, not spinning: on a 2-core machine a spinning
+        // plant takes a core from the responder and its zenoh threads (measured here: the bare
+        // hop's median went from ≈ 50 µs to ≈ 270 µs with a yield loop).
         let next = t0 + Duration::from_micros(1000);
-        while Instant::now() < next {
-            std::thread::yield_now();
-        }
+        std::thread::sleep(next.saturating_duration_since(Instant::now()));
     }
     (Percentiles::of(&mut rtts).expect("samples"), lost)
 }

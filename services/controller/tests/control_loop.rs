@@ -7,8 +7,8 @@ use common::chain::SpatialChain;
 use handsync_controller::{
     AdaptiveFinger, CommandOut, ControlLoop, CoupledDs, CycleTiming, FingerKinematics, FingerRole,
     HandConfig, HandController, IkPath, JointVector, LoopConfig, LoopIo, LoopMode, LoopTelemetry,
-    NoGravity, ObjectSample, PlanInput, PlanSource, StateSample, TaskVector, Trigger, Watchdog,
-    approach_plan,
+    NoGravity, ObjectSample, PlanInput, PlanSource, SPREAD_KEPT, StateSample, TaskVector, Trigger,
+    Watchdog, approach_plan,
 };
 
 #[derive(Default)]
@@ -170,7 +170,7 @@ fn approach_targets_lie_inside_the_object_towards_each_finger() {
         TaskVector::new(0.05, 0.0, 0.0),
         TaskVector::new(0.0, 0.05, 0.0),
         TaskVector::new(0.0, 0.0, 0.05),
-        TaskVector::new(-0.03, 0.0, 0.04),
+        TaskVector::new(-0.03, 0.02, 0.04),
     ];
     let c = [0.0, 0.0, 0.0];
     let p = approach_plan(1, &tips, &c, 0.01).unwrap();
@@ -180,13 +180,40 @@ fn approach_targets_lie_inside_the_object_towards_each_finger() {
         let x1 = TaskVector::from(p.waypoints[0][i]);
         let x2 = TaskVector::from(p.waypoints[1][i]);
         assert_eq!(x1, tips[i]);
+        // The finger's own centre: the object's, shifted by SPREAD_KEPT of its offset along y.
+        let ci = TaskVector::new(0.0, SPREAD_KEPT[i] * tips[i].y, 0.0);
         assert!(
-            (x2.norm() - 0.01).abs() < 1e-12,
-            "x(2) 1 cm from the centre"
+            ((x2 - ci).norm() - 0.01).abs() < 1e-12,
+            "x(2) 1 cm from the finger's centre"
         );
-        assert!(x2.dot(&tips[i]) > 0.0, "on the finger's side");
+        assert!((x2 - ci).dot(&(tips[i] - ci)) > 0.0, "on the finger's side");
     }
     assert!(approach_plan(1, &tips, &[f64::NAN, 0.0, 0.0], 0.01).is_err());
+}
+
+/// Fingers side by side (the index, middle and ring of the Allegro, 45 mm apart along the
+/// palm's y) keep most of their spread: their targets do not close onto each other.
+#[test]
+fn approach_keeps_the_fingers_spread() {
+    let tips = [
+        TaskVector::new(0.06, -0.045, 0.1),
+        TaskVector::new(0.06, 0.0, 0.1),
+        TaskVector::new(0.06, 0.045, 0.1),
+        TaskVector::new(0.09, -0.03, 0.0),
+    ];
+    let c = [0.04, 0.0, 0.035];
+    let p = approach_plan(1, &tips, &c, 0.01).unwrap();
+    let y = |i: usize| p.waypoints[1][i][1];
+    for i in 0..2 {
+        let gap = y(i + 1) - y(i);
+        // SPREAD_KEPT of the 45 mm, plus up to the approach depth along the line to the finger.
+        let kept = SPREAD_KEPT[i] * 0.045;
+        assert!(
+            gap >= kept - 1e-12 && gap <= kept + 0.01,
+            "fingers {i}, {} stay {gap} m apart",
+            i + 1
+        );
+    }
 }
 
 #[test]
@@ -230,4 +257,67 @@ fn jitter_histogram_quantiles() {
         Some(handsync_controller::JITTER_BUCKETS as u64)
     );
     assert_eq!(h.max_ns(), 50_000_000);
+}
+
+/// A grasp plan lists only the fingers in contact (`keep_absent`): a finger it leaves out is
+/// not made inactive but approaches the object again, uncoupled; without `keep_absent` (a task
+/// goal) it is inactive.
+#[test]
+fn fingers_absent_from_a_grasp_plan_approach_the_object_again() {
+    let chains = SpatialChain::hand();
+    let tips: Vec<TaskVector> = (0..4)
+        .map(|i| chains[i].position(&JointVector::from_column_slice(&q0()[i * 4..i * 4 + 4])))
+        .collect();
+    let centre = tips.iter().sum::<TaskVector>() / 4.0;
+    let object = ObjectSample {
+        position: [centre[0], centre[1], centre[2]],
+        valid: true,
+    };
+    let mut w = [[[0.0; 3]; 4]; 2];
+    for i in 0..3 {
+        w[0][i] = [tips[i][0], tips[i][1], tips[i][2]];
+        w[1][i] = [tips[i][0] + 0.003, tips[i][1], tips[i][2]];
+    }
+    let mut roles = [FingerRole::Coupled; 4];
+    roles[3] = FingerRole::Inactive;
+    for keep in [true, false] {
+        let mut l = make_loop(Trigger::Timer);
+        let mut io = FakeIo {
+            object,
+            ..Default::default()
+        };
+        io.state = Some(sample(1, PERIOD, 0.0));
+        io.fresh = true;
+        l.cycle(PERIOD, &|| PERIOD, &mut io);
+        assert_eq!(
+            io.telemetry.unwrap().plan_source,
+            PlanSource::BuiltInApproach
+        );
+        let plan = PlanInput::new(7, &w, roles, 0.0).unwrap();
+        io.plan = Some(if keep {
+            plan.keeping_absent_fingers()
+        } else {
+            plan
+        });
+        io.state = Some(sample(2, 2 * PERIOD, 0.0));
+        io.fresh = true;
+        l.cycle(2 * PERIOD, &|| 2 * PERIOD, &mut io);
+        let t = io.telemetry.unwrap();
+        assert_eq!(t.plan_source, PlanSource::Bus);
+        let pairs = *l.hand().plan().unwrap().pairs();
+        if keep {
+            assert_eq!(
+                t.roles[3],
+                FingerRole::Independent,
+                "thumb uncoupled, not limp"
+            );
+            let approach =
+                approach_plan(1, &tips.clone().try_into().unwrap(), &object.position, 0.01)
+                    .unwrap();
+            assert_eq!(*pairs[3].end(), TaskVector::from(approach.waypoints[1][3]));
+        } else {
+            assert_eq!(t.roles[3], FingerRole::Inactive);
+        }
+        assert_eq!(&t.roles[..3], &[FingerRole::Coupled; 3]);
+    }
 }

@@ -108,6 +108,15 @@ pub enum GraspError {
          give the plane normal explicitly"
     )]
     PlaneUndetermined,
+    /// A planar problem whose contact normal leaves the plane of motion.
+    #[error(
+        "contact {contact}'s normal is {degrees:.1}° out of the plane of motion (planar model: at most {max_degrees:.0}°); use the spatial model"
+    )]
+    NormalOutOfPlane {
+        contact: usize,
+        degrees: f64,
+        max_degrees: f64,
+    },
     /// K_x is not symmetric positive definite.
     #[error("stiffness K_x must be symmetric positive definite")]
     StiffnessNotPositiveDefinite,

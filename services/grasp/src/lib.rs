@@ -32,8 +32,8 @@ pub use friction::{Friction, FrictionPyramid, TABLE_IV_NORMAL_ERROR_DEG};
 pub use grasp_matrix::{grasp_matrix_block, planar_grasp_matrix_block, skew};
 pub use outcome::{GraspOutcome, GraspSolution, NoForceClosureReason, SolveTiming, SolverStatus};
 pub use planner::{
-    ContactObservation, ContactPlan, DesiredObjectVelocity, GraspPlanner, ModelChoice, PlanOutput,
-    PlannerConfig,
+    ContactObservation, ContactPlan, DesiredObjectVelocity, GraspPlanner, ModelChoice,
+    PLANAR_MAX_OUT_OF_PLANE_COS, PlanOutput, PlannerConfig,
 };
 pub use problem::{
     DEFAULT_MIN_CONTACT_SEPARATION, GraspProblem, GraspProblemBuilder, MAX_CONTACTS, MotionModel,

@@ -16,6 +16,9 @@ use crate::problem::{DEFAULT_MIN_CONTACT_SEPARATION, GraspProblem, MotionModel};
 use crate::solver::{ForceClosureSolver, SolverOptions, SolverReuse};
 use crate::virtual_frame::VirtualFrame;
 
+/// |n̂ · z_v| above which a contact normal counts as out of the plane of motion: sin 30°.
+pub const PLANAR_MAX_OUT_OF_PLANE_COS: f64 = 0.5;
+
 /// Which wrench balance the planner solves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ModelChoice {
@@ -24,7 +27,8 @@ pub enum ModelChoice {
     /// Always spatial (6-D wrench).
     Spatial,
     /// Planar for up to 3 contacts (the paper's thumb-index-middle grasps), spatial for 4 or
-    /// more (the four-finger variant of issue 5).
+    /// more (the four-finger variant of issue 5), and spatial whenever a contact normal lies
+    /// more than 30° out of the fitted plane of motion (see [`PLANAR_MAX_OUT_OF_PLANE_COS`]).
     Auto,
 }
 
@@ -221,7 +225,7 @@ impl GraspPlanner {
                 max: crate::MAX_CONTACTS,
             });
         }
-        let motion = self.config.model.for_contacts(n);
+        let mut motion = self.config.model.for_contacts(n);
         self.positions.clear();
         self.positions
             .extend(observations.iter().map(|o| o.position));
@@ -240,7 +244,7 @@ impl GraspPlanner {
                 }
             }
         }
-        let plane = match (motion, self.config.plane_normal) {
+        let mut plane = match (motion, self.config.plane_normal) {
             (MotionModel::Planar, Some(normal)) => Some(normal),
             (MotionModel::Planar, None) => {
                 let vf = VirtualFrame::from_contacts(&self.positions)?;
@@ -251,6 +255,29 @@ impl GraspPlanner {
             }
             (MotionModel::Spatial, _) => None,
         };
+        // The planar model balances in-plane forces only: a contact normal far out of the
+        // plane would contribute next to nothing to G λ while its friction cone still counts,
+        // and the LP would report force closure for, e.g., three fingertips side by side all
+        // pressing the same face (their plane fitted through nearly collinear points).
+        if let Some(z) = plane {
+            let worst = observations
+                .iter()
+                .enumerate()
+                .map(|(i, o)| (i, (o.normal.dot(&z) / o.normal.norm()).abs()))
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((contact, c)) = worst.filter(|(_, c)| *c > PLANAR_MAX_OUT_OF_PLANE_COS) {
+                if self.config.model == ModelChoice::Auto {
+                    motion = MotionModel::Spatial;
+                    plane = None;
+                } else {
+                    return Err(GraspError::NormalOutOfPlane {
+                        contact,
+                        degrees: c.clamp(-1.0, 1.0).asin().to_degrees(),
+                        max_degrees: PLANAR_MAX_OUT_OF_PLANE_COS.asin().to_degrees(),
+                    });
+                }
+            }
+        }
         self.frames.clear();
         for o in observations {
             let frame = match (o.tangents, plane) {
@@ -385,6 +412,46 @@ mod tests {
         assert_eq!(four.motion, MotionModel::Spatial);
         assert!(four.outcome.is_force_closure());
         assert!(!four.reused_solver);
+    }
+
+    /// Three fingertips side by side on one face, all pressing the same way (what the
+    /// simulated hand did with the cuboid's end face): their plane, fitted through nearly
+    /// collinear points, holds none of the normals. Auto falls back to the spatial model,
+    /// which finds no force closure; an explicit planar model refuses the problem.
+    fn side_by_side() -> Vec<ContactObservation> {
+        [
+            (0.040, -0.046, 0.060),
+            (0.0405, 0.0, 0.0603),
+            (0.040, 0.046, 0.060),
+        ]
+        .iter()
+        .map(|&(x, y, z)| ContactObservation {
+            position: Vector3::new(x, y, z),
+            normal: -Vector3::z(),
+            tangents: None,
+        })
+        .collect()
+    }
+
+    #[test]
+    fn normals_out_of_the_fitted_plane_are_not_solved_as_planar() {
+        let com = Vector3::new(0.04, 0.0, 0.035);
+        let mut auto = planner();
+        let out = auto
+            .plan(&side_by_side(), &com, &DesiredObjectVelocity::Hold)
+            .unwrap();
+        assert_eq!(out.motion, MotionModel::Spatial);
+        assert!(!out.outcome.is_force_closure(), "{:?}", out.outcome);
+        let mut config = PlannerConfig::new(
+            Friction::exact(0.5).unwrap(),
+            Stiffness::isotropic(100.0).unwrap(),
+        );
+        config.model = ModelChoice::Planar;
+        let mut planar = GraspPlanner::new(config).unwrap();
+        match planar.plan(&side_by_side(), &com, &DesiredObjectVelocity::Hold) {
+            Err(GraspError::NormalOutOfPlane { degrees, .. }) => assert!(degrees > 30.0),
+            other => panic!("expected NormalOutOfPlane, got {other:?}"),
+        }
     }
 
     #[test]

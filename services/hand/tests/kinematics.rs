@@ -7,10 +7,11 @@ use proptest::prelude::*;
 
 #[test]
 fn middle_finger_straight_is_the_sum_of_its_links() {
-    // mf_base at z=0.0007 with identity rotation; links 0.0164 + 0.054 + 0.0384 along z.
+    // mf_base at z=0.0007 with identity rotation; links 0.0164 + 0.054 + 0.0384 along z, then
+    // the fingertip site 0.029 out on the tip capsule's axis.
     let hand = HandModel::allegro_left();
     let p = hand.fingertip_position(Finger::Middle, &SVector::zeros());
-    let expected = Vector3::new(0.0, 0.0, 0.0007 + 0.0164 + 0.054 + 0.0384);
+    let expected = Vector3::new(0.0, 0.0, 0.0007 + 0.0164 + 0.054 + 0.0384 + 0.029);
     assert!((p - expected).norm() < 1e-12, "{p:?}");
 }
 
@@ -20,7 +21,7 @@ fn middle_finger_flexes_towards_palmar_x() {
     let hand = HandModel::allegro_left();
     let q = SVector::<f64, 4>::new(0.0, std::f64::consts::FRAC_PI_2, 0.0, 0.0);
     let p = hand.fingertip_position(Finger::Middle, &q);
-    let expected = Vector3::new(0.054 + 0.0384, 0.0, 0.0007 + 0.0164);
+    let expected = Vector3::new(0.054 + 0.0384 + 0.029, 0.0, 0.0007 + 0.0164);
     assert!((p - expected).norm() < 1e-12, "{p:?}");
 }
 
@@ -43,7 +44,10 @@ fn limits_torques_and_names_come_from_the_mjcf() {
     );
     let thumb_tip = hand.fingertip_capsule(Finger::Thumb);
     assert_eq!((thumb_tip.radius, thumb_tip.half_length), (0.012, 0.008));
-    assert!((thumb_tip.center - Vector3::new(0.0, 0.0, 0.035)).norm() < 1e-15);
+    // The capsule at 0.035 on the distal body's z axis, the site at 0.043 (its distal centre).
+    assert!((thumb_tip.center - Vector3::new(0.0, 0.0, -0.008)).norm() < 1e-15);
+    let index_tip = hand.fingertip_capsule(Finger::Index);
+    assert!((index_tip.center - Vector3::new(0.0, 0.0, -0.010)).norm() < 1e-15);
 }
 
 #[test]

@@ -117,7 +117,7 @@ pub fn default_object_pose(kind: ObjectKind) -> Isometry3<f64> {
     // The ring lies flat on the palm (its axis along the palm normal x), not threaded on a finger.
     let flat = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2);
     let (x, y, z, rotation) = match kind {
-        ObjectKind::Cuboid => (0.040, 0.0, 0.035, across),
+        ObjectKind::Cuboid => (0.055, 0.0, 0.035, across),
         ObjectKind::Baseball => (0.052, -0.01, 0.03, across),
         ObjectKind::Tumbler => (0.050, 0.0, 0.035, across),
         ObjectKind::Ring => (0.0235, 0.0, 0.04, flat),

@@ -3,10 +3,15 @@
 //!
 //! At start, for each finger i:
 //! * x⁽¹⁾ᵢ = the fingertip position measured at start (so αᵢ = 1 at t = 0, Eq. 7);
-//! * x⁽²⁾ᵢ = a point *inside* the object: the object's centre c (palm frame) moved `depth`
-//!   metres towards the finger's start, c + depth · (x⁽¹⁾ᵢ − c)/‖x⁽¹⁾ᵢ − c‖.
-//!   It lies inside any object whose half-extent along that line exceeds `depth`, so the
-//!   fingertip meets the surface before reaching x⁽²⁾ and keeps pressing on it;
+//! * x⁽²⁾ᵢ = a point *inside* the object, on the finger's own side of it: the object's centre
+//!   c (palm frame) shifted along the hand's spread axis ŷ (the palm's y, across the fingers)
+//!   by [`SPREAD_KEPT`]ᵢ of the finger's own offset, cᵢ = c + sᵢ ((x⁽¹⁾ᵢ − c)·ŷ) ŷ, then moved
+//!   `depth` metres towards the finger's start: x⁽²⁾ᵢ = cᵢ + depth · (x⁽¹⁾ᵢ − cᵢ)/‖x⁽¹⁾ᵢ − cᵢ‖.
+//!   It lies inside any object whose extent around cᵢ exceeds `depth`, so the fingertip meets
+//!   the surface before reaching x⁽²⁾ and keeps pressing on it. Keeping the spread matters:
+//!   with every x⁽²⁾ᵢ at the centre (s = 0) the index, middle and ring tips closed onto each
+//!   other — in handsync-sim's cuboid grasp the index pressed ≈ 10.5 N on the middle tip and
+//!   0.25 N on the object, and no force closure could be planned from those contacts;
 //! * z^d = 0, i.e. x^d = x⁽²⁾ (Eq. 3: x^d = x⁽²⁾ − z^d (x⁽²⁾ − x⁽¹⁾)): every finger travels
 //!   the whole way to contact; with all fingers coupled (Eq. 9–10) they arrive together, each
 //!   αᵢ decreasing from 1 in step with z^c.
@@ -20,6 +25,13 @@ use super::samples::PlanInput;
 /// Default depth of x⁽²⁾ inside the object, m (the cuboid scene's half-extents exceed it).
 pub const DEFAULT_APPROACH_DEPTH: f64 = 0.01;
 
+/// The share sᵢ of each fingertip's offset along the spread axis that its x⁽²⁾ keeps, in the
+/// controller's finger order (index, middle, ring, thumb). The Allegro's fingers are 45 mm
+/// apart and its tips 24 mm wide: 0.7 leaves the index, middle and ring targets 31 mm apart,
+/// and the outer ones within the cuboid (±45 mm), the baseball (r 36.6 mm) and the cylinders
+/// (±50 mm) of the simulated scenes. The thumb opposes the three and aims at the centre.
+pub const SPREAD_KEPT: [f64; FINGERS] = [0.7, 0.7, 0.7, 0.0];
+
 /// The approach plan from the fingertips at start to points inside the object at `center`.
 pub fn approach_plan(
     generation: u64,
@@ -30,15 +42,17 @@ pub fn approach_plan(
     ensure_finite(center, "object position")?;
     ensure_positive(depth, "approach depth")?;
     let c = TaskVector::new(center[0], center[1], center[2]);
+    let spread_axis = TaskVector::y();
     let mut start = [[0.0; 3]; FINGERS];
     let mut end = [[0.0; 3]; FINGERS];
     for i in 0..FINGERS {
         let x1 = fingertips[i];
         ensure_finite(x1.as_slice(), "fingertip position")?;
-        let away = x1 - c;
+        let ci = c + spread_axis * (SPREAD_KEPT[i] * (x1 - c).dot(&spread_axis));
+        let away = x1 - ci;
         let n = away.norm();
         let x2 = if n > depth {
-            c + away * (depth / n)
+            ci + away * (depth / n)
         } else {
             x1
         };

@@ -2,6 +2,7 @@
 //! → deadline accounting → telemetry write. Allocation-free once built (the QP IK path aside:
 //! clarabel allocates once per solve, see tests/no_alloc.rs).
 
+use crate::coordination::coupled_ds::FingerRole;
 use crate::coordination::sequence::AttractorSequence;
 use crate::error::ControllerError;
 use crate::finger::FingerController;
@@ -138,7 +139,12 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
         let (state, fresh) = io.read_state();
         let plan = io.read_plan();
         if plan.is_some() && plan.generation != self.plan_generation {
-            self.apply_plan(&plan, PlanSource::Bus);
+            let object = if plan.keep_absent {
+                io.read_object()
+            } else {
+                ObjectSample::default()
+            };
+            self.apply_plan(&plan, PlanSource::Bus, &state, &object);
         }
         let previous = self.mode;
         let mut write = fresh || self.config.trigger == Trigger::Timer;
@@ -254,29 +260,77 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
         if !object.valid {
             return;
         }
+        match approach_plan(
+            u64::MAX,
+            &self.fingertips(state),
+            &object.position,
+            self.config.approach_depth,
+        ) {
+            Ok(plan) => self.apply_plan(&plan, PlanSource::BuiltInApproach, state, object),
+            Err(_) => self.telemetry.rejected_plans += 1,
+        }
+    }
+
+    /// Fingertip positions (palm frame) of a joint state, by the hand's FK.
+    fn fingertips(&self, state: &StateSample) -> [TaskVector; FINGERS] {
         let mut tips = [TaskVector::zeros(); FINGERS];
         for (i, tip) in tips.iter_mut().enumerate() {
             let q = JointVector::from_column_slice(&state.q[i * NJ..(i + 1) * NJ]);
             *tip = self.hand.kinematics()[i].position(&q);
         }
-        match approach_plan(
-            u64::MAX,
-            &tips,
-            &object.position,
-            self.config.approach_depth,
-        ) {
-            Ok(plan) => self.apply_plan(&plan, PlanSource::BuiltInApproach),
-            Err(_) => self.telemetry.rejected_plans += 1,
-        }
+        tips
     }
 
-    fn apply_plan(&mut self, plan: &PlanInput, source: PlanSource) {
+    /// Applies `plan` in place. With [`PlanInput::keep_absent`], a finger the plan leaves out
+    /// (not in contact when the grasp was solved) approaches the object again, uncoupled: its
+    /// pair is the built-in approach's from where it is now (needs the joint state and the
+    /// object's position; without them it keeps the pair it had).
+    fn apply_plan(
+        &mut self,
+        plan: &PlanInput,
+        source: PlanSource,
+        state: &StateSample,
+        object: &ObjectSample,
+    ) {
         self.plan_generation = plan.generation;
         let n = plan.count.min(MAX_WAYPOINTS);
         for k in 0..n {
             for i in 0..FINGERS {
                 let w = plan.waypoints[k][i];
                 self.waypoints[k][i] = TaskVector::new(w[0], w[1], w[2]);
+            }
+        }
+        let mut roles = plan.roles;
+        if plan.keep_absent && self.plan_source != PlanSource::None {
+            let approach = if object.valid && state.is_some() {
+                approach_plan(
+                    u64::MAX,
+                    &self.fingertips(state),
+                    &object.position,
+                    self.config.approach_depth,
+                )
+                .ok()
+            } else {
+                None
+            };
+            let previous = self.hand.plan().map(|p| *p.pairs());
+            for i in 0..FINGERS {
+                if roles[i] != FingerRole::Inactive {
+                    continue;
+                }
+                let (x1, x2) = match (&approach, &previous) {
+                    (Some(a), _) => (
+                        TaskVector::from(a.waypoints[0][i]),
+                        TaskVector::from(a.waypoints[1][i]),
+                    ),
+                    (None, Some(p)) => (*p[i].start(), *p[i].end()),
+                    (None, None) => continue,
+                };
+                self.waypoints[0][i] = x1;
+                for k in 1..n {
+                    self.waypoints[k][i] = x2;
+                }
+                roles[i] = FingerRole::Independent;
             }
         }
         let Some(seq) = self.hand.plan_mut() else {
@@ -287,8 +341,8 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
             self.telemetry.rejected_plans += 1;
             return;
         }
-        self.hand.set_roles(plan.roles);
-        self.telemetry.roles = plan.roles;
+        self.hand.set_roles(roles);
+        self.telemetry.roles = roles;
         self.plan_source = source;
     }
 }

@@ -94,6 +94,11 @@ pub struct PlanInput {
     pub roles: [FingerRole; FINGERS],
     /// z^d ∈ [0, 1] (Eq. 3: z^d = 0 means x^d = x⁽ᵐ⁺¹⁾).
     pub z_desired: f64,
+    /// Fingers this plan leaves out ([`FingerRole::Inactive`]) approach the object again,
+    /// uncoupled (the built-in approach's pair from where they are), instead of going limp: a
+    /// grasp plan lists only the fingers in contact, and a finger still approaching (or one
+    /// that lost its contact) must go back to the object.
+    pub keep_absent: bool,
 }
 
 impl PlanInput {
@@ -104,6 +109,7 @@ impl PlanInput {
         count: 0,
         roles: [FingerRole::Coupled; FINGERS],
         z_desired: 0.0,
+        keep_absent: false,
     };
 
     /// A validated plan: 2 ..= MAX_WAYPOINTS finite waypoints, z^d ∈ [0, 1], generation ≥ 1.
@@ -144,6 +150,12 @@ impl PlanInput {
         p.z_desired = z_desired;
         p.generation = generation;
         Ok(p)
+    }
+
+    /// The same plan with [`PlanInput::keep_absent`] set.
+    pub fn keeping_absent_fingers(mut self) -> Self {
+        self.keep_absent = true;
+        self
     }
 
     /// Whether this holds a plan.

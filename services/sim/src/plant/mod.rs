@@ -65,6 +65,7 @@ pub struct Plant {
     wrist: WristProfile,
     active: ActiveDisturbances,
     contacts: [Option<FingertipContact>; 4],
+    object_contacts: [Option<FingertipContact>; 4],
     biotac: [BiotacModel; 4],
     next_tactile: f64,
     tactile: Option<[TactileFrame; 4]>,
@@ -109,6 +110,7 @@ impl Plant {
             wrist: WristProfile::hold(0.0),
             active: ActiveDisturbances::default(),
             contacts: [None; 4],
+            object_contacts: [None; 4],
             biotac,
             next_tactile: 0.0,
             tactile: None,
@@ -130,6 +132,7 @@ impl Plant {
         self.wrist = WristProfile::hold(0.0);
         self.active = ActiveDisturbances::default();
         self.contacts = [None; 4];
+        self.object_contacts = [None; 4];
         self.tactile = None;
         self.next_tactile = 1.0 / TACTILE_RATE_HZ;
         self.bad_qacc_seen = self.bad_qacc_count();

@@ -113,8 +113,10 @@ impl Plant {
         ))
     }
 
-    /// Ground-truth fingertip contacts of the last step, world frame (model finger order).
-    /// Positions are those at the start of the step, forces the step's solved contact forces.
+    /// Ground-truth fingertip contacts of the last step, world frame (model finger order):
+    /// everything each fingertip touches (the object, another finger, the floor), what a
+    /// tactile sensor on it feels. Positions are those at the start of the step, forces the
+    /// step's solved contact forces.
     pub fn fingertip_contacts(&self) -> &[Option<FingertipContact>; 4] {
         &self.contacts
     }
@@ -123,6 +125,20 @@ impl Plant {
     pub fn fingertip_contacts_in_palm(&self) -> [Option<FingertipContact>; 4] {
         let palm = self.body_pose(self.ids.palm_body);
         self.contacts.map(|c| c.map(|c| c.expressed_in(&palm)))
+    }
+
+    /// Ground-truth contacts of each fingertip with the object only (its body and the bodies
+    /// inside it), world frame: the contacts a grasp is made of. A fingertip pressed against
+    /// a neighbouring finger shows in [`Plant::fingertip_contacts`] but not here.
+    pub fn object_contacts(&self) -> &[Option<FingertipContact>; 4] {
+        &self.object_contacts
+    }
+
+    /// [`Plant::object_contacts`] in the palm frame (of the same instant).
+    pub fn object_contacts_in_palm(&self) -> [Option<FingertipContact>; 4] {
+        let palm = self.body_pose(self.ids.palm_body);
+        self.object_contacts
+            .map(|c| c.map(|c| c.expressed_in(&palm)))
     }
 
     /// A body's pose from MuJoCo's last kinematics pass (the start of the last step).
@@ -145,6 +161,8 @@ impl Plant {
 
     pub(super) fn read_contacts(&mut self) {
         let mut acc = [ContactAccumulator::default(); 4];
+        let mut on_object = [ContactAccumulator::default(); 4];
+        let object_body = self.ids.object.as_ref().map(|o| o.body as i32);
         for (i, c) in self.data.contact().iter().enumerate() {
             let Some(finger) = self
                 .ids
@@ -162,13 +180,20 @@ impl Plant {
             // Force on geom2 from geom1, world frame; the normal points from geom1 to geom2.
             let on_geom2 = normal * local[0] + t1 * local[1] + t2 * local[2];
             let point = Vector3::new(c.pos[0], c.pos[1], c.pos[2]);
-            if self.ids.tip_geom[finger] as i32 == c.geom1 {
-                acc[finger].add(point, normal, on_geom2);
+            let (other, normal, force) = if self.ids.tip_geom[finger] as i32 == c.geom1 {
+                (c.geom2, normal, on_geom2)
             } else {
-                acc[finger].add(point, -normal, -on_geom2);
+                (c.geom1, -normal, -on_geom2)
+            };
+            acc[finger].add(point, normal, force);
+            let model = self.data.model();
+            let root = model.body_rootid()[model.geom_bodyid()[other as usize] as usize];
+            if Some(root) == object_body {
+                on_object[finger].add(point, normal, force);
             }
         }
         self.contacts = acc.map(|a| a.finish());
+        self.object_contacts = on_object.map(|a| a.finish());
     }
 
     pub(super) fn produce_tactile(&mut self) {

@@ -36,7 +36,9 @@ fn v3(v: &Option<pb::Vec3>) -> Option<[f64; 3]> {
 }
 
 /// A grasp plan (force closure, not stale) as a two-waypoint plan x⁽¹⁾ → x⁽²⁾ with z^d = 0
-/// (reach x⁽²⁾); `coupled = false` → independent; fingers absent from the plan are inactive.
+/// (reach x⁽²⁾); `coupled = false` → independent; fingers absent from the plan (not in
+/// contact when it was solved) approach the object again, uncoupled
+/// ([`PlanInput::keep_absent`]).
 pub fn grasp_plan(m: &pb::GraspPlan, generation: u64) -> Result<PlanInput, String> {
     if m.status != pb::GraspStatus::ForceClosure as i32 {
         return Err(format!(
@@ -62,7 +64,9 @@ pub fn grasp_plan(m: &pb::GraspPlan, generation: u64) -> Result<PlanInput, Strin
     if roles.iter().all(|r| *r == FingerRole::Inactive) {
         return Err("grasp plan has no fingers".into());
     }
-    PlanInput::new(generation, &w, roles, 0.0).map_err(|e| e.to_string())
+    PlanInput::new(generation, &w, roles, 0.0)
+        .map(PlanInput::keeping_absent_fingers)
+        .map_err(|e| e.to_string())
 }
 
 /// A task goal as a chained sequence: waypoints x1[0], x2[0], x2[1], … per finger (segment m

@@ -6,6 +6,7 @@
 //! the GraspPlan on `grasp/plan`; answers GraspProblem queries on `grasp/solve`.
 //! See services/grasp/README.md.
 
+mod anchors;
 mod inputs;
 mod query;
 mod rejects;

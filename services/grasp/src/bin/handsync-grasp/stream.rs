@@ -10,6 +10,7 @@ use handsync_grasp::{ContactObservation, DesiredObjectVelocity, GraspPlanner};
 use handsync_proto::v1 as pb;
 use nalgebra::Vector3;
 
+use crate::anchors::Anchors;
 use crate::inputs::{GoalSample, Inputs, ObjectSample, Shared};
 use crate::settings::Settings;
 use crate::wire;
@@ -19,6 +20,7 @@ pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Re
         .publisher::<pb::GraspPlan>(&node.keys().grasp_plan(), Qos::Reliable)
         .await?;
     let mut planner = GraspPlanner::new(settings.planner_config()?)?;
+    let mut anchors = Anchors::default();
     let mut last_plan: Option<pb::GraspPlan> = None;
     let mut last_publish: Option<Instant> = None;
     let mut stale = false;
@@ -47,7 +49,14 @@ pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Re
             .last_contact_message
             .is_none_or(|t| now.duration_since(t) > settings.stale_after);
         if snapshot.new_contacts {
-            let plan = compute(&mut planner, &snapshot, now, &settings, shared);
+            let plan = compute(
+                &mut planner,
+                &mut anchors,
+                &snapshot,
+                now,
+                &settings,
+                shared,
+            );
             publisher.put(plan.clone()).await?;
             last_plan = Some(plan);
             last_publish = Some(now);
@@ -88,6 +97,7 @@ fn fresh(t: Instant, now: Instant, settings: &Settings) -> bool {
 /// message is fresh and says "in contact". Fewer than 2 → an INVALID_INPUT plan.
 pub fn compute(
     planner: &mut GraspPlanner,
+    anchors: &mut Anchors,
     inputs: &Inputs,
     now: Instant,
     settings: &Settings,
@@ -99,6 +109,8 @@ pub fn compute(
         .map(|(p, _)| p);
     let mut fingers = Vec::with_capacity(4);
     let mut observations: Vec<ContactObservation> = Vec::with_capacity(4);
+    let mut fingertip_of: Vec<Option<Vector3<f64>>> = Vec::with_capacity(4);
+    let mut finger_index: Vec<usize> = Vec::with_capacity(4);
     let mut notes = Vec::new();
     for (index, sample) in inputs.contacts.iter().enumerate() {
         let Some(s) = sample else { continue };
@@ -113,6 +125,8 @@ pub fn compute(
             Ok(o) => {
                 fingers.push(Some(f));
                 observations.push(o);
+                fingertip_of.push(tips.map(|t| t[index]));
+                finger_index.push(index);
             }
             Err(e) => {
                 shared.rejects.reject("contact frame", &e);
@@ -154,8 +168,16 @@ pub fn compute(
     let velocity = desired_velocity(inputs.goal.as_ref(), object.as_ref(), settings);
     let roles = inputs.goal.map(|g| g.roles);
     let result = planner.plan(&observations, &com, &velocity);
+    if let Ok(out) = &result
+        && out.outcome.is_force_closure()
+    {
+        for (tip, &f) in fingertip_of.iter_mut().zip(&finger_index) {
+            *tip = tip.map(|t| anchors.anchor(f, t));
+        }
+        anchors.keep_only(&finger_index);
+    }
     let mut plan = match result {
-        Ok(out) => wire::plan_message(out, &fingers, |i| {
+        Ok(out) => wire::plan_message(out, &fingers, &fingertip_of, |i| {
             let role = fingers[i]
                 .and_then(wire::hand_finger)
                 .zip(roles)
@@ -167,6 +189,11 @@ pub fn compute(
         }),
         Err(e) => wire::invalid_plan(format!("grasp of {} rejected: {e}", names.join(", "))),
     };
+    if plan.status == pb::GraspStatus::ForceClosure as i32
+        && fingertip_of.iter().any(|t| t.is_none())
+    {
+        notes.push("x1 at the contact point (no fresh joint state for FK)".into());
+    }
     for n in &notes {
         plan.message.push_str("; ");
         plan.message.push_str(n);

@@ -153,9 +153,17 @@ pub fn invalid_plan(message: impl Into<String>) -> pb::GraspPlan {
 
 /// The plan message of one re-solve. `fingers[i]` names contact i; `coupled(i)` says whether
 /// the controller keeps contact i coupled (FingerPlan.coupled).
+///
+/// `fingertips[i]`, when known, is finger i's fingertip position from the hand's FK (anchored
+/// while the contact lasts, see `anchors.rs`): the point the controller drives (its x in
+/// Eq. 7), a fingertip radius away from the contact point on the surface. The attractors are
+/// then expressed for that point: x⁽¹⁾ = the fingertip at the contact, x⁽²⁾ = x⁽¹⁾ + (x⁽²⁾ − p_i) with the Eq. 16/17 offset computed at the contact point
+/// p_i. (Attractors at p_i itself would ask the controller to push the fingertip's centre onto
+/// the surface point: αᵢ far above 1 from the first cycle.)
 pub fn plan_message(
     out: &PlanOutput,
     fingers: &[Option<pb::Finger>],
+    fingertips: &[Option<Vector3<f64>>],
     coupled: impl Fn(usize) -> bool,
 ) -> pb::GraspPlan {
     let mut plan = pb::GraspPlan {
@@ -178,12 +186,15 @@ pub fn plan_message(
                 .contacts
                 .iter()
                 .enumerate()
-                .map(|(i, c)| pb::FingerPlan {
-                    finger: fingers.get(i).copied().flatten().map_or(0, |f| f as i32),
-                    x1: Some(vec3(&c.x1)),
-                    x2: Some(vec3(&c.x2)),
-                    lambda: Some(vec3(&c.lambda)),
-                    coupled: coupled(i),
+                .map(|(i, c)| {
+                    let x1 = fingertips.get(i).copied().flatten().unwrap_or(c.x1);
+                    pb::FingerPlan {
+                        finger: fingers.get(i).copied().flatten().map_or(0, |f| f as i32),
+                        x1: Some(vec3(&x1)),
+                        x2: Some(vec3(&(x1 + (c.x2 - c.x1)))),
+                        lambda: Some(vec3(&c.lambda)),
+                        coupled: coupled(i),
+                    }
                 })
                 .collect();
         }

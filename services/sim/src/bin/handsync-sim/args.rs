@@ -56,8 +56,11 @@ pub struct Args {
     #[arg(long, default_value_t = 60.0)]
     pub contact_rate_hz: f64,
     /// Release the object this many simulated seconds after the first accepted command
-    /// (the scene holds it welded in place until then).
-    #[arg(long, default_value_t = 1.0)]
+    /// (the scene holds it welded in place until then, as if handed over). 3 s lets the
+    /// controller's built-in approach close the fingers and the grasp service plan a
+    /// force-closure grasp first (≈ 2 s in the cuboid demo); with 1 s the cuboid slid off the
+    /// thumb before it was opposed.
+    #[arg(long, default_value_t = 3.0)]
     pub release_after: f64,
     /// Never release the object.
     #[arg(long)]
@@ -151,7 +154,7 @@ mod tests {
         assert_eq!(c.scene_name, "cuboid");
         assert_eq!(c.stepping, Stepping::Realtime);
         assert_eq!(c.steps_per_period, 1);
-        assert_eq!(c.release_after, Some(1.0));
+        assert_eq!(c.release_after, Some(3.0));
         let c = parse(&[
             "--rate-hz",
             "200",

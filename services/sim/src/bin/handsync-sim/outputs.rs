@@ -134,9 +134,9 @@ impl Outputs {
         }
     }
 
-    /// Ground-truth fingertip contacts, palm frame.
+    /// Ground-truth fingertip–object contacts, palm frame.
     pub fn contacts(&mut self, plant: &Plant, counters: &Counters) {
-        let all = plant.fingertip_contacts_in_palm();
+        let all = plant.object_contacts_in_palm();
         for f in Finger::ALL {
             let mut m = contact_frame(f, all[f.index()].as_ref());
             Self::put(
