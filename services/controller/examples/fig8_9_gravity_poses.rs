@@ -18,11 +18,13 @@
 //! (rest → ready, default 3) or `--segment-s` (each target, default 2) simulated seconds.
 //! Tracking error: x_i − x⁽ᵐ⁺¹⁾ per Cartesian axis; the Fig 9 RMSE is over the last
 //! `--window-s` (default 0.5) of each target segment, all four fingers.
-//! Measured with the defaults (2 replicates, debug binaries): the adaptive controller's error
-//! is still falling at the end of each 2 s segment, Passive-DS's has flattened to an offset,
-//! so this "steady state" is the segment's tail, not a converged value (longer `--segment-s`
-//! would separate the two); the reported κⱼ = −(Ψ_ζ)ⱼⱼ stayed near 0, far from κ*.
-//!
+//! Measured (20 replicates, release binaries, 2026-12-15): the adaptive controller's RMSE is
+//! below Passive-DS's on every axis in poses y and z and on x and y in pose x; on z in pose x
+//! it is not (8.66 ± 3.92 vs 8.11 ± 1.28 mm). The adaptive error is still falling at the end
+//! of each 2 s segment, so this "steady state" is the segment's tail, not a converged value.
+//! The reported κⱼ = −(Ψ_ζ)ⱼⱼ stays near 0 (index finger, mean final κ ≤ 0.011), far from κ*:
+//! with Eq. 14 as printed the regulation −SΥΨ is a leakage towards 0 whose activation S never
+//! exceeds εⱼ = 0.02, and κ* only scales its rate, so nothing draws κ to κ*.
 //! Writes under `out/fig8_9/`: `fig9_rmse.csv` (one row per pose × controller × replicate,
 //! mm), `fig8_trace.csv` (per telemetry sample: mean fingertip error, index-finger κ),
 //! `fig9_rmse.png`, `fig8_kappa.png`, `fig8_error.png`.
