@@ -98,7 +98,7 @@ image() {
     cat >"$ctx/Dockerfile" <<EOF
 FROM $prefix-base:$tag
 COPY root/ /
-ENV HANDSYNC_MODELS_DIR=/opt/handsync/models/controller
+ENV HANDSYNC_MODELS_DIR=/opt/handsync/models
 LABEL org.opencontainers.image.title="$name" org.opencontainers.image.source="handsync"
 ENTRYPOINT $entry
 CMD $cmd

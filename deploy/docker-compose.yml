@@ -44,8 +44,8 @@ services:
   grasp:
     <<: *service
     image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-grasp:${HANDSYNC_IMAGE_TAG:-local}
-    # Plans from the sim's ground-truth contacts; drop the flag to plan from tactile's estimates.
-    command: ["--ground-truth-contacts"]
+    # Plans from the tactile service's estimated contact frames (as in `handsync demo`);
+    # `command: ["--ground-truth-contacts"]` plans from the sim's ground truth instead.
 
   controller:
     <<: *service

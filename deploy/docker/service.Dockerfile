@@ -31,7 +31,7 @@ COPY --from=build /out/bin/ /opt/handsync/bin/
 COPY --from=build /out/lib/ /opt/handsync/lib/
 COPY models/ /opt/handsync/models/
 ENV LD_LIBRARY_PATH=/opt/handsync/lib PATH=/opt/handsync/bin:$PATH \
-    HANDSYNC_MODELS_DIR=/opt/handsync/models/controller HANDSYNC_SERVICE=${SERVICE}
+    HANDSYNC_MODELS_DIR=/opt/handsync/models HANDSYNC_SERVICE=${SERVICE}
 WORKDIR /opt/handsync
 USER 10001:10001
 # A shell form so that one Dockerfile serves every service; compose's `command` appends flags.
