@@ -24,6 +24,9 @@ use handsync_proto::v1 as pb;
 use plotters::prelude::*;
 use tokio::process::Command;
 
+mod support;
+use support::{controller_binary, sim_binary, spawn_controller};
+
 struct Sample {
     t: f64,
     alpha: [f64; 4],
@@ -41,26 +44,6 @@ fn flag(args: &[String], name: &str, default: f64) -> Result<f64> {
     }
 }
 
-fn sim_binary() -> Result<PathBuf> {
-    if let Some(p) = std::env::var_os("HANDSYNC_SIM_BIN") {
-        return Ok(PathBuf::from(p));
-    }
-    // <target>/debug/examples/fig6_blocked_thumb → <target>/debug/handsync-sim
-    let exe = std::env::current_exe()?;
-    let dir = exe
-        .parent()
-        .and_then(|p| p.parent())
-        .context("target dir")?;
-    let p = dir.join("handsync-sim");
-    if !p.exists() {
-        bail!(
-            "{} not built: cargo build -p handsync-sim --bins",
-            p.display()
-        );
-    }
-    Ok(p)
-}
-
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -68,13 +51,7 @@ async fn main() -> Result<()> {
     let block_for = flag(&args, "--block-for", 2.0)?;
     let seconds = flag(&args, "--seconds", 7.0)?;
     let sim = sim_binary()?;
-    let ctrl_bin = sim.with_file_name("handsync-controller");
-    if !ctrl_bin.exists() {
-        bail!(
-            "{} not built: cargo build -p handsync-controller --bins",
-            ctrl_bin.display()
-        );
-    }
+    let ctrl_bin = controller_binary(&sim)?;
     let (session, observer) = listening_peer().await.map_err(anyhow::Error::msg)?;
     let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
     let mut sim_child = Command::new(&sim)
@@ -99,22 +76,7 @@ async fn main() -> Result<()> {
         .await?;
     let models = std::env::temp_dir().join(format!("handsync-fig6-{}", std::process::id()));
     let listen = format!("tcp/127.0.0.1:{}", free_port()?);
-    let mut ctrl = Command::new(&ctrl_bin)
-        .args([
-            "--connect",
-            &endpoint,
-            "--listen",
-            &listen,
-            "--status-every",
-            "0",
-        ])
-        .args(["--stale-periods", "100"])
-        .env("HANDSYNC_MODELS_DIR", &models)
-        .env("RUST_LOG", "warn")
-        .stdout(std::process::Stdio::null())
-        .kill_on_drop(true)
-        .spawn()
-        .context("spawn handsync-controller")?;
+    let mut ctrl = spawn_controller(&ctrl_bin, &endpoint, &listen, &models, &[])?;
     let ctrl_session = connected_peer_when_listening(&listen, Duration::from_secs(10))
         .await
         .map_err(anyhow::Error::msg)?;

@@ -43,6 +43,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tokio::process::Command;
 
+mod support;
+use support::{controller_binary, sim_binary, spawn_controller};
+
 const POSES: [&str; 3] = ["x", "y", "z"];
 const CONTROLLERS: [&str; 2] = ["adaptive", "passive-ds"];
 const KAPPA_STAR: [f64; 4] = [0.15, 0.12, 0.1, 0.05];
@@ -127,25 +130,6 @@ struct Run {
     rmse_mm: [f64; 3],
 }
 
-fn sim_binary() -> Result<PathBuf> {
-    if let Some(p) = std::env::var_os("HANDSYNC_SIM_BIN") {
-        return Ok(PathBuf::from(p));
-    }
-    let exe = std::env::current_exe()?;
-    let dir = exe
-        .parent()
-        .and_then(|p| p.parent())
-        .context("target dir")?;
-    let p = dir.join("handsync-sim");
-    if !p.exists() {
-        bail!(
-            "{} not built: cargo build -p handsync-sim --bins",
-            p.display()
-        );
-    }
-    Ok(p)
-}
-
 /// Fingertip waypoints (palm frame) of one replicate: rest, ready, targets.
 fn waypoints(model: &HandModel, replicate: usize, opts: &Opts) -> Vec<[[f64; 3]; 4]> {
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed + replicate as u64);
@@ -210,13 +194,7 @@ async fn run_one(
     way: &[[[f64; 3]; 4]],
     opts: &Opts,
 ) -> Result<Run> {
-    let ctrl_bin = sim.with_file_name("handsync-controller");
-    if !ctrl_bin.exists() {
-        bail!(
-            "{} not built: cargo build -p handsync-controller --bins",
-            ctrl_bin.display()
-        );
-    }
+    let ctrl_bin = controller_binary(sim)?;
     let segments = way.len() - 1;
     let total = opts.ready_s + opts.segment_s * (segments - 1) as f64;
     let (session, observer) = listening_peer().await.map_err(anyhow::Error::msg)?;
@@ -246,16 +224,13 @@ async fn run_one(
         std::process::id()
     ));
     let listen = format!("tcp/127.0.0.1:{}", free_port()?);
-    let mut ctrl = Command::new(&ctrl_bin)
-        .args(["--connect", &endpoint, "--listen", &listen])
-        .args(["--status-every", "0", "--stale-periods", "100"])
-        .args(["--controller", controller])
-        .env("HANDSYNC_MODELS_DIR", &models)
-        .env("RUST_LOG", "warn")
-        .stdout(std::process::Stdio::null())
-        .kill_on_drop(true)
-        .spawn()
-        .context("spawn handsync-controller")?;
+    let mut ctrl = spawn_controller(
+        &ctrl_bin,
+        &endpoint,
+        &listen,
+        &models,
+        &["--controller", controller],
+    )?;
     let ctrl_session = connected_peer_when_listening(&listen, Duration::from_secs(10))
         .await
         .map_err(anyhow::Error::msg)?;
@@ -328,7 +303,7 @@ async fn run_one(
                     let target = &way[seg + 1];
                     let mut err = [[0.0; 3]; 4];
                     for (i, e) in err.iter_mut().enumerate() {
-                        let p = t.fingers[i].position.clone().unwrap_or_default();
+                        let p = t.fingers[i].position.unwrap_or_default();
                         *e = [p.x - target[i][0], p.y - target[i][1], p.z - target[i][2]];
                     }
                     let mut kappa_index = [f64::NAN; 4];
@@ -589,6 +564,35 @@ fn plot_rmse(path: &Path, summary: &Summary) -> Result<()> {
     Ok(())
 }
 
+type TimeChart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// One panel of a figure against simulated time: caption, axes 0..t_end × 0..ymax, mesh.
+fn time_panel<'a, 'b>(
+    panel: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    font: u32,
+    t_end: f64,
+    ymax: f64,
+    y_desc: &str,
+) -> Result<TimeChart<'a, 'b>> {
+    let mut chart = ChartBuilder::on(panel)
+        .caption(caption, ("sans-serif", font))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..t_end, 0.0..ymax)?;
+    chart
+        .configure_mesh()
+        .x_desc("simulated time [s]")
+        .y_desc(y_desc)
+        .draw()?;
+    Ok(chart)
+}
+
 fn plot_kappa(path: &Path, runs: &[Run]) -> Result<()> {
     let root = BitMapBackend::new(path, (1200, 420)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -614,20 +618,14 @@ fn plot_kappa(path: &Path, runs: &[Run]) -> Result<()> {
             .filter(|k| k.is_finite())
             .fold(0.2, f64::max)
             * 1.1;
-        let mut chart = ChartBuilder::on(panel)
-            .caption(
-                format!("index κ (adaptive), gravity {pose}"),
-                ("sans-serif", 18),
-            )
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..t_end, 0.0..ymax)?;
-        chart
-            .configure_mesh()
-            .x_desc("simulated time [s]")
-            .y_desc("κ")
-            .draw()?;
+        let mut chart = time_panel(
+            panel,
+            &format!("index κ (adaptive), gravity {pose}"),
+            18,
+            t_end,
+            ymax,
+            "κ",
+        )?;
         for j in 0..4 {
             let c = colors[j];
             chart.draw_series(LineSeries::new(
@@ -665,20 +663,14 @@ fn plot_error(path: &Path, runs: &[Run]) -> Result<()> {
             .flat_map(|r| r.samples.iter().map(mean_error_mm))
             .fold(1.0, f64::max)
             * 1.05;
-        let mut chart = ChartBuilder::on(panel)
-            .caption(
-                format!("mean fingertip error, gravity {pose} (replicate 0)"),
-                ("sans-serif", 16),
-            )
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..t_end, 0.0..ymax)?;
-        chart
-            .configure_mesh()
-            .x_desc("simulated time [s]")
-            .y_desc("‖x − target‖ [mm]")
-            .draw()?;
+        let mut chart = time_panel(
+            panel,
+            &format!("mean fingertip error, gravity {pose} (replicate 0)"),
+            16,
+            t_end,
+            ymax,
+            "‖x − target‖ [mm]",
+        )?;
         for run in of_pose {
             let c = if run.controller == "adaptive" {
                 colors[0]
