@@ -101,6 +101,12 @@ impl<T: Copy + Send> SlotReader<T> {
         fresh
     }
 
+    /// Whether a value newer than the last `read` is waiting (does not consume it). Wait-free:
+    /// one acquire load, for a reader that busy-polls instead of being woken.
+    pub fn is_fresh(&self) -> bool {
+        self.shared.middle.load(Ordering::Acquire) & FRESH != 0
+    }
+
     /// How many values the writer has published in total.
     pub fn writes(&self) -> u64 {
         self.shared.writes.load(Ordering::Relaxed)
@@ -125,7 +131,9 @@ mod tests {
         assert_eq!(r.read(), (0, false));
         w.write(1);
         w.write(2);
+        assert!(r.is_fresh());
         assert_eq!(r.read(), (2, true));
+        assert!(!r.is_fresh());
         assert_eq!(r.read(), (2, false));
         w.write(3);
         assert_eq!(r.read(), (3, true));

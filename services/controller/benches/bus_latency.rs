@@ -2,7 +2,9 @@
 //! JointState and times until the TorqueCommand answering its sequence arrives from the real
 //! handsync-controller (child process, `--trigger state`, ACTIVE with the built-in approach),
 //! next to the bare zenoh hop measured in the same run: a pong child process (this bench
-//! binary re-executed with `--pong`) that echoes the state's bytes back.
+//! binary re-executed with `--pong`) that echoes the state's bytes back. The controller runs
+//! twice: woken by each state (default) and with `--spin` (loop and publisher threads
+//! busy-poll their slots: no thread wake-up on the path).
 //!
 //!     cargo bench -p handsync-controller --bench bus_latency [-- --count 5000]
 //!
@@ -211,21 +213,97 @@ fn main() {
         count,
         &|| {},
     );
+    // The same hop with both CPUs kept out of idle by two nice-19 spinner threads: the
+    // baseline for `--spin`, whose busy threads do the same (on a VM most of the idle bare
+    // hop is the vCPUs' wake-up from halt).
+    let (bare_busy, bare_busy_lost) = with_spinners(2, || {
+        measure(
+            &plant,
+            keys.bus_pong(),
+            |b| pb::JointState::decode(b).ok()?.header.map(|h| h.sequence),
+            warmup,
+            count,
+            &|| {},
+        )
+    });
     kill(pong_child);
 
-    // 2. The controller (release build of the real binary), state trigger, ACTIVE.
+    // 2. The controller (release build of the real binary), state trigger, ACTIVE: woken by
+    // the state's arrival, then with --spin (busy-polling loop and publisher threads).
+    let (ctrl_rtt, ctrl_lost) = controller_round_trip(&plant, &endpoint, &[], warmup, count);
+    let (spin_rtt, spin_lost) =
+        controller_round_trip(&plant, &endpoint, &["--spin"], warmup, count);
+
+    println!("sensor → command round trip, {count} samples each after {warmup} warm-up (µs)");
+    println!("{}", Percentiles::header());
+    println!("{}", bare.row("bare zenoh hop (pong process)"));
+    println!("{}", ctrl_rtt.row("handsync-controller (trigger state)"));
+    println!("{}", bare_busy.row("bare hop, 2 nice-19 spinners"));
+    println!("{}", spin_rtt.row("handsync-controller --spin"));
+    for (name, rtt, lost, base, base_name, base_lost) in [
+        ("woken", &ctrl_rtt, ctrl_lost, &bare, "bare hop", bare_lost),
+        (
+            "--spin",
+            &spin_rtt,
+            spin_lost,
+            &bare_busy,
+            "bare hop with spinners",
+            bare_busy_lost,
+        ),
+    ] {
+        println!(
+            "added latency ({name}, over the {base_name}): median {:.1} µs, p99 {:.1} µs (goal: median ≤ 20 µs); lost: bare {base_lost}, controller {lost}",
+            rtt.p50 - base.p50,
+            rtt.p99 - base.p99,
+        );
+    }
+}
+
+/// Runs `f` while `n` lowest-priority (nice 19) threads busy-loop.
+fn with_spinners<T>(n: usize, f: impl FnOnce() -> T) -> T {
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let threads: Vec<_> = (0..n)
+        .map(|_| {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                // SAFETY: setpriority on this thread (tid 0 = the caller on Linux).
+                unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, 19) };
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    std::hint::spin_loop();
+                }
+            })
+        })
+        .collect();
+    let out = f();
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    for t in threads {
+        let _ = t.join();
+    }
+    out
+}
+
+/// Round trips through a handsync-controller child started with `extra` flags.
+fn controller_round_trip(
+    plant: &Plant,
+    endpoint: &str,
+    extra: &[&str],
+    warmup: usize,
+    count: usize,
+) -> (Percentiles, usize) {
+    let keys = &plant.keys;
     let listen = format!("tcp/127.0.0.1:{}", free_port().expect("port"));
     let models = std::env::temp_dir().join(format!("handsync-ctrl-bench-{}", std::process::id()));
     let ctrl = Command::new(env!("CARGO_BIN_EXE_handsync-controller"))
         .args([
             "--connect",
-            &endpoint,
+            endpoint,
             "--listen",
             &listen,
             "--status-every",
             "0",
         ])
         .args(["--trigger", "state"])
+        .args(extra)
         .env("HANDSYNC_MODELS_DIR", &models)
         .env("RUST_LOG", "warn")
         .stdout(Stdio::null())
@@ -250,8 +328,8 @@ fn main() {
         let _ = session.put(obj_key.clone(), object.clone()).wait();
     };
     // Commands must be ACTIVE ones: only those are accepted as answers.
-    let (ctrl_rtt, ctrl_lost) = measure(
-        &plant,
+    let result = measure(
+        plant,
         keys.joints_command(),
         |b| {
             let c = pb::TorqueCommand::decode(b).ok()?;
@@ -264,13 +342,5 @@ fn main() {
     kill(ctrl);
     let _ = std::fs::remove_dir_all(&models);
 
-    println!("sensor → command round trip, {count} samples each after {warmup} warm-up (µs)");
-    println!("{}", Percentiles::header());
-    println!("{}", bare.row("bare zenoh hop (pong process)"));
-    println!("{}", ctrl_rtt.row("handsync-controller (trigger state)"));
-    println!(
-        "added latency: median {:.1} µs, p99 {:.1} µs (goal: median ≤ 20 µs); lost: bare {bare_lost}, controller {ctrl_lost}",
-        ctrl_rtt.p50 - bare.p50,
-        ctrl_rtt.p99 - bare.p99,
-    );
+    result
 }

@@ -1,8 +1,11 @@
 //! Fig. 6 of Khadivar & Billard, against the simulated hand over the bus: the coupled grasp
 //! approach (Eq. 9–10, built-in approach plan, adaptive gains from zero) with the thumb
 //! blocked for 2 s (handsync-sim's BLOCK_FINGER disturbance: an equality constraint holds its
-//! four joints). The other fingers should wait (small |αᵢ − α_thumb| during the block) and all
-//! converge together after the release.
+//! four joints). The other fingers should wait and all converge together after the release.
+//! What "wait" is under Eq. 10: with the thumb held at α_th, z^c stops falling once the others
+//! reach αᵢ = (z^d + α_th)/2, so they stop there (halfway to the goal), neither running on to
+//! their attractors nor retracting. The example prints the largest |αᵢ − α_thumb| during the
+//! block, the others' α at its end against that fixed point, and the largest retraction.
 //!
 //! ```text
 //! cargo build -p handsync-sim --bins && cargo run -p handsync-controller --example fig6_blocked_thumb
@@ -18,7 +21,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
-use handsync_bus::testing::{connected_peer_when_listening, free_port, listening_peer, within};
+use handsync_bus::testing::{free_port, listening_peer, within};
 use handsync_bus::{Node, NodeOptions, Qos};
 use handsync_proto::v1 as pb;
 use plotters::prelude::*;
@@ -31,6 +34,7 @@ struct Sample {
     t: f64,
     alpha: [f64; 4],
     z_c: f64,
+    z_d: f64,
 }
 
 fn flag(args: &[String], name: &str, default: f64) -> Result<f64> {
@@ -63,6 +67,8 @@ async fn main() -> Result<()> {
             "cuboid",
             "--hold-object",
         ])
+        // Strict lockstep: the sim waits for the controller instead of running ahead.
+        .args(["--lockstep-timeout-ms", "1000"])
         .args(["--duration", &seconds.to_string()])
         .env("RUST_LOG", "warn")
         .kill_on_drop(true)
@@ -74,29 +80,28 @@ async fn main() -> Result<()> {
     let disturb = node
         .publisher::<pb::Disturbance>(&keys.sim_disturbance(), Qos::Reliable)
         .await?;
-    let models = std::env::temp_dir().join(format!("handsync-fig6-{}", std::process::id()));
-    let listen = format!("tcp/127.0.0.1:{}", free_port()?);
-    let mut ctrl = spawn_controller(&ctrl_bin, &endpoint, &listen, &models, &[])?;
-    let ctrl_session = connected_peer_when_listening(&listen, Duration::from_secs(10))
-        .await
-        .map_err(anyhow::Error::msg)?;
-    let ctrl_node = Node::with_session(
-        ctrl_session,
-        "left",
-        "observer",
-        "fig6c",
-        NodeOptions::default(),
-    )
-    .await?;
+    // Subscribed before the controller starts, and the controller links to this observer
+    // directly: the first ACTIVE cycle is seen (through the sim, a peer that does not route,
+    // telemetry arrived only after gossip linked the two, up to ~2 simulated s late).
     let (_s, mut states) = node
         .subscribe_channel::<pb::JointState>(&keys.joints_state(), 65536)
         .await?;
-    let (_t, mut telemetry) = ctrl_node
+    let (_t, mut telemetry) = node
         .subscribe_channel::<pb::ControllerTelemetry>(&keys.controller_telemetry(), 65536)
         .await?;
+    let models = std::env::temp_dir().join(format!("handsync-fig6-{}", std::process::id()));
+    let listen = format!("tcp/127.0.0.1:{}", free_port()?);
+    let mut ctrl = spawn_controller(
+        &ctrl_bin,
+        &endpoint,
+        &listen,
+        &models,
+        &["--connect", &observer],
+    )?;
 
     let mut samples: Vec<Sample> = Vec::new();
     let mut sim_t = 0.0;
+    let mut first_active: Option<f64> = None;
     let mut blocked_from: Option<f64> = None;
     let run = async {
         loop {
@@ -113,9 +118,10 @@ async fn main() -> Result<()> {
                         continue;
                     }
                     let time = sim_t;
+                    let t_active = *first_active.get_or_insert(time);
                     let alpha = [0, 1, 2, 3].map(|i| t.fingers[i].alpha);
-                    samples.push(Sample { t: time, alpha, z_c: t.z_coupling });
-                    if blocked_from.is_none() && time >= block_at {
+                    samples.push(Sample { t: time, alpha, z_c: t.z_coupling, z_d: t.z_desired });
+                    if blocked_from.is_none() && time - t_active >= block_at {
                         disturb
                             .put(pb::Disturbance {
                                 header: None,
@@ -163,6 +169,33 @@ async fn main() -> Result<()> {
                 .fold(f64::MIN, f64::max)
         })
         .unwrap_or(0.0);
+    // Eq. 10 with the thumb held at α_th: the others' fixed point αᵢ = z^c solves
+    // (n_f + 1) α = z^d + α_th + (n_f − 1) α, i.e. α = (z^d + α_th) / 2 for any n_f: they wait
+    // halfway between the blocked finger and the goal.
+    let end = during.last().context("no telemetry during the block")?;
+    let plateau_eq10 = 0.5 * (end.z_d + end.alpha[3]);
+    let plateau = (end.alpha[0] + end.alpha[1] + end.alpha[2]) / 3.0;
+    // Retraction: how far another finger went back (α up) from its best progress in the block.
+    let mut retract: f64 = 0.0;
+    for i in 0..3 {
+        let mut best = f64::MAX;
+        for s in &during {
+            best = best.min(s.alpha[i]);
+            retract = retract.max(s.alpha[i] - best);
+        }
+    }
+    // The others' mean speed dα/dt over the block's first and last 0.3 s: waiting shows as
+    // slowing down towards the fixed point.
+    let speed = |from: f64, to: f64| {
+        let w: Vec<&&Sample> = during.iter().filter(|s| s.t >= from && s.t <= to).collect();
+        match (w.first(), w.last()) {
+            (Some(a), Some(b)) if b.t > a.t => {
+                (0..3).map(|i| b.alpha[i] - a.alpha[i]).sum::<f64>() / 3.0 / (b.t - a.t)
+            }
+            _ => f64::NAN,
+        }
+    };
+    let (speed_first, speed_last) = (speed(b0, b0 + 0.3), speed(b1 - 0.3, b1));
     let last = samples.last().context("no telemetry")?;
     let spread = last.alpha.iter().cloned().fold(f64::MIN, f64::max)
         - last.alpha.iter().cloned().fold(f64::MAX, f64::min);
@@ -187,6 +220,9 @@ async fn main() -> Result<()> {
     println!(
         "fig6: thumb blocked {b0:.2}–{b1:.2} s (simulated); max |α_i − α_thumb| during the block \
          {max_gap:.3}; largest progress of another finger during the block {others_moved:.3}; \
+         at the block's end the others' mean α {plateau:.3} vs Eq. 10's fixed point \
+         (z^d + α_thumb)/2 = {plateau_eq10:.3}; their mean dα/dt {speed_first:.3}/s in the \
+         block's first 0.3 s, {speed_last:.3}/s in its last; largest retraction {retract:.3}; \
          final α {:?} (spread {spread:.3}) at t = {:.2} s; {} samples → {}",
         last.alpha.map(|a| (a * 1000.0).round() / 1000.0),
         last.t,
@@ -235,6 +271,16 @@ fn plot(path: &PathBuf, s: &[Sample], b0: f64, b1: f64) -> Result<()> {
             .label(format!("α {}", names[i]))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
+    let grey = RGBColor(90, 90, 90);
+    chart
+        .draw_series(LineSeries::new(
+            s.iter()
+                .filter(|x| x.t >= b0 && x.t <= b1)
+                .map(|x| (x.t, 0.5 * (x.z_d + x.alpha[3]))),
+            grey.stroke_width(1),
+        ))?
+        .label("Eq. 10 fixed point (z^d + α thumb)/2")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
     chart
         .draw_series(LineSeries::new(s.iter().map(|x| (x.t, x.z_c)), BLACK))?
         .label("z^c")

@@ -49,6 +49,12 @@ pub struct Args {
     /// What releases a cycle.
     #[arg(long, value_enum, default_value = "state")]
     pub trigger: TriggerArg,
+    /// Busy-wait instead of sleeping until woken: the loop thread polls for the next joint
+    /// state (state trigger) and the publisher thread for the next command. Takes the two
+    /// thread wake-ups out of the sensor → command path at the cost of two busy CPUs: for
+    /// isolated cores (with --cpu), not for a shared laptop.
+    #[arg(long)]
+    pub spin: bool,
     /// Loop rate, Hz (timer trigger; the nominal period for the watchdog and dt otherwise).
     #[arg(long, default_value_t = 1000.0)]
     pub rate_hz: f64,

@@ -191,11 +191,12 @@ async fn main() -> anyhow::Result<()> {
         .publisher::<pb::TorqueCommand>(&keys.joints_command(), Qos::Control)
         .await?;
     let runtime = tokio::runtime::Handle::current();
+    let spin = args.spin;
     let publisher_thread = {
         let stop = stop.clone();
         std::thread::Builder::new()
             .name("ctrl-publish".into())
-            .spawn(move || publisher::run(cmd_pub, cmd_r, limits, runtime, stop))?
+            .spawn(move || publisher::run(cmd_pub, cmd_r, limits, runtime, stop, spin))?
     };
 
     // The real-time loop thread.
@@ -214,7 +215,7 @@ async fn main() -> anyhow::Result<()> {
             .name("ctrl-loop".into())
             .spawn(move || {
                 rt::configure_current_thread(prio, cpu);
-                rt_loop::run(control, io, stop)
+                rt_loop::run(control, io, stop, spin)
             })?
     };
 

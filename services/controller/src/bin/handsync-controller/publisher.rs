@@ -10,16 +10,24 @@ use handsync_proto::v1 as pb;
 
 use crate::convert::control_mode;
 
-/// Publishes each new command until `stop`.
+/// Publishes each new command until `stop`; `spin`: polls for it instead of sleeping until
+/// the loop's `unpark`.
 pub fn run(
     publisher: TypedPublisher<pb::TorqueCommand>,
     mut commands: SlotReader<CommandOut>,
     limits: [f64; 16],
     runtime: tokio::runtime::Handle,
     stop: Arc<AtomicBool>,
+    spin: bool,
 ) {
     while !stop.load(Ordering::Acquire) {
-        std::thread::park_timeout(std::time::Duration::from_millis(50));
+        if spin {
+            while !commands.is_fresh() && !stop.load(Ordering::Relaxed) {
+                std::hint::spin_loop();
+            }
+        } else {
+            std::thread::park_timeout(std::time::Duration::from_millis(50));
+        }
         let (cmd, fresh) = commands.read();
         if !fresh {
             continue;

@@ -1,7 +1,8 @@
 //! The real-time thread: a std thread (not tokio) that runs `ControlLoop::cycle` on each new
 //! joint state (`--trigger state`: woken by `unpark` from the zenoh callback, park_timeout of
 //! one period so the watchdog runs without state) or at a fixed rate with absolute deadlines
-//! (`--trigger timer`). Its only contact with the bus side is wait-free slots and `unpark`.
+//! (`--trigger timer`); `--spin` polls the state slot instead of parking. Its only contact with
+//! the bus side is wait-free slots and `unpark`.
 
 use std::sync::Arc;
 use std::sync::OnceLock;
@@ -52,11 +53,13 @@ impl LoopIo for SlotIo {
     }
 }
 
-/// Runs cycles until `stop` is set; returns the loop (for saving gains).
+/// Runs cycles until `stop` is set; returns the loop (for saving gains). `spin` (state
+/// trigger): polls the state slot instead of parking until the callback's `unpark`.
 pub fn run<K, C, G>(
     mut control: ControlLoop<K, C, G>,
     mut io: SlotIo,
     stop: Arc<AtomicBool>,
+    spin: bool,
 ) -> ControlLoop<K, C, G>
 where
     K: FingerKinematics,
@@ -68,7 +71,14 @@ where
     match control.config().trigger {
         Trigger::State => {
             while !stop.load(Ordering::Acquire) {
-                std::thread::park_timeout(period);
+                if spin {
+                    let since = Instant::now();
+                    while !io.state.is_fresh() && since.elapsed() < period {
+                        std::hint::spin_loop();
+                    }
+                } else {
+                    std::thread::park_timeout(period);
+                }
                 // Released by the state's arrival when there is a new one, else by the timeout.
                 let release = now_ns();
                 control.cycle(release, &now_ns, &mut io);

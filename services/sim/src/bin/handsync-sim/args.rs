@@ -62,6 +62,11 @@ pub struct Args {
     /// thumb before it was opposed.
     #[arg(long, default_value_t = 3.0)]
     pub release_after: f64,
+    /// The object's start position in the palm frame (m, three numbers: x out of the palm,
+    /// y across the fingers, z along them); default: the scene's (e.g. the cuboid at
+    /// 0.055 0 0.035). Its orientation stays the scene's.
+    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_negative_numbers = true)]
+    pub object_position: Option<Vec<f64>>,
     /// Never release the object.
     #[arg(long)]
     pub hold_object: bool,
@@ -102,6 +107,19 @@ impl Args {
             GravityArg::Y => GravityPose::Y,
             GravityArg::Z => GravityPose::Z,
         };
+        if let Some(p) = &self.object_position {
+            if p.len() != 3 || p.iter().any(|v| !v.is_finite()) {
+                bail!("--object-position takes three finite numbers (m, palm frame)");
+            }
+            let Some(kind) = scene.object else {
+                bail!("--object-position: scene {} has no object", self.scene);
+            };
+            let default = handsync_sim::default_object_pose(kind);
+            scene.object_pose_in_palm = Some(nalgebra::Isometry3::from_parts(
+                nalgebra::Translation3::new(p[0], p[1], p[2]),
+                default.rotation,
+            ));
+        }
         let rate_hz = positive("rate-hz", self.rate_hz)?;
         let ratio = 1.0 / (rate_hz * DEFAULT_TIMESTEP);
         let steps_per_period = ratio.round();
@@ -169,6 +187,14 @@ mod tests {
         let c = parse(&["--gravity", "y", "--scene", "hand", "--mode", "client"]).expect("y");
         assert_eq!(c.scene.gravity, GravityPose::Y);
         assert!(c.scene.object.is_none());
+        let c = parse(&["--object-position", "0.06", "-0.01", "0.04"]).expect("position");
+        let pose = c.scene.object_pose_in_palm.expect("pose set");
+        assert_eq!(
+            pose.translation.vector,
+            nalgebra::Vector3::new(0.06, -0.01, 0.04)
+        );
+        let default = handsync_sim::default_object_pose(handsync_sim::ObjectKind::Cuboid);
+        assert_eq!(pose.rotation, default.rotation);
     }
 
     #[test]
@@ -180,6 +206,8 @@ mod tests {
             &["--duration", "-1"],
             &["--scene", "teapot"],
             &["--lockstep-timeout-ms", "0"],
+            &["--object-position", "0.05", "nan", "0"],
+            &["--scene", "hand", "--object-position", "0.05", "0", "0"],
             &["--release-after", "-0.5"],
             &["--object-rate-hz", "nan"],
         ] {
