@@ -205,18 +205,7 @@ fn main() {
         .spawn()
         .expect("pong child");
     std::thread::sleep(Duration::from_millis(500));
-    let (bare, bare_lost) = measure(
-        &plant,
-        keys.bus_pong(),
-        |b| pb::JointState::decode(b).ok()?.header.map(|h| h.sequence),
-        warmup,
-        count,
-        &|| {},
-    );
-    // The same hop with both CPUs kept out of idle by two nice-19 spinner threads: the
-    // baseline for `--spin`, whose busy threads do the same (on a VM most of the idle bare
-    // hop is the vCPUs' wake-up from halt).
-    let (bare_busy, bare_busy_lost) = with_spinners(2, || {
+    let bare_hop = || {
         measure(
             &plant,
             keys.bus_pong(),
@@ -225,7 +214,12 @@ fn main() {
             count,
             &|| {},
         )
-    });
+    };
+    let (bare, bare_lost) = bare_hop();
+    // The same hop with both CPUs kept out of idle by two nice-19 spinner threads: the
+    // baseline for `--spin`, whose busy threads do the same (on a VM most of the idle bare
+    // hop is the vCPUs' wake-up from halt).
+    let (bare_busy, bare_busy_lost) = with_spinners(2, bare_hop);
     kill(pong_child);
 
     // 2. The controller (release build of the real binary), state trigger, ACTIVE: woken by
