@@ -26,7 +26,9 @@ mod regulation;
 mod telemetry;
 mod types;
 
-pub use control_loop::approach::{DEFAULT_APPROACH_DEPTH, SPREAD_KEPT, approach_plan};
+pub use control_loop::approach::{
+    DEFAULT_APPROACH_DEPTH, SPREAD_KEPT, THUMB_STANDOFF, approach_plan,
+};
 pub use control_loop::cycle::{ControlLoop, LoopConfig, LoopIo, Trigger};
 pub use control_loop::samples::{
     CommandOut, LoopMode, LoopTelemetry, MAX_WAYPOINTS, ObjectSample, PlanInput, PlanSource,

@@ -7,8 +7,8 @@ use common::chain::SpatialChain;
 use handsync_controller::{
     AdaptiveFinger, CommandOut, ControlLoop, CoupledDs, CycleTiming, FingerKinematics, FingerRole,
     HandConfig, HandController, IkPath, JointVector, LoopConfig, LoopIo, LoopMode, LoopTelemetry,
-    NoGravity, ObjectSample, PlanInput, PlanSource, SPREAD_KEPT, StateSample, TaskVector, Trigger,
-    Watchdog, approach_plan,
+    NoGravity, ObjectSample, PlanInput, PlanSource, SPREAD_KEPT, StateSample, THUMB_STANDOFF,
+    TaskVector, Trigger, Watchdog, approach_plan,
 };
 
 #[derive(Default)]
@@ -170,7 +170,8 @@ fn approach_targets_lie_inside_the_object_towards_each_finger() {
         TaskVector::new(0.05, 0.0, 0.0),
         TaskVector::new(0.0, 0.05, 0.0),
         TaskVector::new(0.0, 0.0, 0.05),
-        TaskVector::new(-0.03, 0.02, 0.04),
+        // Farther from its target than THUMB_STANDOFF.
+        TaskVector::new(-0.06, 0.04, 0.08),
     ];
     let c = [0.0, 0.0, 0.0];
     let p = approach_plan(1, &tips, &c, 0.01).unwrap();
@@ -179,7 +180,9 @@ fn approach_targets_lie_inside_the_object_towards_each_finger() {
     for i in 0..4 {
         let x1 = TaskVector::from(p.waypoints[0][i]);
         let x2 = TaskVector::from(p.waypoints[1][i]);
-        assert_eq!(x1, tips[i]);
+        if i < 3 {
+            assert_eq!(x1, tips[i]);
+        }
         // The finger's own centre: the object's, shifted by SPREAD_KEPT of its offset along y.
         let ci = TaskVector::new(0.0, SPREAD_KEPT[i] * tips[i].y, 0.0);
         assert!(
@@ -188,7 +191,26 @@ fn approach_targets_lie_inside_the_object_towards_each_finger() {
         );
         assert!((x2 - ci).dot(&(tips[i] - ci)) > 0.0, "on the finger's side");
     }
+    // The thumb starts its line THUMB_STANDOFF back from x(2), opposite the fingers' centroid.
+    let x2 = |i: usize| TaskVector::from(p.waypoints[1][i]);
+    let centroid = (x2(0) + x2(1) + x2(2)) / 3.0;
+    let line = x2(3) - TaskVector::from(p.waypoints[0][3]);
+    assert!((line.norm() - THUMB_STANDOFF).abs() < 1e-12);
+    assert!(line.normalize().dot(&(centroid - x2(3)).normalize()) > 1.0 - 1e-12);
     assert!(approach_plan(1, &tips, &[f64::NAN, 0.0, 0.0], 0.01).is_err());
+}
+
+/// A thumb already within the standoff of its target keeps its own start as x(1).
+#[test]
+fn a_thumb_near_its_target_starts_where_it_is() {
+    let tips = [
+        TaskVector::new(0.06, -0.045, 0.1),
+        TaskVector::new(0.06, 0.0, 0.1),
+        TaskVector::new(0.06, 0.045, 0.1),
+        TaskVector::new(0.05, 0.0, 0.02),
+    ];
+    let p = approach_plan(1, &tips, &[0.05, 0.0, 0.035], 0.01).unwrap();
+    assert_eq!(TaskVector::from(p.waypoints[0][3]), tips[3]);
 }
 
 /// Fingers side by side (the index, middle and ring of the Allegro, 45 mm apart along the

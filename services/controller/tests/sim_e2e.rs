@@ -33,6 +33,9 @@ const SIM_SECONDS: f64 = 8.0;
 /// `AdaptationParams::default()`. Before Λ was retuned for the simulated hand (0.05 → 1.0) this
 /// failed: after 8 simulated s the fingers were only at α ≈ [0.78, 0.85, 0.78, 0.63] and the
 /// object, released 1 s after the first command, fell.
+
+/// z^c at which the approach's synchrony is checked (half way from the start, α = 1).
+const MID_APPROACH_Z: f64 = 0.6;
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sim_and_controller_grasp_the_cuboid_in_sync() {
     let Some(sim) = sim_binary() else {
@@ -114,27 +117,43 @@ async fn sim_and_controller_grasp_the_cuboid_in_sync() {
     let _ = std::fs::remove_dir_all(&models);
 
     let mut last_active = None;
+    let mut mid_approach = None;
     let mut modes = HashMap::new();
     while let Ok((_, t)) = telemetry.try_recv() {
         *modes.entry(t.mode).or_insert(0) += 1;
         if t.mode == pb::ControlMode::Active as i32 {
+            if mid_approach.is_none() && t.z_coupling < MID_APPROACH_Z {
+                mid_approach = Some(t.clone());
+            }
             last_active = Some(t);
         }
     }
+    let spread_of = |t: &pb::ControllerTelemetry| {
+        let a: Vec<f64> = t.fingers.iter().map(|f| f.alpha).collect();
+        a.iter().cloned().fold(f64::MIN, f64::max) - a.iter().cloned().fold(f64::MAX, f64::min)
+    };
     eprintln!("telemetry samples per mode: {modes:?}");
+    // Synchronised while they travel: the α spread half way (z^c first below
+    // MID_APPROACH_Z, before any contact). At the end the fingers rest on the object where
+    // its faces stop them, which says nothing about synchrony.
+    let mid = mid_approach.expect("the approach got half way");
+    let spread = spread_of(&mid);
     let t = last_active.expect("ACTIVE telemetry seen");
     let alphas: Vec<f64> = t.fingers.iter().map(|f| f.alpha).collect();
-    let spread = alphas.iter().cloned().fold(f64::MIN, f64::max)
-        - alphas.iter().cloned().fold(f64::MAX, f64::min);
     eprintln!(
-        "final α {alphas:?}, spread {spread:.3}, z^c {:.3}",
+        "α spread {spread:.3} at z^c {:.3}; final α {alphas:?} (spread {:.3}), z^c {:.3}",
+        mid.z_coupling,
+        spread_of(&t),
         t.z_coupling
     );
     assert!(
         alphas.iter().all(|a| *a < 0.8),
         "every finger travelled towards the object: {alphas:?}"
     );
-    assert!(spread < 0.15, "fingers synchronised: spread of α {spread}");
+    assert!(
+        spread < 0.05,
+        "fingers synchronised: spread of α {spread} half way"
+    );
     let mut first_z = None;
     let mut last_z = 0.0;
     while let Ok((_, o)) = objects.try_recv() {

@@ -383,3 +383,82 @@ async fn sensor_streams_come_at_their_rates_in_simulated_time() {
     // the scene's business, so only the frames' consistency is checked above.
     let _ = touching;
 }
+
+/// (d) The hand-over: the scene holds the object until `--release-after` simulated seconds
+/// after the first ACTIVE command. A controller that only answers IDLE (zero torque, not
+/// driving the hand) never starts the count and the object stays put; ACTIVE answers release
+/// it and it falls out of the open hand.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_object_is_released_only_after_active_commands() {
+    let moved = |mode: handsync_proto::ControlMode| async move {
+        let (node, endpoint, keys) = test_node().await;
+        let (_s, mut states) = node
+            .subscribe_channel::<JointState>(&keys.joints_state(), 4096)
+            .await
+            .expect("subscribe states");
+        let (_o, mut objects) = node
+            .subscribe_channel::<ObjectState>(&keys.object_state(), 4096)
+            .await
+            .expect("subscribe objects");
+        let command = node
+            .publisher::<TorqueCommand>(&keys.joints_command(), Qos::Control)
+            .await
+            .expect("publisher");
+        let mut child = spawn_sim(
+            &endpoint,
+            &[
+                "--scene",
+                "cuboid",
+                "--stepping",
+                "lockstep",
+                "--release-after",
+                "0.05",
+                "--duration",
+                "0.4",
+            ],
+        );
+        let mut first: Option<[f64; 3]> = None;
+        let mut last = [f64::NAN; 3];
+        within(Duration::from_secs(30), async {
+            loop {
+                tokio::select! {
+                    s = states.recv() => {
+                        let Some((_, js)) = s else { break };
+                        let seq = js.header.as_ref().map_or(0, |h| h.sequence);
+                        command
+                            .put(TorqueCommand {
+                                torque: vec![0.0; 16],
+                                state_sequence: seq,
+                                mode: mode as i32,
+                                ..Default::default()
+                            })
+                            .await
+                            .expect("put");
+                    }
+                    o = objects.recv() => {
+                        let Some((_, o)) = o else { break };
+                        let p = o.position.unwrap_or_default();
+                        last = [p.x, p.y, p.z];
+                        first.get_or_insert(last);
+                    }
+                    _ = child.wait() => break,
+                }
+            }
+        })
+        .await
+        .expect("the sim runs its 0.4 s");
+        let first = first.expect("object states arrived");
+        ((0..3).map(|k| (last[k] - first[k]).powi(2)).sum::<f64>()).sqrt()
+    };
+    let idle = moved(handsync_proto::ControlMode::Idle).await;
+    let active = moved(handsync_proto::ControlMode::Active).await;
+    // Held by a soft weld: it settles by a few mm (2.7 mm measured), it does not fall.
+    assert!(
+        idle < 0.01,
+        "IDLE answers: the object stays held (moved {idle} m)"
+    );
+    assert!(
+        active > 0.05,
+        "ACTIVE answers: released, it falls (moved {active} m)"
+    );
+}

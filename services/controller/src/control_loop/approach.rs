@@ -2,7 +2,8 @@
 //! demo works from the simulated plant alone.
 //!
 //! At start, for each finger i:
-//! * x⁽¹⁾ᵢ = the fingertip position measured at start (so αᵢ = 1 at t = 0, Eq. 7);
+//! * x⁽¹⁾ᵢ = the fingertip position measured at start (so αᵢ = 1 at t = 0, Eq. 7), for the
+//!   index, middle and ring;
 //! * x⁽²⁾ᵢ = a point *inside* the object, on the finger's own side of it: the object's centre
 //!   c (palm frame) shifted along the hand's spread axis ŷ (the palm's y, across the fingers)
 //!   by [`SPREAD_KEPT`]ᵢ of the finger's own offset, cᵢ = c + sᵢ ((x⁽¹⁾ᵢ − c)·ŷ) ŷ, then moved
@@ -12,6 +13,15 @@
 //!   with every x⁽²⁾ᵢ at the centre (s = 0) the index, middle and ring tips closed onto each
 //!   other — in handsync-sim's cuboid grasp the index pressed ≈ 10.5 N on the middle tip and
 //!   0.25 N on the object, and no force closure could be planned from those contacts;
+//! * the thumb's x⁽¹⁾ is not where it starts but a point [`THUMB_STANDOFF`] back from its
+//!   x⁽²⁾ along the line that opposes the fingers (from the centroid of their x⁽²⁾ through
+//!   the thumb's): x⁽¹⁾_th = x⁽²⁾_th − d â, â = (x̄⁽²⁾_fingers − x⁽²⁾_th)/‖·‖. Eq. 6 first
+//!   brings the thumb onto that line (z is clamped at 1 while α_th > 1; the coupled fingers
+//!   wait for it through Eq. 10), then along it, so it meets the object face-on, opposite the
+//!   fingers: the paper's use of the x⁽¹⁾ → x⁽²⁾ line "to ensure that the fingertips approach
+//!   the object in the correct direction" (Section IV-B3). Aimed straight from its start at
+//!   the object, the thumb of the simulated hand met the cuboid on an edge (its contact
+//!   normal turning 45° before it slid off) and the grasp was lost in some runs;
 //! * z^d = 0, i.e. x^d = x⁽²⁾ (Eq. 3: x^d = x⁽²⁾ − z^d (x⁽²⁾ − x⁽¹⁾)): every finger travels
 //!   the whole way to contact; with all fingers coupled (Eq. 9–10) they arrive together, each
 //!   αᵢ decreasing from 1 in step with z^c.
@@ -31,6 +41,10 @@ pub const DEFAULT_APPROACH_DEPTH: f64 = 0.01;
 /// and the outer ones within the cuboid (±45 mm), the baseball (r 36.6 mm) and the cylinders
 /// (±50 mm) of the simulated scenes. The thumb opposes the three and aims at the centre.
 pub const SPREAD_KEPT: [f64; FINGERS] = [0.7, 0.7, 0.7, 0.0];
+
+/// How far back from its x⁽²⁾ the thumb's approach line starts, m (see the module docs): with
+/// the 10 mm approach depth it begins ≈ 30 mm outside a surface facing the fingers.
+pub const THUMB_STANDOFF: f64 = 0.065;
 
 /// The approach plan from the fingertips at start to points inside the object at `center`.
 pub fn approach_plan(
@@ -58,6 +72,15 @@ pub fn approach_plan(
         };
         start[i] = [x1[0], x1[1], x1[2]];
         end[i] = [x2[0], x2[1], x2[2]];
+    }
+    let thumb = FINGERS - 1;
+    let point = |p: &[f64; 3]| TaskVector::new(p[0], p[1], p[2]);
+    let x2 = point(&end[thumb]);
+    let centroid = (0..thumb).map(|i| point(&end[i])).sum::<TaskVector>() / thumb as f64;
+    let toward = centroid - x2;
+    if toward.norm() > 1e-9 && (point(&start[thumb]) - x2).norm() > THUMB_STANDOFF {
+        let x1 = x2 - toward * (THUMB_STANDOFF / toward.norm());
+        start[thumb] = [x1[0], x1[1], x1[2]];
     }
     PlanInput::new(
         generation,

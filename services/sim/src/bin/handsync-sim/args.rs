@@ -55,8 +55,9 @@ pub struct Args {
     /// Ground-truth contact rate (Hz of simulated time).
     #[arg(long, default_value_t = 60.0)]
     pub contact_rate_hz: f64,
-    /// Release the object this many simulated seconds after the first accepted command
-    /// (the scene holds it welded in place until then, as if handed over). 3 s lets the
+    /// Release the object this many simulated seconds after the first accepted ACTIVE command
+    /// (the scene holds it welded in place until then, as if handed over; IDLE or SAFE_STOP
+    /// commands, a controller not yet driving the hand, do not start the count). 3 s lets the
     /// controller's built-in approach close the fingers and the grasp service plan a
     /// force-closure grasp first (≈ 2 s in the cuboid demo); with 1 s the cuboid slid off the
     /// thumb before it was opposed.

@@ -25,6 +25,8 @@ pub struct CommandSlot {
     pub state_sequence: u64,
     /// Hash of the header source: a new source starts a new command session.
     pub source: u64,
+    /// The controller said ACTIVE (not IDLE or SAFE_STOP): it is driving the hand.
+    pub active: bool,
 }
 
 impl CommandSlot {
@@ -33,6 +35,7 @@ impl CommandSlot {
         sequence: 0,
         state_sequence: 0,
         source: 0,
+        active: false,
     };
 
     /// From a TorqueCommand the bus subscriber already validated (16 finite values).
@@ -47,6 +50,7 @@ impl CommandSlot {
             sequence: header.map_or(0, |h| h.sequence),
             state_sequence: m.state_sequence,
             source: h.finish(),
+            active: m.mode == pb::ControlMode::Active as i32,
         })
     }
 }
@@ -238,7 +242,7 @@ impl SimLoop {
                 if self.plant.command_stats().clamped_commands > clamped_before {
                     add(&self.counters.commands_clamped, 1);
                 }
-                if !self.commanded {
+                if !self.commanded && cmd.active {
                     self.commanded = true;
                     self.release_at = self.cfg.release_after.map(|s| self.plant.time() + s);
                 }
