@@ -4,7 +4,8 @@
 # Set-up installs, inside the repository only: MuJoCo 3.17.0 (PyPI wheel) in .deps/mujoco,
 # libtorch 2.13.0 (PyPI torch wheel, CPU use, ~540 MB) in .deps/torch,
 # and a Python venv in .venv for the Python interop example and test.
-# Deployment (deploy/): zenohd 1.10.2 built once into .deps/zenohd; images made locally.
+# Deployment (deploy/): zenohd 1.10.2 built once into .deps/zenohd (quick dev build, for the
+# compose test) and, for `make images`/`deploy-up`, optimised into .deps/zenohd-release.
 #   make deploy-up / deploy-down   the compose stack (release binaries) on this machine
 #   make compose-test              the compose test (debug binaries of `cargo test`)
 
@@ -14,10 +15,11 @@ PY := $(VENV)/bin/python
 DEMO_SECONDS ?= 30
 export HANDSYNC_PYTHON := $(abspath $(PY))
 ZENOHD_DIR ?= .deps/zenohd
+ZENOHD_RELEASE_DIR ?= .deps/zenohd-release
 export ZENOHD := $(abspath $(ZENOHD_DIR))/bin/zenohd
 COMPOSE := docker-compose -p handsync -f deploy/docker-compose.yml
 
-.PHONY: demo test compose-test deploy-up deploy-down zenohd images setup setup-mujoco setup-libtorch setup-python setup-chromium build-release bench clean-deps
+.PHONY: demo test compose-test deploy-up deploy-down zenohd zenohd-release images setup setup-mujoco setup-libtorch setup-python setup-chromium build-release bench clean-deps
 
 setup: setup-mujoco setup-libtorch setup-python setup-chromium
 
@@ -47,6 +49,12 @@ demo: build-release
 zenohd:
 	@bash deploy/install-zenohd.sh $(ZENOHD_DIR)
 
+# The deployed stack's router, optimised (≈ 10 min of CPU once): with the quick dev build the
+# router alone kept the 2-core test machine's CPUs saturated and the controller missed
+# hundreds of deadlines a second (deploy/README.md). The compose test keeps the dev build.
+zenohd-release:
+	@ZENOHD_RELEASE=1 bash deploy/install-zenohd.sh $(ZENOHD_RELEASE_DIR)
+
 # The compose test reuses the debug binaries `cargo test` built (a plain `cargo build` would
 # rebuild much of the tree: without dev-dependencies the features differ); it skips without
 # Docker.
@@ -61,8 +69,8 @@ compose-test: setup zenohd
 	else echo "compose-test: no Docker engine: the test will say SKIPPED"; fi
 	cargo test --workspace --test compose -- --ignored --nocapture
 
-images: build-release zenohd
-	bash deploy/build-images.sh --profile release
+images: build-release zenohd-release
+	ZENOHD=$(abspath $(ZENOHD_RELEASE_DIR))/bin/zenohd bash deploy/build-images.sh --profile release
 
 deploy-up: images
 	$(COMPOSE) up -d
