@@ -16,10 +16,10 @@
 //! * the thumb's x⁽¹⁾ is not where it starts but a point [`THUMB_STANDOFF`] back from its
 //!   x⁽²⁾ along the line that opposes the fingers (from the centroid of their x⁽²⁾ through
 //!   the thumb's): x⁽¹⁾_th = x⁽²⁾_th − d â, â = (x̄⁽²⁾_fingers − x⁽²⁾_th)/‖·‖. Eq. 6 first
-//!   brings the thumb onto that line (z is clamped at 1 while α_th > 1; the coupled fingers
-//!   wait for it through Eq. 10), then along it, so it meets the object face-on, opposite the
-//!   fingers: the paper's use of the x⁽¹⁾ → x⁽²⁾ line "to ensure that the fingertips approach
-//!   the object in the correct direction" (Section IV-B3). Aimed straight from its start at
+//!   brings the thumb onto that line (its z is clamped at 1 while α_th > 1, and through
+//!   Eq. 10 it holds the others back), then along it, so it meets the object face-on,
+//!   opposite the fingers: the paper's use of the x⁽¹⁾ → x⁽²⁾ line "to ensure that the
+//!   fingertips approach the object in the correct direction" (Section IV-B3). Aimed straight from its start at
 //!   the object, the thumb of the simulated hand met the cuboid on an edge (its contact
 //!   normal turning 45° before it slid off) and the grasp was lost in some runs;
 //! * z^d = 0, i.e. x^d = x⁽²⁾ (Eq. 3: x^d = x⁽²⁾ − z^d (x⁽²⁾ − x⁽¹⁾)): every finger travels
@@ -42,8 +42,10 @@ pub const DEFAULT_APPROACH_DEPTH: f64 = 0.01;
 /// (±50 mm) of the simulated scenes. The thumb opposes the three and aims at the centre.
 pub const SPREAD_KEPT: [f64; FINGERS] = [0.7, 0.7, 0.7, 0.0];
 
-/// How far back from its x⁽²⁾ the thumb's approach line starts, m (see the module docs): with
-/// the 10 mm approach depth it begins ≈ 30 mm outside a surface facing the fingers.
+/// How far back from its x⁽²⁾ the thumb's approach line starts, m (see the module docs): x⁽²⁾
+/// lies the approach depth inside the surface, so the line starts ≈ 55 mm outside it. In the
+/// cuboid demo the thumb then touches at α ≈ 0.5, with the others (α 0.46–0.50 measured);
+/// with 40 mm it touched at α 0.73 and the coupled fingers stalled short of the cuboid.
 pub const THUMB_STANDOFF: f64 = 0.065;
 
 /// The approach plan from the fingertips at start to points inside the object at `center`.
