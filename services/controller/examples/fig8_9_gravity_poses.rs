@@ -18,11 +18,15 @@
 //! (rest → ready, default 3) or `--segment-s` (each target, default 2) simulated seconds.
 //! Tracking error: x_i − x⁽ᵐ⁺¹⁾ per Cartesian axis; the Fig 9 RMSE is over the last
 //! `--window-s` (default 0.5) of each target segment, all four fingers.
-//! Measured (20 replicates, release binaries, 2026-12-15): the adaptive controller's RMSE is
-//! below Passive-DS's on every axis in poses y and z and on x and y in pose x; on z in pose x
-//! it is not (8.66 ± 3.92 vs 8.11 ± 1.28 mm). The adaptive error is still falling at the end
+//! Measured (20 replicates, release binaries, 2026-12-15, with the gain box of
+//! `AdaptationParams`): the adaptive controller's RMSE is below Passive-DS's on every axis in
+//! poses y and z (y: 4.91/5.81/5.28 vs 6.03/9.28/6.95 mm; z: 6.01/6.38/7.20 vs
+//! 7.84/6.95/8.23 mm) and on x and y in pose x (8.23/7.12 vs 10.71/8.85 mm); on z in pose x it
+//! is not (9.67 ± 5.05 vs 8.00 ± 1.79 mm; before the box 8.66 ± 3.92 vs 8.11 ± 1.28).
+//! `--poses z --save-gains FILE` keeps the adaptive gains of pose z, replicate 0 (Algorithm 1:
+//! stored as the next trial's initial guess). The adaptive error is still falling at the end
 //! of each 2 s segment, so this "steady state" is the segment's tail, not a converged value.
-//! The reported κⱼ = −(Ψ_ζ)ⱼⱼ stays near 0 (index finger, mean final κ ≤ 0.011), far from κ*:
+//! The reported κⱼ = −(Ψ_ζ)ⱼⱼ stays near 0 (index finger, mean final κ ≤ 0.026), far from κ*:
 //! with Eq. 14 as printed the regulation −SΥΨ is a leakage towards 0 whose activation S never
 //! exceeds εⱼ = 0.02, and κ* only scales its rate, so nothing draws κ to κ*.
 //! Writes under `out/fig8_9/`: `fig9_rmse.csv` (one row per pose × controller × replicate,
@@ -93,6 +97,21 @@ struct Opts {
     segment_s: f64,
     window_s: f64,
     seed: u64,
+    /// Where to keep the adaptive controller's final gains of replicate 0 in pose z (Algorithm
+    /// 1's "store the trained Ψ_ζ and Ψ_r ... initial guess for new trials").
+    save_gains: Option<PathBuf>,
+    /// Only these gravity poses.
+    poses: Vec<&'static str>,
+}
+
+fn text_flag<'a>(args: &'a [String], name: &str) -> Result<Option<&'a str>> {
+    match args.iter().position(|a| a == name) {
+        Some(i) => Ok(Some(
+            args.get(i + 1)
+                .with_context(|| format!("{name} takes a value"))?,
+        )),
+        None => Ok(None),
+    }
 }
 
 fn flag(args: &[String], name: &str, default: f64) -> Result<f64> {
@@ -224,13 +243,15 @@ async fn run_one(
         std::process::id()
     ));
     let listen = format!("tcp/127.0.0.1:{}", free_port()?);
-    let mut ctrl = spawn_controller(
-        &ctrl_bin,
-        &endpoint,
-        &listen,
-        &models,
-        &["--controller", controller],
-    )?;
+    let keep_gains = opts
+        .save_gains
+        .as_ref()
+        .filter(|_| controller == "adaptive" && pose == "z" && replicate == 0);
+    let mut extra = vec!["--controller", controller];
+    if keep_gains.is_some() {
+        extra.push("--save-gains");
+    }
+    let mut ctrl = spawn_controller(&ctrl_bin, &endpoint, &listen, &models, &extra)?;
     let ctrl_session = connected_peer_when_listening(&listen, Duration::from_secs(10))
         .await
         .map_err(anyhow::Error::msg)?;
@@ -323,6 +344,13 @@ async fn run_one(
     let _ = within(Duration::from_secs(5), ctrl.wait()).await;
     let _ = sim_child.start_kill();
     let _ = sim_child.wait().await;
+    if let Some(to) = keep_gains {
+        let from = models.join("controller/gains-left.json");
+        match std::fs::copy(&from, to) {
+            Ok(_) => println!("adaptive gains of pose z, replicate 0 saved to {}", to.display()),
+            Err(e) => eprintln!("saving gains {} -> {}: {e}", from.display(), to.display()),
+        }
+    }
     let _ = std::fs::remove_dir_all(&models);
     result??;
 
@@ -366,6 +394,19 @@ async fn main() -> Result<()> {
         segment_s: flag(&args, "--segment-s", 2.0)?,
         window_s: flag(&args, "--window-s", 0.5)?,
         seed: flag(&args, "--seed", 1.0)? as u64,
+        save_gains: text_flag(&args, "--save-gains")?.map(PathBuf::from),
+        poses: match text_flag(&args, "--poses")? {
+            None => POSES.to_vec(),
+            Some(list) => {
+                let mut v = Vec::new();
+                for p in list.split(',') {
+                    v.push(*POSES.iter().find(|q| **q == p).with_context(|| {
+                        format!("--poses: {p} is not one of x, y, z")
+                    })?);
+                }
+                v
+            }
+        },
     };
     if opts.replicates == 0 || opts.window_s >= opts.segment_s {
         bail!("--replicates must be ≥ 1 and --window-s < --segment-s");
@@ -375,7 +416,7 @@ async fn main() -> Result<()> {
     let mut runs = Vec::new();
     for r in 0..opts.replicates {
         let way = waypoints(&model, r, &opts);
-        for pose in POSES {
+        for &pose in &opts.poses {
             for controller in CONTROLLERS {
                 let run = run_one(&sim, pose, controller, r, &way, &opts).await?;
                 println!(

@@ -26,6 +26,8 @@ pub struct FingerInput<'a> {
     pub x_dot_desired: &'a TaskVector,
     /// Joint limits.
     pub joint_limits: &'a JointLimits,
+    /// |τⱼ| the joints can take, N·m (the hand clamps to it after this controller).
+    pub torque_limit: &'a JointVector,
     /// Control period, s.
     pub dt: f64,
 }
@@ -170,7 +172,8 @@ impl FingerController for AdaptiveFinger {
         // Step 9.
         let tau = self.law.control(&zeta, &reg.r);
         // Step 10.
-        self.law.update(&zeta, &reg.r, input.dt);
+        self.law
+            .update_limited(&zeta, &reg.r, input.dt, input.torque_limit);
         self.tracking_error = (zeta - reg.zeta_desired).norm();
         self.last = reg;
         tau

@@ -251,6 +251,8 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> HandContr
             let t = if roles[i] == FingerRole::Inactive {
                 -qds[i] * self.config.safe_stop_damping
             } else {
+                let torque_limit =
+                    JointVector::from_fn(|j, _| self.config.torque_limit[i * NJ + j]);
                 let input = FingerInput {
                     q: &qs[i],
                     qd: &qds[i],
@@ -258,6 +260,7 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> HandContr
                     jacobian: &jac[i],
                     x_dot_desired: &self.coordination.fingers[i].x_dot_desired,
                     joint_limits: &self.limits[i],
+                    torque_limit: &torque_limit,
                     dt,
                 };
                 let mut t = self.fingers[i].torque(&input);

@@ -56,6 +56,7 @@ fn torque_is_jacobian_transpose_of_force() {
         jacobian: &jac,
         x_dot_desired: &xdd,
         joint_limits: &limits,
+        torque_limit: &JointVector::repeat(0.7),
         dt: 1e-3,
     });
     let mut law = PassiveDs::new(params).unwrap();

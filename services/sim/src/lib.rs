@@ -27,7 +27,7 @@ pub use plant::{
     JointState, Lifecycle, ObjectState, Plant, PlantOptions, TACTILE_RATE_HZ, TactileFrame,
 };
 pub use scene::{
-    DEFAULT_TIMESTEP, GravityPose, MOUNT_HEIGHT, MountGeometry, PENDULUM_LENGTH,
+    DEFAULT_IMPRATIO, DEFAULT_TIMESTEP, GravityPose, MOUNT_HEIGHT, MountGeometry, PENDULUM_LENGTH,
     PENDULUM_MASS_FRACTION, PREGRASP_Q, Scene, SceneConfig, WRIST_PIVOT_IN_PALM, build_scene,
     default_object_pose,
 };

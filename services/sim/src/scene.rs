@@ -67,6 +67,9 @@ pub struct SceneConfig {
     pub gravity: GravityPose,
     /// Physics timestep (s).
     pub timestep: f64,
+    /// MuJoCo's `impratio`: the ratio of the friction constraints' impedance to the normal
+    /// constraints' (elliptic cones). See [`DEFAULT_IMPRATIO`].
+    pub impratio: f64,
     /// Object pose in the palm frame at start; `None`: [`default_object_pose`].
     pub object_pose_in_palm: Option<Isometry3<f64>>,
     /// Hold the object in place (a weld to the world) until [`crate::Plant::release_object`].
@@ -79,6 +82,16 @@ pub struct SceneConfig {
 
 /// Default physics timestep (s): 1 ms, five steps per 200 Hz control period.
 pub const DEFAULT_TIMESTEP: f64 = 0.001;
+
+/// Default `impratio`, 10 (MuJoCo's own default is 1). MuJoCo's friction is a soft
+/// constraint: at impratio 1 a contact well inside its friction cone still slips at a rate
+/// that grows with the force it carries, so a grasped object creeps out of the hand. Values
+/// above 1 make the friction constraints harder than the normal ones, "preventing slip without
+/// increasing the actual friction coefficient" (MuJoCo's documentation of `impratio`).
+/// Measured in the cuboid demo (`handsync demo --duration 25`, 2026-12-15): the held cuboid
+/// moved 16–22 mm between t = 5 s and 25 s at impratio 1 (3 runs) and 8–9 mm at 10 (4 of 5
+/// runs; the 5th slipped 20 mm at once at t ≈ 22 s).
+pub const DEFAULT_IMPRATIO: f64 = 10.0;
 
 /// An open pre-grasp: fingers slightly flexed, thumb opposed.
 pub const PREGRASP_Q: [f64; 16] = [
@@ -101,6 +114,7 @@ impl SceneConfig {
             object,
             gravity: GravityPose::Z,
             timestep: DEFAULT_TIMESTEP,
+            impratio: DEFAULT_IMPRATIO,
             object_pose_in_palm: None,
             hold_object: object.is_some(),
             initial_hand_q: PREGRASP_Q,
@@ -200,6 +214,12 @@ pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
             config.timestep
         )));
     }
+    if !(config.impratio.is_finite() && (1.0..=100.0).contains(&config.impratio)) {
+        return Err(SimError::Config(format!(
+            "impratio {} outside [1, 100]",
+            config.impratio
+        )));
+    }
     if config.initial_hand_q.iter().any(|q| !q.is_finite()) {
         return Err(SimError::Config(
             "initial hand configuration is not finite".into(),
@@ -253,8 +273,8 @@ pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
     let _ = write!(
         xml,
         r#"
-  <option timestep="{:.17e}" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81"/>"#,
-        config.timestep
+  <option timestep="{:.17e}" impratio="{:.17e}" integrator="implicitfast" cone="elliptic" gravity="0 0 -9.81"/>"#,
+        config.timestep, config.impratio
     );
     xml.push_str(&hand[open_end..palm]);
 
@@ -396,5 +416,10 @@ mod tests {
         c.hand_mjcf = Some("<mujoco/>".into());
         assert!(build_scene(&c).is_err());
         assert!(SceneConfig::named("teapot").is_err());
+        for impratio in [0.5, 101.0, f64::NAN, f64::INFINITY] {
+            let mut c = SceneConfig::named("cuboid").expect("cuboid");
+            c.impratio = impratio;
+            assert!(build_scene(&c).is_err(), "impratio {impratio}");
+        }
     }
 }

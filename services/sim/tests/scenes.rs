@@ -119,3 +119,14 @@ fn mujoco_simulates_the_documented_mass_properties() {
         );
     }
 }
+
+/// The scene's friction impedance ratio reaches MuJoCo (the default, and a chosen one).
+#[test]
+fn mujoco_compiles_the_configured_impratio() {
+    for impratio in [handsync_sim::DEFAULT_IMPRATIO, 1.0, 3.5] {
+        let mut config = SceneConfig::named("cuboid").expect("cuboid");
+        config.impratio = impratio;
+        let plant = Plant::new(config, PlantOptions::default()).expect("compiles");
+        assert_eq!(plant.mujoco().model_opt().impratio, impratio);
+    }
+}

@@ -55,6 +55,13 @@ pub struct AdaptationParams {
     pub sigma: [f64; NJ],
     /// ι > 0 in Υ (not given in the paper).
     pub iota: f64,
+    /// Box of the gains, |(Ψ_ζ)ⱼₖ| ≤ bound for the joint-position columns k < n_j, N·m/rad
+    /// (`f64::INFINITY`: unbounded). See [`AdaptiveLaw`], "Gain bounds".
+    pub bound_position: f64,
+    /// |(Ψ_ζ)ⱼₖ| ≤ bound for the joint-velocity columns k ≥ n_j, N·m·s/rad.
+    pub bound_velocity: f64,
+    /// |(Ψ_r)ⱼₖ| ≤ bound, N·m/rad.
+    pub bound_regulation: f64,
 }
 
 impl Default for AdaptationParams {
@@ -73,6 +80,19 @@ impl Default for AdaptationParams {
             epsilon: [PAPER_EPSILON; NJ],
             sigma: [PAPER_EPSILON; NJ],
             iota: 1.0,
+            // ≈ 13 κ*₁: far above any stiffness the paper asks for, below the ±0.7 N·m the
+            // Allegro's joints give over 0.35 rad.
+            bound_position: 2.0,
+            // The sampled loop's limit (see "Gain bounds"): an explicit damping d with one
+            // period of delay on a joint of inertia I is stable for d dt / I ≲ 1; the
+            // simulated Allegro's lightest joints (armature 1e-4 kg·m² plus ≈ 0.5e-4 of link)
+            // give d ≲ 0.15 N·m·s/rad at 1 kHz, and the four velocity gains of a row add up.
+            // Measured in the cuboid demo (thumb): unbounded, the damping gains reached
+            // 1.1–1.3 and the torque chattered at ±0.7 N·m; with a box of 0.2 every entry of
+            // the velocity block went to ≈ ±0.19 in 1 of 4 runs and it chattered again; in
+            // the runs that tracked, the entries stayed ≤ 0.165.
+            bound_velocity: 0.1,
+            bound_regulation: 2.0,
         }
     }
 }
@@ -92,7 +112,36 @@ impl AdaptationParams {
                 });
             }
         }
+        for (b, name) in [
+            (self.bound_position, "bound_position"),
+            (self.bound_velocity, "bound_velocity"),
+            (self.bound_regulation, "bound_regulation"),
+        ] {
+            if b.is_nan() || b <= 0.0 {
+                return Err(ControllerError::InvalidParameter {
+                    name,
+                    reason: "must be > 0 (infinity: unbounded)",
+                });
+            }
+        }
         ensure_positive(self.iota, "iota")
+    }
+
+    /// Whether `gains` lie in the box of [`AdaptationParams::bound_position`] etc.
+    pub fn bounds_hold(&self, gains: &AdaptiveGains) -> bool {
+        let z = &gains.psi_zeta;
+        (0..NJ).all(|j| {
+            (0..NS).all(|k| z[(j, k)].abs() <= self.bound_of_zeta_column(k))
+                && (0..NJ).all(|k| gains.psi_r[(j, k)].abs() <= self.bound_regulation)
+        })
+    }
+
+    fn bound_of_zeta_column(&self, k: usize) -> f64 {
+        if k < NJ {
+            self.bound_position
+        } else {
+            self.bound_velocity
+        }
     }
 }
 
@@ -117,6 +166,25 @@ pub struct AdaptationTelemetry {
 ///   εⱼ as |eⱼ| exceeds ≈ 2.8 σⱼ; σⱼ defaults to εⱼ.
 /// * **Υ.** Υⱼⱼ = κⱼ* (1 − 1/((ΨΨᵀ)ⱼⱼ + ι)) as printed. ι defaults to 1, so Υ ≥ 0 and −SΥΨ is
 ///   a pure leakage (with ι < 1 it would push row norms up towards 1 − ι, injecting energy).
+/// * **Torque limits.** Eq. 14 assumes the plant receives ν. A real joint clamps it (the
+///   Allegro's ≈ 0.7 N·m), and then e grows for a reason no gain can fix, so the gradient term
+///   winds the gains up: in the cuboid demo the thumb, which travels furthest, reached
+///   |(Ψ_ζ)ⱼⱼ| ≈ 6–13 and its torque chattered between ±0.7 N·m on all four joints every
+///   cycle. [`AdaptiveLaw::update_limited`] therefore freezes the gradient term of joint j's
+///   rows while νⱼ is clamped *and* that term would push νⱼ further out (conditional
+///   integration, the standard anti-windup of adaptive control, e.g. Lavretsky & Wise,
+///   *Robust and Adaptive Control*, 2013, ch. 10); the regulation term −SΥΨ still acts.
+/// * **Gain bounds.** Eq. 14 is a continuous-time law; run at 1 kHz with one period between
+///   measurement and torque, a joint-velocity gain above ≈ I/dt makes the loop oscillate at
+///   the sampling rate, and the gradient term then feeds on that oscillation (e q̇ᵀ keeps
+///   growing the damping). In the cuboid demo the thumb's damping gains grew to
+///   1.1–1.3 N·m·s/rad and its torque chattered between ±0.7 N·m. The paper's S Υ terms are
+///   meant to keep the gains bounded ("they avoid saturation ... in the adaptive gains");
+///   with the reading of S above they act only inside the tolerance, so each Euler step is
+///   followed by the projection onto a box |Ψⱼₖ| ≤ bound ([`AdaptationParams::bound_position`],
+///   `bound_velocity`, `bound_regulation`): the projection operator of robust adaptive
+///   control (Ioannou & Sun, *Robust Adaptive Control*, §8.5), which keeps Theorem 4's
+///   Lyapunov argument whenever the ideal gains lie inside the box.
 /// * **Discretisation.** Eq. 14 by explicit Euler over dt, Eq. 11 by Heun's method.
 /// * **κ readout.** κⱼ = −(Ψ_ζ)ⱼⱼ, the diagonal joint-position gain of Eq. 13 (joint
 ///   stiffness in N·m/rad with ζ ordered [q; q̇]).
@@ -139,6 +207,12 @@ impl AdaptiveLaw {
         params.validate()?;
         if !gains.is_finite() {
             return Err(ControllerError::NonFinite("initial adaptive gains"));
+        }
+        if !params.bounds_hold(&gains) {
+            return Err(ControllerError::InvalidParameter {
+                name: "initial adaptive gains",
+                reason: "outside the gain bounds",
+            });
         }
         Ok(Self {
             model,
@@ -165,6 +239,12 @@ impl AdaptiveLaw {
     pub fn set_gains(&mut self, gains: AdaptiveGains) -> Result<(), ControllerError> {
         if !gains.is_finite() {
             return Err(ControllerError::NonFinite("adaptive gains"));
+        }
+        if !self.params.bounds_hold(&gains) {
+            return Err(ControllerError::InvalidParameter {
+                name: "adaptive gains",
+                reason: "outside the gain bounds",
+            });
         }
         self.gains = gains;
         Ok(())
@@ -195,8 +275,23 @@ impl AdaptiveLaw {
         JointVector::from_fn(|j, _| -self.gains.psi_zeta[(j, j)])
     }
 
-    /// Algorithm 1 step 10 (Eq. 14) and the reference model's step (Eq. 11) over `dt`.
+    /// Algorithm 1 step 10 (Eq. 14) and the reference model's step (Eq. 11) over `dt`, for a
+    /// plant that received ν unclamped.
     pub fn update(&mut self, zeta: &JointState, r: &JointVector, dt: f64) {
+        self.update_limited(zeta, r, dt, &JointVector::repeat(f64::INFINITY));
+    }
+
+    /// [`AdaptiveLaw::update`] for a plant whose joint j clamps ν to ±`torque_limit`ⱼ: while
+    /// |νⱼ| > limitⱼ (ν = Eq. 13 at `zeta`, `r`, before this update), the gradient term of
+    /// row j is skipped if it would increase |νⱼ| (its sign is −sign(B_rᵀPe)ⱼ).
+    pub fn update_limited(
+        &mut self,
+        zeta: &JointState,
+        r: &JointVector,
+        dt: f64,
+        torque_limit: &JointVector,
+    ) {
+        let nu = self.control(zeta, r);
         let e = zeta - self.zeta_r;
         let bpe = self.model.b_r_t_p() * e; // B_rᵀ P e (n_j)
         let mut s = JointVector::zeros();
@@ -207,19 +302,26 @@ impl AdaptiveLaw {
         }
         let g = &mut self.gains;
         for j in 0..NJ {
-            let lz = self.params.lambda_zeta[j];
-            let lr = self.params.lambda_r[j];
+            // Δνⱼ from the gradient term is −λ (B_rᵀPe)ⱼ (‖ζ‖² or ‖r‖²) dt.
+            let winds_up = nu[j].abs() > torque_limit[j] && nu[j] * bpe[j] < 0.0;
+            let (lz, lr) = if winds_up {
+                (0.0, 0.0)
+            } else {
+                (self.params.lambda_zeta[j], self.params.lambda_r[j])
+            };
             let ups_z = self.params.kappa_star[j]
                 * (1.0 - 1.0 / (g.psi_zeta.row(j).norm_squared() + self.params.iota));
             let ups_r = self.params.kappa_star[j]
                 * (1.0 - 1.0 / (g.psi_r.row(j).norm_squared() + self.params.iota));
             for k in 0..NS {
                 let d = -lz * bpe[j] * zeta[k] - s[j] * ups_z * g.psi_zeta[(j, k)];
-                g.psi_zeta[(j, k)] += d * dt;
+                let b = self.params.bound_of_zeta_column(k);
+                g.psi_zeta[(j, k)] = (g.psi_zeta[(j, k)] + d * dt).clamp(-b, b);
             }
+            let b = self.params.bound_regulation;
             for k in 0..NJ {
                 let d = -lr * bpe[j] * r[k] - s[j] * ups_r * g.psi_r[(j, k)];
-                g.psi_r[(j, k)] += d * dt;
+                g.psi_r[(j, k)] = (g.psi_r[(j, k)] + d * dt).clamp(-b, b);
             }
         }
         self.model.integrate(&mut self.zeta_r, r, dt);
@@ -241,6 +343,9 @@ mod tests {
         let model = ReferenceModel::default();
         let params = AdaptationParams {
             sigma: [0.01; NJ],
+            bound_position: f64::INFINITY,
+            bound_velocity: f64::INFINITY,
+            bound_regulation: f64::INFINITY,
             ..AdaptationParams::default()
         };
         let gains = AdaptiveGains {
@@ -307,5 +412,92 @@ mod tests {
         let mut g = AdaptiveGains::default();
         g.psi_r[(0, 0)] = f64::INFINITY;
         assert!(AdaptiveLaw::new(m, AdaptationParams::default(), g).is_err());
+        for bound in [0.0, -1.0, f64::NAN] {
+            let bad = AdaptationParams {
+                bound_velocity: bound,
+                ..AdaptationParams::default()
+            };
+            assert!(bad.validate().is_err(), "bound {bound}");
+        }
+        // Gains outside the box: rejected at construction and by set_gains.
+        let params = AdaptationParams::default();
+        let mut g = AdaptiveGains::default();
+        g.psi_zeta[(2, NJ + 1)] = 2.0 * params.bound_velocity;
+        assert!(AdaptiveLaw::new(m, params, g).is_err());
+        let mut law = AdaptiveLaw::new(m, params, AdaptiveGains::default()).unwrap();
+        assert!(law.set_gains(g).is_err());
+        assert_eq!(*law.gains(), AdaptiveGains::default());
+    }
+
+    /// A joint velocity that flips sign every cycle (the sampling-rate oscillation the thumb
+    /// fell into): the gradient term grows the damping gains; the box stops them.
+    fn drive_with_oscillation(params: AdaptationParams) -> AdaptiveGains {
+        let mut law =
+            AdaptiveLaw::new(ReferenceModel::default(), params, AdaptiveGains::default()).unwrap();
+        law.reset(&JointState::zeros());
+        let r = JointVector::new(0.3, -0.2, 0.4, 0.1);
+        for k in 0..20_000 {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let q = JointVector::new(0.2, -0.1, 0.3, 0.05);
+            let qd = JointVector::new(20.0, -15.0, 25.0, 10.0) * sign;
+            law.update(&joint_state(&q, &qd), &r, 1e-3);
+        }
+        *law.gains()
+    }
+
+    #[test]
+    fn the_gain_box_holds_under_a_sampling_rate_oscillation() {
+        let params = AdaptationParams::default();
+        let bounded = drive_with_oscillation(params);
+        assert!(params.bounds_hold(&bounded));
+        let most = bounded.psi_zeta.columns(NJ, NJ).amax();
+        assert!(most > 0.99 * params.bound_velocity, "reaches the bound: {most}");
+        let unbounded = drive_with_oscillation(AdaptationParams {
+            bound_position: f64::INFINITY,
+            bound_velocity: f64::INFINITY,
+            bound_regulation: f64::INFINITY,
+            ..params
+        });
+        let most = unbounded.psi_zeta.columns(NJ, NJ).amax();
+        assert!(
+            most > 10.0 * params.bound_velocity,
+            "without the box the damping gains run away: {most}"
+        );
+    }
+
+    #[test]
+    fn a_clamped_joint_does_not_wind_its_gains_up() {
+        // No regulation term, so the only change is the gradient term.
+        let params = AdaptationParams {
+            epsilon: [0.0; NJ],
+            ..AdaptationParams::default()
+        };
+        let mut gains = AdaptiveGains::default();
+        gains.psi_r[(0, 0)] = 1.5; // ν₀ = 1.5 r₀ = 1.5 N·m, over a 0.7 N·m limit
+        let limit = JointVector::repeat(0.7);
+        let r = JointVector::new(1.0, 0.0, 0.0, 0.0);
+        let q_r = JointState::zeros();
+        let step = |zeta: &JointState, limited: bool| {
+            let mut law = AdaptiveLaw::new(ReferenceModel::default(), params, gains).unwrap();
+            law.reset(&q_r);
+            if limited {
+                law.update_limited(zeta, &r, 1e-3, &limit);
+            } else {
+                law.update(zeta, &r, 1e-3);
+            }
+            *law.gains()
+        };
+        // Joint 0 behind its reference (e₀ < 0, so (B_rᵀPe)₀ < 0): the gradient raises ν₀.
+        let behind = joint_state(&JointVector::new(-0.1, 0.0, 0.0, 0.0), &JointVector::zeros());
+        let free = step(&behind, false);
+        assert!(free.psi_r[(0, 0)] > gains.psi_r[(0, 0)], "unlimited: winds up");
+        let held = step(&behind, true);
+        assert_eq!(held.psi_r.row(0), gains.psi_r.row(0), "limited: frozen");
+        assert_eq!(held.psi_zeta.row(0), gains.psi_zeta.row(0));
+        // Ahead of it: the gradient lowers ν₀ back towards the limit and is kept.
+        let ahead = joint_state(&JointVector::new(0.1, 0.0, 0.0, 0.0), &JointVector::zeros());
+        let back = step(&ahead, true);
+        assert!(back.psi_r[(0, 0)] < gains.psi_r[(0, 0)]);
+        assert_eq!(back, step(&ahead, false));
     }
 }

@@ -1,7 +1,7 @@
 //! Command-line flags of `handsync-sim` and their validation into a [`LoopConfig`].
 
 use anyhow::{Result, bail};
-use handsync_sim::{DEFAULT_TIMESTEP, GravityPose, SceneConfig};
+use handsync_sim::{DEFAULT_IMPRATIO, DEFAULT_TIMESTEP, GravityPose, SceneConfig};
 use std::time::Duration;
 
 /// How simulated time advances.
@@ -68,6 +68,10 @@ pub struct Args {
     /// 0.055 0 0.035). Its orientation stays the scene's.
     #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_negative_numbers = true)]
     pub object_position: Option<Vec<f64>>,
+    /// MuJoCo's impratio, friction-to-normal constraint impedance ratio (elliptic cones,
+    /// 1..=100): above 1 the soft friction constraints hold a grasped object with less slip.
+    #[arg(long, default_value_t = DEFAULT_IMPRATIO)]
+    pub impratio: f64,
     /// Never release the object.
     #[arg(long)]
     pub hold_object: bool,
@@ -108,6 +112,10 @@ impl Args {
             GravityArg::Y => GravityPose::Y,
             GravityArg::Z => GravityPose::Z,
         };
+        if !(self.impratio.is_finite() && (1.0..=100.0).contains(&self.impratio)) {
+            bail!("--impratio {} must be a number in [1, 100]", self.impratio);
+        }
+        scene.impratio = self.impratio;
         if let Some(p) = &self.object_position {
             if p.len() != 3 || p.iter().any(|v| !v.is_finite()) {
                 bail!("--object-position takes three finite numbers (m, palm frame)");
@@ -174,6 +182,8 @@ mod tests {
         assert_eq!(c.stepping, Stepping::Realtime);
         assert_eq!(c.steps_per_period, 1);
         assert_eq!(c.release_after, Some(3.0));
+        assert_eq!(c.scene.impratio, handsync_sim::DEFAULT_IMPRATIO);
+        assert_eq!(parse(&["--impratio", "1"]).expect("1").scene.impratio, 1.0);
         let c = parse(&[
             "--rate-hz",
             "200",
@@ -211,6 +221,8 @@ mod tests {
             &["--scene", "hand", "--object-position", "0.05", "0", "0"],
             &["--release-after", "-0.5"],
             &["--object-rate-hz", "nan"],
+            &["--impratio", "0.5"],
+            &["--impratio", "inf"],
         ] {
             assert!(parse(bad).is_err(), "{bad:?} accepted");
         }
