@@ -387,10 +387,11 @@ async fn sensor_streams_come_at_their_rates_in_simulated_time() {
 /// (d) The hand-over: the scene holds the object until `--release-after` simulated seconds
 /// after the first ACTIVE command. A controller that only answers IDLE (zero torque, not
 /// driving the hand) never starts the count and the object stays put; ACTIVE answers release
-/// it and it falls out of the open hand.
+/// it and it falls out of the open hand (`--grip-wait 0`), or, with a grip wait, it stays held
+/// while the fingers have not closed on it.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_object_is_released_only_after_active_commands() {
-    let moved = |mode: handsync_proto::ControlMode| async move {
+    let moved = |mode: handsync_proto::ControlMode, grip_wait: &'static str| async move {
         let (node, endpoint, keys) = test_node().await;
         let (_s, mut states) = node
             .subscribe_channel::<JointState>(&keys.joints_state(), 4096)
@@ -413,6 +414,8 @@ async fn the_object_is_released_only_after_active_commands() {
                 "lockstep",
                 "--release-after",
                 "0.05",
+                "--grip-wait",
+                grip_wait,
                 "--duration",
                 "0.4",
             ],
@@ -450,8 +453,14 @@ async fn the_object_is_released_only_after_active_commands() {
         let first = first.expect("object states arrived");
         ((0..3).map(|k| (last[k] - first[k]).powi(2)).sum::<f64>()).sqrt()
     };
-    let idle = moved(handsync_proto::ControlMode::Idle).await;
-    let active = moved(handsync_proto::ControlMode::Active).await;
+    let idle = moved(handsync_proto::ControlMode::Idle, "0").await;
+    let active = moved(handsync_proto::ControlMode::Active, "0").await;
+    // Zero torques never close the fingers on it: with a grip wait it is still held.
+    let waiting = moved(handsync_proto::ControlMode::Active, "1.0").await;
+    assert!(
+        waiting < 0.01,
+        "ACTIVE answers, no grip, inside --grip-wait: held (moved {waiting} m)"
+    );
     // Held by a soft weld: it settles by a few mm (2.7 mm measured), it does not fall.
     assert!(
         idle < 0.01,

@@ -63,6 +63,11 @@ pub struct Args {
     /// thumb before it was opposed.
     #[arg(long, default_value_t = 3.0)]
     pub release_after: f64,
+    /// After --release-after, keep holding the object until every fingertip touches it (as a
+    /// person handing it over lets go once the hand has closed), for at most this many
+    /// simulated seconds; 0 releases at --release-after whatever the fingers do.
+    #[arg(long, default_value_t = 5.0)]
+    pub grip_wait: f64,
     /// The object's start position in the palm frame (m, three numbers: x out of the palm,
     /// y across the fingers, z along them); default: the scene's (e.g. the cuboid at
     /// 0.055 0 0.035). Its orientation stays the scene's.
@@ -94,6 +99,7 @@ pub struct LoopConfig {
     pub object_rate_hz: f64,
     pub contact_rate_hz: f64,
     pub release_after: Option<f64>,
+    pub grip_wait: f64,
     pub seed: u64,
 }
 
@@ -148,6 +154,9 @@ impl Args {
         if !(release_after.is_finite() && release_after >= 0.0) {
             bail!("--release-after {release_after} must be a finite number >= 0");
         }
+        if !(self.grip_wait.is_finite() && self.grip_wait >= 0.0) {
+            bail!("--grip-wait {} must be a finite number >= 0", self.grip_wait);
+        }
         Ok(LoopConfig {
             scene_name: self.scene.clone(),
             scene,
@@ -159,6 +168,7 @@ impl Args {
             object_rate_hz: positive("object-rate-hz", self.object_rate_hz)?,
             contact_rate_hz: positive("contact-rate-hz", self.contact_rate_hz)?,
             release_after: (!self.hold_object).then_some(release_after),
+            grip_wait: self.grip_wait,
             seed: self.seed,
         })
     }
@@ -182,6 +192,8 @@ mod tests {
         assert_eq!(c.stepping, Stepping::Realtime);
         assert_eq!(c.steps_per_period, 1);
         assert_eq!(c.release_after, Some(3.0));
+        assert_eq!(c.grip_wait, 5.0);
+        assert_eq!(parse(&["--grip-wait", "0"]).expect("0").grip_wait, 0.0);
         assert_eq!(c.scene.impratio, handsync_sim::DEFAULT_IMPRATIO);
         assert_eq!(parse(&["--impratio", "1"]).expect("1").scene.impratio, 1.0);
         let c = parse(&[
@@ -222,6 +234,8 @@ mod tests {
             &["--release-after", "-0.5"],
             &["--object-rate-hz", "nan"],
             &["--impratio", "0.5"],
+            &["--grip-wait", "-1"],
+            &["--grip-wait", "nan"],
             &["--impratio", "inf"],
         ] {
             assert!(parse(bad).is_err(), "{bad:?} accepted");

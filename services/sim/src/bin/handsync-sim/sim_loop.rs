@@ -4,6 +4,7 @@
 use crate::args::{LoopConfig, Stepping};
 use crate::convert::{DisturbanceRequest, disturbance};
 use crate::counters::{BurstLog, Counters, add};
+use crate::hand_over::{HandOver, Release};
 use crate::outputs::Outputs;
 use handsync_bus::SlotReader;
 use handsync_proto::v1 as pb;
@@ -76,7 +77,7 @@ pub struct SimLoop {
     stop: Arc<AtomicBool>,
     object_due: SimSchedule,
     contact_due: SimSchedule,
-    release_at: Option<f64>,
+    hand_over: Option<HandOver>,
     commanded: bool,
     source: Option<u64>,
     reject_log: BurstLog,
@@ -104,7 +105,7 @@ impl SimLoop {
             inputs,
             counters,
             stop,
-            release_at: None,
+            hand_over: None,
             commanded: false,
             source: None,
             reject_log: BurstLog::new("torque command rejected"),
@@ -244,7 +245,11 @@ impl SimLoop {
                 }
                 if !self.commanded && cmd.active {
                     self.commanded = true;
-                    self.release_at = self.cfg.release_after.map(|s| self.plant.time() + s);
+                    let now = self.plant.time();
+                    self.hand_over = self
+                        .cfg
+                        .release_after
+                        .map(|s| HandOver::starting(now, s, self.cfg.grip_wait));
                 }
                 true
             }
@@ -292,14 +297,18 @@ impl SimLoop {
     /// One control period: requests, release, physics steps with the sensor outputs due.
     fn period(&mut self) -> Result<(), SimError> {
         self.apply_requests();
-        if self
-            .release_at
-            .is_some_and(|t| self.plant.time() + 1e-9 >= t)
-        {
-            self.release_at = None;
-            if self.plant.object_held() {
-                self.plant.release_object()?;
-                tracing::info!("object released at t = {:.3} s", self.plant.time());
+        if let Some(h) = self.hand_over {
+            let gripped = self.plant.object_contacts().iter().all(Option::is_some);
+            if let Some(why) = h.due(self.plant.time(), gripped) {
+                self.hand_over = None;
+                if self.plant.object_held() {
+                    self.plant.release_object()?;
+                    let how = match why {
+                        Release::Gripped => "every fingertip on it",
+                        Release::WaitedOut => "--grip-wait ran out without every fingertip on it",
+                    };
+                    tracing::info!("object released at t = {:.3} s ({how})", self.plant.time());
+                }
             }
         }
         for _ in 0..self.cfg.steps_per_period {
