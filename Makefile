@@ -65,9 +65,9 @@ test: setup zenohd
 compose-test: setup zenohd
 	@if docker info >/dev/null 2>&1; then \
 	  if [ -z "$(COMPOSE_REUSE_BINS)" ]; then cargo build --workspace --bins; fi && \
-	  bash deploy/build-images.sh --profile debug; \
+	  bash deploy/build-images.sh --profile debug --tag test; \
 	else echo "compose-test: no Docker engine: the test will say SKIPPED"; fi
-	cargo test --workspace --test compose -- --ignored --nocapture
+	HANDSYNC_IMAGE_TAG=test cargo test --workspace --test compose -- --ignored --nocapture
 
 images: build-release zenohd-release
 	ZENOHD=$(abspath $(ZENOHD_RELEASE_DIR))/bin/zenohd bash deploy/build-images.sh --profile release
