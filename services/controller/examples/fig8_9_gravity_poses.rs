@@ -347,7 +347,10 @@ async fn run_one(
     if let Some(to) = keep_gains {
         let from = models.join("controller/gains-left.json");
         match std::fs::copy(&from, to) {
-            Ok(_) => println!("adaptive gains of pose z, replicate 0 saved to {}", to.display()),
+            Ok(_) => println!(
+                "adaptive gains of pose z, replicate 0 saved to {}",
+                to.display()
+            ),
             Err(e) => eprintln!("saving gains {} -> {}: {e}", from.display(), to.display()),
         }
     }
@@ -400,9 +403,12 @@ async fn main() -> Result<()> {
             Some(list) => {
                 let mut v = Vec::new();
                 for p in list.split(',') {
-                    v.push(*POSES.iter().find(|q| **q == p).with_context(|| {
-                        format!("--poses: {p} is not one of x, y, z")
-                    })?);
+                    v.push(
+                        *POSES
+                            .iter()
+                            .find(|q| **q == p)
+                            .with_context(|| format!("--poses: {p} is not one of x, y, z"))?,
+                    );
                 }
                 v
             }

@@ -451,7 +451,10 @@ mod tests {
         let bounded = drive_with_oscillation(params);
         assert!(params.bounds_hold(&bounded));
         let most = bounded.psi_zeta.columns(NJ, NJ).amax();
-        assert!(most > 0.99 * params.bound_velocity, "reaches the bound: {most}");
+        assert!(
+            most > 0.99 * params.bound_velocity,
+            "reaches the bound: {most}"
+        );
         let unbounded = drive_with_oscillation(AdaptationParams {
             bound_position: f64::INFINITY,
             bound_velocity: f64::INFINITY,
@@ -488,9 +491,15 @@ mod tests {
             *law.gains()
         };
         // Joint 0 behind its reference (e₀ < 0, so (B_rᵀPe)₀ < 0): the gradient raises ν₀.
-        let behind = joint_state(&JointVector::new(-0.1, 0.0, 0.0, 0.0), &JointVector::zeros());
+        let behind = joint_state(
+            &JointVector::new(-0.1, 0.0, 0.0, 0.0),
+            &JointVector::zeros(),
+        );
         let free = step(&behind, false);
-        assert!(free.psi_r[(0, 0)] > gains.psi_r[(0, 0)], "unlimited: winds up");
+        assert!(
+            free.psi_r[(0, 0)] > gains.psi_r[(0, 0)],
+            "unlimited: winds up"
+        );
         let held = step(&behind, true);
         assert_eq!(held.psi_r.row(0), gains.psi_r.row(0), "limited: frozen");
         assert_eq!(held.psi_zeta.row(0), gains.psi_zeta.row(0));

@@ -155,7 +155,10 @@ impl Args {
             bail!("--release-after {release_after} must be a finite number >= 0");
         }
         if !(self.grip_wait.is_finite() && self.grip_wait >= 0.0) {
-            bail!("--grip-wait {} must be a finite number >= 0", self.grip_wait);
+            bail!(
+                "--grip-wait {} must be a finite number >= 0",
+                self.grip_wait
+            );
         }
         Ok(LoopConfig {
             scene_name: self.scene.clone(),
