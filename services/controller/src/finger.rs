@@ -169,11 +169,10 @@ impl FingerController for AdaptiveFinger {
         let reg = self.ik.solve(self.law.model(), &reg_in);
         // Step 8.
         let zeta = joint_state(input.q, input.qd);
-        // Step 9.
-        let tau = self.law.control(&zeta, &reg.r);
-        // Step 10.
-        self.law
-            .update_limited(&zeta, &reg.r, input.dt, input.torque_limit);
+        // Steps 9 and 10.
+        let tau = self
+            .law
+            .control_and_update(&zeta, &reg.r, input.dt, input.torque_limit);
         self.tracking_error = (zeta - reg.zeta_desired).norm();
         self.last = reg;
         tau

@@ -292,6 +292,31 @@ impl AdaptiveLaw {
         torque_limit: &JointVector,
     ) {
         let nu = self.control(zeta, r);
+        self.adapt(zeta, r, dt, &nu, torque_limit);
+    }
+
+    /// Algorithm 1 steps 9–10 at once: ν of Eq. 13 from the current gains, then
+    /// [`AdaptiveLaw::update_limited`] with that ν (computed once); returns ν.
+    pub fn control_and_update(
+        &mut self,
+        zeta: &JointState,
+        r: &JointVector,
+        dt: f64,
+        torque_limit: &JointVector,
+    ) -> JointVector {
+        let nu = self.control(zeta, r);
+        self.adapt(zeta, r, dt, &nu, torque_limit);
+        nu
+    }
+
+    fn adapt(
+        &mut self,
+        zeta: &JointState,
+        r: &JointVector,
+        dt: f64,
+        nu: &JointVector,
+        torque_limit: &JointVector,
+    ) {
         let e = zeta - self.zeta_r;
         let bpe = self.model.b_r_t_p() * e; // B_rᵀ P e (n_j)
         let mut s = JointVector::zeros();
@@ -381,7 +406,11 @@ mod tests {
         // Eq. 13 uses the gains before the update.
         let nu = law.control(&zeta, &r);
         assert!((nu - (gains.psi_zeta * zeta + gains.psi_r * r)).amax() < 1e-15);
+        let mut at_once = law;
+        let unlimited = JointVector::repeat(f64::INFINITY);
+        assert_eq!(at_once.control_and_update(&zeta, &r, dt, &unlimited), nu);
         law.update(&zeta, &r, dt);
+        assert_eq!(at_once.gains(), law.gains());
         assert!((law.gains().psi_zeta - (gains.psi_zeta + dz * dt)).amax() < 1e-14);
         assert!((law.gains().psi_r - (gains.psi_r + dr * dt)).amax() < 1e-14);
         assert_eq!(law.telemetry().error, e);
