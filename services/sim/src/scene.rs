@@ -89,8 +89,8 @@ pub const DEFAULT_TIMESTEP: f64 = 0.001;
 /// above 1 make the friction constraints harder than the normal ones, "preventing slip without
 /// increasing the actual friction coefficient" (MuJoCo's documentation of `impratio`).
 /// Measured in the cuboid demo (`handsync demo --duration 25`, 2026-12-15): the held cuboid
-/// moved 16–22 mm between t = 5 s and 25 s at impratio 1 (3 runs) and 8–9 mm at 10 (4 of 5
-/// runs; the 5th slipped 20 mm at once at t ≈ 22 s).
+/// moved 16–22 mm between t = 5 s and 25 s at impratio 1 (3 runs) and 6–9 mm at 10 (13 of 14
+/// runs; the 14th slipped 20 mm at once at t ≈ 22 s).
 pub const DEFAULT_IMPRATIO: f64 = 10.0;
 
 /// An open pre-grasp: fingers slightly flexed, thumb opposed.
