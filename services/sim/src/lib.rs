@@ -29,6 +29,6 @@ pub use plant::{
 pub use scene::{
     DEFAULT_IMPRATIO, DEFAULT_TIMESTEP, GravityPose, MOUNT_HEIGHT, MountGeometry, PENDULUM_LENGTH,
     PENDULUM_MASS_FRACTION, PREGRASP_Q, Scene, SceneConfig, WRIST_PIVOT_IN_PALM, build_scene,
-    default_object_pose,
+    check_impratio, default_object_pose,
 };
 pub use wrist::{QUARTER_TURN_CLOCKWISE, WristProfile};

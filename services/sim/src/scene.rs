@@ -206,6 +206,17 @@ fn splice_error(what: &str) -> SimError {
     ))
 }
 
+/// Accepts an `impratio` in [1, 100] (finite); the scene and `handsync-sim --impratio` share it.
+pub fn check_impratio(impratio: f64) -> Result<(), SimError> {
+    if impratio.is_finite() && (1.0..=100.0).contains(&impratio) {
+        Ok(())
+    } else {
+        Err(SimError::Config(format!(
+            "impratio {impratio} outside [1, 100]"
+        )))
+    }
+}
+
 /// Build the scene's MJCF.
 pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
     if !(config.timestep.is_finite() && config.timestep > 0.0 && config.timestep <= 0.01) {
@@ -214,12 +225,7 @@ pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
             config.timestep
         )));
     }
-    if !(config.impratio.is_finite() && (1.0..=100.0).contains(&config.impratio)) {
-        return Err(SimError::Config(format!(
-            "impratio {} outside [1, 100]",
-            config.impratio
-        )));
-    }
+    check_impratio(config.impratio)?;
     if config.initial_hand_q.iter().any(|q| !q.is_finite()) {
         return Err(SimError::Config(
             "initial hand configuration is not finite".into(),

@@ -118,9 +118,8 @@ impl Args {
             GravityArg::Y => GravityPose::Y,
             GravityArg::Z => GravityPose::Z,
         };
-        if !(self.impratio.is_finite() && (1.0..=100.0).contains(&self.impratio)) {
-            bail!("--impratio {} must be a number in [1, 100]", self.impratio);
-        }
+        handsync_sim::check_impratio(self.impratio)
+            .map_err(|e| anyhow::anyhow!("--impratio: {e}"))?;
         scene.impratio = self.impratio;
         if let Some(p) = &self.object_position {
             if p.len() != 3 || p.iter().any(|v| !v.is_finite()) {
