@@ -35,8 +35,12 @@ pub struct FingerInput<'a> {
 /// What a finger controller reports after a cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FingerTelemetry {
-    /// Joint stiffness κ (adaptive: −diag Ψ_ζ; Passive-DS: 0, it has no joint stiffness).
+    /// Joint stiffness κ (adaptive: ½(‖(Ψ_ζ)ⱼ‖ + ‖(Ψ_r)ⱼ‖); Passive-DS: 0, it has none).
     pub stiffness: JointVector,
+    /// Joint-row updates the gain box clipped since start (adaptive only).
+    pub box_projections: u64,
+    /// Joint-row gradient steps the torque-limit anti-windup froze since start (adaptive only).
+    pub windup_freezes: u64,
     /// ζ^d (adaptive) — zero for Passive-DS.
     pub zeta_desired: JointState,
     /// ‖ζ − ζ^d‖ (adaptive) or ‖ẋ − ẋ^d‖ (Passive-DS).
@@ -181,6 +185,8 @@ impl FingerController for AdaptiveFinger {
     fn telemetry(&self) -> FingerTelemetry {
         FingerTelemetry {
             stiffness: self.law.stiffness(),
+            box_projections: self.law.telemetry().box_projections,
+            windup_freezes: self.law.telemetry().windup_freezes,
             zeta_desired: self.last.zeta_desired,
             tracking_error: self.tracking_error,
             regulation: self.last.status,

@@ -360,6 +360,8 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> HandContr
                 ft.stiffness[3],
             ];
             t.regulation[i] = ft.regulation;
+            t.box_projections[i] = ft.box_projections;
+            t.windup_freezes[i] = ft.windup_freezes;
         }
     }
 }
@@ -390,6 +392,8 @@ impl Default for HandTelemetry {
             task_error: [0.0; FINGERS],
             joint_tracking_error: [0.0; FINGERS],
             stiffness: [[0.0; NJ]; FINGERS],
+            box_projections: [0; FINGERS],
+            windup_freezes: [0; FINGERS],
             regulation: [RegulationStatus::PseudoInverse; FINGERS],
         }
     }

@@ -48,12 +48,13 @@ pub use finger::{
 };
 pub use hand::{GravityCompensation, HandConfig, HandController, NoGravity, StepReport};
 pub use joint_control::adaptive_law::{
-    AdaptationParams, AdaptationTelemetry, AdaptiveGains, AdaptiveLaw, PAPER_EPSILON,
-    PAPER_KAPPA_STAR,
+    AUTHORS_ACTIVATION_PEAK, AUTHORS_DEAD_ZONE, AUTHORS_ERROR_CLIP, AdaptationParams,
+    AdaptationTelemetry, AdaptiveGains, AdaptiveLaw, PAPER_EPSILON, PAPER_KAPPA_STAR,
 };
 pub use joint_control::gains_file::{
     GAINS_FORMAT, default_models_dir, gains_from_json, gains_to_json, load_gains, save_gains,
 };
+pub use joint_control::impedance_regulation::{AdaptationForm, Regulation, fixed_point_norm};
 pub use joint_control::lyapunov::{lyapunov_residual, solve_lyapunov};
 pub use joint_control::passive_ds::{PassiveDs, PassiveDsParams, damping_basis};
 pub use joint_control::reference_model::{

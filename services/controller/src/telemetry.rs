@@ -28,8 +28,12 @@ pub struct HandTelemetry {
     pub task_error: [f64; FINGERS],
     /// Low-level tracking error (adaptive: ‖ζ − ζ^d‖; Passive-DS: ‖ẋ − ẋ^d‖).
     pub joint_tracking_error: [f64; FINGERS],
-    /// Joint stiffness κ per finger (adaptive: −diag Ψ_ζ).
+    /// Joint stiffness κ per finger (adaptive: ½(‖(Ψ_ζ)ⱼ‖ + ‖(Ψ_r)ⱼ‖)).
     pub stiffness: [[f64; NJ]; FINGERS],
+    /// Per finger: joint-row updates the gain box clipped since start.
+    pub box_projections: [u64; FINGERS],
+    /// Per finger: joint-row gradient steps the anti-windup froze since start.
+    pub windup_freezes: [u64; FINGERS],
     /// Which IK path produced r per finger.
     pub regulation: [RegulationStatus; FINGERS],
 }

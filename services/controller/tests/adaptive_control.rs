@@ -4,8 +4,8 @@
 //! of a periodic joint reference must fall as the gains adapt.
 
 use handsync_controller::{
-    AdaptationParams, AdaptiveGains, AdaptiveLaw, JointState, JointVector, ReferenceModel,
-    joint_state,
+    AdaptationForm, AdaptationParams, AdaptiveGains, AdaptiveLaw, JointState, JointVector,
+    ReferenceModel, joint_state,
 };
 use nalgebra::Matrix4;
 
@@ -59,15 +59,22 @@ fn desired(t: f64) -> JointState {
 }
 
 /// RMS of ‖ζ − ζ^d‖ over consecutive windows of `window` seconds.
-fn run(scale: f64, seconds: f64, window: f64) -> Vec<f64> {
+fn run(form: AdaptationForm, scale: f64, seconds: f64, window: f64) -> Vec<f64> {
     let dt = 1e-3;
     let model = ReferenceModel::default();
     // This synthetic plant (inertias 0.3–4 g·m², no damping) was tuned with Λ = 0.05; the
     // default (1.0) is tuned for the simulated Allegro hand, whose 0.1 N·m·s/rad joint damping
     // this plant lacks.
+    // The authors' form clips ‖e‖ to e_max = 0.1, so its gradient is up to ~20× smaller here
+    // (errors ≈ 2 at the start): it runs at the default rate.
+    let rate = match form {
+        AdaptationForm::Printed => 0.05,
+        AdaptationForm::Authors => AdaptationParams::default().lambda_r[0],
+    };
     let params = AdaptationParams {
-        lambda_zeta: [0.05; 4],
-        lambda_r: [0.05; 4],
+        form,
+        lambda_zeta: [rate; 4],
+        lambda_r: [rate; 4],
         ..AdaptationParams::default()
     };
     let mut law = AdaptiveLaw::new(model, params, AdaptiveGains::default()).unwrap();
@@ -97,14 +104,16 @@ fn run(scale: f64, seconds: f64, window: f64) -> Vec<f64> {
 
 #[test]
 fn adaptation_reduces_tracking_error() {
-    for scale in [0.5, 1.0, 2.0] {
-        let rms = run(scale, 20.0, 2.0);
-        eprintln!("plant scale {scale}: windowed RMS ‖ζ − ζ^d‖ = {rms:.4?}");
-        let first = rms[0];
-        let last = *rms.last().unwrap();
-        assert!(
-            last < 0.25 * first,
-            "scale {scale}: first {first}, last {last}"
-        );
+    for form in [AdaptationForm::Authors, AdaptationForm::Printed] {
+        for scale in [0.5, 1.0, 2.0] {
+            let rms = run(form, scale, 20.0, 2.0);
+            eprintln!("{form:?}, plant scale {scale}: windowed RMS ‖ζ − ζ^d‖ = {rms:.4?}");
+            let first = rms[0];
+            let last = *rms.last().unwrap();
+            assert!(
+                last < 0.25 * first,
+                "{form:?}, scale {scale}: first {first}, last {last}"
+            );
+        }
     }
 }

@@ -3,6 +3,7 @@
 use nalgebra::{Matrix4, SMatrix};
 
 use crate::error::{ControllerError, ensure_finite, ensure_positive};
+use crate::joint_control::impedance_regulation::{AdaptationForm, Regulation};
 use crate::joint_control::reference_model::ReferenceModel;
 use crate::types::{JOINTS_PER_FINGER as NJ, JointState, JointVector, STATE_DIM as NS};
 
@@ -10,6 +11,18 @@ use crate::types::{JOINTS_PER_FINGER as NJ, JointState, JointVector, STATE_DIM a
 pub const PAPER_KAPPA_STAR: [f64; NJ] = [0.15, 0.12, 0.1, 0.05];
 /// The paper's error tolerance εⱼ = 0.02 for every joint.
 pub const PAPER_EPSILON: f64 = 0.02;
+/// s₀ of the authors' activation S (fkhadivar/allegro_toolkit).
+pub const AUTHORS_ACTIVATION_PEAK: f64 = 0.5;
+/// e_max of the authors' error clip, in this controller's error units: the authors clip at 0.5
+/// an error e = ζ − ζ^d whose velocity part is their desired velocity −5 (q − q^d), so
+/// ‖e‖ ≈ 5.1 ‖q − q^d‖ and their clip is ≈ 0.1 rad of joint-position error; here
+/// e = ζ − ζ_r has a velocity part near 0 at rest, so the same position error needs e_max 0.1
+/// (dead zone 0.01 rad). With 0.5 the Fig. 8 RMSE was 9–12 mm (Passive-DS 7–10).
+pub const AUTHORS_ERROR_CLIP: f64 = 0.1;
+/// The authors' dead zone, a fraction of e_max.
+pub const AUTHORS_DEAD_ZONE: f64 = 0.1;
+/// Rows with a smaller norm have Υ = 0 in the authors' form.
+const AUTHORS_NORM_FLOOR: f64 = 1e-3;
 
 /// The adaptive gains Ψ_ζ (n_j × 2n_j) and Ψ_r (n_j × n_j) of Eq. 13.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,18 +56,29 @@ impl AdaptiveGains {
 /// Parameters of Eq. 14.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AdaptationParams {
+    /// Which reading of the regulation term (`--adaptation printed|authors`); see
+    /// [`crate::joint_control::impedance_regulation`].
+    #[serde(default)]
+    pub form: AdaptationForm,
     /// Diagonal of Λ_ζ ≻ 0.
     pub lambda_zeta: [f64; NJ],
     /// Diagonal of Λ_r ≻ 0.
     pub lambda_r: [f64; NJ],
     /// κⱼ*, the desired stiffness in Υ.
     pub kappa_star: [f64; NJ],
-    /// εⱼ, the error tolerance in S (0 switches the regulation off for joint j).
+    /// εⱼ, the error tolerance in S (0 switches the regulation off for joint j); the width of
+    /// S's Gaussian in the authors' form.
     pub epsilon: [f64; NJ],
-    /// σⱼ, the width of S's Gaussian (not given in the paper).
+    /// σⱼ, the width of S's Gaussian in the printed form (not given in the paper).
     pub sigma: [f64; NJ],
-    /// ι > 0 in Υ (not given in the paper).
+    /// ι > 0 in the printed Υ (not given in the paper).
     pub iota: f64,
+    /// s₀, the peak of S in the authors' form.
+    pub activation_peak: f64,
+    /// e_max: the authors' form clips ‖e‖ to it.
+    pub error_clip: f64,
+    /// The authors' dead zone: ‖e‖ below `dead_zone` · e_max adapts nothing.
+    pub dead_zone: f64,
     /// Box of the gains, |(Ψ_ζ)ⱼₖ| ≤ bound for the joint-position columns k < n_j, N·m/rad
     /// (`f64::INFINITY`: unbounded). See [`AdaptiveLaw`], "Gain bounds".
     pub bound_position: f64,
@@ -67,19 +91,21 @@ pub struct AdaptationParams {
 impl Default for AdaptationParams {
     fn default() -> Self {
         Self {
+            form: AdaptationForm::Authors,
             // The paper gives no values ("the adaptation rate has to be faster than the actual
-            // dynamics"). Tuned on the simulated Allegro hand (handsync-sim, cuboid grasp from
-            // zero gains, services/controller/tests/sim_e2e.rs): 0.05 (the earlier value, from
-            // a synthetic plant) left the fingers at α ≈ 0.8 after 8 s and the object fell;
-            // 1.0 reaches contact with all four fingers in ≈ 2 s; 20 makes the thumb chatter
-            // against its limits. With B_rᵀP ≈ [0.5, 5] per joint (default reference model)
-            // and r ≈ q ~ 1 rad, Λ = 1 moves a gain by ~0.1 per second per 0.1 rad of error.
+            // dynamics"); 1.0 reaches contact with all four fingers of the simulated hand in
+            // ≈ 2 s from zero gains (services/controller/README.md). With B_rᵀP ≈ [0.5, 5] per
+            // joint (default reference model) and r ≈ q ~ 1 rad, Λ = 1 moves a gain by ~0.1
+            // per second per 0.1 rad of error.
             lambda_zeta: [1.0; NJ],
             lambda_r: [1.0; NJ],
             kappa_star: PAPER_KAPPA_STAR,
             epsilon: [PAPER_EPSILON; NJ],
             sigma: [PAPER_EPSILON; NJ],
             iota: 1.0,
+            activation_peak: AUTHORS_ACTIVATION_PEAK,
+            error_clip: AUTHORS_ERROR_CLIP,
+            dead_zone: AUTHORS_DEAD_ZONE,
             // ≈ 13 κ*₁: far above any stiffness the paper asks for, below the ±0.7 N·m the
             // Allegro's joints give over 0.35 rad.
             bound_position: 2.0,
@@ -87,10 +113,6 @@ impl Default for AdaptationParams {
             // period of delay on a joint of inertia I is stable for d dt / I ≲ 1; the
             // simulated Allegro's lightest joints (armature 1e-4 kg·m² plus ≈ 0.5e-4 of link)
             // give d ≲ 0.15 N·m·s/rad at 1 kHz, and the four velocity gains of a row add up.
-            // Measured in the cuboid demo (thumb): unbounded, the damping gains reached
-            // 1.1–1.3 and the torque chattered at ±0.7 N·m; with a box of 0.2 every entry of
-            // the velocity block went to ≈ ±0.19 in 1 of 4 runs and it chattered again; in
-            // the runs that tracked, the entries stayed ≤ 0.165.
             bound_velocity: 0.1,
             bound_regulation: 2.0,
         }
@@ -124,7 +146,27 @@ impl AdaptationParams {
                 });
             }
         }
+        ensure_positive(self.activation_peak, "activation_peak")?;
+        ensure_positive(self.error_clip, "error_clip")?;
+        if !(0.0..1.0).contains(&self.dead_zone) {
+            return Err(ControllerError::InvalidParameter {
+                name: "dead_zone",
+                reason: "must be in [0, 1)",
+            });
+        }
         ensure_positive(self.iota, "iota")
+    }
+
+    /// The constants of the regulation term.
+    pub fn regulation(&self) -> Regulation {
+        Regulation {
+            form: self.form,
+            activation_peak: self.activation_peak,
+            error_clip: self.error_clip,
+            dead_zone: self.dead_zone,
+            norm_floor: AUTHORS_NORM_FLOOR,
+            iota: self.iota,
+        }
     }
 
     /// Whether `gains` lie in the box of [`AdaptationParams::bound_position`] etc.
@@ -148,46 +190,51 @@ impl AdaptationParams {
 /// The state of the adaptation after a step, for telemetry.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AdaptationTelemetry {
-    /// e = ζ − ζ_r (the error the adaptive laws act on).
+    /// e = ζ − ζ_r (before the authors' clip and dead zone).
     pub error: JointState,
     /// Diagonal of S.
     pub activation: JointVector,
+    /// Joint-row updates (one per joint per cycle) in which the gain box clipped an entry,
+    /// since [`AdaptiveLaw::reset`].
+    pub box_projections: u64,
+    /// Joint-row updates whose gradient term the torque-limit anti-windup froze, since
+    /// [`AdaptiveLaw::reset`].
+    pub windup_freezes: u64,
 }
 
 /// MRAC of one finger: reference state ζ_r (Eq. 11), gains (Eq. 13), adaptation (Eq. 14).
 ///
+/// # Eq. 14's regulation term
+/// Two readings, chosen by [`AdaptationParams::form`] (`--adaptation printed|authors`): the
+/// equation as printed and the first author's implementation, the default. Their S, Υ, the
+/// error clip with its dead zone, and the authors' fixed point ‖Ψⱼ‖ → κⱼ* (with the bias
+/// κⱼ* + |gⱼ|‖ξ‖/Sⱼⱼ a remaining gradient leaves) are derived in
+/// [`crate::joint_control::impedance_regulation`].
+///
 /// # Choices where the paper is loose
 /// * **e.** Section V-C and Appendix B-B write e = ζ − ζ^d, but the error dynamics Eq. 25
 ///   subtract Eq. 11 from Eq. 12, which needs e = ζ − ζ_r with ζ_r integrated by Eq. 11. We
-///   adapt on e = ζ − ζ_r (standard MRAC) and report ζ − ζ^d separately.
-/// * **S.** Printed as Sⱼⱼ = max(0, εⱼ − exp(−εⱼ²/(2σⱼ²))), which would be a constant; we read
-///   the exponent's εⱼ as the joint error eⱼ (position part of e):
-///   Sⱼⱼ = max(0, εⱼ − exp(−eⱼ²/(2σⱼ²))). It is 0 for εⱼ = 0 (as the paper says) and grows to
-///   εⱼ as |eⱼ| exceeds ≈ 2.8 σⱼ; σⱼ defaults to εⱼ.
-/// * **Υ.** Υⱼⱼ = κⱼ* (1 − 1/((ΨΨᵀ)ⱼⱼ + ι)) as printed. ι defaults to 1, so Υ ≥ 0 and −SΥΨ is
-///   a pure leakage (with ι < 1 it would push row norms up towards 1 − ι, injecting energy).
+///   adapt on e = ζ − ζ_r (standard MRAC; the authors' code uses ζ − ζ^d) and report ζ − ζ^d
+///   separately.
 /// * **Torque limits.** Eq. 14 assumes the plant receives ν. A real joint clamps it (the
 ///   Allegro's ≈ 0.7 N·m), and then e grows for a reason no gain can fix, so the gradient term
-///   winds the gains up: in the cuboid demo the thumb, which travels furthest, reached
-///   |(Ψ_ζ)ⱼⱼ| ≈ 6–13 and its torque chattered between ±0.7 N·m on all four joints every
-///   cycle. [`AdaptiveLaw::update_limited`] therefore freezes the gradient term of joint j's
-///   rows while νⱼ is clamped *and* that term would push νⱼ further out (conditional
+///   winds the gains up. [`AdaptiveLaw::update_limited`] freezes the gradient term of joint
+///   j's rows while νⱼ is clamped *and* that term would push νⱼ further out (conditional
 ///   integration, the standard anti-windup of adaptive control, e.g. Lavretsky & Wise,
 ///   *Robust and Adaptive Control*, 2013, ch. 10); the regulation term −SΥΨ still acts.
 /// * **Gain bounds.** Eq. 14 is a continuous-time law; run at 1 kHz with one period between
 ///   measurement and torque, a joint-velocity gain above ≈ I/dt makes the loop oscillate at
 ///   the sampling rate, and the gradient term then feeds on that oscillation (e q̇ᵀ keeps
-///   growing the damping). In the cuboid demo the thumb's damping gains grew to
-///   1.1–1.3 N·m·s/rad and its torque chattered between ±0.7 N·m. The paper's S Υ terms are
-///   meant to keep the gains bounded ("they avoid saturation ... in the adaptive gains");
-///   with the reading of S above they act only inside the tolerance, so each Euler step is
-///   followed by the projection onto a box |Ψⱼₖ| ≤ bound ([`AdaptationParams::bound_position`],
-///   `bound_velocity`, `bound_regulation`): the projection operator of robust adaptive
-///   control (Ioannou & Sun, *Robust Adaptive Control*, §8.5), which keeps Theorem 4's
-///   Lyapunov argument whenever the ideal gains lie inside the box.
+///   growing the damping). Each Euler step is therefore followed by the projection onto a box
+///   |Ψⱼₖ| ≤ bound ([`AdaptationParams::bound_position`], `bound_velocity`,
+///   `bound_regulation`): the projection operator of robust adaptive control (Ioannou & Sun,
+///   *Robust Adaptive Control*, §8.5), which keeps Theorem 4's Lyapunov argument whenever the
+///   ideal gains lie inside the box. The authors clip at 50. How often the box and the
+///   anti-windup act is counted in [`AdaptationTelemetry`].
 /// * **Discretisation.** Eq. 14 by explicit Euler over dt, Eq. 11 by Heun's method.
-/// * **κ readout.** κⱼ = −(Ψ_ζ)ⱼⱼ, the diagonal joint-position gain of Eq. 13 (joint
-///   stiffness in N·m/rad with ζ ordered [q; q̇]).
+/// * **κ readout.** κⱼ = ½ (‖(Ψ_ζ)ⱼ‖ + ‖(Ψ_r)ⱼ‖), the row norms the authors' Υ regulates (and
+///   their `get_impedance`). The diagonal entry −(Ψ_ζ)ⱼⱼ is not the closed-loop stiffness:
+///   with the pseudo-inverse r the q terms of Ψ_ζ and Ψ_r cancel at ideal matching.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdaptiveLaw {
     model: ReferenceModel,
@@ -258,7 +305,7 @@ impl AdaptiveLaw {
         &self.telemetry
     }
 
-    /// Starts the reference at the measured state (ζ_r(0) = ζ(0)).
+    /// Starts the reference at the measured state (ζ_r(0) = ζ(0)); zeroes the counters.
     pub fn reset(&mut self, zeta: &JointState) {
         self.zeta_r = *zeta;
         self.telemetry = AdaptationTelemetry::default();
@@ -270,9 +317,11 @@ impl AdaptiveLaw {
         self.gains.psi_zeta * zeta + self.gains.psi_r * r
     }
 
-    /// κⱼ = −(Ψ_ζ)ⱼⱼ.
+    /// κⱼ = ½ (‖(Ψ_ζ)ⱼ‖ + ‖(Ψ_r)ⱼ‖) (see "κ readout").
     pub fn stiffness(&self) -> JointVector {
-        JointVector::from_fn(|j, _| -self.gains.psi_zeta[(j, j)])
+        JointVector::from_fn(|j, _| {
+            0.5 * (self.gains.psi_zeta.row(j).norm() + self.gains.psi_r.row(j).norm())
+        })
     }
 
     /// Algorithm 1 step 10 (Eq. 14) and the reference model's step (Eq. 11) over `dt`, for a
@@ -317,43 +366,45 @@ impl AdaptiveLaw {
         nu: &JointVector,
         torque_limit: &JointVector,
     ) {
+        let p = &self.params;
+        let reg = p.regulation();
         let e = zeta - self.zeta_r;
-        let bpe = self.model.b_r_t_p() * e; // B_rᵀ P e (n_j)
-        let mut s = JointVector::zeros();
-        for j in 0..NJ {
-            let ej = e[j];
-            let sig = self.params.sigma[j];
-            s[j] = (self.params.epsilon[j] - (-(ej * ej) / (2.0 * sig * sig)).exp()).max(0.0);
-        }
+        let e_adapt = reg.adapted_error(&e);
+        let bpe = self.model.b_r_t_p() * e_adapt; // B_rᵀ P ẽ (n_j)
+        let s = JointVector::from_fn(|j, _| reg.activation(e_adapt[j], p.epsilon[j], p.sigma[j]));
         let g = &mut self.gains;
+        let t = &mut self.telemetry;
         for j in 0..NJ {
             // Δνⱼ from the gradient term is −λ (B_rᵀPe)ⱼ (‖ζ‖² or ‖r‖²) dt.
             let winds_up = nu[j].abs() > torque_limit[j] && nu[j] * bpe[j] < 0.0;
             let (lz, lr) = if winds_up {
+                t.windup_freezes += 1;
                 (0.0, 0.0)
             } else {
-                (self.params.lambda_zeta[j], self.params.lambda_r[j])
+                (p.lambda_zeta[j], p.lambda_r[j])
             };
-            let ups_z = self.params.kappa_star[j]
-                * (1.0 - 1.0 / (g.psi_zeta.row(j).norm_squared() + self.params.iota));
-            let ups_r = self.params.kappa_star[j]
-                * (1.0 - 1.0 / (g.psi_r.row(j).norm_squared() + self.params.iota));
+            let ups_z = reg.upsilon(g.psi_zeta.row(j).norm_squared(), p.kappa_star[j]);
+            let ups_r = reg.upsilon(g.psi_r.row(j).norm_squared(), p.kappa_star[j]);
+            let mut clipped = false;
             for k in 0..NS {
                 let d = -lz * bpe[j] * zeta[k] - s[j] * ups_z * g.psi_zeta[(j, k)];
-                let b = self.params.bound_of_zeta_column(k);
-                g.psi_zeta[(j, k)] = (g.psi_zeta[(j, k)] + d * dt).clamp(-b, b);
+                let b = p.bound_of_zeta_column(k);
+                let v = g.psi_zeta[(j, k)] + d * dt;
+                clipped |= v.abs() > b;
+                g.psi_zeta[(j, k)] = v.clamp(-b, b);
             }
-            let b = self.params.bound_regulation;
+            let b = p.bound_regulation;
             for k in 0..NJ {
                 let d = -lr * bpe[j] * r[k] - s[j] * ups_r * g.psi_r[(j, k)];
-                g.psi_r[(j, k)] = (g.psi_r[(j, k)] + d * dt).clamp(-b, b);
+                let v = g.psi_r[(j, k)] + d * dt;
+                clipped |= v.abs() > b;
+                g.psi_r[(j, k)] = v.clamp(-b, b);
             }
+            t.box_projections += u64::from(clipped);
         }
         self.model.integrate(&mut self.zeta_r, r, dt);
-        self.telemetry = AdaptationTelemetry {
-            error: e,
-            activation: s,
-        };
+        t.error = e;
+        t.activation = s;
     }
 }
 
@@ -367,6 +418,7 @@ mod tests {
     fn update_matches_eq14_in_matrix_form() {
         let model = ReferenceModel::default();
         let params = AdaptationParams {
+            form: AdaptationForm::Printed,
             sigma: [0.01; NJ],
             bound_position: f64::INFINITY,
             bound_velocity: f64::INFINITY,
@@ -414,7 +466,9 @@ mod tests {
         assert!((law.gains().psi_zeta - (gains.psi_zeta + dz * dt)).amax() < 1e-14);
         assert!((law.gains().psi_r - (gains.psi_r + dr * dt)).amax() < 1e-14);
         assert_eq!(law.telemetry().error, e);
-        assert_eq!(law.stiffness()[1], -law.gains().psi_zeta[(1, 1)]);
+        let g = law.gains();
+        let kappa = 0.5 * (g.psi_zeta.row(1).norm() + g.psi_r.row(1).norm());
+        assert_eq!(law.stiffness()[1], kappa);
     }
 
     #[test]
@@ -461,6 +515,10 @@ mod tests {
     /// A joint velocity that flips sign every cycle (the sampling-rate oscillation the thumb
     /// fell into): the gradient term grows the damping gains; the box stops them.
     fn drive_with_oscillation(params: AdaptationParams) -> AdaptiveGains {
+        *drive_law_with_oscillation(params).gains()
+    }
+
+    fn drive_law_with_oscillation(params: AdaptationParams) -> AdaptiveLaw {
         let mut law =
             AdaptiveLaw::new(ReferenceModel::default(), params, AdaptiveGains::default()).unwrap();
         law.reset(&JointState::zeros());
@@ -471,7 +529,7 @@ mod tests {
             let qd = JointVector::new(20.0, -15.0, 25.0, 10.0) * sign;
             law.update(&joint_state(&q, &qd), &r, 1e-3);
         }
-        *law.gains()
+        law
     }
 
     #[test]
@@ -537,5 +595,192 @@ mod tests {
         let back = step(&ahead, true);
         assert!(back.psi_r[(0, 0)] < gains.psi_r[(0, 0)]);
         assert_eq!(back, step(&ahead, false));
+    }
+
+    /// Gains with every row of norm `n` (Ψ_ζ and Ψ_r alike), for the regulation tests.
+    fn gains_with_row_norm(n: f64) -> AdaptiveGains {
+        let zeta_row = [0.3, -0.2, 0.1, 0.4, 0.02, -0.01, 0.03, 0.01];
+        let r_row = [0.5, 0.1, -0.3, 0.2];
+        let nz = zeta_row.iter().map(|v: &f64| v * v).sum::<f64>().sqrt();
+        let nr = r_row.iter().map(|v: &f64| v * v).sum::<f64>().sqrt();
+        AdaptiveGains {
+            psi_zeta: SMatrix::from_fn(|_, k| zeta_row[k] * n / nz),
+            psi_r: Matrix4::from_fn(|_, k| r_row[k] * n / nr),
+        }
+    }
+
+    fn row_norms(g: &AdaptiveGains) -> ([f64; NJ], [f64; NJ]) {
+        (
+            [0, 1, 2, 3].map(|j| g.psi_zeta.row(j).norm()),
+            [0, 1, 2, 3].map(|j| g.psi_r.row(j).norm()),
+        )
+    }
+
+    /// With no gradient (the measured state on its reference: e = 0, inside the dead zone),
+    /// the authors' regulation relaxes every row norm to κⱼ*: n − κ* shrinks by (1 − s₀ dt)
+    /// per step, from above and from below; the printed form leaves the gains where they are.
+    #[test]
+    fn with_zero_gradient_row_norms_converge_to_kappa_star_at_the_predicted_rate() {
+        let dt = 1e-3;
+        let steps = 4000;
+        for n0 in [0.02, 0.6] {
+            let params = AdaptationParams::default();
+            let mut law =
+                AdaptiveLaw::new(ReferenceModel::default(), params, gains_with_row_norm(n0))
+                    .unwrap();
+            let zeta = JointState::zeros();
+            law.reset(&zeta);
+            for _ in 0..steps {
+                law.update(&zeta, &JointVector::zeros(), dt);
+            }
+            let decay = (1.0 - params.activation_peak * dt).powi(steps);
+            let (nz, nr) = row_norms(law.gains());
+            for j in 0..NJ {
+                let k = params.kappa_star[j];
+                let predicted = k + (n0 - k) * decay;
+                assert!(
+                    (nz[j] - predicted).abs() < 1e-9,
+                    "Ψ_ζ row {j}: {} vs {predicted}",
+                    nz[j]
+                );
+                assert!(
+                    (nr[j] - predicted).abs() < 1e-9,
+                    "Ψ_r row {j}: {} vs {predicted}",
+                    nr[j]
+                );
+                assert!((law.stiffness()[j] - predicted).abs() < 1e-9);
+            }
+            assert_eq!(law.telemetry().activation, JointVector::repeat(0.5));
+            // The printed form: S = 0 at e = 0, so nothing moves.
+            let printed = AdaptationParams {
+                form: AdaptationForm::Printed,
+                ..params
+            };
+            let mut law =
+                AdaptiveLaw::new(ReferenceModel::default(), printed, gains_with_row_norm(n0))
+                    .unwrap();
+            law.reset(&zeta);
+            for _ in 0..steps {
+                law.update(&zeta, &JointVector::zeros(), dt);
+            }
+            assert_eq!(*law.gains(), gains_with_row_norm(n0));
+        }
+    }
+
+    /// Far from the reference the printed form only leaks the gains towards 0: a row that
+    /// starts at κ* loses norm, whatever κ* is.
+    #[test]
+    fn the_printed_form_never_draws_a_row_to_kappa_star() {
+        let params = AdaptationParams {
+            form: AdaptationForm::Printed,
+            lambda_zeta: [1e-9; NJ],
+            lambda_r: [1e-9; NJ],
+            ..AdaptationParams::default()
+        };
+        let start = gains_with_row_norm(0.15);
+        let mut law = AdaptiveLaw::new(ReferenceModel::default(), params, start).unwrap();
+        law.reset(&JointState::zeros());
+        // Position error 0.2 rad on every joint: S = ε (fully on); the reference stays put.
+        let zeta = joint_state(&JointVector::repeat(0.2), &JointVector::zeros());
+        for _ in 0..2000 {
+            law.update(&zeta, &JointVector::repeat(0.2), 1e-3);
+        }
+        let (nz, _) = row_norms(law.gains());
+        assert!(nz.iter().all(|n| *n < 0.15), "{nz:?}");
+    }
+
+    /// A constant gradient outside the dead zone: the row norms settle at
+    /// κⱼ* + |gⱼ| ‖ξ‖ / Sⱼⱼ (the fixed-point bias of the authors' form).
+    #[test]
+    fn the_fixed_point_bias_matches_its_formula() {
+        use crate::joint_control::impedance_regulation::fixed_point_norm;
+        let model = ReferenceModel::default();
+        let params = AdaptationParams {
+            lambda_zeta: [0.1; NJ],
+            lambda_r: [0.1; NJ],
+            bound_position: f64::INFINITY,
+            bound_velocity: f64::INFINITY,
+            bound_regulation: f64::INFINITY,
+            ..AdaptationParams::default()
+        };
+        // From zero gains every row grows along its constant gradient's direction (a row
+        // started elsewhere turns towards it only at the slow rate S Υ).
+        let mut law = AdaptiveLaw::new(model, params, AdaptiveGains::default()).unwrap();
+        // ζ_r = [q₀; 0] with r = q₀ is an equilibrium of Eq. 11, so e stays constant.
+        let q0 = JointVector::new(0.3, 0.5, 0.4, 0.2);
+        law.reset(&joint_state(&q0, &JointVector::zeros()));
+        // Small position errors (S near s₀), velocity errors that leave the dead zone.
+        let dq = JointVector::new(0.01, -0.005, 0.008, 0.004);
+        let dqd = JointVector::new(0.03, -0.04, 0.02, 0.03);
+        let zeta = joint_state(&(q0 + dq), &dqd);
+        let e = zeta - joint_state(&q0, &JointVector::zeros());
+        assert!(e.norm() > params.dead_zone * params.error_clip && e.norm() < params.error_clip);
+        for _ in 0..60_000 {
+            law.update(&zeta, &q0, 1e-3);
+        }
+        assert!((law.reference_state() - joint_state(&q0, &JointVector::zeros())).amax() < 1e-12);
+        let bpe = model.b_r_t_p() * e;
+        let (nz, nr) = row_norms(law.gains());
+        for j in 0..NJ {
+            let s = law.telemetry().activation[j];
+            let kz = fixed_point_norm(
+                params.kappa_star[j],
+                params.lambda_zeta[j] * bpe[j],
+                zeta.norm(),
+                s,
+            );
+            let kr = fixed_point_norm(
+                params.kappa_star[j],
+                params.lambda_r[j] * bpe[j],
+                q0.norm(),
+                s,
+            );
+            assert!(
+                kz > params.kappa_star[j] * 1.05,
+                "the test has a visible bias: {kz}"
+            );
+            assert!(
+                (nz[j] - kz).abs() < 1e-6 * kz,
+                "Ψ_ζ row {j}: {} vs {kz}",
+                nz[j]
+            );
+            assert!(
+                (nr[j] - kr).abs() < 1e-6 * kr,
+                "Ψ_r row {j}: {} vs {kr}",
+                nr[j]
+            );
+        }
+    }
+
+    #[test]
+    fn the_counters_say_when_the_box_and_the_anti_windup_act() {
+        let params = AdaptationParams::default();
+        let mut law =
+            AdaptiveLaw::new(ReferenceModel::default(), params, AdaptiveGains::default()).unwrap();
+        law.reset(&JointState::zeros());
+        law.update(&JointState::zeros(), &JointVector::zeros(), 1e-3);
+        assert_eq!(law.telemetry().box_projections, 0);
+        assert_eq!(law.telemetry().windup_freezes, 0);
+        let osc = drive_law_with_oscillation(params);
+        assert!(params.bounds_hold(osc.gains()));
+        let hits = osc.telemetry().box_projections;
+        assert!(hits > 0 && hits <= 4 * 20_000, "{hits}");
+        assert_eq!(osc.telemetry().windup_freezes, 0, "no limit, no freeze");
+        // Behind its reference with ν over a 0.7 N·m limit: joint 0's gradient is frozen.
+        let mut g = AdaptiveGains::default();
+        g.psi_r[(0, 0)] = 1.5;
+        let mut law = AdaptiveLaw::new(ReferenceModel::default(), params, g).unwrap();
+        law.reset(&JointState::zeros());
+        let behind = joint_state(
+            &JointVector::new(-0.1, 0.0, 0.0, 0.0),
+            &JointVector::zeros(),
+        );
+        law.update_limited(
+            &behind,
+            &JointVector::new(1.0, 0.0, 0.0, 0.0),
+            1e-3,
+            &JointVector::repeat(0.7),
+        );
+        assert_eq!(law.telemetry().windup_freezes, 1);
     }
 }

@@ -11,6 +11,26 @@ pub enum ControllerArg {
     PassiveDs,
 }
 
+/// Which reading of Eq. 14's regulation term (adaptive controller only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AdaptationArg {
+    /// The first author's implementation: S on inside the error band, Υ drawing the gain
+    /// rows' norms to κ*, the error clipped with a dead zone.
+    Authors,
+    /// Eq. 14 exactly as printed.
+    Printed,
+}
+
+impl AdaptationArg {
+    /// The library's form.
+    pub fn form(self) -> handsync_controller::AdaptationForm {
+        match self {
+            AdaptationArg::Authors => handsync_controller::AdaptationForm::Authors,
+            AdaptationArg::Printed => handsync_controller::AdaptationForm::Printed,
+        }
+    }
+}
+
 /// Which IK path produces the regulation signal r (adaptive controller only).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum IkArg {
@@ -43,6 +63,18 @@ pub struct Args {
     /// Low-level controller.
     #[arg(long, value_enum, default_value = "adaptive")]
     pub controller: ControllerArg,
+    /// Eq. 14's regulation term (adaptive controller).
+    #[arg(
+        long,
+        value_enum,
+        default_value = "authors",
+        env = "HANDSYNC_ADAPTATION"
+    )]
+    pub adaptation: AdaptationArg,
+    /// e_max of the authors' form: ‖e‖ clipped to it, zeroed below a tenth of it (rad, rad/s);
+    /// default `AUTHORS_ERROR_CLIP`.
+    #[arg(long, env = "HANDSYNC_ADAPTATION_ERROR_CLIP")]
+    pub error_clip: Option<f64>,
     /// IK path of the adaptive controller.
     #[arg(long, value_enum, default_value = "pinv")]
     pub ik: IkArg,

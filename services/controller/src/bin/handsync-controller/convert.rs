@@ -138,7 +138,7 @@ fn vec3(v: [f64; 3]) -> Option<pb::Vec3> {
 }
 
 /// The telemetry message of a loop telemetry snapshot.
-pub fn telemetry(t: &LoopTelemetry, controller: &str) -> pb::ControllerTelemetry {
+pub fn telemetry(t: &LoopTelemetry, controller: &str, adaptation: &str) -> pb::ControllerTelemetry {
     let h = &t.hand;
     pb::ControllerTelemetry {
         header: None,
@@ -155,6 +155,8 @@ pub fn telemetry(t: &LoopTelemetry, controller: &str) -> pb::ControllerTelemetry
                 stiffness: h.stiffness[i].to_vec(),
                 torque: t.torque[i * 4..i * 4 + 4].to_vec(),
                 coupled: t.roles[i] == FingerRole::Coupled,
+                box_projections: h.box_projections[i],
+                windup_freezes: h.windup_freezes[i],
             })
             .collect(),
         loop_time_us: t.loop_time_ns as f64 * 1e-3,
@@ -163,5 +165,6 @@ pub fn telemetry(t: &LoopTelemetry, controller: &str) -> pb::ControllerTelemetry
         cycles: t.cycles,
         mode: control_mode(t.mode) as i32,
         controller: controller.to_string(),
+        adaptation: adaptation.to_string(),
     }
 }

@@ -59,14 +59,20 @@ fn build_loop(args: &Args, model: Arc<HandModel>) -> anyhow::Result<(Loop, [f64;
                     IkArg::Pinv => IkPath::PseudoInverse(Default::default()),
                     IkArg::Qp => IkPath::condensed_qp(QpWeights::default(), dt)?,
                 };
-                let mut params = AdaptationParams::default();
+                let mut params = AdaptationParams {
+                    form: args.adaptation.form(),
+                    ..AdaptationParams::default()
+                };
+                if let Some(clip) = args.error_clip {
+                    params.error_clip = clip;
+                }
                 if let Some(rate) = args.adaptation_rate {
                     params.lambda_zeta = [rate; 4];
                     params.lambda_r = [rate; 4];
                 }
                 let law =
                     AdaptiveLaw::new(ReferenceModel::default(), params, AdaptiveGains::default())
-                        .context("--adaptation-rate")?;
+                        .context("--adaptation-rate / --error-clip")?;
                 AnyFingerController::Adaptive(AdaptiveFinger::new(law, ik))
             }
             ControllerArg::PassiveDs => {
@@ -262,7 +268,7 @@ async fn main() -> anyhow::Result<()> {
                     if let Ok(mut w) = pw.lock() {
                         w.write(p);
                     }
-                    tracing::info!(generation = g, "grasp plan applied");
+                    tracing::debug!(generation = g, "grasp plan applied");
                 }
                 Err(why) => {
                     plan_log.record(&why);
@@ -301,6 +307,10 @@ async fn main() -> anyhow::Result<()> {
             rate_hz: args.telemetry_hz,
             status_every_s: args.status_every,
             controller: controller_name,
+            adaptation: match args.controller {
+                ControllerArg::Adaptive => args.adaptation.form().name(),
+                ControllerArg::PassiveDs => "",
+            },
         },
         health_tx,
     ));

@@ -14,6 +14,8 @@ pub struct Settings {
     pub rate_hz: f64,
     pub status_every_s: f64,
     pub controller: &'static str,
+    /// Eq. 14's form ("authors", "printed"; empty for Passive-DS).
+    pub adaptation: &'static str,
 }
 
 /// Publishes until aborted.
@@ -48,7 +50,11 @@ pub async fn run(
             let _ = health.try_send(report);
         }
         if let Err(e) = publisher
-            .put(convert::telemetry(&t, settings.controller))
+            .put(convert::telemetry(
+                &t,
+                settings.controller,
+                settings.adaptation,
+            ))
             .await
         {
             tracing::debug!("telemetry publish failed: {e}");
