@@ -345,14 +345,69 @@ async fn stop_all(running: &mut [Running], grace: Duration, report: &mut LaunchR
     }
 }
 
-async fn print_telemetry(
-    session: &zenoh::Session,
-    keys: &Keys,
-) -> Result<zenoh::pubsub::Subscriber<()>> {
-    use handsync_proto::ControllerTelemetry;
+/// The demo's grasp, judged with the lab's criteria (`handsync_lab::GraspCriteria`): the
+/// reference is the first object pose with every fingertip on it (when the sim lets go).
+struct DemoGrasp {
+    observer: handsync_lab::service::Observer,
+    judge: handsync_lab::GraspJudge,
+    reference_t: Option<f64>,
+}
+
+impl DemoGrasp {
+    fn object(&mut self, m: &handsync_proto::ObjectState) {
+        let Some(mut s) = self.observer.object(m) else {
+            return;
+        };
+        let t0 = match self.reference_t {
+            Some(t0) => t0,
+            None if s.contacts == 4 => *self.reference_t.insert(s.t),
+            None => return,
+        };
+        s.t -= t0;
+        self.judge.feed(s);
+    }
+}
+
+/// Subscriptions of the once-a-second status line.
+pub struct TelemetryPrint {
+    _subs: Vec<zenoh::pubsub::Subscriber<()>>,
+}
+
+async fn print_telemetry(session: &zenoh::Session, keys: &Keys) -> Result<TelemetryPrint> {
+    use handsync_proto::{ContactFrame, ControllerTelemetry, ObjectState};
     use prost::Message;
+    use std::sync::{Arc, Mutex};
+    let grasp = Arc::new(Mutex::new(DemoGrasp {
+        observer: Default::default(),
+        judge: handsync_lab::GraspJudge::new(handsync_lab::GraspCriteria::wrist_rotation()),
+        reference_t: None,
+    }));
+    let (g_obj, g_contact, g_print) = (grasp.clone(), grasp.clone(), grasp);
+    let objects = session
+        .declare_subscriber(keys.object_state())
+        .callback(move |s| {
+            if let (Ok(m), Ok(mut g)) =
+                (ObjectState::decode(&*s.payload().to_bytes()), g_obj.lock())
+            {
+                g.object(&m);
+            }
+        })
+        .await
+        .map_err(|e| anyhow!("{e}"))?;
+    let contacts = session
+        .declare_subscriber(keys.debug_contact_all())
+        .callback(move |s| {
+            if let (Ok(m), Ok(mut g)) = (
+                ContactFrame::decode(&*s.payload().to_bytes()),
+                g_contact.lock(),
+            ) {
+                g.observer.contact(&m);
+            }
+        })
+        .await
+        .map_err(|e| anyhow!("{e}"))?;
     let last = std::sync::Mutex::new(Instant::now() - Duration::from_secs(10));
-    session
+    let telemetry = session
         .declare_subscriber(keys.controller_telemetry())
         .callback(move |s| {
             let Ok(mut last) = last.lock() else { return };
@@ -363,8 +418,9 @@ async fn print_telemetry(
             if let Ok(t) = ControllerTelemetry::decode(&*s.payload().to_bytes()) {
                 let errs: Vec<String> = t.fingers.iter().map(|f| format!("{:.1}", f.tracking_error * 1e3)).collect();
                 let alphas: Vec<String> = t.fingers.iter().map(|f| format!("{:.2}", f.alpha)).collect();
+                let judged = g_print.lock().map(|g| g.judge.summary()).unwrap_or_default();
                 println!(
-                    "controller: z^c {:.3} (z^d {:.2})  α [{}]  tracking error mm [{}]  loop {:.0} µs  misses {}",
+                    "controller: z^c {:.3} (z^d {:.2})  α [{}]  {judged}  tracking error mm [{}]  loop {:.0} µs  misses {}",
                     t.z_coupling,
                     t.z_desired,
                     alphas.join(" "),
@@ -375,7 +431,10 @@ async fn print_telemetry(
             }
         })
         .await
-        .map_err(|e| anyhow!("{e}"))
+        .map_err(|e| anyhow!("{e}"))?;
+    Ok(TelemetryPrint {
+        _subs: vec![objects, contacts, telemetry],
+    })
 }
 
 /// `handsync run <service> [args]`: runs one service binary in the foreground with the bus

@@ -1,7 +1,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use handsync::launcher::{self, DEMO_SERVICES, LaunchOptions, ServiceSpec};
-use handsync::{echo, ping, record};
+use handsync::{echo, lab, ping, record};
 use handsync_bus::cli::{BusArgs, init_logging};
 use std::time::Duration;
 
@@ -37,6 +37,9 @@ enum Command {
         #[arg(long, default_value = "127.0.0.1:8080")]
         monitor_http: std::net::SocketAddr,
     },
+    /// Run one of the paper's experiments against the services: `handsync lab wrist-rotation`
+    /// (Table I, Fig 12) or `handsync lab in-hand` (Table II, Fig 15).
+    Lab(lab::LabArgs),
     /// Record every handsync message (with its protobuf schema) into an MCAP file.
     Record {
         /// Output MCAP file.
@@ -238,6 +241,7 @@ async fn main() -> Result<()> {
                 println!("  {n:>8}  {topic}");
             }
         }
+        Command::Lab(args) => lab::lab(&args, &bus).await?,
         Command::Replay { path, speed } => {
             let n = record::replay(&bus, record::ReplayOptions { path, speed }).await?;
             println!("replayed {n} messages");

@@ -146,6 +146,10 @@ impl Keys {
     pub fn sim_wrist(&self) -> String {
         self.key("sim/wrist")
     }
+    /// What the experiment runner (`handsync lab`) is running.
+    pub fn lab_status(&self) -> String {
+        self.key("lab/status")
+    }
     /// Periodic health of one service instance.
     pub fn health(&self, service: &str, instance: &str) -> BusResult<String> {
         Ok(self.key(&format!(
@@ -249,6 +253,7 @@ pub fn message_type_of(key: &str) -> Option<&'static str> {
         ["controller", "telemetry"] => "handsync.v1.ControllerTelemetry",
         ["sim", "disturbance"] => "handsync.v1.Disturbance",
         ["sim", "wrist"] => "handsync.v1.WristProfile",
+        ["lab", "status"] => "handsync.v1.LabStatus",
         ["health", _, _] => "handsync.v1.Health",
         ["bus", "ping"] | ["bus", "pong"] => "handsync.v1.JointState",
         _ => return None,
@@ -300,6 +305,7 @@ mod tests {
             (k.task_goal(), "handsync.v1.TaskGoal"),
             (k.controller_telemetry(), "handsync.v1.ControllerTelemetry"),
             (k.health("grasp", "x").unwrap(), "handsync.v1.Health"),
+            (k.lab_status(), "handsync.v1.LabStatus"),
             (segmenter::jobs_submit(), "handsync.v1.SegmentationJob"),
         ];
         for (key, ty) in cases {

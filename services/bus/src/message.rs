@@ -135,6 +135,15 @@ bus_message!(WristProfile, "handsync.v1.WristProfile", |m| finite(
     "scalars",
     &[m.target_angle, m.duration_s]
 ));
+bus_message!(LabStatus, "handsync.v1.LabStatus", |m| {
+    if m.successes > m.attempt {
+        return Err(format!(
+            "{} successes in {} attempts",
+            m.successes, m.attempt
+        ));
+    }
+    Ok(())
+});
 
 #[cfg(test)]
 mod tests {

@@ -153,6 +153,17 @@ function jobs(list) {
   }));
 }
 
+function lab(l) {
+  if (!l) return;
+  const el = document.getElementById("lab");
+  const pct = l.replicates ? (100 * l.successes) / l.replicates : 0;
+  const d = document.createElement("div");
+  d.innerHTML = `<div class="what"></div><div class="bar"><div style="width:${pct}%"></div></div><div class="muted"></div>`;
+  d.querySelector(".what").textContent = `${l.experiment}: ${l.object}${l.task ? " " + l.task : ""} (${l.controller}), attempt ${l.attempt} of at most ${l.max_attempts}, ${l.successes}/${l.replicates} held, ${l.phase}`;
+  d.querySelector(".muted").textContent = l.verdict ? `last trial: ${l.verdict}` : "";
+  el.replaceChildren(d);
+}
+
 function onFrame(f) {
   frames++;
   document.body.dataset.frames = String(frames);
@@ -181,6 +192,7 @@ function onFrame(f) {
   }
   services(f.services);
   jobs(f.jobs);
+  lab(f.lab);
 }
 
 function draw() { for (const c of Object.values(charts)) c.draw(); requestAnimationFrame(draw); }

@@ -1,12 +1,12 @@
 //! The dashboard's state: typed messages in, one [`Frame`] per tick out.
 
-use crate::frame::{BusView, ContactView, Frame, GraspView, JobView, ObjectView};
+use crate::frame::{BusView, ContactView, Frame, GraspView, JobView, LabView, ObjectView};
 use crate::geometry::{arr, distance, rotation_angle};
 use crate::services::ServiceTable;
 use crate::telemetry::{TelemetryWindow, finger_index};
 use handsync_proto::v1::{
     ContactFrame, ContactStatus, ControllerTelemetry, GraspPlan, GraspStatus, Health, JobProgress,
-    JobState, ObjectState, TaskGoal,
+    JobState, LabStatus, ObjectState, TaskGoal,
 };
 use std::collections::HashMap;
 use std::time::Instant;
@@ -27,6 +27,7 @@ pub struct Aggregator {
     goal: Option<TaskGoal>,
     services: ServiceTable,
     jobs: HashMap<String, (JobProgress, Instant)>,
+    lab: Option<(LabStatus, Instant)>,
 }
 
 impl Default for Aggregator {
@@ -70,6 +71,7 @@ impl Aggregator {
             goal: None,
             services: ServiceTable::default(),
             jobs: HashMap::new(),
+            lab: None,
         }
     }
 
@@ -116,6 +118,11 @@ impl Aggregator {
     /// A liveliness token appeared or went.
     pub fn on_alive(&mut self, service: &str, instance: &str, alive: bool) {
         self.services.on_alive(service, instance, alive);
+    }
+    /// The experiment runner's status.
+    pub fn on_lab_status(&mut self, s: LabStatus, now: Instant) {
+        self.messages += 1;
+        self.lab = Some((s, now));
     }
     /// Segmentation job progress.
     pub fn on_job_progress(&mut self, p: JobProgress, now: Instant) {
@@ -218,6 +225,19 @@ impl Aggregator {
             object,
             services: self.services.views(now),
             jobs,
+            lab: self.lab.as_ref().map(|(s, at)| LabView {
+                experiment: s.experiment.clone(),
+                object: s.object.clone(),
+                task: s.task.clone(),
+                controller: s.controller.clone(),
+                attempt: s.attempt,
+                successes: s.successes,
+                replicates: s.replicates,
+                max_attempts: s.max_attempts,
+                phase: s.phase.clone(),
+                verdict: s.verdict.clone(),
+                age_s: age(at),
+            }),
             bus: BusView {
                 messages: self.messages,
                 dropped,
@@ -348,5 +368,29 @@ mod tests {
         assert_eq!(f.jobs[0].id, format!("job{}", MAX_JOBS + 2));
         assert_eq!(f.jobs[0].state, "running");
         assert!(f.jobs.iter().all(|j| j.id != "job0"));
+    }
+
+    #[test]
+    fn the_lab_status_reaches_the_frame() {
+        let t0 = Instant::now();
+        let mut a = Aggregator::new(t0);
+        assert!(a.frame(t0, 0).lab.is_none());
+        a.on_lab_status(
+            LabStatus {
+                experiment: "in-hand".into(),
+                object: "ring".into(),
+                task: "rotate-30deg".into(),
+                attempt: 3,
+                successes: 2,
+                replicates: 10,
+                ..Default::default()
+            },
+            t0,
+        );
+        let lab = a.frame(t0, 0).lab.expect("lab status");
+        assert_eq!(
+            (lab.object.as_str(), lab.attempt, lab.successes),
+            ("ring", 3, 2)
+        );
     }
 }

@@ -178,6 +178,27 @@ pub struct JobView {
     pub age_s: f64,
 }
 
+/// What `handsync lab` is running (the latest LabStatus).
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+pub struct LabView {
+    /// "wrist-rotation" or "in-hand".
+    pub experiment: String,
+    pub object: String,
+    /// In-hand task, empty in the wrist rotation.
+    pub task: String,
+    pub controller: String,
+    /// 1-based attempt of this object (and task).
+    pub attempt: u32,
+    pub successes: u32,
+    pub replicates: u32,
+    pub max_attempts: u32,
+    pub phase: String,
+    /// The last judged trial's verdict.
+    pub verdict: String,
+    /// Seconds since the latest status.
+    pub age_s: f64,
+}
+
 /// What the monitor itself saw.
 #[derive(Debug, Clone, Default, Serialize, PartialEq)]
 pub struct BusView {
@@ -209,6 +230,8 @@ pub struct Frame {
     pub services: Vec<ServiceView>,
     /// Most recent segmentation jobs first.
     pub jobs: Vec<JobView>,
+    /// The experiment runner's latest status, when one was seen.
+    pub lab: Option<LabView>,
     /// Monitor's own counts.
     pub bus: BusView,
 }

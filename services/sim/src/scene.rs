@@ -74,6 +74,9 @@ pub struct SceneConfig {
     pub object_pose_in_palm: Option<Isometry3<f64>>,
     /// Hold the object in place (a weld to the world) until [`crate::Plant::release_object`].
     pub hold_object: bool,
+    /// Every mass and inertia of the object times this ([`MassProperties::scaled`]); 1: the
+    /// documented object.
+    pub mass_scale: f64,
     /// Hand configuration at start (16 joints, model order).
     pub initial_hand_q: [f64; 16],
     /// Hand MJCF text; `None`: the embedded `models/hand/allegro_left.xml`.
@@ -117,6 +120,7 @@ impl SceneConfig {
             impratio: DEFAULT_IMPRATIO,
             object_pose_in_palm: None,
             hold_object: object.is_some(),
+            mass_scale: 1.0,
             initial_hand_q: PREGRASP_Q,
             hand_mjcf: None,
         })
@@ -310,7 +314,7 @@ pub fn build_scene(config: &SceneConfig) -> Result<Scene, SimError> {
     let mut object = None;
     let mut object_start = None;
     if let Some(kind) = config.object {
-        let props = kind.mass_properties();
+        let props = kind.mass_properties().scaled(config.mass_scale);
         let in_palm = config
             .object_pose_in_palm
             .unwrap_or_else(|| default_object_pose(kind));

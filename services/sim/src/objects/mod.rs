@@ -111,6 +111,47 @@ impl MassProperties {
     pub fn total_mass(&self) -> f64 {
         self.rigid.mass + self.internal.map_or(0.0, |m| m.mass)
     }
+
+    /// The same object `k` times as dense: every mass and inertia times `k` (centres of mass
+    /// and geometry unchanged), the rice's Coulomb friction loss (μ·m·g) and the internal
+    /// damping with them, so the internal mass still starts to slide at the same tilt.
+    pub fn scaled(&self, k: f64) -> MassProperties {
+        let part = |p: &Part| Part {
+            mass: p.mass * k,
+            com: p.com,
+            inertia: p.inertia * k,
+        };
+        MassProperties {
+            rigid: part(&self.rigid),
+            internal: self.internal.map(|m| InternalMass {
+                mass: m.mass * k,
+                rest: m.rest,
+                inertia: m.inertia * k,
+                joint: match m.joint {
+                    InternalJoint::Slides {
+                        lower,
+                        upper,
+                        frictionloss,
+                        damping,
+                    } => InternalJoint::Slides {
+                        lower,
+                        upper,
+                        frictionloss: frictionloss * k,
+                        damping: damping * k,
+                    },
+                    InternalJoint::Pendulum {
+                        pivot,
+                        length,
+                        damping,
+                    } => InternalJoint::Pendulum {
+                        pivot,
+                        length,
+                        damping: damping * k,
+                    },
+                },
+            }),
+        }
+    }
 }
 
 impl ObjectKind {
@@ -233,6 +274,18 @@ impl ObjectKind {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scaling_the_mass_keeps_the_centres_and_scales_the_rest() {
+        for kind in [ObjectKind::Tumbler, ObjectKind::Glass, ObjectKind::Ring] {
+            let p = kind.mass_properties();
+            let q = p.scaled(1.1);
+            assert!((q.total_mass() - 1.1 * p.total_mass()).abs() < 1e-12);
+            assert_eq!(q.rigid.com, p.rigid.com);
+            assert!((q.rigid.inertia - p.rigid.inertia * 1.1).norm() < 1e-15);
+            assert_eq!(p.scaled(1.0), p);
+        }
+    }
 
     #[test]
     fn names_round_trip_and_unknown_is_an_error() {

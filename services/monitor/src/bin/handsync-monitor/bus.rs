@@ -73,6 +73,13 @@ pub async fn subscribe(node: &Node, agg: &Shared) -> anyhow::Result<Subscription
     );
     let a = agg.clone();
     typed.push(
+        node.subscribe::<pb::LabStatus, _>(&k.lab_status(), move |m, _| {
+            with(&a, |g| g.on_lab_status(m, Instant::now()))
+        })
+        .await?,
+    );
+    let a = agg.clone();
+    typed.push(
         node.subscribe::<pb::JobProgress, _>(
             &format!(
                 "{}/*/progress",

@@ -73,6 +73,18 @@ pub struct Args {
     /// 0.055 0 0.035). Its orientation stays the scene's.
     #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_negative_numbers = true)]
     pub object_position: Option<Vec<f64>>,
+    /// Move the object's start position by this much (m, palm axes) from the scene's (or
+    /// from --object-position), e.g. a replicate's hand-over a few mm off.
+    #[arg(long, num_args = 3, value_names = ["DX", "DY", "DZ"], allow_negative_numbers = true)]
+    pub object_offset: Option<Vec<f64>>,
+    /// Turn the object's start orientation by this rotation vector (degrees, palm axes) on top
+    /// of the scene's, e.g. `0 0 3` turns it 3° about the palm's z.
+    #[arg(long, num_args = 3, value_names = ["RX", "RY", "RZ"], allow_negative_numbers = true)]
+    pub object_rotation: Option<Vec<f64>>,
+    /// Every mass and inertia of the object times this (0.5..=2; 1: the documented object),
+    /// as a replicate's real object differs from the nominal one.
+    #[arg(long, default_value_t = 1.0)]
+    pub mass_scale: f64,
     /// MuJoCo's impratio, friction-to-normal constraint impedance ratio (elliptic cones,
     /// 1..=100): above 1 the soft friction constraints hold a grasped object with less slip.
     #[arg(long, default_value_t = DEFAULT_IMPRATIO)]
@@ -134,6 +146,43 @@ impl Args {
                 default.rotation,
             ));
         }
+        if let Some(d) = &self.object_offset {
+            if d.len() != 3 || d.iter().any(|v| !v.is_finite() || v.abs() > 0.05) {
+                bail!("--object-offset takes three finite numbers within ±0.05 (m, palm frame)");
+            }
+            let Some(kind) = scene.object else {
+                bail!("--object-offset: scene {} has no object", self.scene);
+            };
+            let mut pose = scene
+                .object_pose_in_palm
+                .unwrap_or_else(|| handsync_sim::default_object_pose(kind));
+            pose.translation.vector += nalgebra::Vector3::new(d[0], d[1], d[2]);
+            scene.object_pose_in_palm = Some(pose);
+        }
+        if let Some(r) = &self.object_rotation {
+            if r.len() != 3 || r.iter().any(|v| !v.is_finite()) {
+                bail!("--object-rotation takes three finite numbers (degrees, palm axes)");
+            }
+            let Some(kind) = scene.object else {
+                bail!("--object-rotation: scene {} has no object", self.scene);
+            };
+            let base = scene
+                .object_pose_in_palm
+                .unwrap_or_else(|| handsync_sim::default_object_pose(kind));
+            let turn = nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(
+                r[0].to_radians(),
+                r[1].to_radians(),
+                r[2].to_radians(),
+            ));
+            scene.object_pose_in_palm = Some(nalgebra::Isometry3::from_parts(
+                base.translation,
+                turn * base.rotation,
+            ));
+        }
+        if !(self.mass_scale.is_finite() && (0.5..=2.0).contains(&self.mass_scale)) {
+            bail!("--mass-scale {} must be within 0.5..=2", self.mass_scale);
+        }
+        scene.mass_scale = self.mass_scale;
         let rate_hz = positive("rate-hz", self.rate_hz)?;
         let ratio = 1.0 / (rate_hz * DEFAULT_TIMESTEP);
         let steps_per_period = ratio.round();
@@ -198,6 +247,28 @@ mod tests {
         assert_eq!(parse(&["--grip-wait", "0"]).expect("0").grip_wait, 0.0);
         assert_eq!(c.scene.impratio, handsync_sim::DEFAULT_IMPRATIO);
         assert_eq!(parse(&["--impratio", "1"]).expect("1").scene.impratio, 1.0);
+        assert_eq!(c.scene.mass_scale, 1.0);
+        let k = parse(&["--mass-scale", "1.1"]).expect("1.1");
+        assert_eq!(k.scene.mass_scale, 1.1);
+        assert!(parse(&["--mass-scale", "3"]).is_err());
+        assert!(parse(&["--object-rotation", "0", "0", "nan"]).is_err());
+        let turned = parse(&["--object-rotation", "0", "0", "3"]).expect("turned");
+        let pose = turned.scene.object_pose_in_palm.expect("pose set");
+        let base = handsync_sim::default_object_pose(handsync_sim::ObjectKind::Cuboid);
+        assert!((pose.rotation.angle_to(&base.rotation) - 3f64.to_radians()).abs() < 1e-9);
+        assert_eq!(pose.translation, base.translation);
+        let moved = parse(&["--object-offset", "0.001", "0", "-0.002"]).expect("offset");
+        let p = moved
+            .scene
+            .object_pose_in_palm
+            .expect("pose set")
+            .translation
+            .vector;
+        assert!(
+            (p - base.translation.vector - nalgebra::Vector3::new(0.001, 0.0, -0.002)).norm()
+                < 1e-12
+        );
+        assert!(parse(&["--object-offset", "0.1", "0", "0"]).is_err());
         let c = parse(&[
             "--rate-hz",
             "200",

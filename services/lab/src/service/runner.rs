@@ -1,0 +1,314 @@
+//! `handsync lab <experiment>`: every object (and task) with every controller, attempts until
+//! the replicates succeeded or the attempts run out, the outputs rewritten after each cell.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use handsync_bus::{BusConfig, BusLayer, Mode, Node, NodeOptions, Qos, testing::free_port};
+use handsync_proto::v1 as pb;
+use tokio::process::Child;
+
+use super::binaries::Binaries;
+use super::error::RunError;
+use super::progress::Progress;
+use super::stack::{Stepping, stop_children};
+use super::trial_run::{Outputs, TrialSpec, run_trial};
+use crate::criteria::Verdict;
+use crate::protocol::{Controller, Experiment, InHandTask, LabObject, Protocol};
+use crate::report::{self, RunInfo, Written};
+use crate::trial::TrialResult;
+use crate::variation::Variation;
+
+/// Everything `handsync lab` was asked for.
+#[derive(Debug, Clone)]
+pub struct LabOptions {
+    pub experiment: Experiment,
+    pub objects: Vec<LabObject>,
+    /// In hand: only these tasks (default all three).
+    pub tasks: Option<Vec<InHandTask>>,
+    pub controllers: Vec<Controller>,
+    /// Successes wanted per cell.
+    pub replicates: u32,
+    pub max_attempts: u32,
+    pub stepping: Stepping,
+    pub seed: u64,
+    /// An MCAP file per trial under `out/mcap/`.
+    pub record: bool,
+    pub out: PathBuf,
+    pub protocol: Protocol,
+    pub hand: String,
+    /// The rendezvous the runner listens on (None: a free loopback port).
+    pub listen: Option<String>,
+    /// Also start `handsync-monitor` on the run's bus, serving here.
+    pub monitor_http: Option<String>,
+    /// Draw the progress bar (a terminal); otherwise one line per trial.
+    pub progress_bar: bool,
+}
+
+/// What a run produced.
+#[derive(Debug)]
+pub struct RunOutcome {
+    pub trials: Vec<TrialResult>,
+    pub info: RunInfo,
+    pub written: Written,
+    pub table: String,
+}
+
+fn status(
+    opts: &LabOptions,
+    object: LabObject,
+    task: Option<InHandTask>,
+    controller: Controller,
+    attempt: u32,
+    successes: u32,
+    phase: &str,
+    verdict: &str,
+) -> pb::LabStatus {
+    pb::LabStatus {
+        header: None,
+        experiment: opts.experiment.name().into(),
+        object: object.scene().into(),
+        task: task.map_or(String::new(), |t| t.name().into()),
+        controller: controller.name().into(),
+        attempt,
+        successes,
+        replicates: opts.replicates,
+        max_attempts: opts.max_attempts,
+        phase: phase.into(),
+        verdict: verdict.into(),
+    }
+}
+
+/// Runs the experiment and writes its outputs under `opts.out`.
+pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
+    opts.protocol.check()?;
+    if opts.replicates == 0 || opts.max_attempts < opts.replicates {
+        return Err(crate::LabError::Invalid(format!(
+            "--replicates {} and --max-attempts {}: need 1 ≤ replicates ≤ max attempts",
+            opts.replicates, opts.max_attempts
+        ))
+        .into());
+    }
+    let bins = Binaries::locate()?;
+    let logs = opts.out.join("logs");
+    std::fs::create_dir_all(&logs).map_err(crate::LabError::io(&logs))?;
+    let mcap = opts.out.join("mcap");
+    if opts.record {
+        std::fs::create_dir_all(&mcap).map_err(crate::LabError::io(&mcap))?;
+        if bins.handsync.is_none() {
+            eprintln!("--record: no handsync binary beside the services; trials are not recorded");
+        }
+    }
+    let rendezvous = match &opts.listen {
+        Some(l) => l.clone(),
+        None => format!("tcp/127.0.0.1:{}", free_port()?),
+    };
+    // The runner's peer is the trial bus's rendezvous: loopback, multicast scouting off;
+    // gossip over it lets the services mesh directly (as under `handsync demo`).
+    let cfg = BusConfig::from_layers(
+        BusLayer::default(),
+        BusLayer::default(),
+        BusLayer {
+            hand: Some(opts.hand.clone()),
+            mode: Some(Mode::Peer),
+            connect: Some(vec![]),
+            listen: Some(vec![rendezvous.clone()]),
+            multicast_scouting: Some(false),
+            ..Default::default()
+        },
+    )?;
+    let session = zenoh::open(cfg.to_zenoh()?)
+        .await
+        .map_err(|e| handsync_bus::BusError::Zenoh(e.to_string()))?;
+    let node = Node::with_session(
+        session,
+        &opts.hand,
+        "lab",
+        &format!("lab-{}", std::process::id()),
+        NodeOptions::default(),
+    )
+    .await?;
+    let status_pub = node
+        .publisher::<pb::LabStatus>(&node.keys().lab_status(), Qos::Reliable)
+        .await?;
+    let (status_tx, mut status_rx) = tokio::sync::mpsc::channel::<pb::LabStatus>(64);
+    let status_task = tokio::spawn(async move {
+        while let Some(m) = status_rx.recv().await {
+            let _ = status_pub.put(m).await;
+        }
+    });
+    let outputs = Outputs::declare(&node).await?;
+    let mut monitor: Vec<(&'static str, Child)> = vec![];
+    if let (Some(http), Some(bin)) = (&opts.monitor_http, &bins.monitor) {
+        let child = tokio::process::Command::new(bin)
+            .args(["--connect", &rendezvous, "--http", http])
+            .stdout(std::process::Stdio::null())
+            .kill_on_drop(true)
+            .spawn()
+            .map_err(|source| RunError::Spawn {
+                path: bin.clone(),
+                source,
+            })?;
+        monitor.push(("monitor", child));
+        println!("handsync lab: dashboard at http://{http}/");
+    }
+    println!(
+        "handsync lab {}: bus rendezvous {rendezvous} (watch: handsync --connect {rendezvous} bus echo 'handsync/{}/lab/status')",
+        opts.experiment, opts.hand
+    );
+
+    let tasks: Vec<Option<InHandTask>> = match (&opts.tasks, opts.experiment) {
+        (Some(t), Experiment::InHand) => t.iter().copied().map(Some).collect(),
+        _ => opts.experiment.tasks(),
+    };
+    let cells = (opts.objects.len() * tasks.len() * opts.controllers.len()) as u32;
+    let progress = Progress::new(
+        opts.experiment.name(),
+        cells * opts.replicates,
+        opts.progress_bar,
+    );
+    let mut trials: Vec<TrialResult> = Vec::new();
+    let mut wall = Vec::new();
+    let mut done = 0u32;
+    let mut info = RunInfo {
+        experiment: opts.experiment,
+        controllers: opts.controllers.clone(),
+        replicates: opts.replicates,
+        max_attempts: opts.max_attempts,
+        stepping: opts.stepping.name().into(),
+        seed: opts.seed,
+        protocol: opts.protocol,
+        wall_s: vec![],
+    };
+    for &controller in &opts.controllers {
+        let t_controller = Instant::now();
+        for &object in &opts.objects {
+            for &task in &tasks {
+                let mut successes = 0;
+                let mut attempt = 0;
+                while successes < opts.replicates && attempt < opts.max_attempts {
+                    attempt += 1;
+                    let spec = TrialSpec {
+                        experiment: opts.experiment,
+                        object,
+                        task,
+                        controller,
+                        attempt,
+                        variation: Variation::draw(
+                            opts.seed,
+                            opts.experiment,
+                            object,
+                            task,
+                            attempt,
+                            &opts.protocol,
+                        ),
+                        protocol: opts.protocol,
+                        stepping: opts.stepping,
+                        record: None,
+                    };
+                    let spec = TrialSpec {
+                        record: opts
+                            .record
+                            .then(|| mcap.join(format!("{}.mcap", spec.slug()))),
+                        ..spec
+                    };
+                    let what = format!(
+                        "{} {}{} attempt {attempt} ({successes}/{} held)",
+                        controller.name(),
+                        object.scene(),
+                        task.map_or(String::new(), |t| format!(" {}", t.name())),
+                        opts.replicates
+                    );
+                    let mut last_status = Instant::now() - Duration::from_secs(5);
+                    let result =
+                        run_trial(&node, &outputs, &rendezvous, &bins, &spec, &logs, |phase| {
+                            progress.draw(done, &format!("{what} · {phase}"));
+                            if last_status.elapsed() > Duration::from_millis(200) {
+                                last_status = Instant::now();
+                                let m = status(
+                                    &opts, object, task, controller, attempt, successes, phase, "",
+                                );
+                                let _ = status_tx.try_send(m);
+                            }
+                        })
+                        .await;
+                    let result = match result {
+                        Ok(r) => r,
+                        Err(e) => {
+                            progress.line(&format!("{what}: trial failed to run: {e}"));
+                            aborted(&spec, e.to_string())
+                        }
+                    };
+                    if result.succeeded() {
+                        successes += 1;
+                        done += 1;
+                    }
+                    progress.line(&format!(
+                        "{what}: {} (max displacement {:.1} mm{}, {:.1} s)",
+                        result.verdict,
+                        result.max_displacement * 1e3,
+                        if result.tracking_error_pct.is_finite() {
+                            format!(", error {:.1} %", result.tracking_error_pct)
+                        } else {
+                            String::new()
+                        },
+                        result.wall_s
+                    ));
+                    let _ = status_tx
+                        .send(status(
+                            &opts,
+                            object,
+                            task,
+                            controller,
+                            attempt,
+                            successes,
+                            "judged",
+                            &result.verdict.to_string(),
+                        ))
+                        .await;
+                    trials.push(result);
+                }
+                info.wall_s = wall
+                    .iter()
+                    .copied()
+                    .chain([(controller, t_controller.elapsed().as_secs_f64())])
+                    .collect();
+                report::write_all(&opts.out, &info, &trials)?;
+            }
+        }
+        wall.push((controller, t_controller.elapsed().as_secs_f64()));
+    }
+    info.wall_s = wall;
+    let written = report::write_all(&opts.out, &info, &trials)?;
+    drop(status_tx);
+    let _ = status_task.await;
+    stop_children(&mut monitor, Duration::from_secs(3)).await;
+    let _ = node.stop().await;
+    let table = report::table(&info, &trials);
+    Ok(RunOutcome {
+        trials,
+        info,
+        written,
+        table,
+    })
+}
+
+fn aborted(spec: &TrialSpec, why: String) -> TrialResult {
+    TrialResult {
+        experiment: spec.experiment,
+        object: spec.object,
+        task: spec.task,
+        controller: spec.controller,
+        attempt: spec.attempt,
+        variation: spec.variation,
+        verdict: Verdict::Aborted { why },
+        max_displacement: f64::NAN,
+        final_displacement: f64::NAN,
+        tracking_error_pct: f64::NAN,
+        force_closure_plans: 0,
+        dropped_messages: 0,
+        wall_s: 0.0,
+        displacement: vec![],
+        error_profile: vec![],
+    }
+}

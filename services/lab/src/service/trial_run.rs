@@ -1,0 +1,320 @@
+//! One trial: start the stack, follow the schedule, send the experiment's command at the
+//! reference, judge, stop everything.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use handsync_bus::{Node, Qos};
+use handsync_proto::v1 as pb;
+
+use super::binaries::Binaries;
+use super::error::RunError;
+use super::observe::Observer;
+use super::stack::{Stack, Stepping, start_recorder, stop_children};
+use crate::criteria::{GraspCriteria, GraspJudge, Verdict};
+use crate::protocol::{Controller, Experiment, InHandTask, LabObject, Protocol};
+use crate::schedule::{Schedule, Step};
+use crate::tracking;
+use crate::trial::{PoseSample, TrialResult};
+use crate::variation::Variation;
+
+/// Keep every n-th object sample (250 Hz) in the series: 62.5 Hz.
+const SERIES_EVERY: usize = 4;
+
+/// What one trial runs.
+#[derive(Debug, Clone)]
+pub struct TrialSpec {
+    pub experiment: Experiment,
+    pub object: LabObject,
+    pub task: Option<InHandTask>,
+    pub controller: Controller,
+    pub attempt: u32,
+    pub variation: Variation,
+    pub protocol: Protocol,
+    pub stepping: Stepping,
+    /// MCAP file of the trial (`--record`).
+    pub record: Option<PathBuf>,
+}
+
+impl TrialSpec {
+    /// `cuboid-rotate-30deg-adaptive-3`.
+    pub fn slug(&self) -> String {
+        let task = self
+            .task
+            .map_or(String::new(), |t| format!("-{}", t.name()));
+        format!(
+            "{}{task}-{}-{}",
+            self.object.scene(),
+            self.controller.name(),
+            self.attempt
+        )
+    }
+
+    fn schedule(&self) -> Schedule {
+        Schedule::new(self.protocol, self.experiment, self.variation.release_after)
+    }
+
+    /// The sim's flags for this replicate.
+    pub fn sim_args(&self) -> Vec<String> {
+        let v = &self.variation;
+        let mut a: Vec<String> = vec![
+            "--scene".into(),
+            self.object.scene().into(),
+            "--stepping".into(),
+            self.stepping.name().into(),
+            "--seed".into(),
+            v.sim_seed.to_string(),
+            "--release-after".into(),
+            format!("{:.4}", v.release_after),
+            "--grip-wait".into(),
+            self.protocol.grip_wait.to_string(),
+            "--mass-scale".into(),
+            format!("{:.5}", v.mass_scale),
+            // The sim stops by itself a while after the latest possible end.
+            "--duration".into(),
+            format!("{:.1}", self.schedule().latest_end() + 30.0),
+        ];
+        if self.stepping == Stepping::Lockstep {
+            // Strict lockstep on a loaded machine: wait for the answering command.
+            a.extend(["--lockstep-timeout-ms".into(), "1000".into()]);
+        }
+        a.push("--object-offset".into());
+        a.extend(v.position_offset.iter().map(|x| format!("{x:.6}")));
+        a.push("--object-rotation".into());
+        a.extend(v.rotation_deg.iter().map(|x| format!("{x:.4}")));
+        a
+    }
+
+    fn criteria(&self) -> GraspCriteria {
+        match self.experiment {
+            Experiment::WristRotation => GraspCriteria::wrist_rotation(),
+            Experiment::InHand => GraspCriteria::in_hand(),
+        }
+    }
+}
+
+/// What is published during a trial on the runner's node.
+pub struct Outputs {
+    pub wrist: handsync_bus::TypedPublisher<pb::WristProfile>,
+    pub goal: handsync_bus::TypedPublisher<pb::TaskGoal>,
+}
+
+impl Outputs {
+    pub async fn declare(node: &Node) -> Result<Outputs, RunError> {
+        let k = node.keys();
+        Ok(Outputs {
+            wrist: node.publisher(&k.sim_wrist(), Qos::Reliable).await?,
+            goal: node.publisher(&k.task_goal(), Qos::Reliable).await?,
+        })
+    }
+}
+
+fn vec3(p: [f64; 3]) -> Option<pb::Vec3> {
+    Some(pb::Vec3 {
+        x: p[0],
+        y: p[1],
+        z: p[2],
+    })
+}
+
+/// The command of the experiment, sent at the reference.
+async fn command(out: &Outputs, spec: &TrialSpec, reference: &PoseSample) -> Result<(), RunError> {
+    match spec.task {
+        None => {
+            out.wrist
+                .put(pb::WristProfile {
+                    header: None,
+                    target_angle: spec.protocol.wrist_target,
+                    duration_s: spec.protocol.rotation_s,
+                })
+                .await?;
+        }
+        Some(task) => {
+            let (p, q) =
+                tracking::target_pose(task.motion(), reference.position, reference.orientation);
+            out.goal
+                .put(pb::TaskGoal {
+                    header: None,
+                    z_desired: 0.0,
+                    object_target_position: vec3(p),
+                    object_target_orientation: Some(pb::Quat {
+                        w: q[0],
+                        x: q[1],
+                        y: q[2],
+                        z: q[3],
+                    }),
+                    fingers: vec![],
+                    name: task.name().into(),
+                })
+                .await?;
+        }
+    }
+    Ok(())
+}
+
+/// Runs one trial on `node`'s bus (rendezvous `rendezvous`). `phase` is told each phase.
+pub async fn run_trial(
+    node: &Node,
+    outputs: &Outputs,
+    rendezvous: &str,
+    bins: &Binaries,
+    spec: &TrialSpec,
+    logs: &Path,
+    mut phase: impl FnMut(&'static str),
+) -> Result<TrialResult, RunError> {
+    let started = Instant::now();
+    let keys = node.keys().clone();
+    let dropped_before = node.stats().total_dropped();
+    let (_o, mut objects) = node
+        .subscribe_channel::<pb::ObjectState>(&keys.object_state(), 65536)
+        .await?;
+    let (_c, mut contacts) = node
+        .subscribe_channel::<pb::ContactFrame>(&keys.debug_contact_all(), 65536)
+        .await?;
+    let (_t, mut telemetry) = node
+        .subscribe_channel::<pb::ControllerTelemetry>(&keys.controller_telemetry(), 65536)
+        .await?;
+    let (_g, mut plans) = node
+        .subscribe_channel::<pb::GraspPlan>(&keys.grasp_plan(), 65536)
+        .await?;
+    let mut recorder: Vec<(&'static str, tokio::process::Child)> =
+        match (&spec.record, &bins.handsync) {
+            (Some(out), Some(bin)) => vec![("recorder", start_recorder(bin, rendezvous, out)?)],
+            _ => vec![],
+        };
+    let models = std::env::temp_dir().join(format!(
+        "handsync-lab-{}-{}",
+        std::process::id(),
+        spec.slug()
+    ));
+    let _ = std::fs::create_dir_all(&models);
+    phase("start");
+    let stack = Stack::start(node.session(), &keys, bins, rendezvous, spec, logs, &models).await;
+    let mut stack = match stack {
+        Ok(s) => s,
+        Err(e) => {
+            stop_children(&mut recorder, Duration::from_secs(5)).await;
+            return Err(e);
+        }
+    };
+
+    let mut schedule = spec.schedule();
+    let mut observer = Observer::default();
+    let mut judge = GraspJudge::new(spec.criteria());
+    let mut reference: Option<PoseSample> = None;
+    let mut motion: Vec<PoseSample> = Vec::new();
+    let mut force_closure = 0u64;
+    let mut latest_t = 0.0;
+    let mut n_obj = 0usize;
+    let mut shown = schedule.phase();
+    // Wall-clock bound: generous for a loaded 2-core machine.
+    let limit = Duration::from_secs_f64(60.0 + 20.0 * schedule.latest_end());
+    let mut tick = tokio::time::interval(Duration::from_millis(250));
+    let verdict: Verdict = loop {
+        tokio::select! {
+            m = objects.recv() => {
+                let Some((_, m)) = m else { break Verdict::Aborted { why: "object channel closed".into() } };
+                let Some(mut s) = observer.object(&m) else { continue };
+                latest_t = s.t;
+                let rel = schedule.since_reference(s.t);
+                let step = schedule.on_sample(s.t, s.contacts == 4);
+                if schedule.phase() != shown {
+                    shown = schedule.phase();
+                    phase(shown.name(spec.experiment));
+                }
+                if step == Step::Reference {
+                    s.t = 0.0;
+                    reference = Some(s);
+                    judge.feed(s);
+                    motion.push(s);
+                    command(outputs, spec, &s).await?;
+                } else if let Some(rel) = rel {
+                    s.t = rel;
+                    judge.feed(s);
+                    n_obj += 1;
+                    if n_obj % SERIES_EVERY == 0 || step == Step::Finish {
+                        motion.push(s);
+                    }
+                    if step == Step::Finish {
+                        break judge.verdict();
+                    }
+                    if let Some(v) = judge.lost() {
+                        break v.clone();
+                    }
+                }
+            }
+            m = contacts.recv() => {
+                if let Some((_, c)) = m { observer.contact(&c); }
+            }
+            m = telemetry.recv() => {
+                if let Some((_, t)) = m
+                    && t.mode == pb::ControlMode::Active as i32 {
+                    schedule.on_active(latest_t);
+                }
+            }
+            m = plans.recv() => {
+                if let Some((_, p)) = m
+                    && p.status == pb::GraspStatus::ForceClosure as i32 && !p.stale {
+                    force_closure += 1;
+                }
+            }
+            _ = tick.tick() => {
+                if let Some(dead) = stack.exited() {
+                    break Verdict::Aborted { why: format!("{dead} exited") };
+                }
+                if started.elapsed() > limit {
+                    break Verdict::Aborted { why: format!("no end after {:.0} s of wall time (simulated t = {latest_t:.2} s)", limit.as_secs_f64()) };
+                }
+            }
+        }
+    };
+    phase("judged");
+    stack.stop(Duration::from_secs(3)).await;
+    stop_children(&mut recorder, Duration::from_secs(5)).await;
+    let _ = std::fs::remove_dir_all(&models);
+
+    let displacement: Vec<(f64, f64)> = match &reference {
+        Some(r) => motion
+            .iter()
+            .map(|s| (s.t, dist(&s.position, &r.position)))
+            .collect(),
+        None => vec![],
+    };
+    let (tracking_error_pct, error_profile) = match (spec.task, &reference) {
+        (Some(task), Some(r)) => {
+            let m = task.motion();
+            let from = spec.protocol.manipulate_s - spec.protocol.steady_window_s;
+            (
+                tracking::steady_state_error_pct(m, r, &motion, from),
+                motion
+                    .iter()
+                    .map(|s| (s.t, tracking::error_pct(m, r, s)))
+                    .collect(),
+            )
+        }
+        _ => (f64::NAN, vec![]),
+    };
+    Ok(TrialResult {
+        experiment: spec.experiment,
+        object: spec.object,
+        task: spec.task,
+        controller: spec.controller,
+        attempt: spec.attempt,
+        variation: spec.variation,
+        verdict,
+        max_displacement: judge.max_displacement(),
+        final_displacement: judge.displacement(),
+        tracking_error_pct,
+        force_closure_plans: force_closure,
+        dropped_messages: node.stats().total_dropped().saturating_sub(dropped_before)
+            + observer.refused
+            + judge.rejected(),
+        wall_s: started.elapsed().as_secs_f64(),
+        displacement,
+        error_profile,
+    })
+}
+
+fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}

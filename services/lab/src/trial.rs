@@ -1,0 +1,55 @@
+//! What one trial records from the bus and what it comes to.
+
+use crate::criteria::Verdict;
+use crate::protocol::{Controller, Experiment, InHandTask, LabObject};
+use crate::variation::Variation;
+
+/// The object's pose in the hand (palm) frame at one simulated time, and how many
+/// fingertips touched it (ground-truth contacts).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseSample {
+    /// Simulated seconds since the reference (the start of the motion); negative before.
+    pub t: f64,
+    /// Position (m), palm frame.
+    pub position: [f64; 3],
+    /// Orientation (w, x, y, z), palm frame.
+    pub orientation: [f64; 4],
+    /// Fingertips in contact with the object.
+    pub contacts: u8,
+}
+
+/// One trial: what was run, what it measured, and the verdict.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialResult {
+    pub experiment: Experiment,
+    pub object: LabObject,
+    pub task: Option<InHandTask>,
+    pub controller: Controller,
+    /// 1-based attempt of this object (and task) with this controller.
+    pub attempt: u32,
+    pub variation: Variation,
+    pub verdict: Verdict,
+    /// Largest in-hand displacement of the object from the reference over the motion (m).
+    pub max_displacement: f64,
+    /// Displacement at the end (m).
+    pub final_displacement: f64,
+    /// In hand: steady-state tracking error in % of the commanded motion (positive: short
+    /// of the target); NaN for the wrist rotation or without a steady state.
+    pub tracking_error_pct: f64,
+    /// Force-closure plans the grasp service published.
+    pub force_closure_plans: u64,
+    /// Bus messages counted and dropped (undecodable or invalid).
+    pub dropped_messages: u64,
+    /// Wall-clock seconds of the trial, start-up to stop.
+    pub wall_s: f64,
+    /// Displacement from the reference over the motion: (t, m), downsampled.
+    pub displacement: Vec<(f64, f64)>,
+    /// In hand: the tracking-error profile (t, % of the commanded motion), downsampled.
+    pub error_profile: Vec<(f64, f64)>,
+}
+
+impl TrialResult {
+    pub fn succeeded(&self) -> bool {
+        self.verdict.is_success()
+    }
+}

@@ -1,0 +1,89 @@
+//! Smoke form of each `handsync lab` experiment: one object, one replicate, lockstep, the
+//! short protocol (`Protocol::smoke`), end to end through the real service binaries on an
+//! isolated loopback bus. They look for the binaries beside this test's target dir
+//! (`<target>/<profile>/handsync-sim`, ...) or in HANDSYNC_BIN_DIR (e.g. target/release);
+//! without them they say so and are skipped (build them: `cargo build --workspace --bins`).
+
+use std::time::Duration;
+
+use handsync_bus::testing::within;
+use handsync_lab::service::{Binaries, LabOptions, Stepping, run};
+use handsync_lab::{Controller, Experiment, InHandTask, LabObject, Protocol, Verdict};
+
+fn options(experiment: Experiment, out: &std::path::Path) -> LabOptions {
+    LabOptions {
+        experiment,
+        objects: vec![LabObject::Cuboid],
+        tasks: Some(vec![InHandTask::Rotate30]),
+        controllers: vec![Controller::Adaptive],
+        replicates: 1,
+        max_attempts: 1,
+        stepping: Stepping::Lockstep,
+        seed: 1,
+        record: false,
+        out: out.to_path_buf(),
+        protocol: Protocol::smoke(),
+        hand: "left".into(),
+        listen: None,
+        monitor_http: None,
+        progress_bar: false,
+    }
+}
+
+/// One stack at a time: the two smoke runs share the machine's cores.
+static SERIAL: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
+async fn smoke(experiment: Experiment, figure: &str) {
+    let _one_at_a_time = SERIAL.lock().await;
+    if let Err(e) = Binaries::locate() {
+        eprintln!("SKIPPED: {e}");
+        return;
+    }
+    let out = std::env::temp_dir().join(format!(
+        "handsync-lab-smoke-{}-{}",
+        experiment.name(),
+        std::process::id()
+    ));
+    let outcome = within(Duration::from_secs(120), run(options(experiment, &out)))
+        .await
+        .expect("the smoke run ends within 2 minutes")
+        .expect("the runner runs");
+    assert_eq!(outcome.trials.len(), 1);
+    let t = &outcome.trials[0];
+    eprintln!(
+        "{experiment}: {} (max displacement {:.1} mm, error {:.1} %, {} force-closure plans, {:.1} s)",
+        t.verdict,
+        t.max_displacement * 1e3,
+        t.tracking_error_pct,
+        t.force_closure_plans,
+        t.wall_s
+    );
+    assert!(
+        !matches!(t.verdict, Verdict::Aborted { .. }),
+        "the trial was judged: {}",
+        t.verdict
+    );
+    assert!(!t.displacement.is_empty(), "object poses were recorded");
+    assert!(t.force_closure_plans > 0, "the grasp service planned");
+    if experiment == Experiment::InHand {
+        assert!(!t.error_profile.is_empty());
+    }
+    for f in ["report.md", "trials.csv", "series.csv", figure] {
+        assert!(out.join(f).is_file(), "{f} written");
+    }
+    let csv = std::fs::read_to_string(out.join("trials.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 2, "header and the one trial");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains(LabObject::Cuboid.label()));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn wrist_rotation_smoke_runs_end_to_end() {
+    smoke(Experiment::WristRotation, "fig12.png").await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn in_hand_smoke_runs_end_to_end() {
+    smoke(Experiment::InHand, "fig15.png").await;
+}
