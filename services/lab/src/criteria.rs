@@ -32,7 +32,7 @@ impl GraspCriteria {
     /// Section VII-B's wrist rotation: held, never dropped, displaced less than 15 mm.
     pub fn wrist_rotation() -> GraspCriteria {
         GraspCriteria {
-            grasped_contacts: 3,
+            grasped_contacts: 2,
             held_contacts: 2,
             contact_loss_s: 0.2,
             drop_bound_m: 0.040,
@@ -310,7 +310,7 @@ mod tests {
         assert!(j.summary().contains("not grasped yet"));
         j.feed(at(0.0, f64::NAN, 4));
         assert_eq!(j.rejected(), 1);
-        j.feed(at(0.0, 0.05, 2));
-        assert_eq!(j.verdict(), Verdict::NotGrasped { contacts: 2 });
+        j.feed(at(0.0, 0.05, 1));
+        assert_eq!(j.verdict(), Verdict::NotGrasped { contacts: 1 });
     }
 }

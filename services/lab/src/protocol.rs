@@ -280,7 +280,7 @@ impl Protocol {
             manipulate_s: 3.0,
             steady_window_s: 0.5,
             object_gain: 2.0,
-            delta_s: 0.5,
+            delta_s: 3.0,
         }
     }
 
