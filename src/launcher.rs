@@ -4,7 +4,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use handsync_bus::cli::BusArgs;
-use handsync_bus::{BusConfig, BusLayer, Keys, alive_services};
+use handsync_bus::{BusConfig, BusLayer, Keys};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
@@ -249,11 +249,7 @@ async fn wait_alive(
 ) -> Result<()> {
     let t0 = Instant::now();
     loop {
-        let alive: BTreeSet<String> = alive_services(session, keys, Duration::from_millis(300))
-            .await?
-            .into_iter()
-            .map(|(s, _)| s)
-            .collect();
+        let alive = handsync_lab::service::alive_names(session, keys).await?;
         let missing: Vec<&String> = expected.difference(&alive).collect();
         if missing.is_empty() {
             return Ok(());
@@ -319,12 +315,7 @@ async fn supervise(
 
 async fn stop_all(running: &mut [Running], grace: Duration, report: &mut LaunchReport) {
     for r in running.iter_mut().rev() {
-        if let Some(pid) = r.child.id() {
-            // SAFETY: plain syscall on a pid we own.
-            unsafe {
-                libc::kill(pid as i32, libc::SIGTERM);
-            }
-        }
+        handsync_lab::service::sigterm(&r.child);
     }
     for r in running.iter_mut().rev() {
         match tokio::time::timeout(grace, r.child.wait()).await {

@@ -6,9 +6,9 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use crate::error::LabError;
-use crate::protocol::{Controller, InHandTask, LabObject};
+use crate::protocol::{Controller, InHandTask};
 use crate::stats::box_stats;
-use crate::trial::TrialResult;
+use crate::trial::{TrialResult, objects_in};
 
 const COLOURS: [RGBColor; 5] = [
     RGBColor(31, 119, 180),
@@ -33,9 +33,7 @@ pub fn fig12(
     path: &Path,
 ) -> Result<(), LabError> {
     let e = plot_err(path);
-    let mut objects: Vec<LabObject> = trials.iter().map(|t| t.object).collect();
-    objects.sort();
-    objects.dedup();
+    let objects = objects_in(trials);
     let mut boxes = Vec::new();
     for (oi, o) in objects.iter().enumerate() {
         for (ci, c) in controllers.iter().enumerate() {
@@ -169,9 +167,7 @@ pub fn fig15(
     path: &Path,
 ) -> Result<(), LabError> {
     let e = plot_err(path);
-    let mut objects: Vec<LabObject> = trials.iter().map(|t| t.object).collect();
-    objects.sort();
-    objects.dedup();
+    let objects = objects_in(trials);
     let mut curves = Vec::new();
     for (oi, o) in objects.iter().enumerate() {
         for (ci, c) in controllers.iter().enumerate() {

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use crate::paper::{self, PAPER_REPLICATES};
 use crate::protocol::{Controller, InHandTask, LabObject};
 use crate::stats::{box_stats, mean_sd};
-use crate::trial::TrialResult;
+use crate::trial::{TrialResult, objects_in};
 
 /// The trials of one object (and task) with one controller, summarised.
 #[derive(Debug, Clone, PartialEq)]
@@ -90,12 +90,7 @@ fn pct(e: Option<(f64, f64)>) -> String {
 /// (for 10), with the in-hand displacement of the successful trials.
 pub fn table1(trials: &[TrialResult], replicates: u32, controllers: &[Controller]) -> String {
     let sums = summarise(trials);
-    let objects: Vec<LabObject> = {
-        let mut o: Vec<LabObject> = trials.iter().map(|t| t.object).collect();
-        o.sort();
-        o.dedup();
-        o
-    };
+    let objects = objects_in(trials);
     let mut out = format!(
         "| object | controller | attempts for {replicates} successes | paper (for {PAPER_REPLICATES}) | median / max displacement (mm) | failures |\n|---|---|---:|---:|---:|---|\n"
     );

@@ -49,7 +49,42 @@ pub struct TrialResult {
 }
 
 impl TrialResult {
+    /// A trial that measured nothing (yet): `verdict`, NaN measures, no samples.
+    pub fn unmeasured(
+        experiment: Experiment,
+        (object, task, controller): (LabObject, Option<InHandTask>, Controller),
+        attempt: u32,
+        variation: Variation,
+        verdict: Verdict,
+    ) -> TrialResult {
+        TrialResult {
+            experiment,
+            object,
+            task,
+            controller,
+            attempt,
+            variation,
+            verdict,
+            max_displacement: f64::NAN,
+            final_displacement: f64::NAN,
+            tracking_error_pct: f64::NAN,
+            force_closure_plans: 0,
+            dropped_messages: 0,
+            wall_s: 0.0,
+            displacement: vec![],
+            error_profile: vec![],
+        }
+    }
+
     pub fn succeeded(&self) -> bool {
         self.verdict.is_success()
     }
+}
+
+/// The objects that `trials` ran, in Table I's order, once each.
+pub fn objects_in(trials: &[TrialResult]) -> Vec<LabObject> {
+    let mut o: Vec<LabObject> = trials.iter().map(|t| t.object).collect();
+    o.sort();
+    o.dedup();
+    o
 }

@@ -170,6 +170,18 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
     let mut trials: Vec<TrialResult> = Vec::new();
     let mut wall = Vec::new();
     let mut done = 0u32;
+    // Ctrl-C or SIGTERM: the running trial stops its services, the run writes what it has.
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = interrupted.clone();
+    let watcher = tokio::spawn(async move {
+        let mut term =
+            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
+        tokio::select! {
+            _ = tokio::signal::ctrl_c() => {}
+            _ = async { match term.as_mut() { Some(t) => { t.recv().await; } None => std::future::pending().await } } => {}
+        }
+        flag.store(true, std::sync::atomic::Ordering::Relaxed);
+    });
     let mut info = RunInfo {
         experiment: opts.experiment,
         controllers: opts.controllers.clone(),
@@ -186,7 +198,10 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
             for &task in &tasks {
                 let mut successes = 0;
                 let mut attempt = 0;
-                while successes < opts.replicates && attempt < opts.max_attempts {
+                while successes < opts.replicates
+                    && attempt < opts.max_attempts
+                    && !interrupted.load(std::sync::atomic::Ordering::Relaxed)
+                {
                     attempt += 1;
                     let spec = TrialSpec {
                         experiment: opts.experiment,
@@ -220,8 +235,15 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
                         opts.replicates
                     );
                     let mut last_status = Instant::now() - Duration::from_secs(5);
-                    let result =
-                        run_trial(&node, &outputs, &rendezvous, &bins, &spec, &logs, |phase| {
+                    let result = run_trial(
+                        &node,
+                        &outputs,
+                        &rendezvous,
+                        &bins,
+                        &spec,
+                        &logs,
+                        &interrupted,
+                        |phase| {
                             progress.draw(done, &format!("{what} · {phase}"));
                             if last_status.elapsed() > Duration::from_millis(200) {
                                 last_status = Instant::now();
@@ -230,8 +252,9 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
                                 );
                                 let _ = status_tx.try_send(m);
                             }
-                        })
-                        .await;
+                        },
+                    )
+                    .await;
                     let result = match result {
                         Ok(r) => r,
                         Err(e) => {
@@ -279,6 +302,7 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
         wall.push((controller, t_controller.elapsed().as_secs_f64()));
     }
     info.wall_s = wall;
+    watcher.abort();
     let written = report::write_all(&opts.out, &info, &trials)?;
     drop(status_tx);
     let _ = status_task.await;
@@ -294,21 +318,5 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
 }
 
 fn aborted(spec: &TrialSpec, why: String) -> TrialResult {
-    TrialResult {
-        experiment: spec.experiment,
-        object: spec.object,
-        task: spec.task,
-        controller: spec.controller,
-        attempt: spec.attempt,
-        variation: spec.variation,
-        verdict: Verdict::Aborted { why },
-        max_displacement: f64::NAN,
-        final_displacement: f64::NAN,
-        tracking_error_pct: f64::NAN,
-        force_closure_plans: 0,
-        dropped_messages: 0,
-        wall_s: 0.0,
-        displacement: vec![],
-        error_profile: vec![],
-    }
+    spec.unmeasured(Verdict::Aborted { why })
 }

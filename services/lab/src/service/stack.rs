@@ -150,11 +150,7 @@ impl Stack {
     ) -> Result<(), RunError> {
         let t0 = Instant::now();
         loop {
-            let alive: BTreeSet<String> = alive_services(session, keys, Duration::from_millis(300))
-                .await?
-                .into_iter()
-                .map(|(s, _)| s)
-                .collect();
+            let alive = alive_names(session, keys).await?;
             if names.iter().all(|n| alive.contains(*n)) {
                 return Ok(());
             }
@@ -183,15 +179,32 @@ impl Stack {
     }
 }
 
+/// The services whose liveliness tokens are up (asked for 300 ms).
+pub async fn alive_names(
+    session: &zenoh::Session,
+    keys: &Keys,
+) -> Result<BTreeSet<String>, handsync_bus::BusError> {
+    Ok(alive_services(session, keys, Duration::from_millis(300))
+        .await?
+        .into_iter()
+        .map(|(s, _)| s)
+        .collect())
+}
+
+/// Asks a child we started to stop (SIGTERM); nothing when it has exited already.
+pub fn sigterm(child: &Child) {
+    if let Some(pid) = child.id() {
+        // SAFETY: a plain syscall on a child we own.
+        unsafe {
+            libc::kill(pid as i32, libc::SIGTERM);
+        }
+    }
+}
+
 /// SIGTERM, then SIGKILL after `grace`.
 pub async fn stop_children(children: &mut [(&'static str, Child)], grace: Duration) {
     for (_, c) in children.iter().rev() {
-        if let Some(pid) = c.id() {
-            // SAFETY: a plain syscall on a child we own.
-            unsafe {
-                libc::kill(pid as i32, libc::SIGTERM);
-            }
-        }
+        sigterm(c);
     }
     for (_, c) in children.iter_mut().rev() {
         if tokio::time::timeout(grace, c.wait()).await.is_err() {

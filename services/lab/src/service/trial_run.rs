@@ -11,7 +11,7 @@ use super::binaries::Binaries;
 use super::error::RunError;
 use super::observe::Observer;
 use super::stack::{Stack, Stepping, start_recorder, stop_children};
-use crate::criteria::{GraspCriteria, GraspJudge, Verdict};
+use crate::criteria::{GraspCriteria, GraspJudge, Verdict, distance};
 use crate::protocol::{Controller, Experiment, InHandTask, LabObject, Protocol};
 use crate::schedule::{Schedule, Step};
 use crate::tracking;
@@ -83,6 +83,17 @@ impl TrialSpec {
         a.push("--object-rotation".into());
         a.extend(v.rotation_deg.iter().map(|x| format!("{x:.4}")));
         a
+    }
+
+    /// The result of this trial before anything was measured.
+    pub fn unmeasured(&self, verdict: Verdict) -> TrialResult {
+        TrialResult::unmeasured(
+            self.experiment,
+            (self.object, self.task, self.controller),
+            self.attempt,
+            self.variation,
+            verdict,
+        )
     }
 
     fn criteria(&self) -> GraspCriteria {
@@ -160,6 +171,7 @@ pub async fn run_trial(
     bins: &Binaries,
     spec: &TrialSpec,
     logs: &Path,
+    interrupted: &std::sync::atomic::AtomicBool,
     mut phase: impl FnMut(&'static str),
 ) -> Result<TrialResult, RunError> {
     let started = Instant::now();
@@ -259,6 +271,9 @@ pub async fn run_trial(
                 }
             }
             _ = tick.tick() => {
+                if interrupted.load(std::sync::atomic::Ordering::Relaxed) {
+                    break Verdict::Aborted { why: "interrupted".into() };
+                }
                 if let Some(dead) = stack.exited() {
                     break Verdict::Aborted { why: format!("{dead} exited") };
                 }
@@ -276,7 +291,7 @@ pub async fn run_trial(
     let displacement: Vec<(f64, f64)> = match &reference {
         Some(r) => motion
             .iter()
-            .map(|s| (s.t, dist(&s.position, &r.position)))
+            .map(|s| (s.t, distance(&s.position, &r.position)))
             .collect(),
         None => vec![],
     };
@@ -295,13 +310,6 @@ pub async fn run_trial(
         _ => (f64::NAN, vec![]),
     };
     Ok(TrialResult {
-        experiment: spec.experiment,
-        object: spec.object,
-        task: spec.task,
-        controller: spec.controller,
-        attempt: spec.attempt,
-        variation: spec.variation,
-        verdict,
         max_displacement: judge.max_displacement(),
         final_displacement: judge.displacement(),
         tracking_error_pct,
@@ -312,9 +320,6 @@ pub async fn run_trial(
         wall_s: started.elapsed().as_secs_f64(),
         displacement,
         error_profile,
+        ..spec.unmeasured(verdict)
     })
-}
-
-fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
