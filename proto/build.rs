@@ -12,6 +12,8 @@ fn main() {
         .filter(|p| p.extension().is_some_and(|x| x == "proto"))
         .collect();
     protos.sort();
+    // The folder too: a new .proto file reruns the build.
+    println!("cargo:rerun-if-changed={}", dir.display());
     for p in &protos {
         println!("cargo:rerun-if-changed={}", p.display());
     }

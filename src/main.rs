@@ -205,13 +205,6 @@ async fn main() -> Result<()> {
                         // Without the tactile service, plan from the sim's ground-truth contacts.
                         "grasp" if !tactile_built => vec!["--ground-truth-contacts".to_string()],
                         "monitor" => vec!["--http".to_string(), monitor_http.to_string()],
-                        // The demo grasp runs Eq. 14 as printed unless HANDSYNC_ADAPTATION says
-                        // otherwise: with the authors' form (the controller's default) the
-                        // cuboid fell after the hand-over in 5 of 13 runs, its fingers held
-                        // near κ* too soft for the grasp plans (services/controller/README.md).
-                        "controller" if std::env::var_os("HANDSYNC_ADAPTATION").is_none() => {
-                            vec!["--adaptation".to_string(), "printed".to_string()]
-                        }
                         _ => vec![],
                     };
                     ServiceSpec { name, args }

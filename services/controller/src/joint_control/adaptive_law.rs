@@ -91,7 +91,7 @@ pub struct AdaptationParams {
 impl Default for AdaptationParams {
     fn default() -> Self {
         Self {
-            form: AdaptationForm::Authors,
+            form: AdaptationForm::Printed,
             // The paper gives no values ("the adaptation rate has to be faster than the actual
             // dynamics"); 1.0 reaches contact with all four fingers of the simulated hand in
             // ≈ 2 s from zero gains (services/controller/README.md). With B_rᵀP ≈ [0.5, 5] per
@@ -624,7 +624,10 @@ mod tests {
         let dt = 1e-3;
         let steps = 4000;
         for n0 in [0.02, 0.6] {
-            let params = AdaptationParams::default();
+            let params = AdaptationParams {
+                form: AdaptationForm::Authors,
+                ..AdaptationParams::default()
+            };
             let mut law =
                 AdaptiveLaw::new(ReferenceModel::default(), params, gains_with_row_norm(n0))
                     .unwrap();
@@ -696,6 +699,7 @@ mod tests {
         use crate::joint_control::impedance_regulation::fixed_point_norm;
         let model = ReferenceModel::default();
         let params = AdaptationParams {
+            form: AdaptationForm::Authors,
             lambda_zeta: [0.1; NJ],
             lambda_r: [0.1; NJ],
             bound_position: f64::INFINITY,

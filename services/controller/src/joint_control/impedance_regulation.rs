@@ -36,11 +36,13 @@ use crate::types::JointState;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AdaptationForm {
-    /// Eq. 14 as printed (S outside the band, Υ a leakage towards 0), e unclipped.
+    /// Eq. 14 as printed (S outside the band, Υ a leakage towards 0), e unclipped. The
+    /// default: the grasps hold with it (services/controller/README.md, "The grasp and the
+    /// authors' form").
+    #[default]
     Printed,
     /// The first author's implementation: S inside the band, Υ with κ* as the row norm's
     /// target, e clipped with a dead zone.
-    #[default]
     Authors,
 }
 

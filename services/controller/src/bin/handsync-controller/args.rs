@@ -14,11 +14,11 @@ pub enum ControllerArg {
 /// Which reading of Eq. 14's regulation term (adaptive controller only).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum AdaptationArg {
+    /// Eq. 14 exactly as printed (the default: the grasps hold with it).
+    Printed,
     /// The first author's implementation: S on inside the error band, Υ drawing the gain
     /// rows' norms to κ*, the error clipped with a dead zone.
     Authors,
-    /// Eq. 14 exactly as printed.
-    Printed,
 }
 
 impl AdaptationArg {
@@ -67,7 +67,7 @@ pub struct Args {
     #[arg(
         long,
         value_enum,
-        default_value = "authors",
+        default_value = "printed",
         env = "HANDSYNC_ADAPTATION"
     )]
     pub adaptation: AdaptationArg,
