@@ -54,7 +54,8 @@ fn spawn(bin: &Path, listen: &str, connect: &[&str], args: &[&str]) -> Child {
         c.args(["--connect", e]);
     }
     c.args(args)
-        .env("RUST_LOG", "info")
+        // "grasp plan applied" is a debug line of the controller.
+        .env("RUST_LOG", "info,handsync_controller=debug")
         .env("NO_COLOR", "1")
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
