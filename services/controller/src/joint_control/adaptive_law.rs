@@ -239,6 +239,8 @@ pub struct AdaptationTelemetry {
 pub struct AdaptiveLaw {
     model: ReferenceModel,
     params: AdaptationParams,
+    /// S, Υ and the error clip of `params`, built once.
+    regulation: Regulation,
     gains: AdaptiveGains,
     zeta_r: JointState,
     telemetry: AdaptationTelemetry,
@@ -264,6 +266,7 @@ impl AdaptiveLaw {
         Ok(Self {
             model,
             params,
+            regulation: params.regulation(),
             gains,
             zeta_r: JointState::zeros(),
             telemetry: AdaptationTelemetry::default(),
@@ -367,7 +370,7 @@ impl AdaptiveLaw {
         torque_limit: &JointVector,
     ) {
         let p = &self.params;
-        let reg = p.regulation();
+        let reg = &self.regulation;
         let e = zeta - self.zeta_r;
         let e_adapt = reg.adapted_error(&e);
         let bpe = self.model.b_r_t_p() * e_adapt; // B_rᵀ P ẽ (n_j)
