@@ -1,7 +1,9 @@
 //! Torque commands at the boundary: reject wrong length, NaN/inf and stale sequence numbers
-//! (each counted), clamp everything else to the motors' limits (counted too).
+//! (each counted), clamp everything else to the motors' limits (counted too); and the plant's
+//! fail-safe, [`CommandWatchdog`]: no valid command for a while → zero torque.
 
-use crate::error::CommandError;
+use crate::error::{CommandError, SimError};
+use std::time::Duration;
 
 /// Counters of what arrived.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -94,6 +96,82 @@ impl TorqueGate {
     }
 }
 
+/// The plant's fail-safe, the contract for a real hand driver too: when no valid command
+/// arrived for `timeout` on the plant's clock, the plant drops the held command and applies
+/// ZERO torque on every joint until the next valid command (no damping: a plant-side q̇ loop
+/// would be a controller of its own, and zero is what a driver can always apply). Before the
+/// first valid command there is nothing to drop (the torque is zero already).
+#[derive(Debug, Clone)]
+pub struct CommandWatchdog {
+    timeout: Duration,
+    last_valid: Option<Duration>,
+    tripped: bool,
+    trips: u64,
+}
+
+/// One firing of the [`CommandWatchdog`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CommandTimeout {
+    /// Plant clock of the last valid command's arrival.
+    pub last_valid: Duration,
+    /// How long after it the watchdog fired (≥ the timeout).
+    pub silence: Duration,
+}
+
+impl CommandWatchdog {
+    /// A watchdog firing after `timeout` (> 0) without a valid command.
+    pub fn new(timeout: Duration) -> Result<CommandWatchdog, SimError> {
+        if timeout.is_zero() {
+            return Err(SimError::Config("the command timeout must be > 0".into()));
+        }
+        Ok(CommandWatchdog {
+            timeout,
+            last_valid: None,
+            tripped: false,
+            trips: 0,
+        })
+    }
+
+    pub fn timeout(&self) -> Duration {
+        self.timeout
+    }
+
+    /// A valid command arrived at `at` (plant clock): the plant applies it, the watchdog rearms.
+    pub fn valid_command(&mut self, at: Duration) {
+        if self.last_valid.is_none_or(|t| at > t) {
+            self.last_valid = Some(at);
+        }
+        self.tripped = false;
+    }
+
+    /// Checks at `now` (plant clock, before a control period). Returns the firing once per
+    /// silence: the caller zeroes the torque then; `None` while commands are fresh, before the
+    /// first one, and while already tripped.
+    pub fn check(&mut self, now: Duration) -> Option<CommandTimeout> {
+        let last = self.last_valid?;
+        let silence = now.saturating_sub(last);
+        if self.tripped || silence < self.timeout {
+            return None;
+        }
+        self.tripped = true;
+        self.trips += 1;
+        Some(CommandTimeout {
+            last_valid: last,
+            silence,
+        })
+    }
+
+    /// Whether the torque is zeroed now (fired, no valid command since).
+    pub fn tripped(&self) -> bool {
+        self.tripped
+    }
+
+    /// How many times it fired.
+    pub fn trips(&self) -> u64 {
+        self.trips
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -156,5 +234,26 @@ mod tests {
             (g.stats().clamped_commands, g.stats().clamped_values),
             (1, 2)
         );
+    }
+
+    #[test]
+    fn the_watchdog_fires_once_per_silence_and_rearms_on_a_valid_command() {
+        let ms = Duration::from_millis;
+        assert!(CommandWatchdog::new(Duration::ZERO).is_err());
+        let mut w = CommandWatchdog::new(ms(5)).expect("5 ms");
+        assert_eq!(w.check(ms(100)), None, "no command yet: nothing to drop");
+        w.valid_command(ms(100));
+        assert_eq!(w.check(ms(104)), None);
+        let fired = w.check(ms(105)).expect("5 ms of silence");
+        assert_eq!((fired.last_valid, fired.silence), (ms(100), ms(5)));
+        assert!(w.tripped());
+        assert_eq!(w.check(ms(200)), None, "once per silence");
+        w.valid_command(ms(201));
+        assert!(!w.tripped());
+        assert_eq!(w.check(ms(203)), None);
+        // A command that arrived before the last one (read late) does not move the deadline back.
+        w.valid_command(ms(150));
+        assert_eq!(w.check(ms(206)).map(|t| t.silence), Some(ms(5)));
+        assert_eq!(w.trips(), 2);
     }
 }

@@ -471,3 +471,129 @@ async fn the_object_is_released_only_after_active_commands() {
         "ACTIVE answers: released, it falls (moved {active} m)"
     );
 }
+
+fn command_timeouts_in(h: &Health) -> Option<(u64, f64)> {
+    let rest = h.detail.split("command timeouts ").nth(1)?;
+    let (n, rest) = rest.split_once(" (zero torque ")?;
+    let ms = rest.split_once(" ms after")?.0;
+    Some((n.parse().ok()?, ms.parse().ok()?))
+}
+
+/// (e) The plant's fail-safe: commands stop → within --command-timeout-ms (default 5 ms) the
+/// sim applies zero torque, holds it, counts the firing in health; the next valid command is
+/// applied again.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn no_valid_command_for_the_timeout_zeroes_the_torque() {
+    let (node, endpoint, keys) = test_node().await;
+    let (_s1, mut states) = node
+        .subscribe_channel::<JointState>(&keys.joints_state(), 1 << 16)
+        .await
+        .expect("subscribe");
+    let (_s2, mut health) = node
+        .subscribe_channel::<Health>(&keys.health("sim", "left").expect("key"), 64)
+        .await
+        .expect("subscribe");
+    let command = node
+        .publisher::<TorqueCommand>(&keys.joints_command(), Qos::Control)
+        .await
+        .expect("publisher");
+    let mut child = spawn_sim(&endpoint, &["--scene", "hand", "--stepping", "realtime"]);
+    within(DEFAULT_WAIT, states.recv())
+        .await
+        .expect("a first state");
+    wait_until(DEFAULT_WAIT, async || command.has_subscribers().await)
+        .await
+        .expect("the sim subscribes to commands");
+    let mut tau = [0.0; 16];
+    tau[1] = 0.05;
+    // A controller answering every state for a while, then gone.
+    within(Duration::from_secs(10), async {
+        let mut answered = 0;
+        while answered < 200 {
+            let (_, js) = states.recv().await.expect("state");
+            command
+                .put(TorqueCommand {
+                    torque: tau.to_vec(),
+                    state_sequence: js.header.as_ref().map_or(0, |h| h.sequence),
+                    ..Default::default()
+                })
+                .await
+                .expect("put");
+            answered += usize::from(js.measured_torque[1] == 0.05);
+        }
+    })
+    .await
+    .expect("200 states with the command applied");
+    // Silence. Every state from here on: the held command until the fail-safe fires, then zero.
+    let zeroed = within(Duration::from_secs(10), async {
+        loop {
+            let (_, js) = states.recv().await.expect("state");
+            if js.measured_torque.iter().all(|&t| t == 0.0) {
+                break js;
+            }
+            assert_eq!(js.measured_torque[1], 0.05, "the held command, or zero");
+        }
+    })
+    .await
+    .expect("zero torque after the command timeout");
+    let after = within(Duration::from_secs(10), async {
+        let mut n = 0;
+        while n < 100 {
+            let (_, js) = states.recv().await.expect("state");
+            assert!(js.measured_torque.iter().all(|&t| t == 0.0), "zero is held");
+            n += 1;
+        }
+        n
+    })
+    .await
+    .expect("100 more states");
+    assert_eq!(after, 100);
+    // The detail is refreshed every 250 ms: a health published 300 ms after the zero torque
+    // reports this firing as the last (earlier ones: a test answer that came late).
+    let since = std::time::Instant::now();
+    let (fired, silence_ms) = within(Duration::from_secs(10), async {
+        loop {
+            let (_, h) = health.recv().await.expect("health");
+            if since.elapsed() < Duration::from_millis(300) {
+                continue;
+            }
+            if let Some((n, ms)) = command_timeouts_in(&h)
+                && n >= 1
+            {
+                break (n, ms);
+            }
+        }
+    })
+    .await
+    .expect("health counts the command timeout");
+    eprintln!(
+        "fail-safe: zero torque at sim t = {:.3} s, {silence_ms:.3} ms after the last valid command ({fired} firing(s))",
+        sim_seconds(&zeroed.header)
+    );
+    assert!(fired >= 1);
+    assert!(
+        (5.0..=10.0).contains(&silence_ms),
+        "zero torque {silence_ms} ms after the last command (timeout 5 ms, bound 10 ms)"
+    );
+    // A valid command again: applied.
+    tau[1] = 0.07;
+    let mut seen = false;
+    within(Duration::from_secs(10), async {
+        while !seen {
+            let (_, js) = states.recv().await.expect("state");
+            seen = js.measured_torque[1] == 0.07;
+            command
+                .put(TorqueCommand {
+                    torque: tau.to_vec(),
+                    state_sequence: js.header.as_ref().map_or(0, |h| h.sequence),
+                    ..Default::default()
+                })
+                .await
+                .expect("put");
+        }
+    })
+    .await
+    .expect("commands are applied again");
+    let _ = child.start_kill();
+    let _ = within(Duration::from_secs(5), child.wait()).await;
+}

@@ -205,6 +205,12 @@ impl Plant {
         self.gate.stats()
     }
 
+    /// Drop the held command: zero torque on every joint until the next accepted command (the
+    /// fail-safe of [`crate::CommandWatchdog`]).
+    pub fn zero_torque(&mut self) {
+        self.torque = [0.0; 16];
+    }
+
     /// The torques currently held (after clamping).
     pub fn held_torque(&self) -> &[f64; 16] {
         &self.torque

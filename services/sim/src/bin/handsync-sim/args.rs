@@ -46,6 +46,16 @@ pub struct Args {
     /// with the last accepted command held (ms).
     #[arg(long, default_value_t = 20)]
     pub lockstep_timeout_ms: u64,
+    /// The plant's fail-safe: when no valid torque command arrived for this long (ms; wall
+    /// clock in realtime, simulated time in lockstep), zero torque on every joint until the
+    /// next valid one. Default 5 ms = 5 periods at 1 kHz.
+    #[arg(
+        long = "command-timeout-ms",
+        visible_alias = "command-timeout",
+        env = "HANDSYNC_SIM_COMMAND_TIMEOUT_MS",
+        default_value_t = 5.0
+    )]
+    pub command_timeout_ms: f64,
     /// Stop (exit 0) after this many seconds of SIMULATED time.
     #[arg(long)]
     pub duration: Option<f64>,
@@ -107,6 +117,8 @@ pub struct LoopConfig {
     /// Physics steps per control period.
     pub steps_per_period: usize,
     pub lockstep_timeout: Duration,
+    /// No valid command for this long → zero torque (realtime: wall clock, lockstep: sim time).
+    pub command_timeout: Duration,
     pub duration: Option<f64>,
     pub object_rate_hz: f64,
     pub contact_rate_hz: f64,
@@ -195,6 +207,12 @@ impl Args {
         if let Some(d) = self.duration {
             positive("duration", d)?;
         }
+        let command_timeout_ms = positive("command-timeout-ms", self.command_timeout_ms)?;
+        if command_timeout_ms > 1000.0 {
+            bail!(
+                "--command-timeout-ms {command_timeout_ms} must be at most 1000 (a fail-safe, not a hold)"
+            );
+        }
         if self.lockstep_timeout_ms == 0 {
             bail!("--lockstep-timeout-ms must be at least 1");
         }
@@ -215,6 +233,7 @@ impl Args {
             rate_hz,
             steps_per_period: steps_per_period as usize,
             lockstep_timeout: Duration::from_millis(self.lockstep_timeout_ms),
+            command_timeout: Duration::from_secs_f64(command_timeout_ms * 1e-3),
             duration: self.duration,
             object_rate_hz: positive("object-rate-hz", self.object_rate_hz)?,
             contact_rate_hz: positive("contact-rate-hz", self.contact_rate_hz)?,
@@ -244,6 +263,9 @@ mod tests {
         assert_eq!(c.steps_per_period, 1);
         assert_eq!(c.release_after, Some(3.0));
         assert_eq!(c.grip_wait, 5.0);
+        assert_eq!(c.command_timeout, Duration::from_millis(5));
+        let t = parse(&["--command-timeout", "2.5"]).expect("alias");
+        assert_eq!(t.command_timeout, Duration::from_micros(2500));
         assert_eq!(parse(&["--grip-wait", "0"]).expect("0").grip_wait, 0.0);
         assert_eq!(c.scene.impratio, handsync_sim::DEFAULT_IMPRATIO);
         assert_eq!(parse(&["--impratio", "1"]).expect("1").scene.impratio, 1.0);
@@ -310,6 +332,9 @@ mod tests {
             &["--grip-wait", "-1"],
             &["--grip-wait", "nan"],
             &["--impratio", "inf"],
+            &["--command-timeout-ms", "0"],
+            &["--command-timeout-ms", "nan"],
+            &["--command-timeout-ms", "5000"],
         ] {
             assert!(parse(bad).is_err(), "{bad:?} accepted");
         }

@@ -16,6 +16,11 @@ pub struct Counters {
     /// Rejected by the plant's gate for length / NaN (a second line of defence).
     pub commands_invalid: AtomicU64,
     pub commands_clamped: AtomicU64,
+    /// The fail-safe fired: no valid command for `--command-timeout-ms`, torque zeroed.
+    pub command_timeouts: AtomicU64,
+    /// At the last firing: µs from the last valid command's arrival to the zeroed torque
+    /// (the period that first applied zero).
+    pub last_timeout_us: AtomicU64,
     /// Commands answering another state than the awaited one (lockstep).
     pub lockstep_ignored: AtomicU64,
     pub lockstep_timeouts: AtomicU64,
@@ -56,7 +61,8 @@ impl Counters {
     pub fn detail(&self, drops: CommandDrops) -> String {
         format!(
             "rejected commands: {} (invalid {}, undecodable {}, stale {}); sim time {:.3} s, periods {}, \
-             commands accepted {}, clamped {}; lockstep timeouts {}, ignored answers {}; \
+             commands accepted {}, clamped {}; command timeouts {} (zero torque {:.3} ms after the last valid command); \
+             lockstep timeouts {}, ignored answers {}; \
              overruns {}, dropped periods {}, max late {} us; disturbances applied {}, rejected {}; \
              publish errors {}",
             self.rejected_commands(drops),
@@ -67,6 +73,8 @@ impl Counters {
             get(&self.periods),
             get(&self.commands_accepted),
             get(&self.commands_clamped),
+            get(&self.command_timeouts),
+            get(&self.last_timeout_us) as f64 * 1e-3,
             get(&self.lockstep_timeouts),
             get(&self.lockstep_ignored),
             get(&self.overruns),

@@ -9,7 +9,7 @@ use crate::outputs::Outputs;
 use handsync_bus::SlotReader;
 use handsync_proto::v1 as pb;
 use handsync_sim::stepping::{Lockstep, RealTime, SimSchedule, StepDecision};
-use handsync_sim::{CommandError, Plant, SimError};
+use handsync_sim::{CommandError, CommandWatchdog, Plant, SimError};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::thread::Thread;
@@ -28,6 +28,8 @@ pub struct CommandSlot {
     pub source: u64,
     /// The controller said ACTIVE (not IDLE or SAFE_STOP): it is driving the hand.
     pub active: bool,
+    /// When the bus subscriber received it (the fail-safe's clock in realtime).
+    pub arrived: Option<Instant>,
 }
 
 impl CommandSlot {
@@ -37,6 +39,7 @@ impl CommandSlot {
         state_sequence: 0,
         source: 0,
         active: false,
+        arrived: None,
     };
 
     /// From a TorqueCommand the bus subscriber already validated (16 finite values).
@@ -52,6 +55,7 @@ impl CommandSlot {
             state_sequence: m.state_sequence,
             source: h.finish(),
             active: m.mode == pb::ControlMode::Active as i32,
+            arrived: Some(Instant::now()),
         })
     }
 }
@@ -80,8 +84,13 @@ pub struct SimLoop {
     hand_over: Option<HandOver>,
     commanded: bool,
     source: Option<u64>,
+    /// The fail-safe: no valid command for `--command-timeout-ms` → zero torque.
+    watchdog: CommandWatchdog,
+    /// Wall-clock origin of the realtime schedule (the realtime fail-safe's clock).
+    origin: Instant,
     reject_log: BurstLog,
     request_log: BurstLog,
+    timeout_log: BurstLog,
 }
 
 impl SimLoop {
@@ -94,6 +103,7 @@ impl SimLoop {
         stop: Arc<AtomicBool>,
     ) -> Result<SimLoop, SimError> {
         let bad_rate = |what: &str| SimError::Config(format!("{what} rate must be > 0"));
+        let watchdog = CommandWatchdog::new(cfg.command_timeout)?;
         Ok(SimLoop {
             object_due: SimSchedule::new(cfg.object_rate_hz, true)
                 .ok_or_else(|| bad_rate("object"))?,
@@ -108,8 +118,11 @@ impl SimLoop {
             hand_over: None,
             commanded: false,
             source: None,
+            watchdog,
+            origin: Instant::now(),
             reject_log: BurstLog::new("torque command rejected"),
             request_log: BurstLog::new("sim request rejected"),
+            timeout_log: BurstLog::new("command timeout"),
         })
     }
 
@@ -117,6 +130,7 @@ impl SimLoop {
     pub fn run(mut self) -> Result<(), SimError> {
         let _ = self.inputs.waker.set(std::thread::current());
         self.plant.start()?;
+        self.origin = Instant::now();
         self.publish_sensors();
         match self.cfg.stepping {
             Stepping::Lockstep => self.run_lockstep(),
@@ -136,7 +150,7 @@ impl SimLoop {
     /// then run one control period. On timeout the last accepted command is held (zero torque
     /// before the first).
     fn run_lockstep(&mut self) -> Result<(), SimError> {
-        let origin = Instant::now();
+        let origin = self.origin;
         let mut lock = Lockstep::new(self.cfg.lockstep_timeout);
         while !self.finished() {
             let k = self.out.joint_state(&self.plant, &self.counters);
@@ -174,6 +188,7 @@ impl SimLoop {
             self.counters
                 .lockstep_ignored
                 .store(lock.ignored(), Ordering::Relaxed);
+            self.fail_safe();
             self.period()?;
         }
         if !self.stop.load(Ordering::Relaxed) {
@@ -186,7 +201,7 @@ impl SimLoop {
     /// Real time: control periods follow the wall clock; each reads the latest command
     /// (zero-order hold between commands), steps, publishes the state.
     fn run_realtime(&mut self) -> Result<(), SimError> {
-        let origin = Instant::now();
+        let origin = self.origin;
         let period = 1.0 / self.cfg.rate_hz;
         let mut rt = RealTime::new(period, MAX_CATCH_UP);
         rt.steps_due(Duration::ZERO);
@@ -219,6 +234,7 @@ impl SimLoop {
                 if fresh {
                     self.admit(&cmd);
                 }
+                self.fail_safe();
                 self.period()?;
                 self.out.joint_state(&self.plant, &self.counters);
                 if self.finished() {
@@ -239,6 +255,8 @@ impl SimLoop {
         let clamped_before = self.plant.command_stats().clamped_commands;
         match self.plant.command(Some(cmd.sequence), &cmd.torque) {
             Ok(()) => {
+                let arrived = self.arrival(cmd);
+                self.watchdog.valid_command(arrived);
                 add(&self.counters.commands_accepted, 1);
                 if self.plant.command_stats().clamped_commands > clamped_before {
                     add(&self.counters.commands_clamped, 1);
@@ -263,6 +281,42 @@ impl SimLoop {
                 false
             }
         }
+    }
+
+    /// The fail-safe's clock: the wall clock since the schedule's origin in realtime, the
+    /// simulated time in lockstep (where the plant itself waits for the controller).
+    fn plant_clock(&self) -> Duration {
+        match self.cfg.stepping {
+            Stepping::Realtime => self.origin.elapsed(),
+            Stepping::Lockstep => Duration::from_secs_f64(self.plant.time().max(0.0)),
+        }
+    }
+
+    /// When `cmd` arrived, on the fail-safe's clock.
+    fn arrival(&self, cmd: &CommandSlot) -> Duration {
+        match (self.cfg.stepping, cmd.arrived) {
+            (Stepping::Realtime, Some(at)) => at.saturating_duration_since(self.origin),
+            _ => self.plant_clock(),
+        }
+    }
+
+    /// Before each period: no valid command for `--command-timeout-ms` → zero torque (held
+    /// until the next valid command), counted in health and logged once per burst.
+    fn fail_safe(&mut self) {
+        let Some(fired) = self.watchdog.check(self.plant_clock()) else {
+            return;
+        };
+        self.plant.zero_torque();
+        add(&self.counters.command_timeouts, 1);
+        self.counters
+            .last_timeout_us
+            .store(fired.silence.as_micros() as u64, Ordering::Relaxed);
+        self.timeout_log.record(&format_args!(
+            "no valid torque command for {:.3} ms (timeout {:.3} ms): zero torque from t = {:.3} s",
+            fired.silence.as_secs_f64() * 1e3,
+            self.watchdog.timeout().as_secs_f64() * 1e3,
+            self.plant.time()
+        ));
     }
 
     /// Disturbances and wrist profiles that arrived since the last period.
