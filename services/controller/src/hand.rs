@@ -309,7 +309,16 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> HandContr
         })
     }
 
-    /// The damping-only safe-stop law τ = −c q̇ (clamped); non-finite q̇ gives zero torque.
+    /// The safe stop without a measurement to justify any torque: τ = 0 for every joint. The
+    /// loop's watchdog uses it when the joint state went stale (a q̇ that old says nothing
+    /// about how the joints move now: damping it would be a constant torque, not damping).
+    pub fn safe_stop_zero(&mut self, tau: &mut [f64; HAND_JOINTS]) {
+        *tau = [0.0; HAND_JOINTS];
+        self.telemetry.safe_stop = true;
+    }
+
+    /// The damping-only safe-stop law τ = −c q̇ (clamped) from a FRESH q̇ (the state this cycle
+    /// was given); non-finite q̇ gives zero torque. For a stale state: [`Self::safe_stop_zero`].
     pub fn safe_stop(&mut self, qd: &[f64; HAND_JOINTS], tau: &mut [f64; HAND_JOINTS]) {
         for k in 0..HAND_JOINTS {
             let lim = self.config.torque_limit[k];

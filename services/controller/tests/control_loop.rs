@@ -117,14 +117,15 @@ fn modes_follow_state_freshness() {
     let n = io.commands.len();
     l.cycle(50 * PERIOD, &clock_at(50 * PERIOD), &mut io);
     assert_eq!(io.commands.len(), n);
-    // Last state at 49 ms with q̇ = 0.2; at 49 + 6 ms it is older than 5 periods: SAFE_STOP.
+    // Last state at 49 ms with q̇ = 0.2; at 49 + 6 ms it is older than 5 periods: SAFE_STOP,
+    // zero torque (damping that stale q̇ would be a constant torque nothing justifies).
     io.state = Some(sample(49, 49 * PERIOD, 0.2));
     let now = 55 * PERIOD + 1;
     l.cycle(now, &clock_at(now), &mut io);
     let c = io.commands.last().unwrap();
     assert_eq!(c.mode, LoopMode::SafeStop);
-    let damping = HandConfig::default().safe_stop_damping;
-    assert!(c.torque.iter().all(|t| (t + damping * 0.2).abs() < 1e-12));
+    assert_eq!(c.torque, [0.0; 16]);
+    assert!(io.telemetry.unwrap().hand.safe_stop);
     assert_eq!(io.telemetry.unwrap().stale_events, 1);
     // Fresh again: ACTIVE.
     io.state = Some(sample(60, 60 * PERIOD, 0.0));

@@ -66,7 +66,7 @@ async fn commands_answer_the_right_state_within_limits() {
     assert_eq!(p.stop().await, Some(0));
 }
 
-/// Joint state stops → SAFE_STOP (damping only) within a few periods; state resumes → ACTIVE.
+/// Joint state stops → SAFE_STOP (zero torque) within a few periods; state resumes → ACTIVE.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn stale_state_safe_stop_then_active_again() {
     let mut p = Plant::start(&["--stale-periods", "5"]).await;
@@ -83,26 +83,13 @@ async fn stale_state_safe_stop_then_active_again() {
             c.mode == pb::ControlMode::SafeStop as i32 && c.state_sequence == last
         })
         .await;
-    let damping = HandConfigDamping::default_damping();
-    for (t, l) in c.torque.iter().zip(torque_limits()) {
-        let expected = (-damping * 0.1f64).clamp(-l, l);
-        assert!(
-            (t - expected).abs() < 1e-12,
-            "damping-only torque {t} vs {expected}"
-        );
-    }
+    // The last q̇ (0.1) is stale: nothing justifies damping it, the safe stop is zero torque.
+    assert_eq!(c.torque, vec![0.0; 16], "safe stop on a stale state");
     // Fresh state again → ACTIVE.
     let c = p.until_mode(&q, pb::ControlMode::Active).await;
     assert!(c.state_sequence > last);
     assert!(within_limits(&c));
     assert_eq!(p.stop().await, Some(0));
-}
-
-struct HandConfigDamping;
-impl HandConfigDamping {
-    fn default_damping() -> f64 {
-        handsync_controller::HandConfig::default().safe_stop_damping
-    }
 }
 
 /// NaN and short joint states are rejected at the boundary: never answered, counted as

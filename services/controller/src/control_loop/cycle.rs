@@ -157,7 +157,8 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
                 self.telemetry.stale_events += 1;
             }
             write = true;
-            self.hand.safe_stop(&state.qd, &mut self.command.torque);
+            // The last q̇ is as stale as the state: no torque can be justified from it.
+            self.hand.safe_stop_zero(&mut self.command.torque);
             LoopMode::SafeStop
         } else {
             if self.plan_source == PlanSource::None {
