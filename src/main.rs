@@ -62,6 +62,11 @@ enum Command {
         /// Speed factor: 1 = recorded rate, 0 = as fast as possible.
         #[arg(long, default_value_t = 1.0)]
         speed: f64,
+        /// Also republish the command keys (torque commands, task goals and plans, grasp
+        /// plans and solve requests, sim disturbances and wrist profiles), left out by default
+        /// so that a replay next to a live hand cannot drive it.
+        #[arg(long)]
+        include_commands: bool,
     },
     /// The tactile service's tools: `handsync tactile train --data FILE` (Table IV report).
     Tactile {
@@ -242,9 +247,27 @@ async fn main() -> Result<()> {
             }
         }
         Command::Lab(args) => lab::lab(&args, &bus).await?,
-        Command::Replay { path, speed } => {
-            let n = record::replay(&bus, record::ReplayOptions { path, speed }).await?;
-            println!("replayed {n} messages");
+        Command::Replay {
+            path,
+            speed,
+            include_commands,
+        } => {
+            let opts = record::ReplayOptions {
+                path,
+                speed,
+                include_commands,
+            };
+            let stats = record::replay(&bus, opts).await?;
+            println!(
+                "replayed {} messages ({} on command keys left out{})",
+                stats.sent,
+                stats.commands_left_out,
+                if stats.commands_left_out > 0 {
+                    "; --include-commands replays them"
+                } else {
+                    ""
+                }
+            );
         }
         Command::Tactile { args } => {
             let code = launcher::run_one("tactile", &cli.bus.layer()?, &args).await?;

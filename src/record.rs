@@ -4,10 +4,12 @@
 //! One MCAP channel per key (topic = the zenoh key), one schema per protobuf type
 //! (encoding `protobuf`, name `handsync.v1.<Type>`). `log_time` is the wall-clock receive time;
 //! `publish_time` and `sequence` come from the message header when it has one. Payloads are
-//! stored byte for byte as they travelled, and replayed the same way.
+//! stored byte for byte as they travelled, and replayed the same way — except the command keys
+//! (`handsync_bus::is_command_key`: torque commands, goals, plans, disturbances), which replay
+//! leaves out unless asked: a recording replayed next to a live hand must not drive it.
 
 use anyhow::{Context, Result, anyhow};
-use handsync_bus::{BusConfig, message_type_of, wall_clock_ns};
+use handsync_bus::{BusConfig, is_command_key, message_type_of, wall_clock_ns};
 use prost::Message;
 use std::collections::{BTreeMap, HashMap};
 use std::io::BufWriter;
@@ -182,10 +184,22 @@ pub struct ReplayOptions {
     pub path: PathBuf,
     /// 1.0 replays at the recorded rate, 2.0 twice as fast; 0 as fast as possible.
     pub speed: f64,
+    /// Also republish the command keys (`handsync_bus::is_command_key`); off by default.
+    pub include_commands: bool,
 }
 
-/// Republishes every message of a recording on its recorded key. Returns messages sent.
-pub async fn replay(config: &BusConfig, opts: ReplayOptions) -> Result<u64> {
+/// What a replay sent.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ReplayStats {
+    /// Messages republished.
+    pub sent: u64,
+    /// Messages on command keys left out (without `include_commands`).
+    pub commands_left_out: u64,
+}
+
+/// Republishes every message of a recording on its recorded key (command keys only with
+/// `include_commands`).
+pub async fn replay(config: &BusConfig, opts: ReplayOptions) -> Result<ReplayStats> {
     if !(opts.speed >= 0.0 && opts.speed.is_finite()) {
         anyhow::bail!("--speed must be a finite number ≥ 0 (got {})", opts.speed);
     }
@@ -197,11 +211,15 @@ pub async fn replay(config: &BusConfig, opts: ReplayOptions) -> Result<u64> {
     let mut publishers: HashMap<String, zenoh::pubsub::Publisher<'static>> = HashMap::new();
     let started = Instant::now();
     let mut first: Option<u64> = None;
-    let mut sent = 0;
+    let mut stats = ReplayStats::default();
     for m in mcap::MessageStream::new(&bytes)
         .with_context(|| format!("{} is not an MCAP file", opts.path.display()))?
     {
         let m = m.with_context(|| format!("reading {}", opts.path.display()))?;
+        if !opts.include_commands && is_command_key(&m.channel.topic) {
+            stats.commands_left_out += 1;
+            continue;
+        }
         let t0 = *first.get_or_insert(m.log_time);
         if opts.speed > 0.0 {
             let due =
@@ -233,12 +251,12 @@ pub async fn replay(config: &BusConfig, opts: ReplayOptions) -> Result<u64> {
             p.put(m.data.into_owned())
                 .await
                 .map_err(|e| anyhow!("{e}"))?;
-            sent += 1;
+            stats.sent += 1;
         }
     }
     for (_, p) in publishers {
         let _ = p.undeclare().await;
     }
     let _ = session.close().await;
-    Ok(sent)
+    Ok(stats)
 }

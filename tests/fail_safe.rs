@@ -161,6 +161,8 @@ async fn killing_the_controller_mid_grasp_zeroes_the_torque_at_the_plant_within_
     .expect("the controller goes ACTIVE");
     let mut last_state_t = 0.0;
     let mut first_state_t = None;
+    // (sequence, sim time) of every state seen, to look up the one the last command answered.
+    let mut stamps: Vec<(u64, f64)> = Vec::new();
     within(Duration::from_secs(60), async {
         loop {
             let (at, js) = states.recv().await.expect("states");
@@ -168,6 +170,7 @@ async fn killing_the_controller_mid_grasp_zeroes_the_torque_at_the_plant_within_
                 continue;
             }
             let t = js.header.as_ref().map_or(0.0, |h| h.stamp_ns as f64 * 1e-9);
+            stamps.push((js.header.as_ref().map_or(0, |h| h.sequence), t));
             let t0 = *first_state_t.get_or_insert(t);
             last_state_t = t;
             if t - t0 >= 4.5 {
@@ -209,7 +212,10 @@ async fn killing_the_controller_mid_grasp_zeroes_the_torque_at_the_plant_within_
     );
     // The sim's own stamps (simulated time; realtime: it follows the wall clock): from the
     // state the last command answered to the first state after it showing zero torque.
-    let mut answered_t = None;
+    let mut answered_t = stamps
+        .iter()
+        .find(|(seq, _)| *seq == last_cmd.state_sequence)
+        .map(|(_, t)| *t);
     let mut first_zero: Option<f64> = None;
     let mut nonzero_after_zero = 0;
     let mut zero_states = 0;
@@ -275,7 +281,9 @@ async fn killing_the_controller_mid_grasp_zeroes_the_torque_at_the_plant_within_
             "already dropped"
         },
         fell * 1e3,
-        if fell > 0.03 {
+        if held >= 0.03 {
+            "no verdict, it had dropped before the kill"
+        } else if fell > 0.03 {
             "it falls out of the limp hand"
         } else {
             "it stays in the hand"

@@ -1,5 +1,6 @@
 //! A recording round trip: messages on the bus → `record` → MCAP (checked with the mcap
-//! reader: topics, protobuf schemas, counts, contents) → `replay` → the same messages again.
+//! reader: topics, protobuf schemas, counts, contents) → `replay` → the same messages again,
+//! without the command keys (task goals here) unless `include_commands`.
 
 use handsync::record::{RecordOptions, ReplayOptions, record, replay};
 use handsync_bus::testing::{
@@ -121,7 +122,7 @@ async fn record_then_replay_round_trips_counts_and_contents() {
         .collect();
     assert_eq!(recorded_goals, sent_goals);
 
-    // Replay as fast as possible into a subscriber.
+    // Replays into a subscriber.
     let (_s1, mut rx_js) = node
         .subscribe_channel::<JointState>(&keys.joints_state(), 64)
         .await
@@ -130,11 +131,46 @@ async fn record_then_replay_round_trips_counts_and_contents() {
         .subscribe_channel::<TaskGoal>(&keys.task_goal(), 64)
         .await
         .unwrap();
+    // At the recorded rate: the command key (the task goals) is left out.
     let replayer = {
         let (cfg, path) = (cfg.clone(), path.clone());
         tokio::spawn(async move {
-            // Let the replayer's declarations reach the subscriber's peer before sending.
-            replay(&cfg, ReplayOptions { path, speed: 1.0 }).await
+            let opts = ReplayOptions {
+                path,
+                speed: 1.0,
+                include_commands: false,
+            };
+            replay(&cfg, opts).await
+        })
+    };
+    let mut got_js = Vec::new();
+    within(Duration::from_secs(30), async {
+        while got_js.len() < 20 {
+            got_js.push(rx_js.recv().await.expect("joint states").1);
+        }
+    })
+    .await
+    .expect("every replayed joint state arrives");
+    let stats = within(DEFAULT_WAIT, replayer)
+        .await
+        .unwrap()
+        .unwrap()
+        .unwrap();
+    assert_eq!((stats.sent, stats.commands_left_out), (20, 7));
+    assert_eq!(got_js, sent_js);
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert!(rx_goals.try_recv().is_err(), "no task goal replayed");
+
+    // With --include-commands: everything.
+    let replayer = {
+        let (cfg, path) = (cfg.clone(), path.clone());
+        tokio::spawn(async move {
+            let opts = ReplayOptions {
+                path,
+                speed: 1.0,
+                include_commands: true,
+            };
+            replay(&cfg, opts).await
         })
     };
     let mut got_js = Vec::new();
@@ -149,14 +185,12 @@ async fn record_then_replay_round_trips_counts_and_contents() {
     })
     .await
     .expect("every replayed message arrives");
-    assert_eq!(
-        within(DEFAULT_WAIT, replayer)
-            .await
-            .unwrap()
-            .unwrap()
-            .unwrap(),
-        27
-    );
+    let stats = within(DEFAULT_WAIT, replayer)
+        .await
+        .unwrap()
+        .unwrap()
+        .unwrap();
+    assert_eq!((stats.sent, stats.commands_left_out), (27, 0));
     assert_eq!(got_js, sent_js);
     assert_eq!(got_goals, sent_goals);
     node.stop().await.unwrap();

@@ -224,6 +224,27 @@ pub mod segmenter {
     }
 }
 
+/// Whether a concrete handsync key carries instructions a live service acts on, rather than
+/// observations: torque commands, task goals and plans, grasp plans and solve requests, sim
+/// disturbances and wrist profiles (the segmenter's job submissions and cancels are queries,
+/// never recorded). `handsync replay` leaves these out unless `--include-commands`.
+pub fn is_command_key(key: &str) -> bool {
+    let parts: Vec<&str> = key.split('/').collect();
+    if parts.first() != Some(&ROOT) || parts.len() < 3 {
+        return false;
+    }
+    matches!(
+        parts[2..],
+        ["joints", "command"]
+            | ["task", "goal"]
+            | ["task", "plan"]
+            | ["grasp", "plan"]
+            | ["grasp", "solve"]
+            | ["sim", "disturbance"]
+            | ["sim", "wrist"]
+    )
+}
+
 /// The protobuf type carried by a concrete handsync key, or `None` for keys outside the contract.
 pub fn message_type_of(key: &str) -> Option<&'static str> {
     let parts: Vec<&str> = key.split('/').collect();
@@ -264,6 +285,33 @@ pub fn message_type_of(key: &str) -> Option<&'static str> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn command_keys_are_the_instructions() {
+        let k = Keys::new("left").unwrap();
+        for key in [
+            k.joints_command(),
+            k.task_goal(),
+            k.task_plan(),
+            k.grasp_plan(),
+            k.grasp_solve(),
+            k.sim_disturbance(),
+            k.sim_wrist(),
+        ] {
+            assert!(is_command_key(&key), "{key}");
+        }
+        for key in [
+            k.joints_state(),
+            k.object_state(),
+            k.tactile_raw(Finger::Index),
+            k.controller_telemetry(),
+            k.health("sim", "left").unwrap(),
+            "handsync/segmenter/jobs/submit".to_string(),
+            "other/left/joints/command".to_string(),
+        ] {
+            assert!(!is_command_key(&key), "{key}");
+        }
+    }
 
     #[test]
     fn keys_follow_the_convention() {

@@ -30,7 +30,8 @@ pub mod testing;
 pub use config::{BusConfig, BusLayer, DEFAULT_HAND, DEFAULT_LISTEN, DEFAULT_RENDEZVOUS, Mode};
 pub use error::{BusError, BusResult};
 pub use keys::{
-    FINGERS, Keys, ROOT, check_part, finger_chunk, message_type_of, parse_finger, segmenter,
+    FINGERS, Keys, ROOT, check_part, finger_chunk, is_command_key, message_type_of, parse_finger,
+    segmenter,
 };
 pub use latency::Percentiles;
 pub use message::BusMessage;

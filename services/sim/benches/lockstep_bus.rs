@@ -67,6 +67,7 @@ async fn over_the_bus(scene: &str) -> Result<(f64, Percentiles), Box<dyn std::er
             &listen,
         ])
         .args(["--scene", scene, "--stepping", "lockstep"])
+        .args(["--controller-source", "bench/ctl"])
         .args(["--lockstep-timeout-ms", "1000", "--duration", &duration])
         .env("RUST_LOG", "error")
         .stdout(std::process::Stdio::null())

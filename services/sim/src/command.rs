@@ -1,6 +1,7 @@
-//! Torque commands at the boundary: reject wrong length, NaN/inf and stale sequence numbers
-//! (each counted), clamp everything else to the motors' limits (counted too); and the plant's
-//! fail-safe, [`CommandWatchdog`]: no valid command for a while → zero torque.
+//! Torque commands at the boundary: reject wrong length, NaN/inf and stale commands (each
+//! counted; freshness: [`CommandOrder`]), clamp everything else to the motors' limits (counted
+//! too); and the plant's fail-safe, [`CommandWatchdog`]: no valid command for a while → zero
+//! torque.
 
 use crate::error::{CommandError, SimError};
 use std::time::Duration;
@@ -24,11 +25,31 @@ impl CommandStats {
     }
 }
 
+/// Where a command stands in its (one, configured) publisher's stream: its header's sequence
+/// number and stamp (ns; 0 = unstamped).
+///
+/// Freshness: a session is a run of commands with strictly increasing sequence numbers; it
+/// starts with the first command the gate accepts and its stamp. A command is fresh when its
+/// sequence is greater than the last accepted one and it is not stamped before the session
+/// started, or — a restarted publisher numbering from 1 again — when its stamp is later than
+/// the last accepted command's (a new session starts). Everything else is stale: a duplicate,
+/// a command overtaken by a later one, a replay of this session (stamped earlier) or of an
+/// older session (stamped before this one started, whatever its sequence). The stamp orders
+/// sessions only; inside one the sequence alone counts (a wall clock stepped back mid-session
+/// rejects commands only if it goes back past the session's start).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CommandOrder {
+    pub sequence: u64,
+    pub stamp_ns: u64,
+}
+
 /// Validates and clamps 16-joint torque commands against per-joint ranges.
 #[derive(Debug, Clone)]
 pub struct TorqueGate {
     ranges: [(f64, f64); 16],
-    last_seq: Option<u64>,
+    last: Option<CommandOrder>,
+    session_start_ns: u64,
+    sessions: u64,
     stats: CommandStats,
 }
 
@@ -36,7 +57,9 @@ impl TorqueGate {
     pub fn new(ranges: [(f64, f64); 16]) -> TorqueGate {
         TorqueGate {
             ranges,
-            last_seq: None,
+            last: None,
+            session_start_ns: 0,
+            sessions: 0,
             stats: CommandStats::default(),
         }
     }
@@ -49,16 +72,63 @@ impl TorqueGate {
         &self.ranges
     }
 
-    /// Forget the last sequence number (a new session of commands).
+    /// Forget the last accepted command (the plant restarted: anything fresh may start a
+    /// session).
     pub fn reset_sequence(&mut self) {
-        self.last_seq = None;
+        self.last = None;
+        self.session_start_ns = 0;
+    }
+
+    /// Sessions started so far ([`CommandOrder`]): 1 for one publisher that never restarted.
+    pub fn sessions(&self) -> u64 {
+        self.sessions
     }
 
     /// Check `tau`, clamp it into `out`. With `seq`, also reject a sequence number not newer
-    /// than the last accepted one. On error `out` is untouched.
+    /// than the last accepted one (unstamped: [`Self::admit_ordered`] with stamp 0). On error
+    /// `out` is untouched.
     pub fn admit(
         &mut self,
         seq: Option<u64>,
+        tau: &[f64],
+        out: &mut [f64; 16],
+    ) -> Result<(), CommandError> {
+        let order = seq.map(|sequence| CommandOrder {
+            sequence,
+            stamp_ns: 0,
+        });
+        self.admit_ordered(order, tau, out)
+    }
+
+    /// Whether `o` may follow the last accepted command, and if so whether it starts a new
+    /// session (the rule: [`CommandOrder`]).
+    fn freshness(&self, o: CommandOrder) -> Result<bool, CommandError> {
+        let Some(last) = self.last else {
+            return Ok(true);
+        };
+        if o.stamp_ns < self.session_start_ns {
+            return Err(CommandError::OldSession {
+                stamp_ns: o.stamp_ns,
+                session_start_ns: self.session_start_ns,
+            });
+        }
+        if o.sequence > last.sequence {
+            Ok(false)
+        } else if o.stamp_ns > last.stamp_ns {
+            Ok(true)
+        } else {
+            Err(CommandError::Stale {
+                seq: o.sequence,
+                last: last.sequence,
+            })
+        }
+    }
+
+    /// Check `tau`, clamp it into `out`. With `order`, also reject a stale command (the rule:
+    /// [`CommandOrder`]). On error `out` is untouched.
+    pub fn admit_ordered(
+        &mut self,
+        order: Option<CommandOrder>,
         tau: &[f64],
         out: &mut [f64; 16],
     ) -> Result<(), CommandError> {
@@ -70,12 +140,13 @@ impl TorqueGate {
             self.stats.rejected_non_finite += 1;
             return Err(CommandError::NonFinite { index, value });
         }
-        if let (Some(seq), Some(last)) = (seq, self.last_seq)
-            && seq <= last
-        {
-            self.stats.rejected_stale += 1;
-            return Err(CommandError::Stale { seq, last });
-        }
+        let new_session = match order.map(|o| self.freshness(o)).transpose() {
+            Ok(n) => n.unwrap_or(false),
+            Err(e) => {
+                self.stats.rejected_stale += 1;
+                return Err(e);
+            }
+        };
         let mut clamped = 0;
         for (i, (&t, &(lo, hi))) in tau.iter().zip(&self.ranges).enumerate() {
             let c = t.clamp(lo, hi);
@@ -88,8 +159,12 @@ impl TorqueGate {
             self.stats.clamped_commands += 1;
             self.stats.clamped_values += clamped;
         }
-        if seq.is_some() {
-            self.last_seq = seq;
+        if let Some(o) = order {
+            if new_session {
+                self.session_start_ns = o.stamp_ns;
+                self.sessions += 1;
+            }
+            self.last = Some(o);
         }
         self.stats.accepted += 1;
         Ok(())
@@ -255,5 +330,48 @@ mod tests {
         w.valid_command(ms(150));
         assert_eq!(w.check(ms(206)).map(|t| t.silence), Some(ms(5)));
         assert_eq!(w.trips(), 2);
+    }
+
+    #[test]
+    fn freshness_per_session_and_sessions_ordered_by_stamp() {
+        let mut g = gate();
+        let mut out = [0.0; 16];
+        let at = |sequence, stamp_ns| Some(CommandOrder { sequence, stamp_ns });
+        let mut admit = |g: &mut TorqueGate, o| g.admit_ordered(o, &[0.1; 16], &mut out);
+        // A session: sequence strictly increasing.
+        assert!(admit(&mut g, at(100, 1_000)).is_ok());
+        assert!(admit(&mut g, at(101, 1_001)).is_ok());
+        assert!(matches!(
+            admit(&mut g, at(101, 1_001)),
+            Err(CommandError::Stale { .. })
+        ));
+        // A replay of this session: earlier sequence, earlier stamp.
+        assert!(matches!(
+            admit(&mut g, at(100, 1_000)),
+            Err(CommandError::Stale { .. })
+        ));
+        // Inside a session the stamp may go back (a stepped clock), not before its start.
+        assert!(admit(&mut g, at(102, 1_000)).is_ok());
+        assert!(matches!(
+            admit(&mut g, at(103, 999)),
+            Err(CommandError::OldSession { .. })
+        ));
+        // A restarted publisher: sequence from 1, stamped later than anything accepted.
+        assert!(admit(&mut g, at(1, 2_000)).is_ok());
+        assert!(admit(&mut g, at(2, 2_001)).is_ok());
+        // The old session replayed, even with sequence numbers above the new session's: stale.
+        assert!(matches!(
+            admit(&mut g, at(500, 1_500)),
+            Err(CommandError::OldSession { .. })
+        ));
+        assert_eq!(g.sessions(), 2);
+        assert_eq!(g.stats().rejected_stale, 4);
+        assert_eq!(g.stats().accepted, 5);
+        // Unstamped (stamp 0): the sequence alone counts, and a reset can never be told apart
+        // from a replay.
+        let mut u = gate();
+        assert!(admit(&mut u, at(5, 0)).is_ok());
+        assert!(admit(&mut u, at(1, 0)).is_err());
+        assert!(admit(&mut u, at(6, 0)).is_ok());
     }
 }

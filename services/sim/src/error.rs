@@ -39,4 +39,11 @@ pub enum CommandError {
     NonFinite { index: usize, value: f64 },
     #[error("command sequence {seq} is not newer than the last accepted {last}")]
     Stale { seq: u64, last: u64 },
+    #[error(
+        "command stamped {stamp_ns} ns, before the current session started at {session_start_ns} ns (a replay)"
+    )]
+    OldSession {
+        stamp_ns: u64,
+        session_start_ns: u64,
+    },
 }

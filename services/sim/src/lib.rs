@@ -18,7 +18,7 @@ mod scene;
 pub mod stepping;
 mod wrist;
 
-pub use command::{CommandStats, CommandTimeout, CommandWatchdog, TorqueGate};
+pub use command::{CommandOrder, CommandStats, CommandTimeout, CommandWatchdog, TorqueGate};
 pub use contacts::FingertipContact;
 pub use disturbance::Disturbance;
 pub use error::{CommandError, SimError};

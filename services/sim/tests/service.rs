@@ -24,12 +24,16 @@ fn spawn_sim(endpoint: &str, args: &[&str]) -> Child {
     let listen = format!("tcp/127.0.0.1:{}", free_port().expect("a free port"));
     Command::new(env!("CARGO_BIN_EXE_handsync-sim"))
         .args(["--hand", "left", "--connect", endpoint, "--listen", &listen])
+        // The test node's publishers stamp their headers `simtest/ctl`.
+        .args(["--controller-source", "simtest/ctl"])
         .args(args)
         .env_remove("HANDSYNC_CONFIG")
         .env_remove("HANDSYNC_HAND")
         .env_remove("HANDSYNC_ZENOH_CONNECT")
         .env_remove("HANDSYNC_ZENOH_LISTEN")
         .env_remove("HANDSYNC_ZENOH_CONFIG")
+        .env_remove("HANDSYNC_SIM_COMMAND_TIMEOUT_MS")
+        .env_remove("HANDSYNC_SIM_CONTROLLER_SOURCE")
         .env("RUST_LOG", "error")
         .stdin(Stdio::null())
         .stdout(Stdio::null())
@@ -200,10 +204,25 @@ fn rejected_in(h: &Health) -> Option<u64> {
 }
 
 async fn put_raw(p: &TypedPublisher<TorqueCommand>, torque: Vec<f64>, seq: u64) {
+    put_from(p, "simtest/ctl", torque, seq).await;
+}
+
+async fn put_from(p: &TypedPublisher<TorqueCommand>, source: &str, torque: Vec<f64>, seq: u64) {
+    put_stamped(p, source, torque, seq, 0).await;
+}
+
+async fn put_stamped(
+    p: &TypedPublisher<TorqueCommand>,
+    source: &str,
+    torque: Vec<f64>,
+    seq: u64,
+    stamp_ns: u64,
+) {
     let m = TorqueCommand {
         header: Some(Header {
             sequence: seq,
-            source: "simtest/raw".into(),
+            stamp_ns,
+            source: source.into(),
             ..Default::default()
         }),
         torque,
@@ -212,8 +231,9 @@ async fn put_raw(p: &TypedPublisher<TorqueCommand>, torque: Vec<f64>, seq: u64) 
     p.put_raw(m.encode_to_vec()).await.expect("put");
 }
 
-/// (b) Wrong length, NaN, undecodable and stale commands are rejected and counted in health;
-/// the sim keeps running, applies the next good command and stops cleanly on SIGTERM.
+/// (b) Wrong length, NaN, undecodable, stale and foreign-source commands are rejected and
+/// counted in health; the sim keeps running, applies the next good command and stops cleanly
+/// on SIGTERM.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_commands_are_rejected_and_counted_and_the_sim_keeps_running() {
     let (node, endpoint, keys) = test_node().await;
@@ -257,21 +277,23 @@ async fn bad_commands_are_rejected_and_counted_and_the_sim_keeps_running() {
     .expect("command 12 applied");
     marked[2] = 0.02;
     put_raw(&command, marked.to_vec(), 9).await; // stale: 9 after 12
+    // Another source, however fresh its sequence: not the configured controller.
+    put_from(&command, "intruder/x", marked.to_vec(), 1000).await;
 
     let h = within(Duration::from_secs(10), async {
         loop {
             let (_, h) = health.recv().await.expect("health");
-            if rejected_in(&h) == Some(4) {
+            if rejected_in(&h) == Some(5) {
                 break h;
             }
         }
     })
     .await
-    .expect("health reports 4 rejected commands");
+    .expect("health reports 5 rejected commands");
     assert_eq!(h.state, "running");
     assert!(
         h.detail
-            .contains("(invalid 2, undecodable 1, stale 1); sim time"),
+            .contains("(invalid 2, undecodable 1, stale 1, foreign 1); sim time"),
         "{}",
         h.detail
     );
@@ -594,6 +616,99 @@ async fn no_valid_command_for_the_timeout_zeroes_the_torque() {
     })
     .await
     .expect("commands are applied again");
+    let _ = child.start_kill();
+    let _ = within(Duration::from_secs(5), child.wait()).await;
+}
+
+/// (f) Freshness across a controller restart: a new session (sequence from 1 again, stamped
+/// later) is applied; the old session replayed afterwards — even with sequence numbers above
+/// the new session's — is rejected as stale and counted.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_restarted_controller_is_followed_and_a_replayed_session_is_not() {
+    let (node, endpoint, keys) = test_node().await;
+    let (_s1, mut states) = node
+        .subscribe_channel::<JointState>(&keys.joints_state(), 1 << 16)
+        .await
+        .expect("subscribe");
+    let (_s2, mut health) = node
+        .subscribe_channel::<Health>(&keys.health("sim", "left").expect("key"), 64)
+        .await
+        .expect("subscribe");
+    let command = node
+        .publisher::<TorqueCommand>(&keys.joints_command(), Qos::Reliable)
+        .await
+        .expect("publisher");
+    // A long fail-safe timeout: this test is about which commands are applied.
+    let mut child = spawn_sim(
+        &endpoint,
+        &[
+            "--scene",
+            "hand",
+            "--stepping",
+            "realtime",
+            "--command-timeout-ms",
+            "1000",
+        ],
+    );
+    within(DEFAULT_WAIT, states.recv())
+        .await
+        .expect("a first state");
+    wait_until(DEFAULT_WAIT, async || command.has_subscribers().await)
+        .await
+        .expect("the sim subscribes to commands");
+    let applied = async |states: &mut tokio::sync::mpsc::Receiver<(String, JointState)>, v: f64| {
+        within(Duration::from_secs(10), async {
+            while states.recv().await.expect("state").1.measured_torque[2] != v {}
+        })
+        .await
+        .is_ok()
+    };
+    let marked = |v: f64| {
+        let mut t = vec![0.0; 16];
+        t[2] = v;
+        t
+    };
+    let ctl = "simtest/ctl";
+    // Session A: sequence 1..=100 stamped 1e9 + seq ns.
+    for seq in 1..=100 {
+        put_stamped(&command, ctl, marked(0.01), seq, 1_000_000_000 + seq).await;
+    }
+    assert!(applied(&mut states, 0.01).await, "session A applied");
+    // Session B, a restarted controller: sequence from 1, stamped later.
+    for seq in 1..=10 {
+        put_stamped(&command, ctl, marked(0.02), seq, 2_000_000_000 + seq).await;
+    }
+    assert!(applied(&mut states, 0.02).await, "session B applied");
+    // Session A replayed, with sequence numbers above B's: stale (one at a time: the sim
+    // reads the latest command once per period).
+    for seq in 101..=103 {
+        put_stamped(&command, ctl, marked(0.03), seq, 1_000_000_000 + seq).await;
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    // B goes on; no state in between showed the replayed torque.
+    put_stamped(&command, ctl, marked(0.04), 11, 2_000_000_011).await;
+    within(Duration::from_secs(10), async {
+        loop {
+            let t = states.recv().await.expect("state").1.measured_torque[2];
+            assert_ne!(t, 0.03, "a replayed command was applied");
+            if t == 0.04 {
+                break;
+            }
+        }
+    })
+    .await
+    .expect("session B goes on");
+    let h = within(Duration::from_secs(10), async {
+        loop {
+            let (_, h) = health.recv().await.expect("health");
+            if rejected_in(&h).is_some_and(|n| n >= 1) {
+                break h;
+            }
+        }
+    })
+    .await
+    .expect("health counts the replayed commands rejected");
+    assert!(!h.detail.contains("stale 0"), "{}", h.detail);
     let _ = child.start_kill();
     let _ = within(Duration::from_secs(5), child.wait()).await;
 }

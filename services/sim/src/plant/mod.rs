@@ -195,10 +195,19 @@ impl Plant {
         self.gate.admit(seq, tau, &mut self.torque)
     }
 
-    /// Forget the last accepted command sequence number: the next command starts a new
-    /// session (a restarted controller numbers its commands from 1 again).
-    pub fn reset_command_sequence(&mut self) {
-        self.gate.reset_sequence();
+    /// As [`Plant::command`], with the header's sequence and stamp: a stale command (the rule:
+    /// [`crate::CommandOrder`]) is rejected and counted.
+    pub fn command_ordered(
+        &mut self,
+        order: crate::CommandOrder,
+        tau: &[f64],
+    ) -> Result<(), CommandError> {
+        self.gate.admit_ordered(Some(order), tau, &mut self.torque)
+    }
+
+    /// Command sessions started so far (a restarted controller starts one).
+    pub fn command_sessions(&self) -> u64 {
+        self.gate.sessions()
     }
 
     pub fn command_stats(&self) -> CommandStats {

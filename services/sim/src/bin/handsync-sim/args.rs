@@ -56,6 +56,15 @@ pub struct Args {
         default_value_t = 5.0
     )]
     pub command_timeout_ms: f64,
+    /// The only header source whose torque commands drive the hand (`<service>/<instance>`;
+    /// the controller's default is controller/main). Commands from any other source are
+    /// dropped and counted (`foreign` in health).
+    #[arg(
+        long,
+        env = "HANDSYNC_SIM_CONTROLLER_SOURCE",
+        default_value = "controller/main"
+    )]
+    pub controller_source: String,
     /// Stop (exit 0) after this many seconds of SIMULATED time.
     #[arg(long)]
     pub duration: Option<f64>,
@@ -119,6 +128,8 @@ pub struct LoopConfig {
     pub lockstep_timeout: Duration,
     /// No valid command for this long → zero torque (realtime: wall clock, lockstep: sim time).
     pub command_timeout: Duration,
+    /// The header source torque commands are accepted from.
+    pub controller_source: String,
     pub duration: Option<f64>,
     pub object_rate_hz: f64,
     pub contact_rate_hz: f64,
@@ -213,6 +224,9 @@ impl Args {
                 "--command-timeout-ms {command_timeout_ms} must be at most 1000 (a fail-safe, not a hold)"
             );
         }
+        if self.controller_source.is_empty() {
+            bail!("--controller-source must name the controller (e.g. controller/main)");
+        }
         if self.lockstep_timeout_ms == 0 {
             bail!("--lockstep-timeout-ms must be at least 1");
         }
@@ -234,6 +248,7 @@ impl Args {
             steps_per_period: steps_per_period as usize,
             lockstep_timeout: Duration::from_millis(self.lockstep_timeout_ms),
             command_timeout: Duration::from_secs_f64(command_timeout_ms * 1e-3),
+            controller_source: self.controller_source.clone(),
             duration: self.duration,
             object_rate_hz: positive("object-rate-hz", self.object_rate_hz)?,
             contact_rate_hz: positive("contact-rate-hz", self.contact_rate_hz)?,
@@ -264,6 +279,7 @@ mod tests {
         assert_eq!(c.release_after, Some(3.0));
         assert_eq!(c.grip_wait, 5.0);
         assert_eq!(c.command_timeout, Duration::from_millis(5));
+        assert_eq!(c.controller_source, "controller/main");
         let t = parse(&["--command-timeout", "2.5"]).expect("alias");
         assert_eq!(t.command_timeout, Duration::from_micros(2500));
         assert_eq!(parse(&["--grip-wait", "0"]).expect("0").grip_wait, 0.0);

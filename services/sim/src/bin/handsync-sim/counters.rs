@@ -13,6 +13,8 @@ pub struct Counters {
     /// Rejected by the plant's gate (stale sequence; wrong length / NaN never get this far,
     /// the bus subscriber drops those and counts them as invalid).
     pub commands_stale: AtomicU64,
+    /// Dropped by the command subscriber: not from the configured controller source.
+    pub commands_foreign: AtomicU64,
     /// Rejected by the plant's gate for length / NaN (a second line of defence).
     pub commands_invalid: AtomicU64,
     pub commands_clamped: AtomicU64,
@@ -52,15 +54,19 @@ pub struct CommandDrops {
 
 impl Counters {
     /// Every rejected command: dropped by the bus subscriber (wrong length, NaN/inf,
-    /// undecodable) or by the plant (stale sequence).
+    /// undecodable, another source) or by the plant (stale).
     pub fn rejected_commands(&self, drops: CommandDrops) -> u64 {
-        drops.invalid + drops.undecodable + get(&self.commands_stale) + get(&self.commands_invalid)
+        drops.invalid
+            + drops.undecodable
+            + get(&self.commands_stale)
+            + get(&self.commands_invalid)
+            + get(&self.commands_foreign)
     }
 
     /// The health detail line. `rejected commands: N` leads so tools can find it.
     pub fn detail(&self, drops: CommandDrops) -> String {
         format!(
-            "rejected commands: {} (invalid {}, undecodable {}, stale {}); sim time {:.3} s, periods {}, \
+            "rejected commands: {} (invalid {}, undecodable {}, stale {}, foreign {}); sim time {:.3} s, periods {}, \
              commands accepted {}, clamped {}; command timeouts {} (zero torque {:.3} ms after the last valid command); \
              lockstep timeouts {}, ignored answers {}; \
              overruns {}, dropped periods {}, max late {} us; disturbances applied {}, rejected {}; \
@@ -69,6 +75,7 @@ impl Counters {
             drops.invalid + get(&self.commands_invalid),
             drops.undecodable,
             get(&self.commands_stale),
+            get(&self.commands_foreign),
             get(&self.sim_time_ns) as f64 * 1e-9,
             get(&self.periods),
             get(&self.commands_accepted),
@@ -135,12 +142,13 @@ mod tests {
     fn detail_leads_with_the_rejected_total() {
         let c = Counters::default();
         add(&c.commands_stale, 2);
+        add(&c.commands_foreign, 4);
         let d = c.detail(CommandDrops {
             invalid: 3,
             undecodable: 1,
         });
         assert!(
-            d.starts_with("rejected commands: 6 (invalid 3, undecodable 1, stale 2)"),
+            d.starts_with("rejected commands: 10 (invalid 3, undecodable 1, stale 2, foreign 4)"),
             "{d}"
         );
     }

@@ -13,13 +13,13 @@ mod sim_loop;
 
 use anyhow::{Context, Result, anyhow};
 use clap::Parser;
-use counters::{CommandDrops, Counters};
+use counters::{BurstLog, CommandDrops, Counters};
 use handsync_bus::{Node, latest_value_handler};
 use handsync_proto::v1 as pb;
 use handsync_sim::{Plant, PlantOptions};
 use sim_loop::{CommandSlot, Inputs, SimLoop};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Duration;
 
 /// How often the health detail is refreshed (the node publishes health every second).
@@ -46,13 +46,29 @@ async fn main() -> Result<()> {
     let keys = node.keys().clone();
     let outputs = outputs::Outputs::declare(&node, &cfg.scene_name).await?;
 
-    // Torque commands: the bus subscriber validates (16 finite values) and writes the latest
-    // into a wait-free slot; it also unparks the sim thread, which waits for it in lockstep.
+    // Torque commands: the bus subscriber validates (16 finite values), drops (and counts)
+    // those from any other source than the configured controller, and writes the latest into
+    // a wait-free slot; it also unparks the sim thread, which waits for it in lockstep.
+    let counters = Arc::new(Counters::default());
     let waker: Arc<OnceLock<std::thread::Thread>> = Arc::new(OnceLock::new());
     let (to_slot, commands) = latest_value_handler(CommandSlot::EMPTY, CommandSlot::from_message);
     let wake = waker.clone();
+    let expected_source = cfg.controller_source.clone();
+    let foreign = counters.clone();
+    let foreign_log = Mutex::new(BurstLog::new("torque command from another source dropped"));
     let command_sub = node
         .subscribe::<pb::TorqueCommand, _>(&keys.joints_command(), move |m, key| {
+            let source = m.header.as_ref().map_or("", |h| h.source.as_str());
+            if source != expected_source {
+                counters::add(&foreign.commands_foreign, 1);
+                if let Ok(mut log) = foreign_log.lock() {
+                    let shown: String = source.chars().take(64).collect();
+                    log.record(&format_args!(
+                        "source {shown:?}; only {expected_source:?} drives the hand (--controller-source)"
+                    ));
+                }
+                return;
+            }
             to_slot(m, key);
             if let Some(t) = wake.get() {
                 t.unpark();
@@ -66,7 +82,6 @@ async fn main() -> Result<()> {
         .subscribe_channel::<pb::WristProfile>(&keys.sim_wrist(), 16)
         .await?;
 
-    let counters = Arc::new(Counters::default());
     let stop = Arc::new(AtomicBool::new(false));
     let inputs = Inputs {
         commands,
@@ -92,12 +107,15 @@ async fn main() -> Result<()> {
         })
         .context("starting the simulation thread")?;
     tracing::info!(
-        "sim: scene {}, {:?} at {} Hz ({} physics step(s) per period), hand {}",
+        "sim: scene {}, {:?} at {} Hz ({} physics step(s) per period), hand {}, torque from {:?} only, \
+         zero torque after {:.1} ms without a valid command",
         cfg.scene_name,
         cfg.stepping,
         cfg.rate_hz,
         cfg.steps_per_period,
-        bus.hand
+        bus.hand,
+        cfg.controller_source,
+        cfg.command_timeout.as_secs_f64() * 1e3
     );
 
     let drops = |s: &handsync_bus::TypedSubscriber| CommandDrops {

@@ -9,7 +9,7 @@ use crate::outputs::Outputs;
 use handsync_bus::SlotReader;
 use handsync_proto::v1 as pb;
 use handsync_sim::stepping::{Lockstep, RealTime, SimSchedule, StepDecision};
-use handsync_sim::{CommandError, CommandWatchdog, Plant, SimError};
+use handsync_sim::{CommandError, CommandOrder, CommandWatchdog, Plant, SimError};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::thread::Thread;
@@ -20,12 +20,11 @@ use tokio::sync::mpsc::Receiver;
 #[derive(Debug, Clone, Copy)]
 pub struct CommandSlot {
     pub torque: [f64; 16],
-    /// The command's own header sequence (stale check).
+    /// The command's own header sequence and stamp (freshness: `handsync_sim::CommandOrder`).
     pub sequence: u64,
+    pub stamp_ns: u64,
     /// The JointState sequence it answers (lockstep).
     pub state_sequence: u64,
-    /// Hash of the header source: a new source starts a new command session.
-    pub source: u64,
     /// The controller said ACTIVE (not IDLE or SAFE_STOP): it is driving the hand.
     pub active: bool,
     /// When the bus subscriber received it (the fail-safe's clock in realtime).
@@ -36,24 +35,22 @@ impl CommandSlot {
     pub const EMPTY: CommandSlot = CommandSlot {
         torque: [0.0; 16],
         sequence: 0,
+        stamp_ns: 0,
         state_sequence: 0,
-        source: 0,
         active: false,
         arrived: None,
     };
 
-    /// From a TorqueCommand the bus subscriber already validated (16 finite values).
+    /// From a TorqueCommand the bus subscriber already validated (16 finite values) and
+    /// found to come from the configured controller source.
     pub fn from_message(m: &pb::TorqueCommand) -> Option<CommandSlot> {
-        use std::hash::{Hash, Hasher};
         let torque: [f64; 16] = m.torque.as_slice().try_into().ok()?;
         let header = m.header.as_ref();
-        let mut h = std::hash::DefaultHasher::new();
-        header.map_or("", |h| h.source.as_str()).hash(&mut h);
         Some(CommandSlot {
             torque,
             sequence: header.map_or(0, |h| h.sequence),
+            stamp_ns: header.map_or(0, |h| h.stamp_ns),
             state_sequence: m.state_sequence,
-            source: h.finish(),
             active: m.mode == pb::ControlMode::Active as i32,
             arrived: Some(Instant::now()),
         })
@@ -83,7 +80,6 @@ pub struct SimLoop {
     contact_due: SimSchedule,
     hand_over: Option<HandOver>,
     commanded: bool,
-    source: Option<u64>,
     /// The fail-safe: no valid command for `--command-timeout-ms` → zero torque.
     watchdog: CommandWatchdog,
     /// Wall-clock origin of the realtime schedule (the realtime fail-safe's clock).
@@ -117,7 +113,6 @@ impl SimLoop {
             stop,
             hand_over: None,
             commanded: false,
-            source: None,
             watchdog,
             origin: Instant::now(),
             reject_log: BurstLog::new("torque command rejected"),
@@ -245,15 +240,24 @@ impl SimLoop {
         Ok(())
     }
 
-    /// Hands a command to the plant's gate (which rejects stale sequences and clamps).
+    /// Hands a command (from the configured controller source: the subscriber dropped the
+    /// others) to the plant's gate, which rejects stale ones (`handsync_sim::CommandOrder`:
+    /// a strictly increasing sequence per session, sessions ordered by stamp) and clamps.
     fn admit(&mut self, cmd: &CommandSlot) -> bool {
-        if self.source != Some(cmd.source) || cmd.sequence == 1 {
-            // A new publisher, or one that restarted: its sequence numbers start over.
-            self.plant.reset_command_sequence();
-            self.source = Some(cmd.source);
-        }
         let clamped_before = self.plant.command_stats().clamped_commands;
-        match self.plant.command(Some(cmd.sequence), &cmd.torque) {
+        let order = CommandOrder {
+            sequence: cmd.sequence,
+            stamp_ns: cmd.stamp_ns,
+        };
+        let sessions_before = self.plant.command_sessions();
+        let result = self.plant.command_ordered(order, &cmd.torque);
+        if self.plant.command_sessions() > sessions_before && sessions_before > 0 {
+            tracing::info!(
+                "torque commands: a new session (sequence {} after a restart of the controller)",
+                cmd.sequence
+            );
+        }
+        match result {
             Ok(()) => {
                 let arrived = self.arrival(cmd);
                 self.watchdog.valid_command(arrived);
@@ -273,7 +277,9 @@ impl SimLoop {
             }
             Err(e) => {
                 match e {
-                    CommandError::Stale { .. } => add(&self.counters.commands_stale, 1),
+                    CommandError::Stale { .. } | CommandError::OldSession { .. } => {
+                        add(&self.counters.commands_stale, 1)
+                    }
                     // The bus subscriber already drops these; counted as stale would mislead.
                     _ => add(&self.counters.commands_invalid, 1),
                 }
