@@ -186,8 +186,38 @@ impl Keys {
 
 /// Keys of the segmenter, which serves every hand: `handsync/segmenter/...`.
 pub mod segmenter {
-    use super::{ROOT, check_part};
-    use crate::error::BusResult;
+    use super::ROOT;
+    use crate::error::{BusError, BusResult};
+
+    /// The longest segmentation job id.
+    pub const MAX_JOB_ID: usize = 64;
+
+    /// Checks a segmentation job id: 1 to [`MAX_JOB_ID`] characters of `A–Z a–z 0–9 . _ -`,
+    /// not starting with `.`. A job id is a key chunk, a file name and text the dashboard
+    /// shows: nothing in it may read as a wildcard, a path or markup.
+    pub fn check_job_id(id: &str) -> BusResult<&str> {
+        let why = if id.is_empty() {
+            Some("empty")
+        } else if id.len() > MAX_JOB_ID {
+            Some("longer than 64 characters")
+        } else if id.starts_with('.') {
+            Some("starts with '.'")
+        } else if !id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'.' | b'_' | b'-'))
+        {
+            Some("has a character outside A-Z a-z 0-9 . _ -")
+        } else {
+            None
+        };
+        match why {
+            Some(why) => Err(BusError::InvalidKeyPart {
+                part: id.chars().take(80).collect(),
+                why,
+            }),
+            None => Ok(id),
+        }
+    }
 
     /// Queryable to submit a job.
     pub fn jobs_submit() -> String {
@@ -197,21 +227,21 @@ pub mod segmenter {
     pub fn job_progress(job_id: &str) -> BusResult<String> {
         Ok(format!(
             "{ROOT}/segmenter/jobs/{}/progress",
-            check_part(job_id)?
+            check_job_id(job_id)?
         ))
     }
     /// Queryable with the result of one job.
     pub fn job_result(job_id: &str) -> BusResult<String> {
         Ok(format!(
             "{ROOT}/segmenter/jobs/{}/result",
-            check_part(job_id)?
+            check_job_id(job_id)?
         ))
     }
     /// Queryable cancelling one job.
     pub fn job_cancel(job_id: &str) -> BusResult<String> {
         Ok(format!(
             "{ROOT}/segmenter/jobs/{}/cancel",
-            check_part(job_id)?
+            check_job_id(job_id)?
         ))
     }
     /// Everything about jobs.
@@ -285,6 +315,28 @@ pub fn message_type_of(key: &str) -> Option<&'static str> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn job_ids_are_plain_names() {
+        for ok in ["kill1", "psi-only", "seg-12-1765950000000-3", "a.b_c"] {
+            assert!(segmenter::check_job_id(ok).is_ok(), "{ok}");
+        }
+        let long = "x".repeat(65);
+        for bad in [
+            "",
+            "a/b",
+            "*",
+            "..",
+            ".hidden",
+            "<img src=x onerror=alert(1)>",
+            "<svg\tonload=alert(1)>",
+            "job\u{2028}",
+            long.as_str(),
+        ] {
+            assert!(segmenter::check_job_id(bad).is_err(), "{bad:?}");
+        }
+        assert!(segmenter::job_progress("<b>").is_err());
+    }
 
     #[test]
     fn command_keys_are_the_instructions() {

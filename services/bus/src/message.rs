@@ -123,7 +123,11 @@ bus_message!(TaskGoal, "handsync.v1.TaskGoal", |m| {
 bus_message!(TaskPlan, "handsync.v1.TaskPlan");
 bus_message!(Demonstration, "handsync.v1.Demonstration");
 bus_message!(SegmentationJob, "handsync.v1.SegmentationJob");
-bus_message!(JobProgress, "handsync.v1.JobProgress");
+bus_message!(JobProgress, "handsync.v1.JobProgress", |m| {
+    crate::keys::segmenter::check_job_id(&m.job_id)
+        .map(|_| ())
+        .map_err(|e| format!("job_id: {e}"))
+});
 bus_message!(SegmentationResult, "handsync.v1.SegmentationResult");
 bus_message!(ControllerTelemetry, "handsync.v1.ControllerTelemetry");
 bus_message!(Health, "handsync.v1.Health");

@@ -141,27 +141,43 @@ function services(list) {
   }));
 }
 
+// Every bus string goes in as text (textContent / DOM nodes), never as markup.
+function el(tag, cls, text) {
+  const e = document.createElement(tag);
+  if (cls) e.className = cls;
+  if (text !== undefined) e.textContent = text;
+  return e;
+}
+
+function bar(fraction) {
+  const b = el("div", "bar"), fill = el("div");
+  const pct = Number.isFinite(fraction) ? Math.min(100, Math.max(0, 100 * fraction)) : 0;
+  fill.style.width = `${pct}%`;
+  b.append(fill);
+  return b;
+}
+
 function jobs(list) {
-  const el = document.getElementById("jobs");
+  const box = document.getElementById("jobs");
   if (!list.length) return;
-  el.replaceChildren(...list.map((j) => {
-    const d = document.createElement("div");
-    const pct = j.total ? (100 * j.done) / j.total : 0;
-    d.innerHTML = `<div>${j.id}: ${j.state} ${j.done}/${j.total} trials, best log-lik ${fmt(j.best_ll, 1)} <span class="muted"></span></div><div class="bar"><div style="width:${pct}%"></div></div>`;
-    d.querySelector(".muted").textContent = j.message;
+  box.replaceChildren(...list.map((j) => {
+    const d = el("div");
+    d.dataset.job = j.id;
+    const line = el("div", "", `${j.id}: ${j.state} ${j.done}/${j.total} trials, best log-lik ${fmt(j.best_ll, 1)} `);
+    line.append(el("span", "muted", j.message));
+    d.append(line, bar(j.total ? j.done / j.total : 0));
     return d;
   }));
 }
 
 function lab(l) {
   if (!l) return;
-  const el = document.getElementById("lab");
-  const pct = l.replicates ? (100 * l.successes) / l.replicates : 0;
-  const d = document.createElement("div");
-  d.innerHTML = `<div class="what"></div><div class="bar"><div style="width:${pct}%"></div></div><div class="muted"></div>`;
-  d.querySelector(".what").textContent = `${l.experiment}: ${l.object}${l.task ? " " + l.task : ""} (${l.controller}), attempt ${l.attempt} of at most ${l.max_attempts}, ${l.successes}/${l.replicates} held, ${l.phase}`;
-  d.querySelector(".muted").textContent = l.verdict ? `last trial: ${l.verdict}` : "";
-  el.replaceChildren(d);
+  const box = document.getElementById("lab");
+  const what = `${l.experiment}: ${l.object}${l.task ? " " + l.task : ""} (${l.controller}), attempt ${l.attempt} of at most ${l.max_attempts}, ${l.successes}/${l.replicates} held, ${l.phase}`;
+  const d = el("div");
+  d.append(el("div", "what", what), bar(l.replicates ? l.successes / l.replicates : 0),
+    el("div", "muted", l.verdict ? `last trial: ${l.verdict}` : ""));
+  box.replaceChildren(d);
 }
 
 function onFrame(f) {

@@ -20,6 +20,8 @@ pub struct Aggregator {
     started: Instant,
     seq: u64,
     messages: u64,
+    /// Messages dropped here (a job id that is not a plain name), beside the node's drops.
+    rejected: u64,
     telemetry: TelemetryWindow,
     grasp: Option<(GraspPlan, Instant)>,
     contacts: [Option<(ContactFrame, bool, Instant)>; 4],
@@ -64,6 +66,7 @@ impl Aggregator {
             started,
             seq: 0,
             messages: 0,
+            rejected: 0,
             telemetry: TelemetryWindow::default(),
             grasp: None,
             contacts: Default::default(),
@@ -124,10 +127,13 @@ impl Aggregator {
         self.messages += 1;
         self.lab = Some((s, now));
     }
-    /// Segmentation job progress.
+    /// Segmentation job progress. A job id that is not a plain name
+    /// (`handsync_bus::segmenter::check_job_id`) is dropped and counted (the bus subscriber
+    /// already drops those; this is the second line).
     pub fn on_job_progress(&mut self, p: JobProgress, now: Instant) {
         self.messages += 1;
-        if p.job_id.is_empty() {
+        if handsync_bus::segmenter::check_job_id(&p.job_id).is_err() {
+            self.rejected += 1;
             return;
         }
         self.jobs.insert(p.job_id.clone(), (p, now));
@@ -148,7 +154,8 @@ impl Aggregator {
         self.messages
     }
 
-    /// The frame of this tick; `dropped` is what the monitor's node rejected so far.
+    /// The frame of this tick; `dropped` is what the monitor's node rejected so far (the
+    /// frame adds what the aggregator itself dropped).
     pub fn frame(&mut self, now: Instant, dropped: u64) -> Frame {
         self.seq += 1;
         let age = |at: &Instant| now.saturating_duration_since(*at).as_secs_f64();
@@ -240,7 +247,7 @@ impl Aggregator {
             }),
             bus: BusView {
                 messages: self.messages,
-                dropped,
+                dropped: dropped + self.rejected,
             },
         }
     }
@@ -363,11 +370,22 @@ mod tests {
             );
         }
         a.on_job_progress(JobProgress::default(), t0);
+        a.on_job_progress(
+            JobProgress {
+                job_id: "<img src=x onerror=alert(1)>".into(),
+                ..Default::default()
+            },
+            t0,
+        );
         let f = a.frame(t0 + Duration::from_secs(1), 0);
         assert_eq!(f.jobs.len(), MAX_JOBS);
         assert_eq!(f.jobs[0].id, format!("job{}", MAX_JOBS + 2));
         assert_eq!(f.jobs[0].state, "running");
         assert!(f.jobs.iter().all(|j| j.id != "job0"));
+        assert_eq!(
+            f.bus.dropped, 2,
+            "the empty and the markup job id are dropped, counted"
+        );
     }
 
     #[test]

@@ -29,6 +29,7 @@ pub struct WebMetrics {
     frames_sent: Counter,
     commands_sent: Counter,
     commands_refused: Counter,
+    ws_refused: Counter,
 }
 
 impl WebMetrics {
@@ -50,6 +51,10 @@ impl WebMetrics {
             commands_refused: registry.counter(
                 "handsync_monitor_commands_refused_total",
                 "Operator commands refused (read-only, authentication or bad input).",
+            )?,
+            ws_refused: registry.counter(
+                "handsync_monitor_ws_refused_total",
+                "WebSocket upgrades refused: opened by a page of another origin.",
             )?,
         })
     }
@@ -215,7 +220,47 @@ async fn disturbance(State(s): State<AppState>, headers: HeaderMap, body: Bytes)
     send(&s, &headers, &body, commands::parse_disturbance).await
 }
 
-async fn ws(State(s): State<AppState>, upgrade: WebSocketUpgrade) -> Response {
+/// Whether a WebSocket may open: a browser names the page that opens it in `Origin`, and only
+/// the dashboard's own page (`http://` or `https://` + this request's `Host`) may read the bus
+/// through it, not another site the operator has open. A request without `Origin` is not a
+/// browser page's (tools, tests) and is let in; `Origin: null` is refused.
+pub fn origin_allowed(headers: &HeaderMap) -> bool {
+    let Some(origin) = headers.get(header::ORIGIN) else {
+        return true;
+    };
+    let (Ok(origin), Some(Ok(host))) = (
+        origin.to_str(),
+        headers.get(header::HOST).map(|h| h.to_str()),
+    ) else {
+        return false;
+    };
+    origin
+        .strip_prefix("http://")
+        .or_else(|| origin.strip_prefix("https://"))
+        .is_some_and(|o| o.eq_ignore_ascii_case(host))
+}
+
+async fn ws(State(s): State<AppState>, headers: HeaderMap, upgrade: WebSocketUpgrade) -> Response {
+    if !origin_allowed(&headers) {
+        s.metrics.ws_refused.inc();
+        let shown: String = headers
+            .get(header::ORIGIN)
+            .and_then(|o| o.to_str().ok())
+            .unwrap_or("?")
+            .chars()
+            .take(100)
+            .collect();
+        // Logged once per burst: at most once a second.
+        static LAST_LOG_S: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let now_s = handsync_bus::wall_clock_ns() / 1_000_000_000;
+        if LAST_LOG_S.swap(now_s, Ordering::Relaxed) != now_s {
+            tracing::warn!("WebSocket from origin {shown:?} refused (not the dashboard's page)");
+        }
+        return error(
+            StatusCode::FORBIDDEN,
+            "WebSocket refused: opened by a page of another origin than the dashboard",
+        );
+    }
     if s.clients.fetch_add(1, Ordering::SeqCst) >= MAX_CLIENTS {
         s.clients.fetch_sub(1, Ordering::SeqCst);
         return error(
@@ -269,6 +314,40 @@ mod tests {
     use axum::body::Body;
     use axum::http::Request;
     use tower::ServiceExt;
+
+    #[test]
+    fn only_the_dashboards_own_page_opens_the_websocket() {
+        let with = |pairs: &[(header::HeaderName, &str)]| {
+            let mut h = HeaderMap::new();
+            for (k, v) in pairs {
+                h.insert(k.clone(), HeaderValue::from_str(v).unwrap());
+            }
+            origin_allowed(&h)
+        };
+        let host = (header::HOST, "127.0.0.1:8080");
+        assert!(with(&[host.clone()]), "no Origin: not a browser page");
+        assert!(with(&[
+            host.clone(),
+            (header::ORIGIN, "http://127.0.0.1:8080")
+        ]));
+        assert!(with(&[
+            host.clone(),
+            (header::ORIGIN, "https://127.0.0.1:8080")
+        ]));
+        for bad in [
+            "http://evil.example",
+            "http://127.0.0.1:8081",
+            "http://127.0.0.1:8080.evil.example",
+            "null",
+            "file://",
+        ] {
+            assert!(!with(&[host.clone(), (header::ORIGIN, bad)]), "{bad}");
+        }
+        assert!(
+            !with(&[(header::ORIGIN, "http://127.0.0.1:8080")]),
+            "no Host"
+        );
+    }
 
     fn app(auth: OperatorAuth) -> (Router, mpsc::Receiver<Command>, MetricsRegistry) {
         let (_tx, frames) = watch::channel(Arc::<str>::from("{\"type\":\"frame\",\"seq\":7}"));

@@ -1,6 +1,7 @@
 //! Headless Chromium opens the dashboard while fake services publish on an isolated bus:
-//! every plot receives data, a stopped service shows as down, and a screenshot is saved to
-//! `out/monitor-screenshot.png` (repository root). Skips with a message when no Chromium is
+//! every plot receives data, a stopped service shows as down, a job id or message carrying a
+//! script runs nothing, and a screenshot is saved to `out/monitor-screenshot.png` (repository
+//! root). Skips with a message when no Chromium is
 //! installed, unless HANDSYNC_REQUIRE_CHROMIUM=1 (CI sets it) makes that a failure.
 //! Chromium is driven over the DevTools protocol (Runtime.evaluate, Page.captureScreenshot).
 
@@ -213,6 +214,73 @@ async fn dashboard_in_headless_chromium() {
     eprintln!(
         "measured: page after {:.1} s: {p}",
         t_start.elapsed().as_secs_f64()
+    );
+
+    // Stored XSS through the bus: a job id carrying a script (dropped by the monitor: not a
+    // plain name) and a good job whose message carries one (shown as text).
+    let hostile = controller
+        .publisher::<handsync_proto::v1::JobProgress>(
+            &handsync_bus::segmenter::job_progress("x1").unwrap(),
+            handsync_bus::Qos::Reliable,
+        )
+        .await
+        .unwrap();
+    let script = |n: u32| format!("<img src=x onerror=\"window.__xss={n}\">");
+    for _ in 0..5 {
+        for (id, message) in [(script(1), "id".to_string()), ("xss-msg".into(), script(2))] {
+            let m = handsync_proto::v1::JobProgress {
+                job_id: id,
+                state: handsync_proto::v1::JobState::Running as i32,
+                trials_total: 4,
+                message,
+                ..Default::default()
+            };
+            hostile
+                .put_raw(prost::Message::encode_to_vec(&m))
+                .await
+                .unwrap();
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let shown = within(Duration::from_secs(10), async {
+        loop {
+            let v = cdp
+                .eval(
+                    r#"JSON.stringify({
+  job: !!document.querySelector('#jobs [data-job="xss-msg"]'),
+  xss: window.__xss === undefined ? null : window.__xss,
+  imgs: document.querySelectorAll('#jobs img, #lab img').length,
+  text: document.getElementById('jobs').textContent,
+  ids: [...document.querySelectorAll('#jobs [data-job]')].map(d => d.dataset.job),
+})"#,
+                )
+                .await;
+            let v: Value = serde_json::from_str(v.as_str().unwrap_or("{}")).unwrap_or(Value::Null);
+            if v["job"] == true {
+                break v;
+            }
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
+    })
+    .await
+    .expect("the job with the hostile message shows up");
+    eprintln!("measured: hostile job strings on the page: {shown}");
+    assert_eq!(shown["xss"], Value::Null, "a script from the bus ran");
+    assert_eq!(shown["imgs"], 0, "bus text became markup");
+    assert!(
+        shown["text"]
+            .as_str()
+            .unwrap()
+            .contains("<img src=x onerror="),
+        "the hostile message is shown as text"
+    );
+    assert!(
+        shown["ids"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|id| !id.as_str().unwrap().contains('<')),
+        "the job id carrying a script is dropped"
     );
 
     sim.stop().await.unwrap();

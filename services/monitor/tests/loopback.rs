@@ -76,6 +76,29 @@ async fn dashboard_streams_the_bus_accepts_commands_and_exports_metrics() {
     let hello = next_json(&mut ws).await;
     assert_eq!(hello["type"], "hello");
     assert_eq!(hello["hand"], HAND);
+    // A page of another origin may not open it (the dashboard's own page may).
+    {
+        use tokio_tungstenite::tungstenite::client::IntoClientRequest;
+        let url = format!("ws://{}/ws", mon.http);
+        for (origin, ok) in [
+            ("http://evil.example".to_string(), false),
+            (format!("http://{}", mon.http), true),
+        ] {
+            let mut req = url.as_str().into_client_request().unwrap();
+            req.headers_mut().insert("origin", origin.parse().unwrap());
+            let r = within(DEFAULT_WAIT, tokio_tungstenite::connect_async(req))
+                .await
+                .unwrap();
+            match r {
+                Ok(_) => assert!(ok, "{origin} opened the WebSocket"),
+                Err(tokio_tungstenite::tungstenite::Error::Http(resp)) => {
+                    assert!(!ok, "{origin} refused");
+                    assert_eq!(resp.status(), 403);
+                }
+                Err(e) => panic!("{origin}: {e}"),
+            }
+        }
+    }
     assert_eq!(hello["commands"], true);
     assert_eq!(hello["kappa_star"][0], 0.15);
 
