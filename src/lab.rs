@@ -37,6 +37,15 @@ pub struct LabArgs {
     /// An MCAP recording of every trial (under OUT/mcap/).
     #[arg(long)]
     pub record: bool,
+    /// Algorithm 1's warm start: an adaptive trial starts from the gains its cell's previous
+    /// trial ended with (OUT/gains/); without it every trial starts from zero gains.
+    #[arg(long)]
+    pub warm_start: bool,
+    /// The adaptive controller's initial gains: a gains file, or `zero` (default: the trained
+    /// `models/controller/gains-left.json` when present, under HANDSYNC_MODELS_DIR or the
+    /// current folder, as the controller itself loads it).
+    #[arg(long)]
+    pub gains: Option<String>,
     /// Output folder (default out/lab/<experiment>/).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -53,6 +62,27 @@ pub struct LabArgs {
     /// Also start the dashboard on the run's bus.
     #[arg(long)]
     pub monitor_http: Option<std::net::SocketAddr>,
+}
+
+/// `--gains`: a file, `zero`, or the trained gains the controller would load by default.
+fn initial_gains(arg: Option<&str>) -> Result<Option<PathBuf>> {
+    match arg {
+        Some("zero") => Ok(None),
+        Some(file) => {
+            let p = PathBuf::from(file);
+            if !p.is_file() {
+                bail!("--gains {file}: no such file (a gains file, or `zero`)");
+            }
+            Ok(Some(p))
+        }
+        None => {
+            let models = std::env::var_os("HANDSYNC_MODELS_DIR")
+                .map(PathBuf::from)
+                .unwrap_or_else(|| PathBuf::from("models"));
+            let p = models.join("controller").join("gains-left.json");
+            Ok(p.is_file().then_some(p))
+        }
+    }
 }
 
 fn options(a: &LabArgs, bus: &BusConfig) -> Result<LabOptions> {
@@ -95,6 +125,8 @@ fn options(a: &LabArgs, bus: &BusConfig) -> Result<LabOptions> {
         stepping,
         seed: a.seed,
         record: a.record,
+        warm_start: a.warm_start,
+        initial_gains: initial_gains(a.gains.as_deref())?,
         out: a
             .out
             .clone()

@@ -21,6 +21,10 @@ fn options(experiment: Experiment, out: &std::path::Path) -> LabOptions {
         stepping: Stepping::Lockstep,
         seed: 1,
         record: false,
+        // The wrist-rotation smoke also checks Algorithm 1's warm start: a judged trial
+        // leaves its gains for the next one.
+        warm_start: experiment == Experiment::WristRotation,
+        initial_gains: None,
         out: out.to_path_buf(),
         protocol: Protocol::smoke(),
         hand: "left".into(),
@@ -73,6 +77,14 @@ async fn smoke(experiment: Experiment, figure: &str) {
     }
     let csv = std::fs::read_to_string(out.join("trials.csv")).unwrap();
     assert_eq!(csv.lines().count(), 2, "header and the one trial");
+    if experiment == Experiment::WristRotation {
+        let gains = out.join("gains").join("cuboid.json");
+        let text = std::fs::read_to_string(&gains).expect("the judged trial kept its gains");
+        assert!(
+            text.contains("handsync-controller/adaptive-gains/v1"),
+            "{text}"
+        );
+    }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains(LabObject::Cuboid.label()));
     let _ = std::fs::remove_dir_all(&out);

@@ -22,6 +22,9 @@ pub struct RunInfo {
     pub stepping: String,
     pub seed: u64,
     pub protocol: Protocol,
+    /// How the adaptive controller's gains start: "zero gains", "gains-left.json", with
+    /// "warm start" when each trial carries on from its cell's previous one.
+    pub adaptive_start: String,
     /// Wall-clock seconds of the whole run, per controller.
     pub wall_s: Vec<(Controller, f64)>,
 }
@@ -91,8 +94,13 @@ fn report_md(info: &RunInfo, trials: &[TrialResult], fig: &str) -> String {
     let _ = writeln!(out, "# {title}\n");
     let _ = writeln!(
         out,
-        "`handsync lab {}`: {} successes wanted per cell, at most {} attempts, stepping {}, seed {}. Trial: {what}.\n",
-        info.experiment, info.replicates, info.max_attempts, info.stepping, info.seed
+        "`handsync lab {}`: {} successes wanted per cell, at most {} attempts, stepping {}, seed {}, adaptive gains from {}. Trial: {what}.\n",
+        info.experiment,
+        info.replicates,
+        info.max_attempts,
+        info.stepping,
+        info.seed,
+        info.adaptive_start
     );
     let _ = writeln!(
         out,

@@ -12,6 +12,11 @@ pub enum RunError {
         "{name} is not built (no {path}); build the services with cargo build --release --workspace --bins, or set HANDSYNC_BIN_DIR"
     )]
     MissingBinary { name: String, path: PathBuf },
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("starting {path}: {source}")]
     Spawn {
         path: PathBuf,

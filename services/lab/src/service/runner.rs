@@ -34,6 +34,13 @@ pub struct LabOptions {
     pub seed: u64,
     /// An MCAP file per trial under `out/mcap/`.
     pub record: bool,
+    /// The adaptive controller's initial guess (a gains file, `models/controller/` format);
+    /// `None`: zero gains.
+    pub initial_gains: Option<PathBuf>,
+    /// Algorithm 1's warm start: each adaptive trial starts from the gains the previous judged
+    /// trial of its cell (object, task) ended with, kept under `out/gains/`; the first starts
+    /// from `initial_gains`.
+    pub warm_start: bool,
     pub out: PathBuf,
     pub protocol: Protocol,
     pub hand: String,
@@ -52,6 +59,28 @@ pub struct RunOutcome {
     pub info: RunInfo,
     pub written: Written,
     pub table: String,
+}
+
+/// The initial gains of an adaptive trial and where it keeps its final ones (`--warm-start`).
+fn gains_of(spec: TrialSpec, opts: &LabOptions, cell: &std::path::Path) -> TrialSpec {
+    if spec.controller != Controller::Adaptive {
+        return spec;
+    }
+    let (initial_gains, keep_gains) = if opts.warm_start {
+        let initial = if cell.exists() {
+            Some(cell.to_path_buf())
+        } else {
+            opts.initial_gains.clone()
+        };
+        (initial, Some(cell.to_path_buf()))
+    } else {
+        (opts.initial_gains.clone(), None)
+    };
+    TrialSpec {
+        initial_gains,
+        keep_gains,
+        ..spec
+    }
 }
 
 fn status(
@@ -190,6 +219,17 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
         stepping: opts.stepping.name().into(),
         seed: opts.seed,
         protocol: opts.protocol,
+        adaptive_start: format!(
+            "{}{}",
+            opts.initial_gains
+                .as_deref()
+                .map_or("zero gains".to_string(), |p| p.display().to_string()),
+            if opts.warm_start {
+                ", warm start (Algorithm 1)"
+            } else {
+                ""
+            }
+        ),
         wall_s: vec![],
     };
     for &controller in &opts.controllers {
@@ -198,6 +238,13 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
             for &task in &tasks {
                 let mut successes = 0;
                 let mut attempt = 0;
+                let cell_gains = opts.out.join("gains").join(format!(
+                    "{}{}.json",
+                    object.scene(),
+                    task.map_or(String::new(), |t| format!("-{}", t.name()))
+                ));
+                // A warm start begins at the run's initial guess, not at an earlier run's.
+                let _ = std::fs::remove_file(&cell_gains);
                 while successes < opts.replicates
                     && attempt < opts.max_attempts
                     && !interrupted.load(std::sync::atomic::Ordering::Relaxed)
@@ -220,7 +267,10 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
                         protocol: opts.protocol,
                         stepping: opts.stepping,
                         record: None,
+                        initial_gains: None,
+                        keep_gains: None,
                     };
+                    let spec = gains_of(spec, &opts, &cell_gains);
                     let spec = TrialSpec {
                         record: opts
                             .record

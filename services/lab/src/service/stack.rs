@@ -13,6 +13,7 @@ use tokio::process::{Child, Command};
 use super::binaries::Binaries;
 use super::error::RunError;
 use super::trial_run::TrialSpec;
+use crate::protocol::Controller;
 
 /// How the sim advances.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -118,7 +119,7 @@ impl Stack {
                 Duration::from_secs(60),
             )
             .await?;
-        let ctrl_args: Vec<String> = [
+        let mut ctrl_args: Vec<String> = [
             "--controller",
             spec.controller.name(),
             "--status-every",
@@ -128,6 +129,9 @@ impl Stack {
         ]
         .map(String::from)
         .to_vec();
+        if spec.keep_gains.is_some() && spec.controller == Controller::Adaptive {
+            ctrl_args.push("--save-gains".into());
+        }
         stack.children.push((
             "controller",
             spawn(

@@ -34,6 +34,12 @@ pub struct TrialSpec {
     pub stepping: Stepping,
     /// MCAP file of the trial (`--record`).
     pub record: Option<PathBuf>,
+    /// The adaptive controller's initial gains (a gains file; `None`: zero gains).
+    pub initial_gains: Option<PathBuf>,
+    /// `--warm-start`: where this trial's final gains are kept for the next trial of its cell
+    /// (Algorithm 1: "once a task is completed, store the trained gains and use them as the
+    /// initial guess for new trials"); not when the trial was aborted.
+    pub keep_gains: Option<PathBuf>,
 }
 
 impl TrialSpec {
@@ -102,6 +108,25 @@ impl TrialSpec {
             Experiment::InHand => GraspCriteria::in_hand(),
         }
     }
+}
+
+/// The gains file the controller of a trial loads and, with `--save-gains`, writes on stop
+/// (`HANDSYNC_MODELS_DIR/controller/gains-left.json`; the lab runs the left hand).
+const GAINS_FILE: &str = "gains-left.json";
+
+/// Copies the gains a successful trial saved into the cell's file: temp + rename, so an
+/// interrupted copy never leaves half a file for the next trial.
+fn keep_gains(saved: &Path, cell: &Path) -> Result<(), RunError> {
+    let io = |source| RunError::Io {
+        path: cell.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = cell.parent() {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    let tmp = cell.with_extension("json.tmp");
+    std::fs::copy(saved, &tmp).map_err(io)?;
+    std::fs::rename(&tmp, cell).map_err(io)
 }
 
 /// What is published during a trial on the runner's node.
@@ -200,6 +225,14 @@ pub async fn run_trial(
         spec.slug()
     ));
     let _ = std::fs::create_dir_all(&models);
+    let trial_gains = models.join("controller").join(GAINS_FILE);
+    if let Some(initial) = &spec.initial_gains {
+        let _ = std::fs::create_dir_all(models.join("controller"));
+        std::fs::copy(initial, &trial_gains).map_err(|source| RunError::Io {
+            path: initial.to_path_buf(),
+            source,
+        })?;
+    }
     phase("start");
     let stack = Stack::start(node.session(), &keys, bins, rendezvous, spec, logs, &models).await;
     let mut stack = match stack {
@@ -286,6 +319,12 @@ pub async fn run_trial(
     phase("judged");
     stack.stop(Duration::from_secs(3)).await;
     stop_children(&mut recorder, Duration::from_secs(5)).await;
+    if let Some(cell) = &spec.keep_gains
+        && !matches!(verdict, Verdict::Aborted { .. })
+        && trial_gains.exists()
+    {
+        keep_gains(&trial_gains, cell)?;
+    }
     let _ = std::fs::remove_dir_all(&models);
 
     let displacement: Vec<(f64, f64)> = match &reference {
