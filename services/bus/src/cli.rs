@@ -25,6 +25,9 @@ pub struct BusArgs {
     /// A zenoh JSON5 config file as the base (TLS, auth, access control; also HANDSYNC_ZENOH_CONFIG).
     #[arg(long, global = true)]
     pub zenoh_config: Option<PathBuf>,
+    /// Largest message accepted, bytes (also HANDSYNC_ZENOH_MAX_MESSAGE_SIZE; default 32 MiB).
+    #[arg(long, global = true, value_name = "BYTES")]
+    pub max_message_size: Option<usize>,
 }
 
 impl BusArgs {
@@ -37,6 +40,7 @@ impl BusArgs {
             listen: (!self.listen.is_empty()).then(|| self.listen.clone()),
             multicast_scouting: None,
             zenoh_config: self.zenoh_config.clone(),
+            max_message_size: self.max_message_size,
         })
     }
 

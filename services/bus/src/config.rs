@@ -72,6 +72,10 @@ pub struct BusLayer {
     pub multicast_scouting: Option<bool>,
     /// A zenoh JSON5 config file used as the base (TLS, authentication, access control...).
     pub zenoh_config: Option<PathBuf>,
+    /// Largest message this session accepts, bytes (zenoh's
+    /// `transport/link/rx/max_message_size`; default [`DEFAULT_MAX_MESSAGE_SIZE`]). A larger
+    /// one is dropped by zenoh's defragmentation before any handsync code sees it.
+    pub max_message_size: Option<usize>,
 }
 
 impl BusLayer {
@@ -86,7 +90,8 @@ impl BusLayer {
             connect,
             listen,
             multicast_scouting,
-            zenoh_config
+            zenoh_config,
+            max_message_size
         );
         self
     }
@@ -116,7 +121,8 @@ impl BusLayer {
 
     /// The environment layer: `HANDSYNC_HAND`, `HANDSYNC_ZENOH_MODE`,
     /// `HANDSYNC_ZENOH_CONNECT` / `HANDSYNC_ZENOH_LISTEN` (comma-separated endpoints),
-    /// `HANDSYNC_ZENOH_MULTICAST` (true/false), `HANDSYNC_ZENOH_CONFIG` (path).
+    /// `HANDSYNC_ZENOH_MULTICAST` (true/false), `HANDSYNC_ZENOH_CONFIG` (path),
+    /// `HANDSYNC_ZENOH_MAX_MESSAGE_SIZE` (bytes).
     pub fn from_env_with(get: impl Fn(&str) -> Option<String>) -> BusResult<BusLayer> {
         let list = |v: String| -> Vec<String> {
             v.split(',')
@@ -140,6 +146,15 @@ impl BusLayer {
                 })
                 .transpose()?,
             zenoh_config: get("HANDSYNC_ZENOH_CONFIG").map(PathBuf::from),
+            max_message_size: get("HANDSYNC_ZENOH_MAX_MESSAGE_SIZE")
+                .map(|v| {
+                    v.trim().parse::<usize>().map_err(|_| {
+                        BusError::Config(format!(
+                            "HANDSYNC_ZENOH_MAX_MESSAGE_SIZE={v:?}: expected a number of bytes"
+                        ))
+                    })
+                })
+                .transpose()?,
         })
     }
 
@@ -224,8 +239,48 @@ impl BusConfig {
         if let Some(m) = multicast {
             set(&mut cfg, "scouting/multicast/enabled", m.to_string())?;
         }
+        // zenoh's own default (1 GiB) is never used: a peer could make every session buffer
+        // that much per message. A zenoh config file's own lower or higher value stands.
+        let max = match l.max_message_size {
+            Some(n) => Some(n),
+            None if cfg
+                .get_json("transport/link/rx/max_message_size")
+                .ok()
+                .and_then(|v| v.trim().parse::<usize>().ok())
+                .is_none_or(|v| v == ZENOH_MAX_MESSAGE_SIZE) =>
+            {
+                Some(DEFAULT_MAX_MESSAGE_SIZE)
+            }
+            None => None,
+        };
+        if let Some(n) = max {
+            check_max_message_size(n)?;
+            set(
+                &mut cfg,
+                "transport/link/rx/max_message_size",
+                n.to_string(),
+            )?;
+        }
         Ok(cfg)
     }
+}
+
+/// The largest message a session accepts unless configured otherwise: 32 MiB, room for the
+/// largest segmentation job the segmenter takes (its samples × dim cap) with its framing.
+pub const DEFAULT_MAX_MESSAGE_SIZE: usize = 32 << 20;
+/// zenoh's own default, 1 GiB.
+const ZENOH_MAX_MESSAGE_SIZE: usize = 1 << 30;
+/// The smallest configurable maximum: below it the joint states' neighbours (tactile frames,
+/// telemetry, plans) would not fit.
+pub const MIN_MAX_MESSAGE_SIZE: usize = 64 << 10;
+
+fn check_max_message_size(n: usize) -> BusResult<()> {
+    if !(MIN_MAX_MESSAGE_SIZE..=ZENOH_MAX_MESSAGE_SIZE).contains(&n) {
+        return Err(BusError::Config(format!(
+            "max_message_size {n} bytes: must be within {MIN_MAX_MESSAGE_SIZE}..={ZENOH_MAX_MESSAGE_SIZE}"
+        )));
+    }
+    Ok(())
 }
 
 fn json_list(items: &[String]) -> String {

@@ -27,7 +27,10 @@ mod stats;
 mod subscriber;
 pub mod testing;
 
-pub use config::{BusConfig, BusLayer, DEFAULT_HAND, DEFAULT_LISTEN, DEFAULT_RENDEZVOUS, Mode};
+pub use config::{
+    BusConfig, BusLayer, DEFAULT_HAND, DEFAULT_LISTEN, DEFAULT_MAX_MESSAGE_SIZE,
+    DEFAULT_RENDEZVOUS, MIN_MAX_MESSAGE_SIZE, Mode,
+};
 pub use error::{BusError, BusResult};
 pub use keys::{
     FINGERS, Keys, ROOT, check_part, finger_chunk, is_command_key, message_type_of, parse_finger,

@@ -11,6 +11,9 @@ pub enum SegmenterError {
     /// Observation data of the wrong shape or with non-finite values.
     #[error("invalid observations: {0}")]
     InvalidObservations(String),
+    /// Data too large for one sampler: samples × dim, or the memory it would allocate.
+    #[error("job too large: {0}")]
+    TooLarge(String),
     /// A file could not be opened or read.
     #[error("cannot read {path}: {source}")]
     Io {

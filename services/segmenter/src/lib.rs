@@ -36,7 +36,10 @@ pub use hmm::known_hmm::GaussianHmm;
 pub use hmm::niw::{GaussianSample, sample_niw_posterior};
 pub use hmm::observations::Observations;
 pub use hmm::protocol::{Progress, ProtocolOutcome, ProtocolSettings, run_protocol, select_best};
-pub use hmm::sampler::{ChainRng, StickyHdpHmm, SweepStats, trial_rng};
+pub use hmm::sampler::{
+    ChainRng, MAX_SAMPLER_BYTES, MAX_SAMPLES_X_DIM, StickyHdpHmm, SweepStats, check_size,
+    memory_estimate, trial_rng,
+};
 pub use hmm::settings::{
     ConcentrationPriors, Concentrations, EmissionPrior, NiwPrior, SamplerSettings,
 };

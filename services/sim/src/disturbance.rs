@@ -4,6 +4,15 @@
 use handsync_hand::Finger;
 use nalgebra::Vector3;
 
+/// Largest disturbance force, N (|f|): the paper's pushes and pulls are a few newtons; far
+/// beyond the hand's own forces a request is a mistake or an attack (a 1e30 N push made
+/// MuJoCo diverge and the sim exit).
+pub const MAX_DISTURBANCE_FORCE_N: f64 = 100.0;
+/// Longest timed disturbance, s.
+pub const MAX_DISTURBANCE_DURATION_S: f64 = 600.0;
+/// Largest internal-mass displacement, m (it is clamped to the mass's travel anyway).
+pub const MAX_MASS_SHIFT_M: f64 = 0.1;
+
 /// One disturbance request.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Disturbance {
@@ -30,20 +39,32 @@ pub enum Disturbance {
 }
 
 impl Disturbance {
-    /// Check the request's numbers (finite, positive durations, fraction in (0, 1]).
+    /// Check the request's numbers: finite; durations in (0, [`MAX_DISTURBANCE_DURATION_S`]];
+    /// forces up to [`MAX_DISTURBANCE_FORCE_N`]; mass fraction in (0, 1]; displacement up to
+    /// [`MAX_MASS_SHIFT_M`].
     pub fn validate(&self) -> Result<(), String> {
-        let duration_ok = |d: f64| d.is_finite() && d > 0.0;
+        let duration_ok = |d: f64| d.is_finite() && d > 0.0 && d <= MAX_DISTURBANCE_DURATION_S;
         let vec_ok = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
         match self {
             Disturbance::BlockFinger { duration_s, .. } if !duration_ok(*duration_s) => {
-                Err(format!("duration {duration_s} s must be finite and > 0"))
+                Err(format!(
+                    "duration {duration_s} s must be finite, > 0 and at most {MAX_DISTURBANCE_DURATION_S}"
+                ))
             }
             Disturbance::PushObject { force, duration_s }
             | Disturbance::PullFinger {
                 force, duration_s, ..
             } if !(duration_ok(*duration_s) && vec_ok(force)) => Err(format!(
-                "force {force:?} / duration {duration_s} s must be finite, duration > 0"
+                "force {force:?} / duration {duration_s} s must be finite, duration in (0, {MAX_DISTURBANCE_DURATION_S}]"
             )),
+            Disturbance::PushObject { force, .. } | Disturbance::PullFinger { force, .. }
+                if force.norm() > MAX_DISTURBANCE_FORCE_N =>
+            {
+                Err(format!(
+                    "force of {:.3e} N exceeds the {MAX_DISTURBANCE_FORCE_N} N limit",
+                    force.norm()
+                ))
+            }
             Disturbance::HangPendulum { mass_fraction }
                 if !(mass_fraction.is_finite()
                     && *mass_fraction > 0.0
@@ -51,8 +72,12 @@ impl Disturbance {
             {
                 Err(format!("mass fraction {mass_fraction} outside (0, 1]"))
             }
-            Disturbance::ShiftMass { displacement } if !vec_ok(displacement) => {
-                Err(format!("displacement {displacement:?} is not finite"))
+            Disturbance::ShiftMass { displacement }
+                if !(vec_ok(displacement) && displacement.norm() <= MAX_MASS_SHIFT_M) =>
+            {
+                Err(format!(
+                    "displacement {displacement:?} must be finite, at most {MAX_MASS_SHIFT_M} m"
+                ))
             }
             _ => Ok(()),
         }
@@ -123,6 +148,37 @@ mod tests {
             Disturbance::ShiftMass { displacement: nan }
                 .validate()
                 .is_err()
+        );
+        let push = |f: f64| Disturbance::PushObject {
+            force: Vector3::new(0.0, 0.0, f),
+            duration_s: 0.5,
+        };
+        assert!(push(MAX_DISTURBANCE_FORCE_N).validate().is_ok());
+        let e = push(1e30).validate().unwrap_err();
+        assert!(e.contains("exceeds the 100 N limit"), "{e}");
+        assert!(
+            Disturbance::PullFinger {
+                finger: Finger::Index,
+                force: Vector3::new(0.0, 1e30, 0.0),
+                duration_s: 0.1,
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            Disturbance::BlockFinger {
+                finger: Finger::Index,
+                duration_s: 1e9
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            Disturbance::ShiftMass {
+                displacement: Vector3::new(1e30, 0.0, 0.0)
+            }
+            .validate()
+            .is_err()
         );
     }
 }

@@ -20,7 +20,9 @@ mod wrist;
 
 pub use command::{CommandOrder, CommandStats, CommandTimeout, CommandWatchdog, TorqueGate};
 pub use contacts::FingertipContact;
-pub use disturbance::Disturbance;
+pub use disturbance::{
+    Disturbance, MAX_DISTURBANCE_DURATION_S, MAX_DISTURBANCE_FORCE_N, MAX_MASS_SHIFT_M,
+};
 pub use error::{CommandError, SimError};
 pub use objects::{GRAVITY, InternalJoint, InternalMass, MassProperties, ObjectKind, Part};
 pub use plant::{

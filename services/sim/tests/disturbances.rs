@@ -202,3 +202,60 @@ fn tumbler_rice_slides_to_the_low_side_when_the_tumbler_lies_down_and_stays_when
         "rice moved in the upright tumbler: {u:?}"
     );
 }
+
+/// The magnitude cap (issue 17, item 3): a 1e30 N push or pull is rejected with a reason and
+/// the plant steps on; a push or pull AT the cap, in every direction, on the object and on
+/// every fingertip, runs for half a second without MuJoCo diverging.
+#[test]
+fn absurd_forces_are_rejected_and_forces_at_the_cap_do_not_diverge() {
+    let mut p = started("cuboid", GravityPose::Z);
+    p.release_object().expect("release");
+    for (name, d) in [
+        (
+            "push",
+            Disturbance::PushObject {
+                force: Vector3::new(1e30, 0.0, 0.0),
+                duration_s: 1.0,
+            },
+        ),
+        (
+            "pull",
+            Disturbance::PullFinger {
+                finger: Finger::Index,
+                force: Vector3::new(0.0, 0.0, -1e30),
+                duration_s: 1.0,
+            },
+        ),
+    ] {
+        let e = p.disturb(d).expect_err(name).to_string();
+        assert!(e.contains("limit"), "{name}: {e}");
+    }
+    p.advance(0.1).expect("the plant steps on");
+    let cap = handsync_sim::MAX_DISTURBANCE_FORCE_N;
+    for axis in [
+        Vector3::x(),
+        -Vector3::x(),
+        Vector3::y(),
+        -Vector3::y(),
+        Vector3::z(),
+        -Vector3::z(),
+    ] {
+        let mut p = started("cuboid", GravityPose::Z);
+        p.release_object().expect("release");
+        p.disturb(Disturbance::PushObject {
+            force: axis * cap,
+            duration_s: 0.5,
+        })
+        .expect("push at the cap");
+        for finger in Finger::ALL {
+            p.disturb(Disturbance::PullFinger {
+                finger,
+                force: axis * cap,
+                duration_s: 0.5,
+            })
+            .expect("pull at the cap");
+        }
+        p.advance(0.5)
+            .unwrap_or_else(|e| panic!("{cap} N along {axis:?}: {e}"));
+    }
+}

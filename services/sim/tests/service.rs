@@ -712,3 +712,75 @@ async fn a_restarted_controller_is_followed_and_a_replayed_session_is_not() {
     let _ = child.start_kill();
     let _ = within(Duration::from_secs(5), child.wait()).await;
 }
+
+/// (g) A 1e30 N push over the bus is rejected (counted in health), the sim keeps stepping; a
+/// push within the cap is applied.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_absurd_disturbance_is_rejected_and_the_sim_steps_on() {
+    let (node, endpoint, keys) = test_node().await;
+    let (_s1, mut states) = node
+        .subscribe_channel::<JointState>(&keys.joints_state(), 1 << 16)
+        .await
+        .expect("subscribe");
+    let (_s2, mut health) = node
+        .subscribe_channel::<Health>(&keys.health("sim", "left").expect("key"), 64)
+        .await
+        .expect("subscribe");
+    let disturb = node
+        .publisher::<handsync_proto::Disturbance>(&keys.sim_disturbance(), Qos::Reliable)
+        .await
+        .expect("publisher");
+    let mut child = spawn_sim(&endpoint, &["--scene", "cuboid", "--stepping", "realtime"]);
+    within(DEFAULT_WAIT, states.recv())
+        .await
+        .expect("a first state");
+    wait_until(DEFAULT_WAIT, async || disturb.has_subscribers().await)
+        .await
+        .expect("the sim subscribes to disturbances");
+    let push = |f: f64| handsync_proto::Disturbance {
+        kind: handsync_proto::DisturbanceKind::PushObject as i32,
+        duration_s: 0.1,
+        vector: Some(handsync_proto::Vec3 {
+            x: f,
+            y: 0.0,
+            z: 0.0,
+        }),
+        ..Default::default()
+    };
+    disturb.put(push(1e30)).await.expect("put");
+    disturb.put(push(1.0)).await.expect("put");
+    let h = within(Duration::from_secs(10), async {
+        loop {
+            let (_, h) = health.recv().await.expect("health");
+            if h.detail.contains("disturbances applied 1, rejected 1") {
+                break h;
+            }
+        }
+    })
+    .await
+    .expect("health: the 1e30 N push rejected, the 1 N push applied");
+    assert_eq!(h.state, "running");
+    let t0 = within(DEFAULT_WAIT, states.recv())
+        .await
+        .expect("states")
+        .expect("open")
+        .1;
+    let t0 = sim_seconds(&t0.header);
+    let later = within(Duration::from_secs(10), async {
+        loop {
+            let (_, js) = states.recv().await.expect("state");
+            if sim_seconds(&js.header) > t0 + 0.5 {
+                break js;
+            }
+        }
+    })
+    .await
+    .expect("the sim steps on");
+    assert!(later.position.iter().all(|q| q.is_finite()));
+    assert!(
+        child.try_wait().expect("wait").is_none(),
+        "the sim still runs"
+    );
+    let _ = child.start_kill();
+    let _ = within(Duration::from_secs(5), child.wait()).await;
+}

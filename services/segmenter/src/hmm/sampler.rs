@@ -22,7 +22,57 @@ use super::niw::{self, NiwScratch};
 use super::observations::Observations;
 use super::settings::{EmissionPrior, NiwPrior, SamplerSettings};
 use super::sticky::Transitions;
-use crate::error::{Result, invalid};
+use crate::error::{Result, SegmenterError, invalid};
+
+/// Most values (samples × dim, all sequences together) one sampler takes: 4 Mi, 32 MiB of f64.
+pub const MAX_SAMPLES_X_DIM: usize = 4 << 20;
+/// Most memory one sampler (one trial's chain) may allocate, by [`memory_estimate`]: 1 GiB.
+pub const MAX_SAMPLER_BYTES: u64 = 1 << 30;
+
+/// Bytes a [`StickyHdpHmm`] allocates for `samples` steps (all sequences) of dimension `dim`
+/// with `truncation` states: the data twice (d·T), log-likelihoods and likelihoods (T·L each),
+/// emission parameters and sufficient statistics (L·d² twice, L·d thrice), transitions (≈ 4·L²),
+/// labels and scratch. Computed in u128 and saturated, so absurd sizes cannot overflow it.
+pub fn memory_estimate(samples: usize, dim: usize, truncation: usize) -> u64 {
+    let (t, d, l) = (samples as u128, dim as u128, truncation as u128);
+    let block = STEP_BLOCK as u128;
+    let tp = t.div_ceil(block).saturating_mul(block);
+    let m = |a: u128, b: u128| a.saturating_mul(b);
+    let words = [
+        m(m(2, d), tp),
+        m(m(2, tp), l),
+        tp,
+        t,
+        m(m(m(2, l), d), d),
+        m(m(3, l), d),
+        m(m(4, l), l),
+        m(8, l),
+        m(m(4, d), d),
+    ]
+    .into_iter()
+    .fold(0u128, u128::saturating_add);
+    u64::try_from(words.saturating_mul(8)).unwrap_or(u64::MAX)
+}
+
+/// Refuses, before anything is allocated, data of more than [`MAX_SAMPLES_X_DIM`] values or a
+/// sampler needing more than [`MAX_SAMPLER_BYTES`] ([`memory_estimate`]). Returns the estimate.
+pub fn check_size(samples: usize, dim: usize, truncation: usize) -> Result<u64> {
+    let values = samples.checked_mul(dim).unwrap_or(usize::MAX);
+    if values > MAX_SAMPLES_X_DIM {
+        return Err(SegmenterError::TooLarge(format!(
+            "{samples} samples × dim {dim} = {values} values, at most {MAX_SAMPLES_X_DIM}"
+        )));
+    }
+    let bytes = memory_estimate(samples, dim, truncation);
+    if bytes > MAX_SAMPLER_BYTES {
+        return Err(SegmenterError::TooLarge(format!(
+            "{samples} samples, dim {dim}, truncation {truncation}: the sampler would need ≈ {} MiB, at most {} MiB",
+            bytes >> 20,
+            MAX_SAMPLER_BYTES >> 20
+        )));
+    }
+    Ok(bytes)
+}
 
 /// The random-number generator of a chain.
 pub type ChainRng = ChaCha8Rng;
@@ -105,6 +155,7 @@ impl StickyHdpHmm {
     pub fn with_isa(data: &Observations, settings: &SamplerSettings, isa: Isa) -> Result<Self> {
         let d = data.dim();
         settings.validate(d)?;
+        check_size(data.total_len(), d, settings.truncation)?;
         if !isa.supported() {
             return Err(invalid(
                 "isa",
@@ -393,6 +444,27 @@ impl StickyHdpHmm {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn sizes_are_checked_before_allocating() {
+        // A paper-sized job: 20 demonstrations of 2000 steps, ψ of dim 12, L = 20.
+        let ok = check_size(40_000, 12, 20).expect("fits");
+        assert!(ok < 64 << 20, "{ok} bytes");
+        // samples × dim over the cap.
+        let e = check_size(1 << 20, 8, 10).unwrap_err().to_string();
+        assert!(e.contains("at most 4194304"), "{e}");
+        // Within samples × dim, but T·L log-likelihoods beyond 1 GiB.
+        let e = check_size(400_000, 2, 1000).unwrap_err().to_string();
+        assert!(e.contains("MiB, at most 1024 MiB"), "{e}");
+        // L·d² (a huge dim) beyond 1 GiB with few samples.
+        assert!(check_size(2, 2_000_000, 1000).is_err());
+        // Absurd numbers saturate, never overflow.
+        assert_eq!(
+            memory_estimate(usize::MAX, usize::MAX, usize::MAX),
+            u64::MAX
+        );
+        assert!(check_size(usize::MAX, usize::MAX, 1).is_err());
+    }
+
     use super::*;
     use crate::hmm::known_hmm::GaussianHmm;
     use crate::hmm::settings::Concentrations;

@@ -18,6 +18,9 @@ pub fn answer(payload: Option<&[u8]>, settings: &Settings) -> pb::GraspPlan {
     let Some(bytes) = payload.filter(|b| !b.is_empty()) else {
         return wire::invalid_plan("empty query: expected a handsync.v1.GraspProblem payload");
     };
+    if let Err(e) = check_contact_count(bytes) {
+        return wire::invalid_plan(format!("query rejected: {e}"));
+    }
     let problem = match handsync_bus::decode::<pb::GraspProblem>(bytes) {
         Ok(p) => p,
         Err(e) => return wire::invalid_plan(format!("query rejected: {e}")),
@@ -26,6 +29,49 @@ pub fn answer(payload: Option<&[u8]>, settings: &Settings) -> pb::GraspPlan {
         Ok(plan) => plan,
         Err(e) => wire::invalid_plan(format!("query rejected: {e}")),
     }
+}
+
+/// Counts the `contacts` (field 2) of a GraspProblem on the wire, without decoding any of
+/// them, and refuses more than [`handsync_grasp::MAX_CONTACTS`]: a query with a million
+/// contacts costs a scan of its bytes, not a million decoded frames.
+pub fn check_contact_count(mut bytes: &[u8]) -> Result<usize, String> {
+    use prost::encoding::decode_varint;
+    let max = handsync_grasp::MAX_CONTACTS;
+    let malformed = |e: &dyn std::fmt::Display| format!("malformed handsync.v1.GraspProblem: {e}");
+    let skip = |buf: &mut &[u8], n: u64| -> Result<(), String> {
+        let n = usize::try_from(n).map_err(|_| malformed(&"length overflows"))?;
+        if n > buf.len() {
+            return Err(malformed(&"a field runs past the end"));
+        }
+        *buf = &buf[n..];
+        Ok(())
+    };
+    let mut contacts = 0;
+    while !bytes.is_empty() {
+        let key = decode_varint(&mut bytes).map_err(|e| malformed(&e))?;
+        let (tag, wire_type) = (key >> 3, key & 7);
+        match wire_type {
+            0 => {
+                decode_varint(&mut bytes).map_err(|e| malformed(&e))?;
+            }
+            1 => skip(&mut bytes, 8)?,
+            2 => {
+                let len = decode_varint(&mut bytes).map_err(|e| malformed(&e))?;
+                skip(&mut bytes, len)?;
+                if tag == 2 {
+                    contacts += 1;
+                    if contacts > max {
+                        return Err(format!(
+                            "more than {max} contacts (the planner's limit), refused before decoding"
+                        ));
+                    }
+                }
+            }
+            5 => skip(&mut bytes, 4)?,
+            w => return Err(malformed(&format!("wire type {w} of field {tag}"))),
+        }
+    }
+    Ok(contacts)
 }
 
 /// Field conventions of a query (proto3 zero = unset):
@@ -151,6 +197,40 @@ pub async fn serve(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn contacts_are_counted_on_the_wire_before_decoding() {
+        let contact = pb::ContactFrame {
+            frame: "palm".into(),
+            ..Default::default()
+        };
+        let problem = |n: usize| pb::GraspProblem {
+            contacts: vec![contact.clone(); n],
+            nominal_friction: 0.5,
+            object_com: Some(pb::Vec3::default()),
+            ..Default::default()
+        };
+        let max = handsync_grasp::MAX_CONTACTS;
+        assert_eq!(check_contact_count(&problem(3).encode_to_vec()), Ok(3));
+        assert_eq!(check_contact_count(&problem(max).encode_to_vec()), Ok(max));
+        let many = problem(100_000).encode_to_vec();
+        let e = check_contact_count(&many).unwrap_err();
+        assert!(e.contains("more than 8 contacts"), "{e}");
+        let plan = answer(Some(&many), &Settings::default());
+        assert_eq!(plan.status, pb::GraspStatus::InvalidInput as i32);
+        assert!(
+            plan.message.contains("refused before decoding"),
+            "{}",
+            plan.message
+        );
+        // Truncated or garbage: a clear error, no panic.
+        let good = problem(2).encode_to_vec();
+        for cut in 1..good.len() {
+            let _ = check_contact_count(&good[..cut]);
+        }
+        assert!(check_contact_count(&[0x12, 0xff, 0xff, 0xff, 0xff, 0x0f]).is_err());
+        assert!(check_contact_count(&[0x0b]).is_err(), "group wire type");
+    }
+
     use super::*;
 
     fn ring_problem() -> pb::GraspProblem {

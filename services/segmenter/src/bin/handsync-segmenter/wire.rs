@@ -110,6 +110,23 @@ pub fn job_input(job: &pb::SegmentationJob) -> Result<JobInput, String> {
     if job.demonstrations.is_empty() {
         return Err("job has no demonstrations".into());
     }
+    // Samples × dim and the sampler's memory, checked before anything is copied or allocated.
+    if let Some(first) = job.demonstrations.iter().find_map(|d| d.sequences.first())
+        && first.dim > 0
+    {
+        let values: usize = job
+            .demonstrations
+            .iter()
+            .filter_map(|d| d.sequences.first())
+            .map(|s| s.data.len())
+            .fold(0, usize::saturating_add);
+        handsync_segmenter::check_size(
+            values / first.dim as usize,
+            first.dim as usize,
+            settings.sampler.truncation,
+        )
+        .map_err(|e| e.to_string())?;
+    }
     let mut psi = Vec::new();
     let mut labels = Vec::new();
     let mut processed = Vec::new();
@@ -260,6 +277,35 @@ mod tests {
         assert_eq!(s.protocol.trials, d.protocol.trials);
         assert_eq!(s.sampler.concentrations, d.sampler.concentrations);
         assert_eq!((s.sampler.iterations, s.sampler.burn_in), (40, 20));
+    }
+
+    #[test]
+    fn a_job_beyond_samples_times_dim_is_refused_before_copying() {
+        let seq = |rows: usize, dim: u32| pb::Sequence {
+            dim,
+            data: vec![0.5; rows * dim as usize],
+            ..Default::default()
+        };
+        let job = |rows: usize, truncation: u32| pb::SegmentationJob {
+            demonstrations: vec![pb::Demonstration {
+                name: "big".into(),
+                sequences: vec![seq(rows, 4)],
+                ..Default::default()
+            }],
+            settings: Some(pb::SegmentationSettings {
+                truncation,
+                ..Default::default()
+            }),
+            ..Default::default()
+        };
+        let e = job_input(&job(1_100_000, 10))
+            .err()
+            .expect("too many values");
+        assert!(e.contains("job too large") && e.contains("values"), "{e}");
+        let e = job_input(&job(300_000, 1000))
+            .err()
+            .expect("too much memory");
+        assert!(e.contains("MiB"), "{e}");
     }
 
     #[test]
