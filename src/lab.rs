@@ -56,6 +56,10 @@ pub struct LabArgs {
     /// (Eq. 17's ζ̇_o^d); default the protocol's.
     #[arg(long)]
     pub object_gain: Option<f64>,
+    /// The nominal hand-over time after the controller's first ACTIVE command (s; each
+    /// replicate varies it by ±0.3 s); default the protocol's.
+    #[arg(long)]
+    pub release_after: Option<f64>,
     /// In hand: δ of Eq. 17 (s); default the protocol's.
     #[arg(long)]
     pub delta: Option<f64>,
@@ -140,6 +144,7 @@ fn options(a: &LabArgs, bus: &BusConfig) -> Result<LabOptions> {
             Protocol {
                 object_gain: a.object_gain.unwrap_or(base.object_gain),
                 delta_s: a.delta.unwrap_or(base.delta_s),
+                release_after: a.release_after.unwrap_or(base.release_after),
                 ..base
             }
         },
