@@ -1,4 +1,4 @@
-//! Setup + solve time of the force-closure LP (Eq 15), per problem class, fresh vs reused
+//! Setup + solve time of the force-closure LP (Eq. 15), per problem class, fresh vs reused
 //! clarabel solver. Prints median and p99 over many solves of slightly perturbed grasps
 //! (synthetic: a thumb-index-middle(-ring) grasp with its contacts jittered by up to ±1 mm and
 //! its normals by a few degrees, as successive tactile updates would).
@@ -10,7 +10,7 @@
 //! [`GraspPlanner`] (clarabel updated in place) fed a SLOWLY MOVING contact set (synthetic: each
 //! contact drifts by ≤ 0.5 mm and its normal by ≤ 2° along smooth sinusoids, a step per tactile
 //! frame), normals only as the tactile service sends them, frames completed in the fitted
-//! plane, then Eq 16 attractors: exactly the `GraspPlanner::plan` call the service makes per
+//! plane, then Eq. 16 attractors: exactly the `GraspPlanner::plan` call the service makes per
 //! contact set (protobuf decoding/encoding and the bus are not in the span).
 
 use std::time::{Duration, Instant};
@@ -261,10 +261,10 @@ fn main() {
         .skip(1)
         .find_map(|a| a.parse().ok())
         .unwrap_or(3000);
-    println!("force-closure LP (Eq 15), {iters} solves each after 200 warm-up; times in µs");
+    println!("force-closure LP (Eq. 15), {iters} solves each after 200 warm-up; times in µs");
     println!("span timed: contact frames + GraspProblem::build + LP setup + clarabel solve");
     println!(
-        "service = GraspPlanner::plan on a slowly moving contact set (in place; + plane fit, Eq 16)"
+        "service = GraspPlanner::plan on a slowly moving contact set (in place; + plane fit, Eq. 16)"
     );
     println!(
         "wall = Instant; cpu = this thread's CPU time over the same span (excludes preemption)"

@@ -1,6 +1,6 @@
 //! One worked example: a planar thumb-index-middle grasp (synthetic geometry, metres, hand
 //! frame), μ_n = 0.8 and the paper's Table IV normal error ε_nm = 5.70°.
-//! Contacts in; G, F, λ and η out; then the Eq 16 / Eq 17 attractors.
+//! Contacts in; G, F, λ and η out; then the Eq. 16 / Eq. 17 attractors.
 //!
 //! Run: `cargo run -p handsync-grasp --example worked_example`
 
@@ -88,7 +88,7 @@ fn main() -> anyhow::Result<()> {
         let x2 = grasp_attractor(c, l, &kx)?;
         let x2m = manipulation_attractor(&problem, i, l, &kx, &twist, delta)?;
         println!(
-            "  lambda_{i} = [{:.4} {:+.4} {:+.4}]  f_hand = [{:+.4} {:+.4} {:+.4}]  Eq16 x2 = [{:+.5} {:+.5} {:+.5}]  Eq17 x2 = [{:+.5} {:+.5} {:+.5}]",
+            "  lambda_{i} = [{:.4} {:+.4} {:+.4}]  f_hand = [{:+.4} {:+.4} {:+.4}]  Eq. 16 x2 = [{:+.5} {:+.5} {:+.5}]  Eq. 17 x2 = [{:+.5} {:+.5} {:+.5}]",
             l.x, l.y, l.z, f.x, f.y, f.z, x2.x, x2.y, x2.z, x2m.x, x2m.y, x2m.z
         );
     }
@@ -100,7 +100,7 @@ fn main() -> anyhow::Result<()> {
         lambda.iter().map(|l| l.x).sum::<f64>()
     );
     println!(
-        "(K_x = 200 N/m isotropic; Eq 17 with zeta_dot = [0, 0, 0.5 rad/s], delta = {delta} s)"
+        "(K_x = 200 N/m isotropic; Eq. 17 with zeta_dot = [0, 0, 0.5 rad/s], delta = {delta} s)"
     );
     Ok(())
 }

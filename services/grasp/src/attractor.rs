@@ -72,18 +72,18 @@ impl ObjectTwist {
     }
 }
 
-/// Eq 16: x_i^(2) = K_x⁻¹ G_i λ_i + x_i^(1), read as K_x⁻¹ R_i λ_i + p_i; the grasp attractor
+/// Eq. 16: x_i^(2) = K_x⁻¹ G_i λ_i + x_i^(1), read as K_x⁻¹ R_i λ_i + p_i; the grasp attractor
 /// of DS (9) (Section VI-B1).
 ///
-/// Reading of G_i in Eq 16 and Eq 17. λ_i ∈ R³ is a force in contact frame {C_i}; x^(1), x^(2)
+/// Reading of G_i in Eq. 16 and Eq. 17. λ_i ∈ R³ is a force in contact frame {C_i}; x^(1), x^(2)
 /// are fingertip positions in the hand frame {N}. With the spatial grasp-matrix block
 /// G_i = [R_vᵀ R_i ; R_vᵀ \[p_i − c\]_× R_i] ([`crate::grasp_matrix_block`]):
 ///
-/// - Eq 16, x_i^(2) = K_x⁻¹ G_i λ_i + x_i^(1): the 3-D quantity added to a position is the
+/// - Eq. 16, x_i^(2) = K_x⁻¹ G_i λ_i + x_i^(1): the 3-D quantity added to a position is the
 ///   force part of G_i λ_i (its first three rows, R_vᵀ R_i λ_i) rotated back into the hand
 ///   frame, i.e. f_i = R_i λ_i, the contact force in the hand frame. K_x (3×3, symmetric
 ///   positive definite, hand frame) turns it into the fingertip's offset into the object.
-/// - Eq 17, x_i^(2) = G_iᵀ ζ̇_o^d δ + K_x⁻¹ G_i λ_i + x_i^(1): with ζ̇_o^d = [v; ω] the desired
+/// - Eq. 17, x_i^(2) = G_iᵀ ζ̇_o^d δ + K_x⁻¹ G_i λ_i + x_i^(1): with ζ̇_o^d = [v; ω] the desired
 ///   object twist about the centre of mass c in virtual-frame axes, G_iᵀ ζ̇_o^d =
 ///   R_iᵀ (R_v v + (R_v ω) × (p_i − c)) is the velocity of the object point at contact i in
 ///   {C_i}; rotated into the hand frame (R_i ·) and multiplied by the time step δ it is the
@@ -99,7 +99,7 @@ pub fn grasp_attractor(
     Ok(k_x.compliance() * (contact.rotation() * lambda_i) + contact.position())
 }
 
-/// Eq 17: x_i^(2) = G_iᵀ ζ̇_o^d δ + K_x⁻¹ G_i λ_i + x_i^(1) for contact `i` of `problem`, with
+/// Eq. 17: x_i^(2) = G_iᵀ ζ̇_o^d δ + K_x⁻¹ G_i λ_i + x_i^(1) for contact `i` of `problem`, with
 /// the displacement term read as R_v v δ + (R_v ω δ) × (p_i − c) (see [`grasp_attractor`] for the reading of G_i). δ > 0.
 pub fn manipulation_attractor(
     problem: &GraspProblem,

@@ -75,7 +75,7 @@ impl Friction {
 /// `F_i\[k\] = [ μ cos(π/m), −cos φ_k, −sin φ_k ]`, so F_i λ_i ≥ 0 ⇔ d_k·(f_t, f_o) ≤ μ cos(π/m) f_n.
 ///
 /// Each row has a unit tangential part, so F_i λ_i is the distance (in force units, measured
-/// tangentially) of λ_i from each facet and η in Eq 15 is the smallest such distance. Inscribed
+/// tangentially) of λ_i from each facet and η in Eq. 15 is the smallest such distance. Inscribed
 /// means conservative: every admitted λ_i obeys Coulomb's law. The default m = 4 gives
 /// |f_t| + |f_o| ≤ μ f_n (rows scaled by 1/√2). The paper sizes F_i as 3×3 (m = 3); m = 3 is
 /// allowed here but is not symmetric about t̂.

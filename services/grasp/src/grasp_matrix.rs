@@ -25,7 +25,7 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 ///
 /// `G_i = [ R_vᵀ R_i ; R_vᵀ \[p_i − c\]_× R_i ]  ∈ R^{6×3}`,  G = [G_1 … G_{n_f}].
 ///
-/// Planar motion (the paper's Eq 15): the object moves in the virtual frame's x_v-y_v plane,
+/// Planar motion (the paper's Eq. 15): the object moves in the virtual frame's x_v-y_v plane,
 /// ζ_o = [x_o, y_o, θ_z]; the wrench has the 3 components (f_x, f_y, m_z) in virtual axes, so
 /// the planar G_i ∈ R^{3×3} is rows (0, 1, 5) of the block above. Out-of-plane force and the
 /// moments about x_v, y_v are taken by whatever constrains the motion to the plane.
@@ -33,7 +33,7 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 /// Neither the moment reference point nor R_v changes the solution set of Gλ = 0 (both act by
 /// an invertible map on the 6-D wrench; in the planar case m_z at equilibrium does not depend
 /// on the reference point because f_x = f_y = 0); they fix the coordinates in which G is
-/// published and in which ζ̇_o^d of Eq 17 is given.
+/// published and in which ζ̇_o^d of Eq. 17 is given.
 pub fn grasp_matrix_block(
     contact: &ContactFrame,
     virtual_frame: &VirtualFrame,

@@ -5,9 +5,9 @@
 //! - [`grasp_matrix_block`]: the hard-finger grasp matrix through that frame (Section VI-A4);
 //! - [`Friction`], [`FrictionPyramid`]: μ = μ_n − tan(ε_nm) and the friction-cone matrix F
 //!   (Section VI-A5);
-//! - [`ForceClosureSolver`], [`solve_force_closure`]: the force-closure LP of Eq 15 with
+//! - [`ForceClosureSolver`], [`solve_force_closure`]: the force-closure LP of Eq. 15 with
 //!   clarabel, planar or spatial, returning an explicit [`GraspOutcome`];
-//! - [`grasp_attractor`], [`manipulation_attractor`]: Eq 16 and Eq 17;
+//! - [`grasp_attractor`], [`manipulation_attractor`]: Eq. 16 and Eq. 17;
 //! - [`GraspPlanner`]: the service's re-solve step (contact observations → problem → LP updated
 //!   in place → attractors).
 //!

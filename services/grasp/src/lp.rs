@@ -1,12 +1,12 @@
-//! The force-closure LP of Eq 15 in clarabel's standard form.
+//! The force-closure LP of Eq. 15 in clarabel's standard form.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use nalgebra::DMatrix;
 
-/// The force-closure LP of Eq 15 in clarabel's standard form.
+/// The force-closure LP of Eq. 15 in clarabel's standard form.
 ///
-/// Eq 15: maximize η s.t. Gλ = 0, Fλ − 1η ≥ 0, η ≥ 0, eλ ≤ n_f, with e = [e_1 … e_{n_f}],
+/// Eq. 15: maximize η s.t. Gλ = 0, Fλ − 1η ≥ 0, η ≥ 0, eλ ≤ n_f, with e = [e_1 … e_{n_f}],
 /// e_i = [1, 0, 0] (sum of normal forces). clarabel solves min ½xᵀPx + qᵀx s.t. Ax + s = b,
 /// s ∈ K. Here x = [λ_1; …; λ_{n_f}; η] (3n_f + 1), P = 0, q = [0; −1], and the rows of A are
 ///

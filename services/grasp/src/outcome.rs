@@ -12,7 +12,7 @@ pub use clarabel::solver::SolverStatus;
 pub enum GraspOutcome {
     /// Force closure: η > 0 and the contact forces λ_i = [f_n, f_t, f_o] (contact frames).
     ForceClosure {
-        /// Margin η of Eq 15: the smallest facet slack of any contact, F λ ≥ η 1.
+        /// Margin η of Eq. 15: the smallest facet slack of any contact, F λ ≥ η 1.
         eta: f64,
         /// λ_i per contact, in input order.
         lambda: Vec<Vector3<f64>>,

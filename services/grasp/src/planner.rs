@@ -1,6 +1,6 @@
 //! The re-solve step the grasp service runs on every new contact set: contact observations →
-//! validated [`GraspProblem`] → force-closure LP (Eq 15, clarabel updated in place) → the
-//! attractors x⁽²⁾ of Eq 16 or Eq 17. No bus here; the service binary maps messages to and
+//! validated [`GraspProblem`] → force-closure LP (Eq. 15, clarabel updated in place) → the
+//! attractors x⁽²⁾ of Eq. 16 or Eq. 17. No bus here; the service binary maps messages to and
 //! from these types.
 
 use std::time::{Duration, Instant};
@@ -22,7 +22,7 @@ pub const PLANAR_MAX_OUT_OF_PLANE_COS: f64 = 0.5;
 /// Which wrench balance the planner solves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ModelChoice {
-    /// Always planar (the paper's Eq 15).
+    /// Always planar (the paper's Eq. 15).
     Planar,
     /// Always spatial (6-D wrench).
     Spatial,
@@ -51,14 +51,14 @@ pub struct PlannerConfig {
     pub friction: Friction,
     /// Friction-cone linearisation.
     pub pyramid: FrictionPyramid,
-    /// K_x of Eq 16/17.
+    /// K_x of Eq. 16/17.
     pub stiffness: Stiffness,
     /// Planar, spatial or by contact count.
     pub model: ModelChoice,
     /// Normal of the plane of motion (hand frame) for planar problems; `None` fits it to the
     /// contacts (needs 3 non-collinear contacts).
     pub plane_normal: Option<Vector3<f64>>,
-    /// δ of Eq 17 (s), > 0.
+    /// δ of Eq. 17 (s), > 0.
     pub delta: f64,
     /// Distance below which two contacts are rejected as coincident (m).
     pub min_contact_separation: f64,
@@ -97,10 +97,10 @@ pub struct ContactObservation {
     pub tangents: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
-/// ζ̇_o^d of Eq 17.
+/// ζ̇_o^d of Eq. 17.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum DesiredObjectVelocity {
-    /// No motion: Eq 16.
+    /// No motion: Eq. 16.
     Hold,
     /// A twist about the centre of mass in hand-frame axes; the planner expresses it in the
     /// virtual frame (planar: [v·x_v, v·y_v, ω·z_v]).
@@ -110,7 +110,7 @@ pub enum DesiredObjectVelocity {
         /// Angular velocity (rad/s).
         angular: Vector3<f64>,
     },
-    /// A twist already in virtual-frame axes (as Eq 17 states it).
+    /// A twist already in virtual-frame axes (as Eq. 17 states it).
     Virtual(ObjectTwist),
 }
 
@@ -121,7 +121,7 @@ pub struct ContactPlan {
     pub contact: ContactFrame,
     /// x⁽¹⁾: the contact position.
     pub x1: Vector3<f64>,
-    /// x⁽²⁾: Eq 16, or Eq 17 when a desired object velocity was given.
+    /// x⁽²⁾: Eq. 16, or Eq. 17 when a desired object velocity was given.
     pub x2: Vector3<f64>,
     /// λ_i in the contact frame [f_n, f_t, f_o].
     pub lambda: Vector3<f64>,
@@ -136,7 +136,7 @@ pub struct PlanOutput {
     pub contacts: Vec<ContactPlan>,
     /// Planar or spatial, as solved.
     pub motion: MotionModel,
-    /// Whether Eq 17 (true) or Eq 16 (false) gave x⁽²⁾.
+    /// Whether Eq. 17 (true) or Eq. 16 (false) gave x⁽²⁾.
     pub manipulation: bool,
     /// G of the LP solved.
     pub grasp_matrix: DMatrix<f64>,
@@ -205,8 +205,8 @@ impl GraspPlanner {
         &self.config
     }
 
-    /// Build the problem for `observations` (hand frame) about `com`, solve Eq 15 in place and
-    /// derive x⁽²⁾ (Eq 16, or Eq 17 with `velocity`). Malformed input is an `Err`; a grasp
+    /// Build the problem for `observations` (hand frame) about `com`, solve Eq. 15 in place and
+    /// derive x⁽²⁾ (Eq. 16, or Eq. 17 with `velocity`). Malformed input is an `Err`; a grasp
     /// that is not force closure is an `Ok` whose outcome says so (and has no contacts).
     pub fn plan(
         &mut self,
@@ -336,7 +336,7 @@ impl GraspPlanner {
         Ok(&self.output)
     }
 
-    /// ζ̇_o^d in virtual-frame axes, `None` for Eq 16.
+    /// ζ̇_o^d in virtual-frame axes, `None` for Eq. 16.
     fn virtual_twist(
         &self,
         problem: &GraspProblem,

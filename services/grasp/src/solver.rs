@@ -1,4 +1,4 @@
-//! Solving Eq 15 with clarabel, fresh or with the solver reused and updated in place.
+//! Solving Eq. 15 with clarabel, fresh or with the solver reused and updated in place.
 
 use std::time::Instant;
 
@@ -51,7 +51,7 @@ impl Default for SolverOptions {
     }
 }
 
-/// Solves the force-closure LP (Eq 15), keeping its buffers (and, with
+/// Solves the force-closure LP (Eq. 15), keeping its buffers (and, with
 /// [`SolverReuse::InPlace`], its clarabel solver) between calls.
 ///
 /// Before the LP, G's rank is checked: rank < wrench dimension means no force closure
@@ -59,7 +59,7 @@ impl Default for SolverOptions {
 /// whether a strictly internal force exists (Murray, Li & Sastry ch. 5: force closure ⇔ G
 /// surjective and an internal force in the interior of every friction cone).
 ///
-/// Eq 15: maximize η s.t. Gλ = 0, Fλ − 1η ≥ 0, η ≥ 0, eλ ≤ n_f, with e = [e_1 … e_{n_f}],
+/// Eq. 15: maximize η s.t. Gλ = 0, Fλ − 1η ≥ 0, η ≥ 0, eλ ≤ n_f, with e = [e_1 … e_{n_f}],
 /// e_i = [1, 0, 0] (sum of normal forces). clarabel solves min ½xᵀPx + qᵀx s.t. Ax + s = b,
 /// s ∈ K. Here x = [λ_1; …; λ_{n_f}; η] (3n_f + 1), P = 0, q = [0; −1], and the rows of A are
 ///
@@ -124,7 +124,7 @@ impl ForceClosureSolver {
         &self.solution
     }
 
-    /// Solve Eq 15 for `problem`.
+    /// Solve Eq. 15 for `problem`.
     pub fn solve(&mut self, problem: &GraspProblem) -> Result<&GraspSolution, GraspError> {
         let t0 = Instant::now();
         let layout = LpLayout {

@@ -1,4 +1,4 @@
-//! Attractors from a solved grasp (Eq 16, Eq 17).
+//! Attractors from a solved grasp (Eq. 16, Eq. 17).
 
 mod common;
 

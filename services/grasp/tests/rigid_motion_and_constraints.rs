@@ -1,5 +1,5 @@
 //! Property tests on random synthetic grasps: every returned λ satisfies every constraint of
-//! Eq 15; η is invariant to a rigid motion of the whole grasp (contacts, frames, COM, plane);
+//! Eq. 15; η is invariant to a rigid motion of the whole grasp (contacts, frames, COM, plane);
 //! the in-place reused solver agrees with a fresh one.
 
 mod common;

@@ -94,13 +94,13 @@ async fn solve_queries_satisfy_every_constraint_and_match_the_library() {
     for (fp, (c, f)) in plan.fingers.iter().zip(contacts.iter().zip(FINGERS)) {
         assert_eq!(fp.finger, f as i32);
         assert!((vector(&fp.x1) - c.position()).norm() < 1e-12);
-        // Eq 16 with K_x = 150 N/m isotropic: x2 = x1 + R λ / 150
+        // Eq. 16 with K_x = 150 N/m isotropic: x2 = x1 + R λ / 150
         let expect = c.position() + c.rotation() * vector(&fp.lambda) / 150.0;
         assert!((vector(&fp.x2) - expect).norm() < 1e-12);
         assert!(fp.coupled);
     }
 
-    // Eq 17: a planar desired object velocity [ẋ, ẏ, θ̇_z] (virtual axes) shifts x2
+    // Eq. 17: a planar desired object velocity [ẋ, ẏ, θ̇_z] (virtual axes) shifts x2
     let mut moving = problem(&contacts, mu, pb::GraspModel::Planar);
     moving.desired_object_velocity = Some(pb::Vec3 {
         x: 0.0,

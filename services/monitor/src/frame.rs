@@ -13,7 +13,7 @@ pub struct Hello {
     pub hand: String,
     /// Frames per second sent.
     pub rate_hz: f64,
-    /// κ* per joint (Eq 14 reference lines).
+    /// κ* per joint (Eq. 14 reference lines).
     pub kappa_star: [f64; 4],
     /// Whether operator commands are enabled at all (a token is configured).
     pub commands: bool,
@@ -28,13 +28,13 @@ pub struct FingerView {
     pub err: f64,
     /// Largest tracking error in the tick, metres.
     pub err_max: f64,
-    /// α_i (Eq 7).
+    /// α_i (Eq. 7).
     pub alpha: f64,
     /// z_i (Alg. 1 step 5).
     pub z: f64,
     /// Commanded torques τ_i, N·m, per joint.
     pub tau: Vec<f64>,
-    /// Joint stiffness κ per joint (Eq 14).
+    /// Joint stiffness κ per joint (Eq. 14).
     pub kappa: Vec<f64>,
     /// Whether the finger is coupled.
     pub coupled: bool,
@@ -49,7 +49,7 @@ pub struct ControllerView {
     pub law: String,
     /// "active", "safe-stop", "idle" or "unspecified".
     pub mode: String,
-    /// z^c (Eq 10).
+    /// z^c (Eq. 10).
     pub zc: f64,
     /// z^d.
     pub zd: f64,
@@ -82,7 +82,7 @@ pub struct ControllerView {
 pub struct GraspView {
     /// "force-closure", "no-force-closure", "solver-failure", "invalid-input", "unspecified".
     pub status: String,
-    /// η, the force-closure margin (Eq 15).
+    /// η, the force-closure margin (Eq. 15).
     pub eta: f64,
     /// λ_i in the contact frame (n̂, t̂, ô) per finger; `null` for a finger not in the plan.
     pub lambda: Vec<Option<[f64; 3]>>,

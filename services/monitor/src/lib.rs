@@ -1,8 +1,8 @@
 //! handsync's monitor: the bus decoded into compact JSON frames for a browser dashboard.
 //!
 //! - [`Aggregator`]: typed bus messages in, one [`Frame`] per browser tick out (default 20 Hz):
-//!   per-finger tracking error, α_i and z^c (Eq 7, Eq 10), torques, κ against κ* (Eq 14), grasp
-//!   η and λ (Eq 15), contact normals, object pose error against the task goal, service health
+//!   per-finger tracking error, α_i and z^c (Eq. 7, Eq. 10), torques, κ against κ* (Eq. 14), grasp
+//!   η and λ (Eq. 15), contact normals, object pose error against the task goal, service health
 //!   from liveliness tokens and health messages, loop jitter and deadline misses, segmentation
 //!   job progress. The controller's ≥ 100 Hz telemetry is reduced per tick (latest value plus
 //!   the window's maxima), so no spike is lost to downsampling.
@@ -27,6 +27,6 @@ pub use aggregate::Aggregator;
 pub use error::{MonitorError, MonitorResult};
 pub use frame::Frame;
 
-/// The paper's desired joint stiffness κ* per joint (Section V-C, Eq 14), drawn as the
+/// The paper's desired joint stiffness κ* per joint (Section V-C, Eq. 14), drawn as the
 /// reference lines of the κ plots.
 pub const KAPPA_STAR: [f64; 4] = [0.15, 0.12, 0.1, 0.05];

@@ -77,7 +77,7 @@ pub fn rotation(axis: Vector3<f64>, angle: f64) -> Matrix3<f64> {
     Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle).into_inner()
 }
 
-/// Check every constraint of Eq 15 on the returned λ, η; returns η.
+/// Check every constraint of Eq. 15 on the returned λ, η; returns η.
 pub fn assert_constraints(problem: &GraspProblem, sol: &GraspSolution) -> f64 {
     let GraspOutcome::ForceClosure { eta, lambda } = &sol.outcome else {
         panic!("expected force closure, got {:?}", sol.outcome);

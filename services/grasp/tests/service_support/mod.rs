@@ -113,7 +113,7 @@ pub fn dense(m: &Option<pb::Matrix>) -> DMatrix<f64> {
     DMatrix::from_row_slice(m.rows as usize, m.cols as usize, &m.data)
 }
 
-/// Checks every constraint of Eq 15 on the plan's λ with the plan's own G and F:
+/// Checks every constraint of Eq. 15 on the plan's λ with the plan's own G and F:
 /// Gλ ≈ 0, Fλ ≥ η 1, η > 0, eλ ≤ n_f. Returns η.
 pub fn check_constraints(plan: &pb::GraspPlan) -> f64 {
     assert_eq!(

@@ -2,7 +2,7 @@
 //!
 //! Subscribes to contact frames (`contact/*`, or `debug/contact/*` with
 //! `--ground-truth-contacts`), joint state (fingertip FK), object state and task goals; re-solves
-//! the force-closure LP (Eq 15) on each new contact set, at most at `--rate-hz`, and publishes
+//! the force-closure LP (Eq. 15) on each new contact set, at most at `--rate-hz`, and publishes
 //! the GraspPlan on `grasp/plan`; answers GraspProblem queries on `grasp/solve`.
 //! See services/grasp/README.md.
 
@@ -22,7 +22,7 @@ use handsync_proto::v1 as pb;
 #[derive(Debug, Parser)]
 #[command(
     name = "handsync-grasp",
-    about = "Grasp optimisation service (force closure, Eq 15-17)"
+    about = "Grasp optimisation service (force closure, Eq. 15-17)"
 )]
 struct Cli {
     #[command(flatten)]

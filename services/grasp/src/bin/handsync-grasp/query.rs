@@ -78,8 +78,8 @@ pub fn check_contact_count(mut bytes: &[u8]) -> Result<usize, String> {
 /// - `nominal_friction`, `stiffness`, `time_step`: 0 → the service's defaults; negative → invalid;
 /// - `normal_error_rad`: taken as given (0 = exact normals);
 /// - `model`: UNSPECIFIED → planar for ≤ 3 contacts, spatial for 4+;
-/// - `desired_object_velocity`: planar ζ̇_o^d = [ẋ_o, ẏ_o, θ̇_z] in virtual-frame axes (Eq 17);
-///   absent or zero → Eq 16; a non-zero value with the spatial model is rejected (a Vec3
+/// - `desired_object_velocity`: planar ζ̇_o^d = [ẋ_o, ẏ_o, θ̇_z] in virtual-frame axes (Eq. 17);
+///   absent or zero → Eq. 16; a non-zero value with the spatial model is rejected (a Vec3
 ///   cannot carry the 6-D twist);
 /// - contacts: all in one frame (same `frame` string), each IN_CONTACT or UNSPECIFIED with a
 ///   point and a normal; `finger` optional, echoed in the plan.

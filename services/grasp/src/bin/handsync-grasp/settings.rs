@@ -22,13 +22,13 @@ pub struct GraspArgs {
     /// Contact-normal error ε_nm in degrees (default: the paper's Table IV mean, 5.70°).
     #[arg(long, default_value_t = TABLE_IV_NORMAL_ERROR_DEG)]
     pub normal_error_deg: f64,
-    /// Finger-object stiffness K_x (N/m, isotropic) of Eq 16/17.
+    /// Finger-object stiffness K_x (N/m, isotropic) of Eq. 16/17.
     #[arg(long, default_value_t = 200.0)]
     pub stiffness: f64,
     /// Facets of the friction pyramid.
     #[arg(long, default_value_t = 4)]
     pub facets: usize,
-    /// Wrench balance: planar (Eq 15 as in the paper), spatial, or auto (planar for ≤ 3
+    /// Wrench balance: planar (Eq. 15 as in the paper), spatial, or auto (planar for ≤ 3
     /// contacts, spatial for 4).
     #[arg(long, default_value = "auto", value_parser = ["auto", "planar", "spatial"])]
     pub model: String,
@@ -39,7 +39,7 @@ pub struct GraspArgs {
     /// fingertip or object state older than that is not used.
     #[arg(long, default_value_t = 5)]
     pub stale_periods: u32,
-    /// δ of Eq 17 in seconds (default: one period, 1/rate).
+    /// δ of Eq. 17 in seconds (default: one period, 1/rate).
     #[arg(long)]
     pub delta: Option<f64>,
     /// Gain (1/s) of the object DS toward the task goal's target pose: ζ̇_o^d = gain · error.

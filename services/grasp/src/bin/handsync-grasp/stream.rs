@@ -201,9 +201,9 @@ pub fn compute(
     plan
 }
 
-/// ζ̇_o^d for Eq 17 from the task goal: a linear DS toward the goal's target pose,
+/// ζ̇_o^d for Eq. 17 from the task goal: a linear DS toward the goal's target pose,
 /// v = k (p_target − p), ω = k · rotvec(q_target q⁻¹), each capped, hand-frame axes. Needs a
-/// fresh object state; without a goal, a target or an object state → Eq 16 (hold).
+/// fresh object state; without a goal, a target or an object state → Eq. 16 (hold).
 pub fn desired_velocity(
     goal: Option<&GoalSample>,
     object: Option<&ObjectSample>,

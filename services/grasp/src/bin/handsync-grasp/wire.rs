@@ -176,7 +176,7 @@ pub fn plan_message(
         handsync_grasp::MotionModel::Planar => "planar",
         handsync_grasp::MotionModel::Spatial => "spatial",
     };
-    let eq = if out.manipulation { "Eq 17" } else { "Eq 16" };
+    let eq = if out.manipulation { "Eq. 17" } else { "Eq. 16" };
     match &out.outcome {
         GraspOutcome::ForceClosure { eta, .. } => {
             plan.status = pb::GraspStatus::ForceClosure as i32;

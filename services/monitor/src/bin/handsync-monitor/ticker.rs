@@ -37,7 +37,7 @@ impl TickerMetrics {
             )?,
             eta: r.gauge(
                 "handsync_monitor_grasp_eta",
-                "Latest grasp margin η (Eq 15).",
+                "Latest grasp margin η (Eq. 15).",
             )?,
             solve_us: r.gauge(
                 "handsync_monitor_grasp_solve_us",
