@@ -19,7 +19,7 @@ ZENOHD_RELEASE_DIR ?= .deps/zenohd-release
 export ZENOHD := $(abspath $(ZENOHD_DIR))/bin/zenohd
 COMPOSE := docker-compose -p handsync -f deploy/docker-compose.yml
 
-.PHONY: demo test compose-test deploy-up deploy-down zenohd zenohd-release images setup setup-mujoco setup-libtorch setup-python setup-chromium build-release bench clean-deps
+.PHONY: demo test lint compose-test deploy-up deploy-down zenohd zenohd-release images setup setup-mujoco setup-libtorch setup-python setup-chromium build-release bench clean-deps
 
 setup: setup-mujoco setup-libtorch setup-python setup-chromium
 
@@ -61,6 +61,11 @@ zenohd-release:
 test: setup zenohd
 	cargo test --workspace --no-fail-fast
 	$(MAKE) --no-print-directory compose-test COMPOSE_REUSE_BINS=1
+
+# The lint gate CI runs before the tests (.ci/run).
+lint: setup-mujoco setup-libtorch
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets -- -D warnings
 
 compose-test: setup zenohd
 	@if docker info >/dev/null 2>&1; then \

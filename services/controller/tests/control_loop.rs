@@ -227,10 +227,10 @@ fn approach_keeps_the_fingers_spread() {
     let c = [0.04, 0.0, 0.035];
     let p = approach_plan(1, &tips, &c, 0.01).unwrap();
     let y = |i: usize| p.waypoints[1][i][1];
-    for i in 0..2 {
+    for (i, spread) in SPREAD_KEPT.iter().enumerate().take(2) {
         let gap = y(i + 1) - y(i);
         // SPREAD_KEPT of the 45 mm, plus up to the approach depth along the line to the finger.
-        let kept = SPREAD_KEPT[i] * 0.045;
+        let kept = spread * 0.045;
         assert!(
             gap >= kept - 1e-12 && gap <= kept + 0.01,
             "fingers {i}, {} stay {gap} m apart",

@@ -29,10 +29,8 @@ fn sim_binary() -> Option<PathBuf> {
 
 const SIM_SECONDS: f64 = 8.0;
 
-/// Zero adaptive gains at start (the paper's Section VII-A1), adaptation rate Λ of
-/// `AdaptationParams::default()`. Before Λ was retuned for the simulated hand (0.05 → 1.0) this
-/// failed: after 8 simulated s the fingers were only at α ≈ [0.78, 0.85, 0.78, 0.63] and the
-/// object, released 1 s after the first command, fell.
+// Zero adaptive gains at start (the paper's Section VII-A1), adaptation rate Λ of
+// `AdaptationParams::default()`.
 
 /// z^c at which the approach's synchrony is checked (half way from the start, α = 1).
 const MID_APPROACH_Z: f64 = 0.6;

@@ -325,7 +325,10 @@ mod tests {
             origin_allowed(&h)
         };
         let host = (header::HOST, "127.0.0.1:8080");
-        assert!(with(&[host.clone()]), "no Origin: not a browser page");
+        assert!(
+            with(std::slice::from_ref(&host)),
+            "no Origin: not a browser page"
+        );
         assert!(with(&[
             host.clone(),
             (header::ORIGIN, "http://127.0.0.1:8080")

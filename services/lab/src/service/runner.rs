@@ -83,6 +83,7 @@ fn gains_of(spec: TrialSpec, opts: &LabOptions, cell: &std::path::Path) -> Trial
     }
 }
 
+#[allow(clippy::too_many_arguments)] // one field of LabStatus each
 fn status(
     opts: &LabOptions,
     object: LabObject,

@@ -189,6 +189,7 @@ async fn command(out: &Outputs, spec: &TrialSpec, reference: &PoseSample) -> Res
 }
 
 /// Runs one trial on `node`'s bus (rendezvous `rendezvous`). `phase` is told each phase.
+#[allow(clippy::too_many_arguments)] // the run's shared parts and this trial's
 pub async fn run_trial(
     node: &Node,
     outputs: &Outputs,
@@ -277,7 +278,7 @@ pub async fn run_trial(
                     s.t = rel;
                     judge.feed(s);
                     n_obj += 1;
-                    if n_obj % SERIES_EVERY == 0 || step == Step::Finish {
+                    if n_obj.is_multiple_of(SERIES_EVERY) || step == Step::Finish {
                         motion.push(s);
                     }
                     if step == Step::Finish {

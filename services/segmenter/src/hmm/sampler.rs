@@ -57,7 +57,7 @@ pub fn memory_estimate(samples: usize, dim: usize, truncation: usize) -> u64 {
 /// Refuses, before anything is allocated, data of more than [`MAX_SAMPLES_X_DIM`] values or a
 /// sampler needing more than [`MAX_SAMPLER_BYTES`] ([`memory_estimate`]). Returns the estimate.
 pub fn check_size(samples: usize, dim: usize, truncation: usize) -> Result<u64> {
-    let values = samples.checked_mul(dim).unwrap_or(usize::MAX);
+    let values = samples.saturating_mul(dim);
     if values > MAX_SAMPLES_X_DIM {
         return Err(SegmenterError::TooLarge(format!(
             "{samples} samples × dim {dim} = {values} values, at most {MAX_SAMPLES_X_DIM}"

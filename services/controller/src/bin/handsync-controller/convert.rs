@@ -91,7 +91,7 @@ pub fn task_goal(m: &pb::TaskGoal, generation: u64) -> Result<PlanInput, String>
         if *steps.get_or_insert(n) != n {
             return Err("fingers have different numbers of steps".into());
         }
-        w[0][i] = v3(&Some(f.x1[0].clone())).ok_or("x1")?;
+        w[0][i] = v3(&Some(f.x1[0])).ok_or("x1")?;
         for (k, x) in f.x2.iter().enumerate() {
             w[k + 1][i] = [x.x, x.y, x.z];
         }

@@ -241,7 +241,10 @@ async fn main() -> anyhow::Result<()> {
                     loop_handle.unpark();
                 }
                 None => {
-                    if rejected.fetch_add(1, Ordering::Relaxed) % 1000 == 0 {
+                    if rejected
+                        .fetch_add(1, Ordering::Relaxed)
+                        .is_multiple_of(1000)
+                    {
                         tracing::warn!("joint state without header/sequence rejected");
                     }
                 }

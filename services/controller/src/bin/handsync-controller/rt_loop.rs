@@ -125,7 +125,9 @@ fn sleep_until(deadline: Instant) {
     // SAFETY: valid out-pointer.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     let wait = deadline - now;
-    let total = ts.tv_nsec as i64 + wait.subsec_nanos() as i64;
+    // tv_nsec is a c_long: i64 here, i32 on 32-bit targets.
+    #[allow(clippy::useless_conversion)]
+    let total = i64::from(ts.tv_nsec) + i64::from(wait.subsec_nanos());
     let target = libc::timespec {
         tv_sec: ts.tv_sec
             + wait.as_secs() as libc::time_t
