@@ -274,10 +274,15 @@ async fn supervise(
     report: &mut LaunchReport,
 ) -> Result<()> {
     let mut tick = tokio::time::interval(Duration::from_millis(200));
+    // One signal listener for the whole supervision, restart back-offs included: a stream
+    // made anew each pass misses a signal that arrives between two passes.
+    let shutdown = handsync_bus::cli::shutdown_signal();
+    tokio::pin!(shutdown);
+    let stopping = || println!("handsync launcher: signal received, stopping");
     loop {
         tokio::select! {
             _ = tick.tick() => {},
-            _ = handsync_bus::cli::shutdown_signal() => { println!("handsync launcher: signal received, stopping"); return Ok(()) },
+            _ = &mut shutdown => { stopping(); return Ok(()) },
         }
         if deadline.is_some_and(|d| tokio::time::Instant::now() >= d) {
             println!("handsync launcher: duration reached, stopping");
@@ -303,7 +308,10 @@ async fn supervise(
                     "handsync launcher: {} exited ({status}); restart {} in {backoff:?}",
                     r.spec.name, r.restarts
                 );
-                tokio::time::sleep(backoff).await;
+                tokio::select! {
+                    _ = tokio::time::sleep(backoff) => {},
+                    _ = &mut shutdown => { stopping(); return Ok(()) },
+                }
                 let bin = service_binary(&r.spec.name)?
                     .ok_or_else(|| anyhow!("{} binary vanished", r.spec.name))?;
                 r.child = spawn(&bin, &r.spec, layer)?;

@@ -122,14 +122,26 @@ impl McapSink {
         Ok(())
     }
 
+    /// Writes the summary and footer, flushes and fsyncs the file: complete on disk.
     fn finish(mut self) -> Result<RecordStats> {
         self.writer.finish()?;
+        let file = self
+            .writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| anyhow!("flushing the recording: {}", e.error()))?;
+        file.sync_all().context("syncing the recording")?;
         Ok(self.stats)
     }
 }
 
-/// Records until `count` messages, the duration, or Ctrl-C/SIGTERM.
+/// Records until `count` messages, the duration, or Ctrl-C/SIGTERM. On a signal or at the
+/// duration the subscriber is undeclared first, then every sample it had delivered is written
+/// (drained) and the file closed complete (summary, footer, fsync): every message received
+/// before the signal is in the file.
 pub async fn record(config: &BusConfig, opts: RecordOptions) -> Result<RecordStats> {
+    // Listening from the start: a signal while the session opens still ends it cleanly.
+    let shutdown = handsync_bus::cli::shutdown_signal();
     let session = zenoh::open(config.to_zenoh()?)
         .await
         .map_err(|e| anyhow!("{e}"))?;
@@ -150,8 +162,19 @@ pub async fn record(config: &BusConfig, opts: RecordOptions) -> Result<RecordSta
     let (stop_tx, stop_rx) = std::sync::mpsc::channel::<()>();
     let writer = tokio::task::spawn_blocking(move || -> Result<RecordStats> {
         let mut sink = McapSink::create(&out)?;
+        let full = |sink: &McapSink| count.is_some_and(|c| sink.stats.messages >= c);
         loop {
-            if count.is_some_and(|c| sink.stats.messages >= c) || stop_rx.try_recv().is_ok() {
+            if full(&sink) {
+                break;
+            }
+            if stop_rx.try_recv().is_ok() {
+                // The subscriber is gone: write whatever it delivered before it went.
+                while let Ok(s) = rx.try_recv() {
+                    if full(&sink) {
+                        break;
+                    }
+                    sink.write(&s)?;
+                }
                 break;
             }
             match rx.recv_timeout(Duration::from_millis(50)) {
@@ -164,15 +187,20 @@ pub async fn record(config: &BusConfig, opts: RecordOptions) -> Result<RecordSta
     });
     let deadline = opts.duration.map(|d| tokio::time::Instant::now() + d);
     let mut writer = writer;
-    let result = tokio::select! {
-        r = &mut writer => r,
-        _ = handsync_bus::cli::shutdown_signal() => { let _ = stop_tx.send(()); (&mut writer).await },
-        _ = async { match deadline { Some(d) => tokio::time::sleep_until(d).await, None => std::future::pending().await } } => {
+    let finished = tokio::select! {
+        r = &mut writer => Some(r),
+        _ = shutdown => None,
+        _ = async { match deadline { Some(d) => tokio::time::sleep_until(d).await, None => std::future::pending().await } } => None,
+    };
+    // No more samples after this; then the writer drains what was delivered and closes.
+    let _ = sub.undeclare().await;
+    let result = match finished {
+        Some(r) => r,
+        None => {
             let _ = stop_tx.send(());
-            (&mut writer).await
+            writer.await
         }
     };
-    let _ = sub.undeclare().await;
     let _ = session.close().await;
     result.map_err(|e| anyhow!("recorder thread: {e}"))?
 }

@@ -178,3 +178,74 @@ async fn demo_launcher_reports_a_service_that_dies_at_start() {
     assert!(err.contains("crashy exited during start-up"), "{err}");
     let _ = std::fs::remove_dir_all(bin);
 }
+
+/// SIGTERM while the launcher waits out a restart back-off stops it (the signal listener
+/// lives across the whole supervision; one made anew each pass missed it): a service that
+/// runs 4 s then exits 1 is restarted after 500 ms, and the TERM sent as that back-off
+/// begins ends the launcher cleanly instead of it restarting on until it gives up.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_during_a_restart_backoff_stops_the_launcher() {
+    use tokio::io::{AsyncBufReadExt, BufReader};
+    // Service "pong" (what `bus pong` announces), in a folder of its own.
+    let bin = std::env::temp_dir().join(format!("handsync-bin-{}-flaky", std::process::id()));
+    std::fs::create_dir_all(&bin).unwrap();
+    let script = bin.join("handsync-pong");
+    std::fs::write(
+        &script,
+        format!("#!/bin/sh\ntimeout 4 {HANDSYNC} \"$@\" bus pong\nexit 1\n"),
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let rendezvous = format!("tcp/127.0.0.1:{}", free_port().unwrap());
+    let mut child = Command::new(HANDSYNC)
+        .args(["--listen", &rendezvous, "demo", "--services", "pong"])
+        .args(["--duration", "60"])
+        .env("HANDSYNC_BIN_DIR", &bin)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .kill_on_drop(true)
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut seen = Vec::new();
+    within(Duration::from_secs(30), async {
+        while let Ok(Some(l)) = err.next_line().await {
+            let hit = l.contains("restart 1 in");
+            seen.push(l);
+            if hit {
+                return;
+            }
+        }
+        panic!("the launcher ended before restarting: {seen:#?}");
+    })
+    .await
+    .unwrap_or_else(|_| panic!("no restart within 30 s: {seen:#?}"));
+    // SAFETY: signalling our own child by its pid.
+    unsafe { libc::kill(child.id().unwrap() as i32, libc::SIGTERM) };
+    let mut stdout = child.stdout.take().unwrap();
+    let (mut out, mut rest) = (String::new(), String::new());
+    let status = within(Duration::from_secs(20), async {
+        let rest_lines = async {
+            while let Ok(Some(l)) = err.next_line().await {
+                rest.push_str(&l);
+                rest.push('\n');
+            }
+        };
+        let (s, _, _) = tokio::join!(child.wait(), stdout.read_to_string(&mut out), rest_lines);
+        s.unwrap()
+    })
+    .await
+    .expect("the launcher stops within 20 s of SIGTERM");
+    assert!(
+        out.contains("signal received, stopping"),
+        "stdout:\n{out}\nstderr:\n{}\n{rest}",
+        seen.join("\n")
+    );
+    assert!(
+        !rest.contains("restart 2 in"),
+        "restarted on after SIGTERM:\n{rest}"
+    );
+    assert!(status.success(), "{status}\n{out}\n{rest}");
+    let _ = std::fs::remove_dir_all(bin);
+}

@@ -196,3 +196,99 @@ async fn record_then_replay_round_trips_counts_and_contents() {
     node.stop().await.unwrap();
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// SIGTERM mid-recording (`handsync record`, the real binary): the recorder stops taking
+/// samples, writes every one it had received and closes the file complete. The file reads
+/// back whole (summary and footer), its messages are exactly 1..=k of what was published
+/// (contiguous, nothing lost before the cut), every message published before a settle pause
+/// preceding the signal is in it, and the count the recorder printed is k.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_mid_recording_keeps_every_message_received_before_it() {
+    use tokio::io::AsyncReadExt;
+    let (session, endpoint) = listening_peer().await.unwrap();
+    let node = Node::with_session(session, "left", "source", "s2", NodeOptions::default())
+        .await
+        .unwrap();
+    let keys = node.keys().clone();
+    let dir = std::env::temp_dir().join(format!("handsync-rec-term-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("term.mcap");
+    let mut recorder = tokio::process::Command::new(env!("CARGO_BIN_EXE_handsync"))
+        .args(["--connect", &endpoint, "--listen", "tcp/127.0.0.1:0"])
+        .args(["record", "--key", "handsync/left/joints/**", "--out"])
+        .arg(&path)
+        .env_remove("HANDSYNC_CONFIG")
+        .env_remove("HANDSYNC_ZENOH_CONFIG")
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::piped())
+        .kill_on_drop(true)
+        .spawn()
+        .unwrap();
+    let joints = node
+        .publisher::<JointState>(&keys.joints_state(), Qos::Reliable)
+        .await
+        .unwrap();
+    wait_until(Duration::from_secs(20), async || {
+        joints.has_subscribers().await
+    })
+    .await
+    .expect("the recorder subscribes");
+    let mut seq = 0u32;
+    let burst = async |n: u32, seq: &mut u32| {
+        for _ in 0..n {
+            *seq += 1;
+            let mut m = js(*seq);
+            joints.stamp(&mut m);
+            joints.put_raw(m.encode_to_vec()).await.unwrap();
+        }
+    };
+    burst(3000, &mut seq).await;
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let settled = seq;
+    // Mid-burst: TERM with samples in flight and in the recorder's queue.
+    burst(1500, &mut seq).await;
+    // SAFETY: signalling our own child by its pid.
+    unsafe { libc::kill(recorder.id().unwrap() as i32, libc::SIGTERM) };
+    burst(1500, &mut seq).await;
+    let mut out = String::new();
+    let mut stdout = recorder.stdout.take().unwrap();
+    let status = within(Duration::from_secs(30), async {
+        let (s, _) = tokio::join!(recorder.wait(), stdout.read_to_string(&mut out));
+        s.unwrap()
+    })
+    .await
+    .expect("the recorder exits after SIGTERM");
+    assert!(status.success(), "{status}: {out}");
+
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .expect("a readable summary")
+        .expect("the file was closed with its summary");
+    let mut got = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).expect("an MCAP file") {
+        let m = m.expect("every message readable");
+        let js = JointState::decode(&*m.data).expect("a JointState");
+        got.push(js.position[0] as u32);
+    }
+    let k = got.len() as u32;
+    assert_eq!(got, (1..=k).collect::<Vec<_>>(), "a contiguous prefix");
+    assert!(
+        k >= settled,
+        "{k} messages recorded, {settled} were published before the settle pause"
+    );
+    assert!(k <= seq);
+    assert_eq!(
+        summary.stats.map(|s| s.message_count),
+        Some(u64::from(k)),
+        "summary statistics"
+    );
+    assert!(
+        out.contains(&format!("recorded {k} messages")),
+        "the recorder's count: {out}"
+    );
+    eprintln!(
+        "SIGTERM mid-recording: {k} of {seq} published recorded ({settled} before the pause)"
+    );
+    node.stop().await.unwrap();
+    let _ = std::fs::remove_dir_all(dir);
+}

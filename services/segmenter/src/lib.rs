@@ -19,6 +19,7 @@ mod demo;
 mod error;
 mod hamming;
 mod hmm;
+mod persist;
 mod plan;
 mod segment;
 
@@ -44,6 +45,7 @@ pub use hmm::settings::{
     ConcentrationPriors, Concentrations, EmissionPrior, NiwPrior, SamplerSettings,
 };
 pub use hmm::trial::{TrialResult, TrialRunner, run_trial};
+pub use persist::write_atomically;
 pub use plan::{
     AttractorRule, FingerRole, PlanSegment, PlanSettings, SegmentRun, TaskPlan, build_plan,
     merge_minor_states,

@@ -117,19 +117,11 @@ pub struct TaskPlan {
 }
 
 impl TaskPlan {
-    /// Writes the plan as pretty JSON (creating the parent folder).
+    /// Writes the plan as pretty JSON (creating the parent folder), atomically
+    /// ([`crate::write_atomically`]: temporary file, fsync, rename).
     pub fn save_json(&self, path: &Path) -> Result<()> {
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(|source| SegmenterError::Write {
-                path: parent.to_path_buf(),
-                source,
-            })?;
-        }
         let text = serde_json::to_string_pretty(self)?;
-        std::fs::write(path, text + "\n").map_err(|source| SegmenterError::Write {
-            path: path.to_path_buf(),
-            source,
-        })
+        crate::persist::write_atomically(path, (text + "\n").as_bytes())
     }
 
     /// Reads a plan written by [`TaskPlan::save_json`].

@@ -283,3 +283,32 @@ async fn malformed_jobs_get_a_clear_error() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A result that cannot be saved (the plans folder is blocked by a regular file) is a FAILED
+/// job with the reason, not DONE; nothing half-written is left behind.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_failed_save_is_a_failed_job() {
+    let dir = std::env::temp_dir().join(format!("segsvc-save-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let blocker = dir.join("not-a-folder");
+    std::fs::write(&blocker, b"a file where the plans folder should be").unwrap();
+    let ea = endpoint();
+    let _a = worker("nosave", &ea, &[], &blocker.join("plans"));
+    let probe = testing::connected_peer(&ea).await.expect("probe session");
+    wait_workers(&probe, 1).await;
+    let mut args = job_args(2, 10, 3);
+    args.extend(["--job-id".into(), "nosave1".into()]);
+    let (mut sub, mut lines) = submit(&[&ea], &args);
+    let out = read_until(&mut lines, "FAILED").await;
+    let failed = out.iter().find(|l| l.contains("FAILED")).unwrap();
+    assert!(failed.contains("not saved"), "{out:#?}");
+    assert!(!out.iter().any(|l| l.contains("DONE")), "{out:#?}");
+    assert!(!exit_ok(&mut sub).await, "submit reports the failed job");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "only the blocking file: no partial result"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -327,13 +327,13 @@ impl Demonstration {
             text.push_str(&fields.join(","));
             text.push('\n');
         }
-        std::fs::write(&mp, text).map_err(werr(&mp))?;
+        crate::persist::write_atomically(&mp, text.as_bytes())?;
         let mut text = String::from("t,thumb,index,middle,ring\n");
         for s in &self.pressure {
             let f: Vec<String> = s.pressure.iter().map(|v| format!("{v:.4}")).collect();
             text.push_str(&format!("{:.6},{}\n", s.t, f.join(",")));
         }
-        std::fs::write(&pp, text).map_err(werr(&pp))?;
+        crate::persist::write_atomically(&pp, text.as_bytes())?;
         Ok((mp, pp))
     }
 }

@@ -192,7 +192,7 @@ pub async fn submit(session: &zenoh::Session, args: &SubmitArgs) -> anyhow::Resu
     if let Some(path) = &args.job.plan
         && let Some(plan) = &r.plan
     {
-        std::fs::write(path, plan.encode_to_vec())
+        handsync_segmenter::write_atomically(path, &plan.encode_to_vec())
             .with_context(|| format!("writing {}", path.display()))?;
         println!(
             "plan (handsync.v1.TaskPlan, protobuf) written to {}",

@@ -270,21 +270,32 @@ impl Coordinator {
         let final_state = match result {
             Ok(results) => match outcome_of_trials(&job.id, &input, results) {
                 Ok(o) => {
+                    // Written whole or not at all (temporary file, fsync, rename); a result
+                    // that could not be saved is a failed job, never DONE.
                     let path = self.plans_dir.join(format!("{}.json", job.id));
-                    let saved = std::fs::create_dir_all(&self.plans_dir)
+                    let saved = serde_json::to_vec_pretty(&o)
                         .map_err(|e| e.to_string())
-                        .and_then(|_| serde_json::to_vec_pretty(&o).map_err(|e| e.to_string()))
-                        .and_then(|b| std::fs::write(&path, b).map_err(|e| e.to_string()));
+                        .and_then(|b| {
+                            handsync_segmenter::write_atomically(&path, &b)
+                                .map_err(|e| e.to_string())
+                        });
                     let mut s = lock(&job.status);
-                    s.message = match saved {
-                        Ok(()) => {
-                            format!("done: {} states, saved {}", o.num_states, path.display())
-                        }
-                        Err(e) => format!("done: {} states, NOT saved: {e}", o.num_states),
-                    };
                     s.best = o.log_likelihood;
-                    s.outcome = Some(o);
-                    pb::JobState::Done
+                    match saved {
+                        Ok(()) => {
+                            s.message =
+                                format!("done: {} states, saved {}", o.num_states, path.display());
+                            s.outcome = Some(o);
+                            pb::JobState::Done
+                        }
+                        Err(e) => {
+                            s.message = format!(
+                                "failed: segmented ({} states) but the result was not saved: {e}",
+                                o.num_states
+                            );
+                            pb::JobState::Failed
+                        }
+                    }
                 }
                 Err(e) => {
                     lock(&job.status).message = e;

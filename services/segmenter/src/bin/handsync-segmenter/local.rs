@@ -147,7 +147,7 @@ pub fn segment_locally(args: &JobArgs) -> anyhow::Result<JobOutcome> {
     print_summary(&o);
     write_plan(&o, args.plan.as_deref())?;
     if let Some(path) = &args.outcome {
-        std::fs::write(path, serde_json::to_vec_pretty(&o)?)
+        handsync_segmenter::write_atomically(path, &serde_json::to_vec_pretty(&o)?)
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(o)
