@@ -6,7 +6,9 @@
 const FINGER_COLORS = ["#4c9be8", "#5fd068", "#e8c547", "#e8774c"];
 const FINGERS = ["ff", "mf", "rf", "th"];
 const KEEP = 600; // points per series (30 s at 20 Hz)
-let hello = { kappa_star: [0.15, 0.12, 0.1, 0.05], commands: false, rate_hz: 20 };
+let hello = { commands: false, rate_hz: 20 };
+// κ* as the controller reports it (its telemetry), for the κ chart's reference lines.
+let kappaStar = [];
 let frames = 0;
 let token = sessionStorage.getItem("handsync-token") || "";
 
@@ -71,7 +73,7 @@ const charts = {
   alpha: new Chart("alpha", [...perFinger(" α"), { name: "z^c", color: "#ffffff" }, { name: "z^d", color: "#9a6ce8" }]),
   tau: new Chart("tau", perFinger()),
   kappa: new Chart("kappa", ["j0", "j1", "j2", "j3"].map((n, i) => ({ name: "κ " + n, color: FINGER_COLORS[i] })), {
-    refs: () => hello.kappa_star.map((v, i) => ({ v, color: FINGER_COLORS[i] })),
+    refs: () => kappaStar.map((v, i) => ({ v, color: FINGER_COLORS[i] })),
   }),
   eta: new Chart("eta", [{ name: "η", color: "#5fd068" }]),
   pose: new Chart("pose", [{ name: "position (mm)", color: "#4c9be8" }, { name: "rotation (deg)", color: "#e8c547" }]),
@@ -186,6 +188,7 @@ function onFrame(f) {
   document.getElementById("clock").textContent = `t ${f.t.toFixed(1)} s, frame ${f.seq}, ${f.bus.messages} messages`;
   const c = f.controller;
   if (c) {
+    kappaStar = Array.isArray(c.kappa_star) ? c.kappa_star : [];
     const fs = c.fingers;
     charts.err.push(f.t, fs.map((x) => x.err_max * 1e3));
     charts.alpha.push(f.t, [...fs.map((x) => x.alpha), c.zc, c.zd]);

@@ -13,8 +13,6 @@ pub struct Hello {
     pub hand: String,
     /// Frames per second sent.
     pub rate_hz: f64,
-    /// κ* per joint (Eq. 14 reference lines).
-    pub kappa_star: [f64; 4],
     /// Whether operator commands are enabled at all (a token is configured).
     pub commands: bool,
     /// Finger names, in array order.
@@ -47,6 +45,9 @@ pub struct ControllerView {
     pub source: String,
     /// "coupled-adaptive" or "passive-ds".
     pub law: String,
+    /// κ* per joint as the controller reports it (Eq. 14; the κ chart's reference lines);
+    /// empty for Passive-DS.
+    pub kappa_star: Vec<f64>,
     /// "active", "safe-stop", "idle" or "unspecified".
     pub mode: String,
     /// z^c (Eq. 10).

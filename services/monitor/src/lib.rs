@@ -26,7 +26,3 @@ pub mod web;
 pub use aggregate::Aggregator;
 pub use error::{MonitorError, MonitorResult};
 pub use frame::Frame;
-
-/// The paper's desired joint stiffness κ* per joint (Section V-C, Eq. 14), drawn as the
-/// reference lines of the κ plots.
-pub const KAPPA_STAR: [f64; 4] = [0.15, 0.12, 0.1, 0.05];

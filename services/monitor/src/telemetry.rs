@@ -100,6 +100,7 @@ impl TelemetryWindow {
                 .map(|h| h.source.clone())
                 .unwrap_or_default(),
             law: t.controller.clone(),
+            kappa_star: t.kappa_star.clone(),
             mode: mode_name(t.mode).to_string(),
             zc: t.z_coupling,
             zd: t.z_desired,

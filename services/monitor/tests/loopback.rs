@@ -100,7 +100,6 @@ async fn dashboard_streams_the_bus_accepts_commands_and_exports_metrics() {
         }
     }
     assert_eq!(hello["commands"], true);
-    assert_eq!(hello["kappa_star"][0], 0.15);
 
     // Data flows: controller telemetry folded into ticks, plans, contacts, object, jobs, health.
     let f = frame_where(&mut ws, Duration::from_secs(15), |f| {
@@ -115,6 +114,7 @@ async fn dashboard_streams_the_bus_accepts_commands_and_exports_metrics() {
     .await;
     let c = &f["controller"];
     assert_eq!(c["law"], "coupled-adaptive");
+    assert_eq!(c["kappa_star"][0], 0.15, "κ* as the controller reported it");
     assert_eq!(c["fingers"].as_array().unwrap().len(), 4);
     assert!(
         c["fingers"][0]["err_max"].as_f64().unwrap() >= c["fingers"][0]["err"].as_f64().unwrap()

@@ -164,6 +164,7 @@ pub fn telemetry(i: u64) -> pb::ControllerTelemetry {
         cycles: i,
         mode: pb::ControlMode::Active as i32,
         controller: "coupled-adaptive".into(),
+        kappa_star: vec![0.15, 0.12, 0.1, 0.05],
         ..Default::default()
     }
 }

@@ -138,7 +138,12 @@ fn vec3(v: [f64; 3]) -> Option<pb::Vec3> {
 }
 
 /// The telemetry message of a loop telemetry snapshot.
-pub fn telemetry(t: &LoopTelemetry, controller: &str, adaptation: &str) -> pb::ControllerTelemetry {
+pub fn telemetry(
+    t: &LoopTelemetry,
+    controller: &str,
+    adaptation: &str,
+    kappa_star: &[f64],
+) -> pb::ControllerTelemetry {
     let h = &t.hand;
     pb::ControllerTelemetry {
         header: None,
@@ -166,5 +171,6 @@ pub fn telemetry(t: &LoopTelemetry, controller: &str, adaptation: &str) -> pb::C
         mode: control_mode(t.mode) as i32,
         controller: controller.to_string(),
         adaptation: adaptation.to_string(),
+        kappa_star: kappa_star.to_vec(),
     }
 }

@@ -314,6 +314,10 @@ async fn main() -> anyhow::Result<()> {
                 ControllerArg::Adaptive => args.adaptation.form().name(),
                 ControllerArg::PassiveDs => "",
             },
+            kappa_star: match args.controller {
+                ControllerArg::Adaptive => AdaptationParams::default().kappa_star.to_vec(),
+                ControllerArg::PassiveDs => vec![],
+            },
         },
         health_tx,
     ));

@@ -16,6 +16,8 @@ pub struct Settings {
     pub controller: &'static str,
     /// Eq. 14's form ("authors", "printed"; empty for Passive-DS).
     pub adaptation: &'static str,
+    /// κ* of Eq. 14 per joint (empty for Passive-DS).
+    pub kappa_star: Vec<f64>,
 }
 
 /// Publishes until aborted.
@@ -54,6 +56,7 @@ pub async fn run(
                 &t,
                 settings.controller,
                 settings.adaptation,
+                &settings.kappa_star,
             ))
             .await
         {

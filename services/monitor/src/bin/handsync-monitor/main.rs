@@ -10,10 +10,10 @@ use anyhow::Context;
 use clap::Parser;
 use handsync_bus::Node;
 use handsync_bus::cli::{BusArgs, MetricsArgs, init_logging, shutdown_signal};
+use handsync_monitor::Aggregator;
 use handsync_monitor::auth::OperatorAuth;
 use handsync_monitor::frame::Hello;
 use handsync_monitor::web::{self, AppState, WebMetrics};
-use handsync_monitor::{Aggregator, KAPPA_STAR};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -88,7 +88,6 @@ async fn main() -> anyhow::Result<()> {
         kind: "hello",
         hand: config.hand.clone(),
         rate_hz: cli.rate_hz,
-        kappa_star: KAPPA_STAR,
         commands: auth.enabled(),
         fingers: ["ff", "mf", "rf", "th"],
     };
