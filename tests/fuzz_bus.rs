@@ -214,7 +214,6 @@ fn message(kind: Kind, rng: &mut Rng, seq: u64, source: &str, poison: Poison) ->
                     x2: v3(0.05, 0.0, 0.03),
                     lambda: v3(1.0, 0.0, 0.0),
                     coupled: true,
-                    ..Default::default()
                 })
                 .collect(),
             ..Default::default()
