@@ -24,7 +24,6 @@ mod normalization;
 mod report;
 mod splits;
 mod torchscript;
-mod train_cli;
 pub(crate) mod training;
 
 pub use dataset::{BadRow, Dataset, LoadOptions, Sample};
@@ -38,7 +37,6 @@ pub use normalization::InputNormalization;
 pub use report::{GridRow, SplitReport, TrainOptions, TrainReport, train_report};
 pub use splits::{Split, blocked_splits, random_splits};
 pub use torchscript::TorchScriptModel;
-pub use train_cli::{TrainArgs, TrainOutcome, default_biotac_csv, default_model_dir, run_train};
 pub use training::{FitOptions, angle_errors, fit, mean_angle_error};
 
 /// Electrodes of a BioTac.

@@ -5,9 +5,7 @@
 
 use handsync_hand::biotac::{BiotacContact, BiotacModel, BiotacParams};
 use handsync_hand::{Finger, HandModel};
-use handsync_tactile::{
-    ContactEstimate, ContactEstimator, EstimatorConfig, Rejection, SavedModel, default_model_dir,
-};
+use handsync_tactile::{ContactEstimate, ContactEstimator, EstimatorConfig, Rejection, SavedModel};
 use nalgebra::{SVector, Vector3};
 
 fn estimator() -> ContactEstimator {
@@ -113,4 +111,9 @@ fn no_pressure_is_no_contact_and_bad_frames_are_rejected() {
         est.step(Finger::Index, &rest.electrodes[..18], rest.pressure, &q),
         Err(Rejection::WrongSize(18))
     ));
+}
+
+/// The repository's `models/tactile/`.
+fn default_model_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/tactile")
 }

@@ -1,7 +1,16 @@
 //! Data loading: the shared BioTac recording, bad rows reported by line, the raw quaternion form.
 
 use handsync_tactile::dataset::{normal_from_quaternions, parse_csv};
-use handsync_tactile::{LoadOptions, TactileError, default_biotac_csv};
+use handsync_tactile::{LoadOptions, TactileError};
+
+/// The shared BioTac recording: `$HANDSYNC_SHARED_DIR/data/biotac/trial1.csv`, by default
+/// `<repo>/../shared/data/biotac/trial1.csv`.
+fn default_biotac_csv() -> std::path::PathBuf {
+    std::env::var_os("HANDSYNC_SHARED_DIR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared"))
+        .join("data/biotac/trial1.csv")
+}
 
 fn header_normal() -> String {
     let mut h: Vec<String> = (1..=19).map(|i| format!("e{i}")).collect();

@@ -2,6 +2,7 @@
 //! the palm frame, Eq. 28) and `handsync-tactile train` (Table IV report, model saved).
 
 mod service;
+mod train_cli;
 
 use clap::{Parser, Subcommand};
 
@@ -22,14 +23,14 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Train the contact-normal network and print the Table IV report.
-    Train(handsync_tactile::TrainArgs),
+    Train(train_cli::TrainArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Some(Command::Train(args)) => {
-            let outcome = handsync_tactile::run_train(&args)?;
+            let outcome = train_cli::run_train(&args)?;
             println!("{}", outcome.report.to_table());
             if let Some(path) = outcome.saved {
                 println!("model saved: {}", path.display());

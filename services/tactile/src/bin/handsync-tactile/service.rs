@@ -101,7 +101,7 @@ fn load_estimator(args: &ServiceArgs) -> anyhow::Result<ContactEstimator> {
     let path = args
         .model
         .clone()
-        .unwrap_or_else(|| handsync_tactile::default_model_dir().join("synthetic.json"));
+        .unwrap_or_else(|| crate::train_cli::default_model_dir().join("synthetic.json"));
     let saved =
         SavedModel::load(&path).with_context(|| format!("loading model {}", path.display()))?;
     let rest = saved.metadata.electrode_rest.as_ref().map(|r| {

@@ -7,12 +7,11 @@ use std::path::{Path, PathBuf};
 use handsync_hand::HandModel;
 use handsync_hand::biotac::BiotacParams;
 
-use crate::dataset::{Dataset, LoadOptions, SyntheticOptions, load_csv, synthetic_dataset};
-use crate::model_file::SavedModel;
-use crate::network::Architecture;
-use crate::report::{TrainOptions, TrainReport, train_report};
-use crate::training::FitOptions;
-use crate::{ELECTRODE_COUNT, TactileError};
+use handsync_tactile::dataset::{LoadOptions, SyntheticOptions, load_csv, synthetic_dataset};
+use handsync_tactile::{
+    Architecture, ELECTRODE_COUNT, FitOptions, SavedModel, TactileError, TrainOptions, TrainReport,
+    train_report,
+};
 
 /// The shared BioTac recording: `$HANDSYNC_SHARED_DIR/data/biotac/trial1.csv`, by default
 /// `<repo>/../shared/data/biotac/trial1.csv`.
@@ -82,7 +81,6 @@ pub struct TrainArgs {
 pub struct TrainOutcome {
     pub report: TrainReport,
     pub saved: Option<PathBuf>,
-    pub dataset: Dataset,
 }
 
 /// Runs `train` (see the module docs).
@@ -165,11 +163,7 @@ pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome, TactileError> {
             rest,
         )?)
     };
-    Ok(TrainOutcome {
-        report,
-        saved,
-        dataset,
-    })
+    Ok(TrainOutcome { report, saved })
 }
 
 /// A data path as stored in metadata: relative to the repository when it is inside or next to
