@@ -236,11 +236,12 @@ async fn main() -> Result<()> {
             };
             let stats = record::record(&bus, opts).await?;
             println!(
-                "recorded {} messages on {} keys into {} ({} samples outside the contract skipped)",
+                "recorded {} messages on {} keys into {} ({} samples outside the contract skipped, {} received)",
                 stats.messages,
                 stats.per_topic.len(),
                 out.display(),
-                stats.skipped
+                stats.skipped,
+                stats.received
             );
             for (topic, n) in &stats.per_topic {
                 println!("  {n:>8}  {topic}");

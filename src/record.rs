@@ -45,6 +45,8 @@ pub struct RecordStats {
     pub skipped: u64,
     /// Messages per topic.
     pub per_topic: BTreeMap<String, u64>,
+    /// Samples the subscriber delivered (written + skipped, unless `count` cut it short).
+    pub received: u64,
 }
 
 struct Sample {
@@ -146,9 +148,12 @@ pub async fn record(config: &BusConfig, opts: RecordOptions) -> Result<RecordSta
         .await
         .map_err(|e| anyhow!("{e}"))?;
     let (tx, rx) = std::sync::mpsc::channel::<Sample>();
+    let received = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let counted = received.clone();
     let sub = session
         .declare_subscriber(opts.key.clone())
         .callback(move |s| {
+            counted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             let _ = tx.send(Sample {
                 key: s.key_expr().as_str().to_string(),
                 payload: s.payload().to_bytes().into_owned(),
@@ -202,7 +207,9 @@ pub async fn record(config: &BusConfig, opts: RecordOptions) -> Result<RecordSta
         }
     };
     let _ = session.close().await;
-    result.map_err(|e| anyhow!("recorder thread: {e}"))?
+    let mut stats = result.map_err(|e| anyhow!("recorder thread: {e}"))??;
+    stats.received = received.load(std::sync::atomic::Ordering::Relaxed);
+    Ok(stats)
 }
 
 /// How to replay.

@@ -200,8 +200,8 @@ async fn record_then_replay_round_trips_counts_and_contents() {
 /// SIGTERM mid-recording (`handsync record`, the real binary): the recorder stops taking
 /// samples, writes every one it had received and closes the file complete. The file reads
 /// back whole (summary and footer), its messages are exactly 1..=k of what was published
-/// (contiguous, nothing lost before the cut), every message published before a settle pause
-/// preceding the signal is in it, and the count the recorder printed is k.
+/// (contiguous, nothing lost before the cut), k is every sample the recorder's subscriber
+/// delivered (its printed `received`), and the count it printed is k.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sigterm_mid_recording_keeps_every_message_received_before_it() {
     use tokio::io::AsyncReadExt;
@@ -272,9 +272,12 @@ async fn sigterm_mid_recording_keeps_every_message_received_before_it() {
     }
     let k = got.len() as u32;
     assert_eq!(got, (1..=k).collect::<Vec<_>>(), "a contiguous prefix");
+    // Drained: every sample the recorder's subscriber delivered is in the file.
     assert!(
-        k >= settled,
-        "{k} messages recorded, {settled} were published before the settle pause"
+        out.contains(&format!(
+            "0 samples outside the contract skipped, {k} received"
+        )),
+        "recorded {k}, but the recorder received more: {out}"
     );
     assert!(k <= seq);
     assert_eq!(

@@ -77,8 +77,11 @@ async fn a_message_above_the_limit_is_dropped_and_the_next_one_arrives() {
         })
         .await
         .unwrap();
+    // Blocking congestion control: on a loaded machine a dropping publisher could lose the
+    // small messages behind the large one, which is not what this test is about.
     let publisher = sender
         .declare_publisher("handsync/left/limits/test")
+        .congestion_control(zenoh::qos::CongestionControl::Block)
         .await
         .unwrap();
     within(DEFAULT_WAIT, async {

@@ -150,12 +150,14 @@ impl SimLoop {
         while !self.finished() {
             let k = self.out.joint_state(&self.plant, &self.counters);
             lock.state_published(k, origin.elapsed());
+            let mut admitted = false;
             loop {
                 let (cmd, fresh) = self.inputs.commands.read();
                 if fresh {
                     match lock.awaiting() {
                         Some(k) if cmd.state_sequence == k => {
                             if self.admit(&cmd) {
+                                admitted = true;
                                 lock.command_received(k);
                             }
                         }
@@ -183,7 +185,9 @@ impl SimLoop {
             self.counters
                 .lockstep_ignored
                 .store(lock.ignored(), Ordering::Relaxed);
-            self.fail_safe();
+            if !admitted {
+                self.fail_safe();
+            }
             self.period()?;
         }
         if !self.stop.load(Ordering::Relaxed) {
@@ -226,10 +230,10 @@ impl SimLoop {
                 .store(rt.dropped(), Ordering::Relaxed);
             for _ in 0..due {
                 let (cmd, fresh) = self.inputs.commands.read();
-                if fresh {
-                    self.admit(&cmd);
+                // A command admitted now drives this period, however late the sim read it.
+                if !(fresh && self.admit(&cmd)) {
+                    self.fail_safe();
                 }
-                self.fail_safe();
                 self.period()?;
                 self.out.joint_state(&self.plant, &self.counters);
                 if self.finished() {
@@ -306,8 +310,9 @@ impl SimLoop {
         }
     }
 
-    /// Before each period: no valid command for `--command-timeout-ms` → zero torque (held
-    /// until the next valid command), counted in health and logged once per burst.
+    /// Before each period without a newly admitted command: no valid command for
+    /// `--command-timeout-ms` → zero torque (held until the next valid command), counted in
+    /// health and logged once per burst.
     fn fail_safe(&mut self) {
         let Some(fired) = self.watchdog.check(self.plant_clock()) else {
             return;
