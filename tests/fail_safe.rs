@@ -14,32 +14,17 @@
 //! The service binaries are looked up beside `handsync` (`cargo test --workspace` builds them
 //! all) or in `HANDSYNC_BIN_DIR` (e.g. target/release); without them the test says SKIPPED.
 
-use std::path::{Path, PathBuf};
+mod support;
+use support::{endpoint, service};
+
+use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use handsync_bus::testing::{free_port, listening_peer, within};
+use handsync_bus::testing::{listening_peer, within};
 use handsync_bus::{Node, NodeOptions};
 use handsync_proto::v1 as pb;
 use tokio::process::{Child, Command};
-
-fn service(name: &str) -> Option<PathBuf> {
-    let dir = std::env::var_os("HANDSYNC_BIN_DIR").map_or_else(
-        || {
-            Path::new(env!("CARGO_BIN_EXE_handsync"))
-                .parent()
-                .unwrap()
-                .to_path_buf()
-        },
-        PathBuf::from,
-    );
-    let p = dir.join(format!("handsync-{name}"));
-    p.exists().then_some(p)
-}
-
-fn endpoint() -> String {
-    format!("tcp/127.0.0.1:{}", free_port().unwrap())
-}
 
 fn spawn(bin: &Path, listen: &str, connect: &[&str], args: &[&str]) -> Child {
     let mut c = Command::new(bin);

@@ -15,6 +15,9 @@
 //! `FUZZ_BUS_COUNT`). Both print, per key: sent, and what the service counted. The service
 //! binaries are looked up beside `handsync` or in `HANDSYNC_BIN_DIR`; without them: SKIPPED.
 
+mod support;
+use support::{endpoint, service};
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
@@ -25,24 +28,6 @@ use handsync_bus::{Keys, Node, NodeOptions};
 use handsync_proto::v1 as pb;
 use prost::Message;
 use tokio::process::{Child, Command};
-
-fn service(name: &str) -> Option<PathBuf> {
-    let dir = std::env::var_os("HANDSYNC_BIN_DIR").map_or_else(
-        || {
-            Path::new(env!("CARGO_BIN_EXE_handsync"))
-                .parent()
-                .unwrap()
-                .to_path_buf()
-        },
-        PathBuf::from,
-    );
-    let p = dir.join(format!("handsync-{name}"));
-    p.exists().then_some(p)
-}
-
-fn endpoint() -> String {
-    format!("tcp/127.0.0.1:{}", free_port().unwrap())
-}
 
 fn spawn(bin: &Path, listen: &str, connect: &[&str], args: &[&str]) -> Child {
     let mut c = Command::new(bin);

@@ -15,35 +15,19 @@
 //! The service binaries are looked up beside `handsync` (`cargo test --workspace` builds them
 //! all) or in `HANDSYNC_BIN_DIR`; without them the test says SKIPPED.
 
+mod support;
+use support::{endpoint, service};
+
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use handsync_bus::testing::{free_port, listening_peer, within};
+use handsync_bus::testing::{listening_peer, within};
 use handsync_bus::{Node, NodeOptions};
 use handsync_proto::v1 as pb;
 use tokio::io::AsyncReadExt;
 use tokio::process::{Child, Command};
 
 const SIM_SECONDS: f64 = 8.0;
-
-/// Beside `handsync`, or in `HANDSYNC_BIN_DIR` (e.g. target/release) as for the launcher.
-fn service(name: &str) -> Option<PathBuf> {
-    let dir = std::env::var_os("HANDSYNC_BIN_DIR").map_or_else(
-        || {
-            Path::new(env!("CARGO_BIN_EXE_handsync"))
-                .parent()
-                .unwrap()
-                .to_path_buf()
-        },
-        PathBuf::from,
-    );
-    let p = dir.join(format!("handsync-{name}"));
-    p.exists().then_some(p)
-}
-
-fn endpoint() -> String {
-    format!("tcp/127.0.0.1:{}", free_port().unwrap())
-}
 
 /// A service child listening on `listen` and linked to every endpoint in `connect` (peers do
 /// not route for each other, so each links to every peer it exchanges data with).
