@@ -4,6 +4,10 @@
 //! on those weights, measured in the same run when a full-PyTorch Python exists
 //! ($HANDSYNC_TORCH_PYTHON, else /tmp/venv-torch/bin/python). Prints p50/p99 after criterion.
 //! libtorch intra-op threads: 1 (set here and in the Python script) for comparable numbers.
+//!
+//! Also the ensembles of issue 19 (K = 3, 5 members of 2 × 200, stacked weights, one batched
+//! product per layer) and the shipped model `models/tactile/biotac_trial1.json` as saved, at
+//! batch 4 (the four fingers): the target is p50 ≤ 30 µs.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -11,7 +15,7 @@ use std::time::Instant;
 
 use criterion::{Criterion, criterion_group};
 use handsync_tactile::{
-    Architecture, ContactNormalNet, InputNormalization, NormalModel, TorchScriptModel,
+    Architecture, ContactNormalNet, InputNormalization, NormalModel, SavedModel, TorchScriptModel,
 };
 
 fn fixture() -> PathBuf {
@@ -25,6 +29,24 @@ fn models() -> (ContactNormalNet, TorchScriptModel) {
     net.copy_from_named(&ts.named_parameters().expect("parameters"))
         .expect("same shapes");
     (net, ts)
+}
+
+/// A 2 × 200 ensemble of `members` (initial weights: the timing does not depend on them).
+fn ensemble(members: usize) -> ContactNormalNet {
+    ContactNormalNet::new(
+        Architecture {
+            members,
+            ..Architecture::PAPER
+        },
+        &InputNormalization::identity(),
+    )
+    .expect("ensemble")
+}
+
+fn shipped() -> Option<SavedModel> {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/tactile/biotac_trial1.json");
+    SavedModel::load(&path).ok()
 }
 
 fn inputs(batch: usize) -> Vec<[f32; 19]> {
@@ -46,6 +68,20 @@ fn bench(c: &mut Criterion) {
         group.bench_function(format!("tch CModule, batch {batch}"), |b| {
             b.iter(|| ts.predict_into(black_box(&x), &mut out).unwrap())
         });
+    }
+    let x = inputs(4);
+    let mut out = vec![[0f32; 3]; 4];
+    for k in [3usize, 5] {
+        let e = ensemble(k);
+        group.bench_function(format!("tch ensemble of {k}, batch 4"), |b| {
+            b.iter(|| e.predict_into(black_box(&x), &mut out).unwrap())
+        });
+    }
+    if let Some(m) = shipped() {
+        group.bench_function(
+            format!("biotac_trial1 ({}), batch 4", m.metadata.architecture),
+            |b| b.iter(|| m.net.predict_into(black_box(&x), &mut out).unwrap()),
+        );
     }
     group.finish();
 }
@@ -93,6 +129,25 @@ fn summary() {
             "{:<34} {batch:>5} {p50:>9.1} {p99:>9.1}",
             "tch CModule (Rust)"
         );
+    }
+    for k in [3usize, 5] {
+        let (p50, p99) = percentiles(&ensemble(k), 4, iters);
+        println!(
+            "{:<34} {:>5} {p50:>9.1} {p99:>9.1}",
+            format!("tch ensemble of {k} (Rust)"),
+            4
+        );
+    }
+    match shipped() {
+        Some(m) => {
+            let (p50, p99) = percentiles(&m.net, 4, iters);
+            println!(
+                "{:<34} {:>5} {p50:>9.1} {p99:>9.1}",
+                format!("biotac_trial1 {} (Rust)", m.metadata.architecture),
+                4
+            );
+        }
+        None => println!("(models/tactile/biotac_trial1.json did not load)"),
     }
     let Some(py) = python() else {
         println!("(no full-PyTorch Python: set HANDSYNC_TORCH_PYTHON to time PyTorch eager)");

@@ -27,6 +27,8 @@ pub enum TactileError {
     Invalid(String),
     #[error("libtorch: {0}")]
     Torch(#[from] tch::TchError),
+    #[error("{path}: plot: {why}")]
+    Plot { path: String, why: String },
     #[error("model metadata {path}: {message}")]
     Metadata { path: String, message: String },
 }

@@ -10,12 +10,15 @@
 //! - [`TorchScriptModel`]: a module exported from PyTorch (`torch.jit.save`), loaded with
 //!   `tch::CModule`.
 //! - [`ContactEstimator`]: per-finger tare, contact detection, input checks and Eq. 28.
+//! - [`evaluate`]: a saved model's angle errors on any recording ([`ErrorSummary`]: mean, sd,
+//!   median, p90; [`Histogram`], drawn by `write_histogram_png` with the `plot` feature).
 //!
 //! Nothing here uses the bus; the `handsync-tactile` binary wires it to zenoh.
 
 pub mod dataset;
 mod error;
 mod estimator;
+mod evaluation;
 mod frame;
 mod metrics;
 mod model_file;
@@ -29,6 +32,9 @@ pub(crate) mod training;
 pub use dataset::{BadRow, Dataset, LoadOptions, Sample};
 pub use error::TactileError;
 pub use estimator::{ContactEstimate, ContactEstimator, EstimatorConfig, Rejection};
+#[cfg(feature = "plot")]
+pub use evaluation::write_histogram_png;
+pub use evaluation::{ErrorSummary, Evaluation, Histogram, evaluate, quantile};
 pub use frame::{ContactFrameEstimate, contact_frame_in_palm, contact_point_on_capsule};
 pub use metrics::{MeanStd, angle_deg};
 pub use model_file::{ModelMetadata, SavedModel};

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::dataset::csv_file_sha256;
+use crate::dataset::{Dataset, EpisodeOptions, csv_file_sha256, retare_per_episode};
 use crate::network::{Architecture, ContactNormalNet};
 use crate::normalization::InputNormalization;
 use crate::report::TrainReport;
@@ -31,6 +31,10 @@ pub struct ModelMetadata {
     pub electrode_rest: Option<Vec<f32>>,
     /// Resting fluid pressure, when known.
     pub pressure_rest: Option<f64>,
+    /// Set when the training inputs were re-tared per contact episode (a recording without
+    /// resting rows): a recording is evaluated the same way ([`SavedModel::inputs`]).
+    #[serde(default)]
+    pub retare: Option<EpisodeOptions>,
     pub report: Option<TrainReport>,
 }
 
@@ -66,6 +70,15 @@ pub(crate) fn utc_now() -> String {
 }
 
 impl SavedModel {
+    /// `data`'s samples as this model's inputs: re-tared per contact episode when it was
+    /// trained that way ([`ModelMetadata::retare`]), else as they are.
+    pub fn inputs(&self, data: &Dataset) -> Result<Vec<crate::Sample>, TactileError> {
+        match &self.metadata.retare {
+            Some(episodes) => retare_per_episode(&data.samples, episodes),
+            None => Ok(data.samples.clone()),
+        }
+    }
+
     /// Writes `<dir>/<name>.safetensors` and `<dir>/<name>.json`; returns the JSON's path.
     pub fn save(
         net: &ContactNormalNet,
@@ -94,6 +107,7 @@ impl SavedModel {
             created_utc: utc_now(),
             electrode_rest: rest.0,
             pressure_rest: rest.1,
+            retare: report.and_then(|r| r.options.retare),
             report: report.cloned(),
         };
         let json_path = dir.join(format!("{name}.json"));

@@ -2,6 +2,11 @@
 //! 3-output layer normalised to unit length, n̂ᴮ = f_NN(ρ) / ‖f_NN(ρ)‖. The input normalisation
 //! (μ, σ) lives in the same VarStore as non-trainable variables, so one `.safetensors` file
 //! holds everything the network needs.
+//!
+//! An ensemble of K such networks ([`Architecture::members`] > 1) is stored stacked: layer k's
+//! weights are one (K × fan-in × fan-out) tensor, so a batch of readings goes through all K
+//! members in one batched matrix product per layer (three products for 2 hidden layers, the
+//! same count as a single network); the members' unit normals are averaged and re-normalised.
 
 use serde::{Deserialize, Serialize};
 use tch::nn::{self, Module};
@@ -10,11 +15,24 @@ use tch::{Device, Kind, Tensor};
 use crate::normalization::InputNormalization;
 use crate::{ELECTRODE_COUNT, TactileError};
 
-/// Hidden layers × neurons per layer (Table IV selected 2 × 200 by grid search).
+fn one() -> usize {
+    1
+}
+
+fn is_one(v: &usize) -> bool {
+    *v == 1
+}
+
+/// Hidden layers × neurons per layer (Table IV selected 2 × 200 by grid search), and how many
+/// such networks are averaged (1: the paper's single network).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Architecture {
     pub hidden_layers: usize,
     pub width: usize,
+    /// Ensemble members (independently initialised networks, trained together on the same
+    /// batches, their unit normals averaged).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub members: usize,
 }
 
 impl Architecture {
@@ -22,9 +40,19 @@ impl Architecture {
     pub const PAPER: Architecture = Architecture {
         hidden_layers: 2,
         width: 200,
+        members: 1,
     };
 
-    /// Trainable parameters (weights and biases).
+    /// `hidden_layers` × `width`, a single network.
+    pub const fn single(hidden_layers: usize, width: usize) -> Architecture {
+        Architecture {
+            hidden_layers,
+            width,
+            members: 1,
+        }
+    }
+
+    /// Trainable parameters (weights and biases) of all members.
     pub fn parameter_count(&self) -> usize {
         let mut n = 0;
         let mut fan_in = ELECTRODE_COUNT;
@@ -32,13 +60,17 @@ impl Architecture {
             n += fan_in * self.width + self.width;
             fan_in = self.width;
         }
-        n + fan_in * 3 + 3
+        (n + fan_in * 3 + 3) * self.members
     }
 }
 
 impl std::fmt::Display for Architecture {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}×{}", self.hidden_layers, self.width)
+        write!(f, "{}×{}", self.hidden_layers, self.width)?;
+        if self.members > 1 {
+            write!(f, " ensemble of {}", self.members)?;
+        }
+        Ok(())
     }
 }
 
@@ -83,19 +115,26 @@ pub(crate) fn output_into(t: &Tensor, out: &mut [[f32; 3]]) -> Result<(), Tactil
     Ok(())
 }
 
-/// Divides each row by its length (floored at 1e-12).
+/// Divides each row (last dimension) by its length (floored at 1e-12).
 pub(crate) fn unit_rows(y: &Tensor) -> Tensor {
     let norm = (y * y)
-        .sum_dim_intlist([1i64].as_slice(), true, Kind::Float)
+        .sum_dim_intlist([-1i64].as_slice(), true, Kind::Float)
         .sqrt()
         .clamp_min(1e-12);
     y / norm
 }
 
+/// The layers: `nn::Linear` for one network (`l{k}.weight` is out × in, as PyTorch's), or
+/// stacked (K × in × out weights, K × 1 × out biases) for an ensemble.
+enum Layers {
+    Single(Vec<nn::Linear>),
+    Stacked(Vec<(Tensor, Tensor)>),
+}
+
 /// f_NN on tch: its VarStore (weights + normalisation) and layers.
 pub struct ContactNormalNet {
     vs: nn::VarStore,
-    layers: Vec<nn::Linear>,
+    layers: Layers,
     mean: Tensor,
     std: Tensor,
     architecture: Architecture,
@@ -115,28 +154,54 @@ impl ContactNormalNet {
         architecture: Architecture,
         normalization: &InputNormalization,
     ) -> Result<ContactNormalNet, TactileError> {
-        if architecture.hidden_layers == 0 || architecture.width == 0 {
+        if architecture.hidden_layers == 0 || architecture.width == 0 || architecture.members == 0 {
             return Err(TactileError::Invalid(format!(
-                "architecture {architecture} needs at least one hidden layer and neuron"
+                "architecture {architecture} needs at least one hidden layer, neuron and member"
             )));
         }
         normalization.validate()?;
         let vs = nn::VarStore::new(Device::Cpu);
         let root = vs.root();
-        let mut layers = Vec::with_capacity(architecture.hidden_layers + 1);
+        let mut sizes = Vec::with_capacity(architecture.hidden_layers + 1);
         let mut fan_in = ELECTRODE_COUNT as i64;
-        for k in 0..architecture.hidden_layers {
-            let w = architecture.width as i64;
-            layers.push(nn::linear(
-                &root / format!("l{k}"),
-                fan_in,
-                w,
-                Default::default(),
-            ));
-            fan_in = w;
+        for _ in 0..architecture.hidden_layers {
+            sizes.push((fan_in, architecture.width as i64));
+            fan_in = architecture.width as i64;
         }
-        let out = &root / format!("l{}", architecture.hidden_layers);
-        layers.push(nn::linear(out, fan_in, 3, Default::default()));
+        sizes.push((fan_in, 3));
+        let layers = if architecture.members == 1 {
+            Layers::Single(
+                sizes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &(i, o))| {
+                        nn::linear(&root / format!("l{k}"), i, o, Default::default())
+                    })
+                    .collect(),
+            )
+        } else {
+            // PyTorch's nn.Linear initialisation, per member: U(−1/√fan_in, 1/√fan_in) for the
+            // weights (kaiming_uniform with a = √5) and the biases.
+            let m = architecture.members as i64;
+            Layers::Stacked(
+                sizes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &(i, o))| {
+                        let bound = 1.0 / (i as f64).sqrt();
+                        let init = nn::Init::Uniform {
+                            lo: -bound,
+                            up: bound,
+                        };
+                        let p = &root / format!("l{k}");
+                        (
+                            p.var("weight", &[m, i, o], init),
+                            p.var("bias", &[m, 1, o], init),
+                        )
+                    })
+                    .collect(),
+            )
+        };
         let mut mean = root.zeros_no_train("norm_mean", &[ELECTRODE_COUNT as i64]);
         let mut std = root.ones_no_train("norm_std", &[ELECTRODE_COUNT as i64]);
         tch::no_grad(|| {
@@ -177,22 +242,48 @@ impl ContactNormalNet {
         })
     }
 
-    /// Raw network output before unit normalisation, on an (n × 19) tensor of electrodes.
+    /// Raw network output before unit normalisation, on an (n × 19) tensor of electrodes:
+    /// (n × 3) for one network, (K × n × 3) for an ensemble of K.
     pub fn forward_raw(&self, xs: &Tensor) -> Tensor {
         let mut h = (xs - &self.mean) / &self.std;
-        let last = self.layers.len() - 1;
-        for (k, layer) in self.layers.iter().enumerate() {
-            h = layer.forward(&h);
-            if k < last {
-                h = h.relu();
+        match &self.layers {
+            Layers::Single(layers) => {
+                let last = layers.len() - 1;
+                for (k, layer) in layers.iter().enumerate() {
+                    h = layer.forward(&h);
+                    if k < last {
+                        h = h.relu();
+                    }
+                }
+            }
+            Layers::Stacked(layers) => {
+                let last = layers.len() - 1;
+                for (k, (w, b)) in layers.iter().enumerate() {
+                    // (n × in) or (K × n × in) times (K × in × out): one batched product
+                    h = h.matmul(w) + b;
+                    if k < last {
+                        h = h.relu();
+                    }
+                }
             }
         }
         h
     }
 
-    /// n̂ᴮ = f_NN(ρ)/‖f_NN(ρ)‖ on an (n × 19) tensor.
-    pub fn forward(&self, xs: &Tensor) -> Tensor {
+    /// Each member's unit normals: (n × 3) for one network, (K × n × 3) for an ensemble (what
+    /// training fits, member by member).
+    pub fn forward_members(&self, xs: &Tensor) -> Tensor {
         unit_rows(&self.forward_raw(xs))
+    }
+
+    /// n̂ᴮ = f_NN(ρ)/‖f_NN(ρ)‖ on an (n × 19) tensor; for an ensemble, the members' unit
+    /// normals averaged and re-normalised.
+    pub fn forward(&self, xs: &Tensor) -> Tensor {
+        let y = self.forward_members(xs);
+        match &self.layers {
+            Layers::Single(_) => y,
+            Layers::Stacked(_) => unit_rows(&y.mean_dim([0i64].as_slice(), false, Kind::Float)),
+        }
     }
 
     /// Copies weights named like this net's (`l0.weight`, ..., `norm_mean`, `norm_std`) or like a

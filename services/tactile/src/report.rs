@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
 use crate::TactileError;
-use crate::dataset::Dataset;
+use crate::dataset::{Dataset, EpisodeOptions, retare_per_episode};
 use crate::metrics::{MeanStd, angle_deg};
 use crate::network::{Architecture, ContactNormalNet};
 use crate::splits::{Split, blocked_splits, random_splits};
@@ -28,6 +28,10 @@ pub struct TrainOptions {
     pub split_seed: u64,
     /// Show progress bars on stderr.
     pub progress: bool,
+    /// Re-tare every contact episode by its onset before anything else (train and test rows
+    /// alike: the inputs as the service's tare at rest gives them; `dataset::retare_per_episode`).
+    #[serde(default)]
+    pub retare: Option<EpisodeOptions>,
 }
 
 impl Default for TrainOptions {
@@ -41,6 +45,7 @@ impl Default for TrainOptions {
             fit: FitOptions::default(),
             split_seed: 42,
             progress: true,
+            retare: None,
         }
     }
 }
@@ -110,7 +115,12 @@ fn run_folds(
     let (mut train_means, mut test_means) = (Vec::new(), Vec::new());
     let mut baseline = Vec::new();
     for (k, split) in splits.iter().enumerate() {
-        let train = data.select(&split.train);
+        // early stopping holds out the LAST training rows: put them in time order
+        let mut train_rows = split.train.clone();
+        if fit_options.validation_fraction > 0.0 {
+            train_rows.sort_unstable();
+        }
+        let train = data.select(&train_rows);
         let test = data.select(&split.test);
         let options = FitOptions {
             seed: fit_options.seed.wrapping_add(k as u64),
@@ -151,6 +161,7 @@ pub const GRID: [Architecture; 9] = {
         g[k] = Architecture {
             hidden_layers: k / 3 + 1,
             width: widths[k % 3],
+            members: 1,
         };
         k += 1;
     }
@@ -171,6 +182,17 @@ pub fn train_report(
             "folds must be > 0 and the test fraction in (0, 1)".into(),
         ));
     }
+    let retared;
+    let data = match &options.retare {
+        Some(episodes) => {
+            retared = Dataset {
+                samples: retare_per_episode(&data.samples, episodes)?,
+                ..data.clone()
+            };
+            &retared
+        }
+        None => data,
+    };
     let epochs = options.fit.epochs as u64;
     let n = data.len();
     let mut grid = Vec::new();
@@ -255,13 +277,28 @@ impl TrainReport {
             self.data_source, self.samples, self.data_sha256
         ));
         s.push_str(&format!(
-            "protocol: {} folds, {:.0}/{:.0} train/test, {} epochs, batch {}, Adam lr {}\n\n",
+            "protocol: {} folds, {:.0}/{:.0} train/test, {} epochs, batch {}, Adam lr {}\n",
             self.options.folds,
             100.0 * (1.0 - self.options.test_fraction),
             100.0 * self.options.test_fraction,
             self.options.fit.epochs,
             self.options.fit.batch_size,
             self.options.fit.learning_rate
+        ));
+        let f = &self.options.fit;
+        s.push_str(&format!(
+            "generalisation: weight decay {}, gain σ {}, drift σ {} (raw), noise σ {} (×σₑ), \
+             early stopping on the last {:.0} % of the training rows, re-tare per episode: {}\n\n",
+            f.weight_decay,
+            f.gain_std,
+            f.drift_std,
+            f.noise_std,
+            100.0 * f.validation_fraction,
+            if self.options.retare.is_some() {
+                "yes"
+            } else {
+                "no"
+            }
         ));
         s.push_str("split    hidden layers  neurons  training set abs. error  test set abs. error  (fold means: train / test)\n");
         for r in [&self.random, &self.blocked] {

@@ -1,6 +1,14 @@
 //! Fitting f_NN with Adam on the mean absolute angle between n̂ᴮ and the label (Table IV's own
 //! metric, so the loss is what the report measures). The angle is atan2(‖a×b‖, a·b), whose
 //! gradient stays bounded near 0 (unlike acos).
+//!
+//! For generalisation to a session the network never saw (issue 19), [`FitOptions`] adds:
+//! input augmentation redrawn for every batch (a per-sample gain on the electrodes, a baseline
+//! offset per electrode in raw units, white noise in units of each electrode's spread), Adam's
+//! weight decay, and early stopping on a blocked validation split (the last, contiguous part of
+//! the training rows in time order: the weights of the epoch with the lowest validation error
+//! are kept). An ensemble ([`Architecture::members`] > 1) trains its members together, each on
+//! its own loss, on the same batches.
 
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -22,6 +30,23 @@ pub struct FitOptions {
     pub learning_rate: f64,
     pub weight_decay: f64,
     pub seed: u64,
+    /// Gain augmentation: each training sample's electrodes are scaled by 1 + N(0, gain_std²)
+    /// (a firmer or lighter press of the same contact).
+    #[serde(default)]
+    pub gain_std: f64,
+    /// Drift augmentation: each training sample gets a baseline offset N(0, drift_std²) per
+    /// electrode, in raw units (the tare's error between sessions).
+    #[serde(default)]
+    pub drift_std: f64,
+    /// Noise augmentation: white noise N(0, (noise_std·σₑ)²) per electrode e, σₑ that
+    /// electrode's spread in the training set (its normalisation).
+    #[serde(default)]
+    pub noise_std: f64,
+    /// Early stopping: this fraction of the training rows (the last ones, in the given order,
+    /// which is time order: a blocked validation split) is held out, and the weights of the
+    /// epoch with the lowest validation error are kept. 0: no validation, the last epoch's.
+    #[serde(default)]
+    pub validation_fraction: f64,
 }
 
 impl Default for FitOptions {
@@ -32,6 +57,10 @@ impl Default for FitOptions {
             learning_rate: 2e-3,
             weight_decay: 0.0,
             seed: 0,
+            gain_std: 0.0,
+            drift_std: 0.0,
+            noise_std: 0.0,
+            validation_fraction: 0.0,
         }
     }
 }
@@ -45,43 +74,98 @@ fn tensors(samples: &[Sample]) -> (Tensor, Tensor) {
     )
 }
 
-/// Mean absolute angle (radians) between the rows of unit `pred` and `target`.
+/// Mean absolute angle (radians) between the rows of unit `pred` ((n × 3), or (K × n × 3) for
+/// an ensemble's members) and `target` (n × 3).
 fn angle_loss(pred: &Tensor, target: &Tensor) -> Tensor {
-    let dot = (pred * target).sum_dim_intlist([1i64].as_slice(), false, Kind::Float);
-    let cross = pred.linalg_cross(target, 1);
+    let target = target.expand_as(pred);
+    let dot = (pred * &target).sum_dim_intlist([-1i64].as_slice(), false, Kind::Float);
+    let cross = pred.linalg_cross(&target, -1);
     let sin =
-        ((&cross * &cross).sum_dim_intlist([1i64].as_slice(), false, Kind::Float) + 1e-12).sqrt();
+        ((&cross * &cross).sum_dim_intlist([-1i64].as_slice(), false, Kind::Float) + 1e-12).sqrt();
     sin.atan2(&dot).mean(Kind::Float)
 }
 
-/// Trains a network of `architecture` on `train` (normalisation fitted on `train`), calling
-/// `on_epoch(epoch)` after each epoch (progress bars).
+/// `xb` with the augmentation of `options` (see [`FitOptions`]); `spread` is (1 × 19).
+fn augment(xb: &Tensor, options: &FitOptions, spread: &Tensor) -> Tensor {
+    let (n, e) = (xb.size()[0], ELECTRODE_COUNT as i64);
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let mut x = xb.shallow_clone();
+    if options.gain_std > 0.0 {
+        x = x * (Tensor::randn([n, 1], opts) * options.gain_std + 1.0);
+    }
+    if options.drift_std > 0.0 {
+        x = x + Tensor::randn([n, e], opts) * options.drift_std;
+    }
+    if options.noise_std > 0.0 {
+        x = x + Tensor::randn([n, e], opts) * spread * options.noise_std;
+    }
+    x
+}
+
+fn check_options(options: &FitOptions) -> Result<(), TactileError> {
+    if options.batch_size == 0 || options.epochs == 0 {
+        return Err(TactileError::Invalid(
+            "epochs and batch size must be > 0".into(),
+        ));
+    }
+    let non_negative = [
+        ("weight decay", options.weight_decay),
+        ("gain std", options.gain_std),
+        ("drift std", options.drift_std),
+        ("noise std", options.noise_std),
+    ];
+    for (name, v) in non_negative {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(TactileError::Invalid(format!(
+                "{name} must be finite and ≥ 0, got {v}"
+            )));
+        }
+    }
+    if !(0.0..0.9).contains(&options.validation_fraction) {
+        return Err(TactileError::Invalid(format!(
+            "validation fraction must be in [0, 0.9), got {}",
+            options.validation_fraction
+        )));
+    }
+    Ok(())
+}
+
+/// Trains a network of `architecture` on `train` (normalisation fitted on the rows it trains
+/// on), calling `on_epoch(epoch)` after each epoch (progress bars). With
+/// [`FitOptions::validation_fraction`] > 0 the last rows of `train` are the validation split.
 pub fn fit(
     architecture: Architecture,
     train: &[Sample],
     options: &FitOptions,
     mut on_epoch: impl FnMut(usize),
 ) -> Result<ContactNormalNet, TactileError> {
+    check_options(options)?;
+    let n_val = (train.len() as f64 * options.validation_fraction).round() as usize;
+    let (train, validation) = train.split_at(train.len() - n_val);
     if train.len() < 2 {
         return Err(TactileError::TooSmall(format!(
             "{} training samples",
             train.len()
         )));
     }
-    if options.batch_size == 0 || options.epochs == 0 {
-        return Err(TactileError::Invalid(
-            "epochs and batch size must be > 0".into(),
-        ));
-    }
     tch::manual_seed(options.seed as i64);
     let normalization = InputNormalization::fit(train)?;
     let net = ContactNormalNet::new(architecture, &normalization)?;
+    let mut best = if validation.is_empty() {
+        None
+    } else {
+        Some((
+            f64::INFINITY,
+            ContactNormalNet::new(architecture, &normalization)?,
+        ))
+    };
     let mut opt = nn::Adam {
         wd: options.weight_decay,
         ..Default::default()
     }
     .build(net.var_store(), options.learning_rate)?;
     let (x, y) = tensors(train);
+    let spread = Tensor::from_slice(&normalization.std).view([1, ELECTRODE_COUNT as i64]);
     let mut order: Vec<i64> = (0..train.len() as i64).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     for epoch in 0..options.epochs {
@@ -91,14 +175,24 @@ pub fn fit(
         order.shuffle(&mut rng);
         for chunk in order.chunks(options.batch_size) {
             let idx = Tensor::from_slice(chunk);
-            let xb = x.index_select(0, &idx);
+            let xb = augment(&x.index_select(0, &idx), options, &spread);
             let yb = y.index_select(0, &idx);
-            let loss = angle_loss(&net.forward(&xb), &yb);
+            let loss = angle_loss(&net.forward_members(&xb), &yb);
             opt.backward_step(&loss);
+        }
+        if let Some((best_error, best_net)) = best.as_mut() {
+            let e = mean_angle_error(&net, validation)?;
+            if e < *best_error {
+                *best_error = e;
+                best_net.var_store_mut().copy(net.var_store())?;
+            }
         }
         on_epoch(epoch);
     }
-    Ok(net)
+    Ok(match best {
+        Some((_, best_net)) => best_net,
+        None => net,
+    })
 }
 
 /// Absolute angle errors (degrees) of `model` on `samples`.

@@ -78,14 +78,9 @@ fn weights_copied_into_the_tch_network_give_the_same_outputs() {
     assert!(norm.std.iter().any(|s| (s - 1.0).abs() > 0.1));
 
     // a network of another shape refuses the weights
-    let mut small = ContactNormalNet::new(
-        Architecture {
-            hidden_layers: 2,
-            width: 50,
-        },
-        &InputNormalization::identity(),
-    )
-    .unwrap();
+    let mut small =
+        ContactNormalNet::new(Architecture::single(2, 50), &InputNormalization::identity())
+            .unwrap();
     assert!(
         small
             .copy_from_named(&model.named_parameters().unwrap())

@@ -23,10 +23,7 @@ fn data(n: usize, seed: u64) -> handsync_tactile::Dataset {
     .unwrap()
 }
 
-const SMALL: Architecture = Architecture {
-    hidden_layers: 1,
-    width: 50,
-};
+const SMALL: Architecture = Architecture::single(1, 50);
 
 fn quick() -> FitOptions {
     FitOptions {
@@ -131,4 +128,79 @@ fn saved_model_round_trips_and_detects_tampering() {
     let err = SavedModel::load(&json).unwrap_err();
     assert!(err.to_string().contains("sha256"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn ensemble_trains_predicts_unit_normals_and_round_trips() {
+    let train = data(600, 5);
+    let test = data(200, 6);
+    let arch = Architecture {
+        members: 3,
+        ..SMALL
+    };
+    assert_eq!(arch.parameter_count(), 3 * SMALL.parameter_count());
+    let net = fit(arch, &train.samples, &quick(), |_| {}).unwrap();
+    let single = fit(SMALL, &train.samples, &quick(), |_| {}).unwrap();
+    let e_ens = mean_angle_error(&net, &test.samples).unwrap();
+    let e_one = mean_angle_error(&single, &test.samples).unwrap();
+    // not a claim that it is better on this tiny set: that it learned as well as one network
+    assert!(
+        e_ens < 1.5 * e_one,
+        "ensemble {e_ens:.2}° vs single {e_one:.2}°"
+    );
+    let x: Vec<[f32; 19]> = test.samples.iter().take(4).map(|s| s.electrodes).collect();
+    let mut out = vec![[0f32; 3]; 4];
+    net.predict_into(&x, &mut out).unwrap();
+    for n in &out {
+        assert!(((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() - 1.0).abs() < 1e-5);
+    }
+    let dir = std::env::temp_dir().join(format!("handsync-tactile-ens-{}", std::process::id()));
+    let json = SavedModel::save(
+        &net,
+        &dir,
+        "ens",
+        None,
+        (&train.source, &train.sha256, true),
+        (None, None),
+    )
+    .unwrap();
+    let loaded = SavedModel::load(&json).unwrap();
+    assert_eq!(loaded.metadata.architecture, arch);
+    let mut again = vec![[0f32; 3]; 4];
+    loaded.net.predict_into(&x, &mut again).unwrap();
+    assert_eq!(out, again);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn augmentation_and_early_stopping_train_and_bad_options_are_refused() {
+    let train = data(500, 7);
+    let test = data(200, 8);
+    let options = FitOptions {
+        gain_std: 0.1,
+        drift_std: 2.0,
+        noise_std: 0.05,
+        weight_decay: 1e-5,
+        validation_fraction: 0.2,
+        ..quick()
+    };
+    let net = fit(SMALL, &train.samples, &options, |_| {}).unwrap();
+    let e = mean_angle_error(&net, &test.samples).unwrap();
+    assert!(e.is_finite() && e < 30.0, "{e}");
+    for bad in [
+        FitOptions {
+            drift_std: -1.0,
+            ..quick()
+        },
+        FitOptions {
+            noise_std: f64::NAN,
+            ..quick()
+        },
+        FitOptions {
+            validation_fraction: 0.95,
+            ..quick()
+        },
+    ] {
+        assert!(fit(SMALL, &train.samples, &bad, |_| {}).is_err());
+    }
 }

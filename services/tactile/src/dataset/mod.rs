@@ -2,10 +2,12 @@
 //! fingertip (sensor base) frame, Appendix C's 𝒟 = {n̂ᴮ⁽ᵐ⁾, ρ⁽ᵐ⁾}.
 
 mod csv_file;
+mod episodes;
 mod quaternion;
 mod synthetic;
 
 pub use csv_file::{load_csv, parse_csv};
+pub use episodes::{EpisodeOptions, contact_episodes, retare_per_episode};
 pub use quaternion::normal_from_quaternions;
 pub use synthetic::{SyntheticOptions, synthetic_dataset};
 

@@ -1,6 +1,8 @@
 //! `handsync-tactile`: the tactile service (raw BioTac frames + joint state → contact frames in
-//! the palm frame, Eq. 28) and `handsync-tactile train` (Table IV report, model saved).
+//! the palm frame, Eq. 28), `handsync-tactile train` (Table IV report, model saved) and
+//! `handsync-tactile eval` (a saved model's angle error on any recording).
 
+mod eval_cli;
 mod service;
 mod train_cli;
 
@@ -24,6 +26,8 @@ struct Cli {
 enum Command {
     /// Train the contact-normal network and print the Table IV report.
     Train(train_cli::TrainArgs),
+    /// Angle error of a saved model on a recording: mean, sd, median, p90, histogram PNG.
+    Eval(eval_cli::EvalArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -37,6 +41,7 @@ fn main() -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Some(Command::Eval(args)) => eval_cli::run_eval(&args).map(|_| ()),
         None => {
             handsync_bus::cli::init_logging();
             let runtime = tokio::runtime::Builder::new_multi_thread()

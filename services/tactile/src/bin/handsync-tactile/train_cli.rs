@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use handsync_hand::HandModel;
 use handsync_hand::biotac::BiotacParams;
 
-use handsync_tactile::dataset::{LoadOptions, SyntheticOptions, load_csv, synthetic_dataset};
+use handsync_tactile::dataset::{
+    EpisodeOptions, LoadOptions, SyntheticOptions, load_csv, synthetic_dataset,
+};
 use handsync_tactile::{
     Architecture, ELECTRODE_COUNT, FitOptions, SavedModel, TactileError, TrainOptions, TrainReport,
     train_report,
@@ -54,7 +56,8 @@ pub struct TrainArgs {
     /// Neurons per hidden layer (without --grid).
     #[arg(long, default_value_t = 200)]
     pub width: usize,
-    #[arg(long, default_value_t = FitOptions::default().epochs)]
+    /// Epochs (80 with 5 members: the lowest blocked-split error measured).
+    #[arg(long, default_value_t = 80)]
     pub epochs: usize,
     #[arg(long, default_value_t = FitOptions::default().batch_size)]
     pub batch: usize,
@@ -62,6 +65,28 @@ pub struct TrainArgs {
     pub lr: f64,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Ensemble members (networks averaged; batched in one forward pass). 5: the lowest
+    /// blocked-split error measured (services/tactile/README.md); 1: the paper's single net.
+    #[arg(long, default_value_t = 5)]
+    pub members: usize,
+    /// Adam weight decay (L2).
+    #[arg(long, default_value_t = 0.0)]
+    pub weight_decay: f64,
+    /// Gain augmentation: σ of the per-sample scale 1 + N(0, σ²) of the electrodes.
+    #[arg(long, default_value_t = 0.0)]
+    pub gain_std: f64,
+    /// Drift augmentation: σ of a per-sample baseline offset per electrode (raw units).
+    #[arg(long, default_value_t = 0.0)]
+    pub drift_std: f64,
+    /// Noise augmentation: σ of white noise per electrode, in units of its spread.
+    #[arg(long, default_value_t = 0.0)]
+    pub noise_std: f64,
+    /// Early stopping on the last (contiguous) fraction of the training rows, e.g. 0.15.
+    #[arg(long, default_value_t = 0.0)]
+    pub validation: f64,
+    /// Re-tare each contact episode by its first rows (recordings without resting rows).
+    #[arg(long)]
+    pub retare: bool,
     /// Where the model goes (default: <repo>/models/tactile).
     #[arg(long)]
     pub out_dir: Option<PathBuf>,
@@ -74,6 +99,13 @@ pub struct TrainArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// libtorch intra-op threads (1: a small network trains fastest on one, and a busy
+    /// machine is not oversubscribed).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Also write the report as JSON to this file.
+    #[arg(long)]
+    pub report_json: Option<PathBuf>,
 }
 
 /// What a `train` run produced.
@@ -85,6 +117,7 @@ pub struct TrainOutcome {
 
 /// Runs `train` (see the module docs).
 pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome, TactileError> {
+    tch::set_num_threads(args.threads.max(1) as i32);
     let (dataset, rest) = match args.synthetic {
         Some(n) => {
             let hand = HandModel::allegro_left();
@@ -131,18 +164,34 @@ pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome, TactileError> {
         architecture: Architecture {
             hidden_layers: args.layers,
             width: args.width,
+            members: args.members,
         },
         fit: FitOptions {
             epochs: args.epochs,
             batch_size: args.batch,
             learning_rate: args.lr,
             seed: args.seed,
-            ..Default::default()
+            weight_decay: args.weight_decay,
+            gain_std: args.gain_std,
+            drift_std: args.drift_std,
+            noise_std: args.noise_std,
+            validation_fraction: args.validation,
         },
         progress: !args.quiet,
+        retare: args.retare.then(EpisodeOptions::default),
         ..Default::default()
     };
     let (report, net) = train_report(&dataset, &options)?;
+    if let Some(path) = &args.report_json {
+        let text = serde_json::to_string_pretty(&report).map_err(|e| TactileError::Metadata {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        std::fs::write(path, text + "\n").map_err(|source| TactileError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+    }
     let saved = if args.no_save {
         None
     } else {
