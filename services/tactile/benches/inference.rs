@@ -86,21 +86,40 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-fn percentiles(model: &dyn NormalModel, batch: usize, iters: usize) -> (f64, f64) {
+/// CPU time of the calling thread (µs): unlike the wall clock, it does not count the time the
+/// thread was preempted, so on a busy shared machine it stays close to the idle latency.
+fn thread_cpu_us() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec into the valid pointer given.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 * 1e6 + ts.tv_nsec as f64 / 1e3
+}
+
+/// Wall-clock p50 and p99, and thread-CPU-time p50 (µs) of `iters` calls.
+fn percentiles(model: &dyn NormalModel, batch: usize, iters: usize) -> (f64, f64, f64) {
     let x = inputs(batch);
     let mut out = vec![[0f32; 3]; batch];
     for _ in 0..500 {
         model.predict_into(&x, &mut out).unwrap();
     }
-    let mut t: Vec<f64> = (0..iters)
-        .map(|_| {
-            let t0 = Instant::now();
-            model.predict_into(black_box(&x), &mut out).unwrap();
-            t0.elapsed().as_secs_f64() * 1e6
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    (t[iters / 2], t[(iters * 99 / 100).min(iters - 1)])
+    let mut wall = Vec::with_capacity(iters);
+    let mut cpu = Vec::with_capacity(iters);
+    for _ in 0..iters {
+        let (t0, c0) = (Instant::now(), thread_cpu_us());
+        model.predict_into(black_box(&x), &mut out).unwrap();
+        cpu.push(thread_cpu_us() - c0);
+        wall.push(t0.elapsed().as_secs_f64() * 1e6);
+    }
+    wall.sort_by(f64::total_cmp);
+    cpu.sort_by(f64::total_cmp);
+    (
+        wall[iters / 2],
+        wall[(iters * 99 / 100).min(iters - 1)],
+        cpu[iters / 2],
+    )
 }
 
 fn python() -> Option<PathBuf> {
@@ -117,36 +136,31 @@ fn summary() {
     println!(
         "\ncontact-normal forward latency, 2×200, libtorch 1 thread, {iters} iterations (µs):"
     );
+    println!("(cpu p50: the thread's CPU time per call, preemption on a busy machine left out)");
     println!(
-        "{:<34} {:>5} {:>9} {:>9}",
-        "implementation", "batch", "p50", "p99"
+        "{:<42} {:>5} {:>9} {:>9} {:>9}",
+        "implementation", "batch", "p50", "p99", "cpu p50"
     );
+    let row = |name: &str, batch: usize, (p50, p99, cpu): (f64, f64, f64)| {
+        println!("{name:<42} {batch:>5} {p50:>9.1} {p99:>9.1} {cpu:>9.1}");
+    };
     for batch in [1usize, 4] {
-        let (p50, p99) = percentiles(&net, batch, iters);
-        println!("{:<34} {batch:>5} {p50:>9.1} {p99:>9.1}", "tch nn (Rust)");
-        let (p50, p99) = percentiles(&ts, batch, iters);
-        println!(
-            "{:<34} {batch:>5} {p50:>9.1} {p99:>9.1}",
-            "tch CModule (Rust)"
-        );
+        row("tch nn (Rust)", batch, percentiles(&net, batch, iters));
+        row("tch CModule (Rust)", batch, percentiles(&ts, batch, iters));
     }
     for k in [3usize, 5] {
-        let (p50, p99) = percentiles(&ensemble(k), 4, iters);
-        println!(
-            "{:<34} {:>5} {p50:>9.1} {p99:>9.1}",
-            format!("tch ensemble of {k} (Rust)"),
-            4
+        row(
+            &format!("tch ensemble of {k} (Rust)"),
+            4,
+            percentiles(&ensemble(k), 4, iters),
         );
     }
     match shipped() {
-        Some(m) => {
-            let (p50, p99) = percentiles(&m.net, 4, iters);
-            println!(
-                "{:<34} {:>5} {p50:>9.1} {p99:>9.1}",
-                format!("biotac_trial1 {} (Rust)", m.metadata.architecture),
-                4
-            );
-        }
+        Some(m) => row(
+            &format!("biotac_trial1 {} (Rust)", m.metadata.architecture),
+            4,
+            percentiles(&m.net, 4, iters),
+        ),
         None => println!("(models/tactile/biotac_trial1.json did not load)"),
     }
     let Some(py) = python() else {
@@ -167,7 +181,7 @@ fn summary() {
                     continue;
                 };
                 println!(
-                    "{:<34} {:>5} {:>9.1} {:>9.1}",
+                    "{:<42} {:>5} {:>9.1} {:>9.1}",
                     format!("{} (Python)", v["name"].as_str().unwrap_or("?")),
                     v["batch"].as_u64().unwrap_or(0),
                     v["p50_us"].as_f64().unwrap_or(f64::NAN),

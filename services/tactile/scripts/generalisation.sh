@@ -36,6 +36,7 @@ choices=(
   "layers-3|--members 1 --epochs 40 --layers 3 --width 200"
   "ensemble-5|--members 5 --epochs 40"
   "ensemble-5-epochs-80|--members 5 --epochs 80"
+  "ensemble-5-width-100-epochs-80|--members 5 --epochs 80 --width 100"
 )
 if [[ -n "${CHOICES_FILE:-}" ]]; then
   mapfile -t choices < "${CHOICES_FILE}"

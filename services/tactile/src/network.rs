@@ -259,8 +259,15 @@ impl ContactNormalNet {
             Layers::Stacked(layers) => {
                 let last = layers.len() - 1;
                 for (k, (w, b)) in layers.iter().enumerate() {
-                    // (n × in) or (K × n × in) times (K × in × out): one batched product
-                    h = h.matmul(w) + b;
+                    if h.dim() == 2 {
+                        // every member sees the same readings: a view, no copy
+                        let size = h.size();
+                        h = h
+                            .unsqueeze(0)
+                            .expand([w.size()[0], size[0], size[1]], false);
+                    }
+                    // b + h·w for all K members in one batched product (K × n × out)
+                    h = b.baddbmm(&h, w, 1.0, 1.0);
                     if k < last {
                         h = h.relu();
                     }

@@ -89,15 +89,16 @@ fn angle_loss(pred: &Tensor, target: &Tensor) -> Tensor {
 fn augment(xb: &Tensor, options: &FitOptions, spread: &Tensor) -> Tensor {
     let (n, e) = (xb.size()[0], ELECTRODE_COUNT as i64);
     let opts = (Kind::Float, tch::Device::Cpu);
+    // in place on the batch (a fresh tensor from index_select, used nowhere else)
     let mut x = xb.shallow_clone();
     if options.gain_std > 0.0 {
-        x = x * (Tensor::randn([n, 1], opts) * options.gain_std + 1.0);
+        x *= Tensor::randn([n, 1], opts) * options.gain_std + 1.0;
     }
     if options.drift_std > 0.0 {
-        x = x + Tensor::randn([n, e], opts) * options.drift_std;
+        x += Tensor::randn([n, e], opts) * options.drift_std;
     }
     if options.noise_std > 0.0 {
-        x = x + Tensor::randn([n, e], opts) * spread * options.noise_std;
+        x += Tensor::randn([n, e], opts) * spread * options.noise_std;
     }
     x
 }

@@ -56,7 +56,7 @@ pub struct TrainArgs {
     /// Neurons per hidden layer (without --grid).
     #[arg(long, default_value_t = 200)]
     pub width: usize,
-    /// Epochs (80 with 5 members: the lowest blocked-split error measured).
+    /// Epochs (80: the lowest blocked-split error of a single network measured).
     #[arg(long, default_value_t = 80)]
     pub epochs: usize,
     #[arg(long, default_value_t = FitOptions::default().batch_size)]
@@ -65,9 +65,10 @@ pub struct TrainArgs {
     pub lr: f64,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Ensemble members (networks averaged; batched in one forward pass). 5: the lowest
-    /// blocked-split error measured (services/tactile/README.md); 1: the paper's single net.
-    #[arg(long, default_value_t = 5)]
+    /// Ensemble members (networks averaged; batched in one forward pass). 5 × 2 × 200 had the
+    /// lowest blocked-split error measured but costs ≈ 2.6× the single network's inference
+    /// (services/tactile/README.md): over the 30 µs budget, so 1 (the paper's) stays the default.
+    #[arg(long, default_value_t = 1)]
     pub members: usize,
     /// Adam weight decay (L2).
     #[arg(long, default_value_t = 0.0)]
