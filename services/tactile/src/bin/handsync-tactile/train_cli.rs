@@ -66,8 +66,9 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Ensemble members (networks averaged; batched in one forward pass). 5 × 2 × 200 had the
-    /// lowest blocked-split error measured but costs ≈ 2.6× the single network's inference
-    /// (services/tactile/README.md): over the 30 µs budget, so 1 (the paper's) stays the default.
+    /// lowest blocked-split error measured but costs 2.2–2.8× the single network's batch-4
+    /// inference (services/tactile/README.md), too much for the 30 µs budget to be shown, so 1
+    /// (the paper's) stays the default.
     #[arg(long, default_value_t = 1)]
     pub members: usize,
     /// Adam weight decay (L2).
