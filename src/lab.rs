@@ -3,6 +3,8 @@
 
 use anyhow::{Result, bail};
 use handsync_bus::BusConfig;
+use handsync_lab::gaiting::{ExecutionSettings, plan_summary, table_iii};
+use handsync_lab::service::gaiting::{GaitingOptions, execute, learn};
 use handsync_lab::service::{LabOptions, Stepping, run};
 use handsync_lab::{Controller, Experiment, InHandTask, LabObject, Protocol};
 use std::io::IsTerminal;
@@ -11,7 +13,8 @@ use std::path::PathBuf;
 /// `handsync lab` flags.
 #[derive(Debug, clap::Args)]
 pub struct LabArgs {
-    /// wrist-rotation (Table I, Fig 12) or in-hand (Table II, Fig 15).
+    /// wrist-rotation (Table I, Fig 12), in-hand (Table II, Fig 15) or finger-gaiting
+    /// (Section VII-D: demonstrations by the sim's teacher → the segmenter's plan).
     pub experiment: String,
     /// Objects (default: cuboid, tumbler, baseball, ring, and the glass in the wrist rotation).
     #[arg(long, value_delimiter = ',')]
@@ -66,6 +69,25 @@ pub struct LabArgs {
     /// Also start the dashboard on the run's bus.
     #[arg(long)]
     pub monitor_http: Option<std::net::SocketAddr>,
+    /// Finger gaiting: demonstrations the sim's teacher makes (one seed each).
+    #[arg(long, default_value_t = 5)]
+    pub demos: u32,
+    /// Finger gaiting: rolling tasks per demonstration.
+    #[arg(long, default_value_t = 4)]
+    pub rolling_tasks: usize,
+    /// Finger gaiting: segmenter trials (the paper: 100).
+    #[arg(long, default_value_t = 20)]
+    pub trials: u32,
+    /// Finger gaiting: Gibbs sweeps per trial (the paper: 2,000).
+    #[arg(long, default_value_t = 1000)]
+    pub iterations: u32,
+    /// Finger gaiting: execute this learned plan (a segmentation outcome JSON, as the
+    /// learning stage writes under OUT/segmenter/) instead of learning one first.
+    #[arg(long)]
+    pub plan: Option<PathBuf>,
+    /// Finger gaiting: only learn the plan; do not run it.
+    #[arg(long)]
+    pub learn_only: bool,
 }
 
 /// `--gains`: a file, `zero`, or the trained gains the controller would load by default.
@@ -155,8 +177,70 @@ fn options(a: &LabArgs, bus: &BusConfig) -> Result<LabOptions> {
     })
 }
 
+/// `handsync lab finger-gaiting`: demonstrations → segmenter → plan, printed.
+async fn finger_gaiting(a: &LabArgs, bus: &BusConfig) -> Result<()> {
+    let opts = GaitingOptions {
+        demos: a.demos,
+        rolling_tasks: a.rolling_tasks,
+        seed: a.seed,
+        trials: a.trials,
+        iterations: a.iterations,
+        out: a
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out/lab/finger-gaiting")),
+        hand: bus.hand.clone(),
+        listen: bus.layer.listen.as_ref().and_then(|l| l.first().cloned()),
+    };
+    let plan = match &a.plan {
+        Some(path) => {
+            let outcome = handsync_segmenter::JobOutcome::load_json(path)?;
+            println!("plan from {}:\n{}", path.display(), plan_summary(&outcome));
+            outcome
+                .plan
+                .ok_or_else(|| anyhow::anyhow!("{}: the outcome has no plan", path.display()))?
+        }
+        None => {
+            let learned = learn(&opts).await?;
+            println!("\n{}", plan_summary(&learned.outcome));
+            println!(
+                "wall time: demonstrations {:.1} s, segmentation {:.1} s",
+                learned.demo_wall_s, learned.segment_wall_s
+            );
+            println!(
+                "plan: {} (handsync.v1.TaskPlan), outcome with the library plan: {}",
+                learned.plan_path.display(),
+                learned.outcome_path.display()
+            );
+            learned
+                .outcome
+                .plan
+                .ok_or_else(|| anyhow::anyhow!("the segmentation produced no plan"))?
+        }
+    };
+    if a.learn_only {
+        return Ok(());
+    }
+    let settings = ExecutionSettings {
+        tasks: a.rolling_tasks,
+        ..Default::default()
+    };
+    let t0 = std::time::Instant::now();
+    let trials = execute(&opts, &plan, a.replicates, settings).await?;
+    let success: Vec<Vec<bool>> = trials.iter().map(|t| t.task_success.clone()).collect();
+    println!("\n{}", table_iii("unperturbed", &success, a.rolling_tasks));
+    println!(
+        "wall time: execution {:.1} min",
+        t0.elapsed().as_secs_f64() / 60.0
+    );
+    Ok(())
+}
+
 /// Runs the experiment, prints its table and where the report is.
 pub async fn lab(a: &LabArgs, bus: &BusConfig) -> Result<()> {
+    if a.experiment == "finger-gaiting" {
+        return finger_gaiting(a, bus).await;
+    }
     let outcome = run(options(a, bus)?).await?;
     println!("\n{}", outcome.table);
     let walls: Vec<String> = outcome

@@ -39,7 +39,7 @@ enum Command {
     },
     /// Run one of the paper's experiments against the services: `handsync lab wrist-rotation`
     /// (Table I, Fig 12) or `handsync lab in-hand` (Table II, Fig 15).
-    Lab(lab::LabArgs),
+    Lab(Box<lab::LabArgs>),
     /// Record every handsync message (with its protobuf schema) into an MCAP file.
     Record {
         /// Output MCAP file.

@@ -114,6 +114,11 @@ impl Keys {
     pub fn debug_contact_all(&self) -> String {
         self.key("debug/contact/*")
     }
+    /// The kinematic teacher's script phase (demonstration mode of the sim; ground truth for
+    /// judging a segmentation).
+    pub fn debug_teacher(&self) -> String {
+        self.key("debug/teacher")
+    }
     /// Object pose and twist (motion capture or simulation).
     pub fn object_state(&self) -> String {
         self.key("object/state")
@@ -296,6 +301,7 @@ pub fn message_type_of(key: &str) -> Option<&'static str> {
         ["tactile", _, "raw"] => "handsync.v1.TactileFrame",
         ["contact", _] => "handsync.v1.ContactFrame",
         ["debug", "contact", _] => "handsync.v1.ContactFrame",
+        ["debug", "teacher"] => "handsync.v1.TeacherPhase",
         ["object", "state"] => "handsync.v1.ObjectState",
         ["grasp", "plan"] => "handsync.v1.GraspPlan",
         ["grasp", "solve"] => "handsync.v1.GraspProblem",
@@ -401,6 +407,7 @@ mod tests {
             (k.contact(Finger::Middle), "handsync.v1.ContactFrame"),
             (k.debug_contact(Finger::Thumb), "handsync.v1.ContactFrame"),
             (k.object_state(), "handsync.v1.ObjectState"),
+            (k.debug_teacher(), "handsync.v1.TeacherPhase"),
             (k.grasp_plan(), "handsync.v1.GraspPlan"),
             (k.task_goal(), "handsync.v1.TaskGoal"),
             (k.controller_telemetry(), "handsync.v1.ControllerTelemetry"),

@@ -139,6 +139,10 @@ bus_message!(WristProfile, "handsync.v1.WristProfile", |m| finite(
     "scalars",
     &[m.target_angle, m.duration_s]
 ));
+bus_message!(TeacherPhase, "handsync.v1.TeacherPhase", |m| finite(
+    "ik_residual_m",
+    &[m.ik_residual_m]
+));
 bus_message!(LabStatus, "handsync.v1.LabStatus", |m| {
     if m.successes > m.attempt {
         return Err(format!(

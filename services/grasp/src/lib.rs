@@ -8,6 +8,8 @@
 //! - [`ForceClosureSolver`], [`solve_force_closure`]: the force-closure LP of Eq. 15 with
 //!   clarabel, planar or spatial, returning an explicit [`GraspOutcome`];
 //! - [`grasp_attractor`], [`manipulation_attractor`]: Eq. 16 and Eq. 17;
+//! - [`ObjectShape`]: contact frames from the object's known shape, its pose and the hand's
+//!   forward kinematics (the contact source of Section VII-D3);
 //! - [`GraspPlanner`]: the service's re-solve step (contact observations → problem → LP updated
 //!   in place → attractors).
 //!
@@ -22,6 +24,7 @@ mod lp;
 mod outcome;
 mod planner;
 mod problem;
+mod shape_contact;
 mod solver;
 mod virtual_frame;
 
@@ -38,5 +41,6 @@ pub use planner::{
 pub use problem::{
     DEFAULT_MIN_CONTACT_SEPARATION, GraspProblem, GraspProblemBuilder, MAX_CONTACTS, MotionModel,
 };
+pub use shape_contact::{ObjectShape, ShapeContact};
 pub use solver::{ForceClosureSolver, SolverOptions, SolverReuse, solve_force_closure};
 pub use virtual_frame::VirtualFrame;

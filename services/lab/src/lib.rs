@@ -12,6 +12,7 @@
 pub mod criteria;
 pub mod csv;
 pub mod error;
+pub mod gaiting;
 pub mod paper;
 pub mod plots;
 pub mod protocol;

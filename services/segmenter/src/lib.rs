@@ -19,6 +19,7 @@ mod demo;
 mod error;
 mod hamming;
 mod hmm;
+mod outcome;
 mod persist;
 mod plan;
 mod segment;
@@ -45,6 +46,7 @@ pub use hmm::settings::{
     ConcentrationPriors, Concentrations, EmissionPrior, NiwPrior, SamplerSettings,
 };
 pub use hmm::trial::{TrialResult, TrialRunner, run_trial};
+pub use outcome::JobOutcome;
 pub use persist::write_atomically;
 pub use plan::{
     AttractorRule, FingerRole, PlanSegment, PlanSettings, SegmentRun, TaskPlan, build_plan,

@@ -16,6 +16,7 @@ mod objects;
 mod plant;
 mod scene;
 pub mod stepping;
+pub mod teacher;
 mod wrist;
 
 pub use command::{CommandOrder, CommandStats, CommandTimeout, CommandWatchdog, TorqueGate};

@@ -15,6 +15,8 @@ pub struct Binaries {
     /// `handsync` itself (its `record` subcommand), when present.
     pub handsync: Option<PathBuf>,
     pub monitor: Option<PathBuf>,
+    /// `handsync-segmenter` (finger gaiting), when present.
+    pub segmenter: Option<PathBuf>,
 }
 
 impl Binaries {
@@ -39,6 +41,7 @@ impl Binaries {
             grasp: need("handsync-grasp")?,
             handsync: opt("handsync"),
             monitor: opt("handsync-monitor"),
+            segmenter: opt("handsync-segmenter"),
         })
     }
 

@@ -6,6 +6,9 @@
 
 mod binaries;
 mod error;
+pub mod gaiting;
+pub mod gaiting_run;
+mod lab_bus;
 pub mod observe;
 mod progress;
 mod runner;

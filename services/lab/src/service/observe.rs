@@ -18,7 +18,8 @@ pub struct Observer {
     pub refused: u64,
 }
 
-fn sim_seconds(h: &Option<pb::Header>) -> Option<f64> {
+/// A header's SIM-clock stamp in seconds (`None` for another clock).
+pub(super) fn sim_seconds(h: &Option<pb::Header>) -> Option<f64> {
     let h = h.as_ref()?;
     (h.clock == pb::Clock::Sim as i32).then_some(h.stamp_ns as f64 * 1e-9)
 }

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use handsync_bus::{BusConfig, BusLayer, Mode, Node, NodeOptions, Qos, testing::free_port};
+use handsync_bus::Qos;
 use handsync_proto::v1 as pb;
 use tokio::process::Child;
 
@@ -129,35 +129,7 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
             eprintln!("--record: no handsync binary beside the services; trials are not recorded");
         }
     }
-    let rendezvous = match &opts.listen {
-        Some(l) => l.clone(),
-        None => format!("tcp/127.0.0.1:{}", free_port()?),
-    };
-    // The runner's peer is the trial bus's rendezvous: loopback, multicast scouting off;
-    // gossip over it lets the services mesh directly (as under `handsync demo`).
-    let cfg = BusConfig::from_layers(
-        BusLayer::default(),
-        BusLayer::default(),
-        BusLayer {
-            hand: Some(opts.hand.clone()),
-            mode: Some(Mode::Peer),
-            connect: Some(vec![]),
-            listen: Some(vec![rendezvous.clone()]),
-            multicast_scouting: Some(false),
-            ..Default::default()
-        },
-    )?;
-    let session = zenoh::open(cfg.to_zenoh()?)
-        .await
-        .map_err(|e| handsync_bus::BusError::Zenoh(e.to_string()))?;
-    let node = Node::with_session(
-        session,
-        &opts.hand,
-        "lab",
-        &format!("lab-{}", std::process::id()),
-        NodeOptions::default(),
-    )
-    .await?;
+    let (node, rendezvous) = super::lab_bus::open(&opts.hand, opts.listen.as_deref()).await?;
     let status_pub = node
         .publisher::<pb::LabStatus>(&node.keys().lab_status(), Qos::Reliable)
         .await?;

@@ -50,7 +50,7 @@ const FOREIGN_ENV: [&str; 8] = [
     "HANDSYNC_HAND",
 ];
 
-fn spawn(
+pub(super) fn spawn(
     bin: &Path,
     rendezvous: &str,
     args: &[String],

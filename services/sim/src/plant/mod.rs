@@ -7,6 +7,7 @@
 
 mod disturb;
 mod ids;
+mod kinematic;
 mod readout;
 
 pub use readout::{JointState, ObjectState, TactileFrame};
@@ -70,6 +71,8 @@ pub struct Plant {
     next_tactile: f64,
     tactile: Option<[TactileFrame; 4]>,
     bad_qacc_seen: i32,
+    /// Kinematic frames since start ([`Plant::pose_kinematically`]).
+    kinematic_frames: u64,
 }
 
 impl Plant {
@@ -115,6 +118,7 @@ impl Plant {
             next_tactile: 0.0,
             tactile: None,
             bad_qacc_seen: 0,
+            kinematic_frames: 0,
         })
     }
 
@@ -136,6 +140,7 @@ impl Plant {
         self.tactile = None;
         self.next_tactile = 1.0 / TACTILE_RATE_HZ;
         self.bad_qacc_seen = self.bad_qacc_count();
+        self.kinematic_frames = 0;
         self.hang_internal_pendulum_at_rest();
         self.data.forward();
         self.phase = Lifecycle::Running;

@@ -7,6 +7,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use handsync_bus::parse_finger;
+use handsync_grasp::ObjectShape;
 use handsync_hand::HandModel;
 use handsync_proto::v1 as pb;
 use nalgebra::{Quaternion, SVector, UnitQuaternion, Vector3};
@@ -49,6 +50,8 @@ pub struct GoalSample {
     pub target_orientation: Option<UnitQuaternion<f64>>,
     /// Per finger (ff, mf, rf, th).
     pub roles: [pb::FingerRole; 4],
+    /// Where a detached finger goes (its attractors' last x2, palm frame), per finger.
+    pub detached_targets: [Option<Vector3<f64>>; 4],
 }
 
 /// Everything the loop reads.
@@ -69,15 +72,33 @@ pub struct Shared {
     pub wake: Notify,
     pub rejects: Rejects,
     hand: HandModel,
+    /// `--shape-contacts`: contacts from the object's shape, pose and FK.
+    shape: Option<ShapeSource>,
+}
+
+/// Contact frames from the object's known shape (Section VII-D3).
+#[derive(Debug, Clone, Copy)]
+pub struct ShapeSource {
+    pub shape: ObjectShape,
+    pub tolerance: f64,
+    /// A fingertip position older than this is not used.
+    pub fresh: std::time::Duration,
 }
 
 impl Shared {
+    #[cfg(test)]
     pub fn new() -> Arc<Shared> {
+        Self::with_shape(None)
+    }
+
+    /// With contacts from the object's shape instead of contact messages.
+    pub fn with_shape(shape: Option<ShapeSource>) -> Arc<Shared> {
         Arc::new(Shared {
             inputs: Mutex::new(Inputs::default()),
             wake: Notify::new(),
             rejects: Rejects::default(),
             hand: HandModel::allegro_left(),
+            shape,
         })
     }
 
@@ -120,9 +141,49 @@ impl Shared {
 
     pub fn on_object_state(&self, m: pb::ObjectState) {
         match object_sample(&m) {
-            Ok(s) => self.update(|i| i.object = Some(s)),
+            Ok(s) => {
+                self.update(|i| i.object = Some(s));
+                if self.shape.is_some() {
+                    self.shape_contacts(&s);
+                }
+            }
             Err(e) => self.rejects.reject("object state", &e),
         }
+    }
+
+    /// `--shape-contacts`: the contact of every fingertip on the object at its new pose
+    /// (the latest fresh fingertips), stored as that finger's contact message.
+    fn shape_contacts(&self, object: &ObjectSample) {
+        let (Some(src), Some(rotation)) = (self.shape, object.orientation) else {
+            return;
+        };
+        let pose = nalgebra::Isometry3::from_parts(object.position.into(), rotation);
+        let tips = match self.inputs.lock() {
+            Ok(i) => i.fingertips,
+            Err(_) => return,
+        };
+        let Some((tips, at)) = tips.filter(|(_, t)| t.elapsed() <= src.fresh) else {
+            return;
+        };
+        let samples = handsync_hand::Finger::ALL.map(|f| {
+            let radius = self.hand.fingertip_capsule(f).radius;
+            let contact =
+                src.shape
+                    .fingertip_contact(&pose, &tips[f.index()], radius, src.tolerance);
+            ContactSample {
+                message: wire::shape_contact_message(f, contact.as_ref()),
+                in_contact: contact.is_some(),
+                received: at.max(object.received),
+            }
+        });
+        self.update(|i| {
+            for (slot, s) in i.contacts.iter_mut().zip(samples) {
+                *slot = Some(s);
+            }
+            i.last_contact_message = Some(object.received);
+            i.new_contacts = true;
+        });
+        self.wake.notify_one();
     }
 
     pub fn on_task_goal(&self, m: pb::TaskGoal) {
@@ -191,16 +252,25 @@ fn goal_sample(m: &pb::TaskGoal) -> Result<GoalSample, InputError> {
         )?),
     };
     let mut roles = [pb::FingerRole::Unspecified; 4];
+    let mut detached_targets = [None; 4];
     for a in &m.fingers {
         let f = wire::finger(a.finger)
             .and_then(wire::hand_finger)
             .ok_or_else(|| InputError::Invalid(format!("task goal names finger {}", a.finger)))?;
-        roles[f.index()] = pb::FingerRole::try_from(a.role).unwrap_or(pb::FingerRole::Unspecified);
+        let role = pb::FingerRole::try_from(a.role).unwrap_or(pb::FingerRole::Unspecified);
+        roles[f.index()] = role;
+        if role == pb::FingerRole::Detached {
+            detached_targets[f.index()] = match a.x2.last() {
+                Some(x) => Some(wire::vector(&Some(*x), "detached finger's attractor")?),
+                None => None,
+            };
+        }
     }
     Ok(GoalSample {
         target_position,
         target_orientation: quaternion(&m.object_target_orientation, "object target orientation")?,
         roles,
+        detached_targets,
     })
 }
 

@@ -42,17 +42,38 @@ async fn main() -> anyhow::Result<()> {
     let node = Node::start(&config, "grasp", &cli.grasp.instance).await?;
     let _metrics = cli.metrics.serve(&node).await?;
     let keys = node.keys().clone();
-    let shared = inputs::Shared::new();
+    let shape = match &cli.grasp.shape_contacts {
+        Some(name) => Some(inputs::ShapeSource {
+            shape: settings::known_shape(name)
+                .ok_or_else(|| anyhow::anyhow!("--shape-contacts {name}: no known shape"))?
+                .validated()?,
+            tolerance: settings::positive_mm(cli.grasp.shape_tolerance_mm, "shape-tolerance-mm")?,
+            fresh: settings.stale_after,
+        }),
+        None => None,
+    };
+    let shared = inputs::Shared::with_shape(shape);
 
-    let contact_key = if cli.grasp.ground_truth_contacts {
+    let contact_key = if shape.is_some() {
+        format!(
+            "the {}'s shape, {} and {}",
+            cli.grasp.shape_contacts.as_deref().unwrap_or("object"),
+            keys.object_state(),
+            keys.joints_state()
+        )
+    } else if cli.grasp.ground_truth_contacts {
         keys.debug_contact_all()
     } else {
         keys.contact_all()
     };
     let s = shared.clone();
-    let _contacts = node
-        .subscribe::<pb::ContactFrame, _>(&contact_key, move |m, k| s.on_contact(m, k))
-        .await?;
+    let _contacts = match shape {
+        Some(_) => None,
+        None => Some(
+            node.subscribe::<pb::ContactFrame, _>(&contact_key, move |m, k| s.on_contact(m, k))
+                .await?,
+        ),
+    };
     let s = shared.clone();
     let _joints = node
         .subscribe::<pb::JointState, _>(&keys.joints_state(), move |m, _| s.on_joint_state(m))

@@ -3,8 +3,31 @@
 use std::time::Duration;
 
 use handsync_grasp::{
-    Friction, FrictionPyramid, ModelChoice, PlannerConfig, Stiffness, TABLE_IV_NORMAL_ERROR_DEG,
+    Friction, FrictionPyramid, ModelChoice, ObjectShape, PlannerConfig, Stiffness,
+    TABLE_IV_NORMAL_ERROR_DEG,
 };
+use nalgebra::Vector3;
+
+/// The shapes of the sim's objects (services/sim/src/objects: the cuboid 0.05 × 0.05 × 0.09 m,
+/// the baseball r 0.0366 m, the tumbler r 0.035 × 0.10 m, the glass r 0.035 × 0.11 m; object
+/// frame at the geometric centre, axis along z).
+pub fn known_shape(name: &str) -> Option<ObjectShape> {
+    match name {
+        "cuboid" => Some(ObjectShape::Box {
+            half: Vector3::new(0.025, 0.025, 0.045),
+        }),
+        "baseball" => Some(ObjectShape::Sphere { radius: 0.0366 }),
+        "tumbler" => Some(ObjectShape::Cylinder {
+            radius: 0.035,
+            half_height: 0.05,
+        }),
+        "glass" => Some(ObjectShape::Cylinder {
+            radius: 0.035,
+            half_height: 0.055,
+        }),
+        _ => None,
+    }
+}
 
 /// Grasp-optimisation flags (besides the bus flags).
 #[derive(Debug, Clone, clap::Args)]
@@ -16,6 +39,15 @@ pub struct GraspArgs {
     /// service's estimates (`contact/*`).
     #[arg(long)]
     pub ground_truth_contacts: bool,
+    /// Contact frames from this object's known shape (cuboid, baseball, tumbler, glass), its
+    /// pose (object state) and the hand's forward kinematics (joint state) instead of contact
+    /// messages, as the paper did for finger gaiting (Section VII-D3).
+    #[arg(long, value_parser = ["cuboid", "baseball", "tumbler", "glass"])]
+    pub shape_contacts: Option<String>,
+    /// With --shape-contacts: a fingertip touches when its surface is within this of the
+    /// object's (mm).
+    #[arg(long, default_value_t = 2.0)]
+    pub shape_tolerance_mm: f64,
     /// Nominal friction μ_n (μ = μ_n − tan ε_nm).
     #[arg(long, default_value_t = 0.8)]
     pub friction: f64,
@@ -51,6 +83,14 @@ pub struct GraspArgs {
     /// Cap on the desired object angular speed (rad/s).
     #[arg(long, default_value_t = 0.5)]
     pub max_object_angular_speed: f64,
+}
+
+/// A length given in mm, finite and > 0, in m.
+pub fn positive_mm(mm: f64, what: &str) -> anyhow::Result<f64> {
+    if !(mm.is_finite() && mm > 0.0) {
+        anyhow::bail!("--{what} {mm} must be a finite number > 0");
+    }
+    Ok(mm * 1e-3)
 }
 
 /// Validated settings.

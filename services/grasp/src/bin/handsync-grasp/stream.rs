@@ -112,9 +112,18 @@ pub fn compute(
     let mut fingertip_of: Vec<Option<Vector3<f64>>> = Vec::with_capacity(4);
     let mut finger_index: Vec<usize> = Vec::with_capacity(4);
     let mut notes = Vec::new();
+    let exempt = |index: usize| {
+        inputs.goal.as_ref().is_some_and(|g| {
+            matches!(
+                g.roles[index],
+                pb::FingerRole::Detached | pb::FingerRole::Idle
+            )
+        })
+    };
     for (index, sample) in inputs.contacts.iter().enumerate() {
         let Some(s) = sample else { continue };
-        if !s.in_contact || !fresh(s.received, now, settings) {
+        // A detached finger (the task exempts it: Section VII-D2) is not part of the grasp.
+        if !s.in_contact || !fresh(s.received, now, settings) || exempt(index) {
             continue;
         }
         let Some(f) = wire::finger(s.message.finger) else {
@@ -189,6 +198,9 @@ pub fn compute(
         }),
         Err(e) => wire::invalid_plan(format!("grasp of {} rejected: {e}", names.join(", "))),
     };
+    if plan.status == pb::GraspStatus::ForceClosure as i32 {
+        add_detached_fingers(&mut plan, inputs.goal.as_ref(), tips);
+    }
     if plan.status == pb::GraspStatus::ForceClosure as i32
         && fingertip_of.iter().any(|t| t.is_none())
     {
@@ -199,6 +211,34 @@ pub fn compute(
         plan.message.push_str(n);
     }
     plan
+}
+
+/// The task's detached fingers (Section VII-D2: exempt from the coupling, moved to their
+/// attractors x⁽²⁾): uncoupled finger plans from the fingertip now to the goal's attractor.
+fn add_detached_fingers(
+    plan: &mut pb::GraspPlan,
+    goal: Option<&GoalSample>,
+    tips: Option<[Vector3<f64>; 4]>,
+) {
+    let (Some(goal), Some(tips)) = (goal, tips) else {
+        return;
+    };
+    for f in handsync_hand::Finger::ALL {
+        let i = f.index();
+        let Some(target) = goal.detached_targets[i] else {
+            continue;
+        };
+        if goal.roles[i] != pb::FingerRole::Detached {
+            continue;
+        }
+        plan.fingers.push(pb::FingerPlan {
+            finger: wire::wire_finger(f) as i32,
+            x1: Some(wire::vec3(&tips[i])),
+            x2: Some(wire::vec3(&target)),
+            lambda: Some(pb::Vec3::default()),
+            coupled: false,
+        });
+    }
 }
 
 /// ζ̇_o^d for Eq. 17 from the task goal: a linear DS toward the goal's target pose,
@@ -254,6 +294,7 @@ mod tests {
             target_position: Some(Vector3::new(0.01, 0.0, 0.0)),
             target_orientation: Some(UnitQuaternion::from_euler_angles(0.0, 0.0, 1.0)),
             roles: [pb::FingerRole::Unspecified; 4],
+            detached_targets: [None; 4],
         };
         let DesiredObjectVelocity::Hand { linear, angular } =
             desired_velocity(Some(&goal), Some(&object), &s)

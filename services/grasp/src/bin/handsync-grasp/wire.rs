@@ -69,6 +69,35 @@ pub fn hand_finger(f: pb::Finger) -> Option<handsync_hand::Finger> {
     }
 }
 
+/// The protobuf finger of a hand-model finger.
+pub fn wire_finger(f: handsync_hand::Finger) -> pb::Finger {
+    match f {
+        handsync_hand::Finger::Index => pb::Finger::Index,
+        handsync_hand::Finger::Middle => pb::Finger::Middle,
+        handsync_hand::Finger::Ring => pb::Finger::Ring,
+        handsync_hand::Finger::Thumb => pb::Finger::Thumb,
+    }
+}
+
+/// A contact found on the object's shape (`--shape-contacts`) as the contact message the
+/// tactile service would have sent (palm frame; no tangents: the planner completes them).
+pub fn shape_contact_message(
+    f: handsync_hand::Finger,
+    c: Option<&handsync_grasp::ShapeContact>,
+) -> pb::ContactFrame {
+    pb::ContactFrame {
+        finger: wire_finger(f) as i32,
+        status: match c {
+            Some(_) => pb::ContactStatus::InContact,
+            None => pb::ContactStatus::NoContact,
+        } as i32,
+        point: c.map(|c| vec3(&c.point)),
+        normal: c.map(|c| vec3(&c.normal)),
+        frame: crate::inputs::PALM.into(),
+        ..Default::default()
+    }
+}
+
 /// Whether a contact message reports a contact. `IN_CONTACT` does; `NO_CONTACT` does not;
 /// `UNSPECIFIED` counts as a contact exactly when a normal is given.
 pub fn in_contact(c: &pb::ContactFrame) -> Result<bool, InputError> {

@@ -19,9 +19,10 @@ use crate::dispatch::{Shared, drive};
 use prost::Message;
 use zenoh::sample::SampleKind;
 
-use crate::outcome::{JobOutcome, outcome_of_trials, result_to_wire};
+use crate::outcome::{outcome_of_trials, result_to_wire};
 use crate::wire::{JobInput, job_input};
 use crate::worker::{CancelFlags, WorkOrder};
+use handsync_segmenter::JobOutcome;
 
 /// State of one coordinated job.
 struct Status {

@@ -11,8 +11,9 @@ use handsync_segmenter::{
     process_demonstration, run_protocol,
 };
 
-use crate::outcome::{JobOutcome, outcome, print_summary};
+use crate::outcome::{outcome, print_summary};
 use crate::wire::{demonstration_to, job_input, settings_to};
+use handsync_segmenter::JobOutcome;
 
 /// Which demonstrations and how to segment them.
 #[derive(Debug, Clone, clap::Args)]

@@ -3,30 +3,11 @@
 
 use handsync_proto::v1 as pb;
 use handsync_segmenter::{
-    FINGERS, FingerRole, TaskPlan, TrialResult, build_plan, hamming_error, merge_minor_states,
+    FINGERS, FingerRole, JobOutcome, TaskPlan, TrialResult, build_plan, hamming_error,
+    merge_minor_states,
 };
 
 use crate::wire::JobInput;
-
-/// A finished job, as persisted under `<plans-dir>/<job_id>.json`.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct JobOutcome {
-    pub job_id: String,
-    /// Segments: states covering at least the plan's minimum fraction of the steps.
-    pub num_states: usize,
-    pub states_used: usize,
-    pub log_likelihood: f64,
-    pub best_trial: u32,
-    /// (trial, joint log-likelihood, states used) of every trial, by trial index.
-    pub trials: Vec<(u32, f64, usize)>,
-    pub state_sequences: Vec<Vec<usize>>,
-    /// Hamming error after optimal label matching, when every demonstration was labelled.
-    pub hamming: Option<f64>,
-    /// The plan, when every demonstration carried kinematics.
-    pub plan: Option<TaskPlan>,
-    /// Clock of the first demonstration (Hz), for the plan's step indices.
-    pub rate_hz: f64,
-}
 
 /// Builds the outcome from every trial's result (any order).
 pub fn outcome_of_trials(

@@ -13,6 +13,13 @@ pub enum Stepping {
     Lockstep,
 }
 
+/// A kinematic demonstration instead of the controller (services/sim/src/teacher).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TeacherArg {
+    /// Finger gaiting: the cuboid rolled about its long axis (Section VII-D).
+    Rolling,
+}
+
 /// Gravity pose of Fig 9: gravity along the palm's x, y or z.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum GravityArg {
@@ -111,9 +118,17 @@ pub struct Args {
     /// Never release the object.
     #[arg(long)]
     pub hold_object: bool,
-    /// Seed of the synthetic BioTac noise.
+    /// Seed of the synthetic BioTac noise (and of the teacher's variation).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Demonstration mode: a scripted teacher poses the hand and the object (kinematically,
+    /// no torque is applied, commands are ignored) and the sim publishes what it sees, plus
+    /// the script's phase on debug/teacher; exits at the end of the script. Realtime only.
+    #[arg(long, value_enum)]
+    pub teacher: Option<TeacherArg>,
+    /// Teacher: rolling tasks in succession (each: contributing, thumb and index updating).
+    #[arg(long, default_value_t = 4)]
+    pub teacher_tasks: usize,
 }
 
 /// Validated settings of the simulation loop.
@@ -136,6 +151,8 @@ pub struct LoopConfig {
     pub release_after: Option<f64>,
     pub grip_wait: f64,
     pub seed: u64,
+    /// Demonstration mode: the teacher's script settings.
+    pub teacher: Option<handsync_sim::teacher::ScriptSettings>,
 }
 
 fn positive(name: &str, v: f64) -> Result<f64> {
@@ -240,6 +257,25 @@ impl Args {
                 self.grip_wait
             );
         }
+        let teacher = match self.teacher {
+            None => None,
+            Some(TeacherArg::Rolling) => {
+                if self.stepping != Stepping::Realtime {
+                    bail!("--teacher runs in realtime stepping (no controller answers its states)");
+                }
+                if !(1..=20).contains(&self.teacher_tasks) {
+                    bail!(
+                        "--teacher-tasks {} must be within 1..=20",
+                        self.teacher_tasks
+                    );
+                }
+                Some(handsync_sim::teacher::ScriptSettings {
+                    seed: self.seed,
+                    tasks: self.teacher_tasks,
+                    ..Default::default()
+                })
+            }
+        };
         Ok(LoopConfig {
             scene_name: self.scene.clone(),
             scene,
@@ -255,6 +291,7 @@ impl Args {
             release_after: (!self.hold_object).then_some(release_after),
             grip_wait: self.grip_wait,
             seed: self.seed,
+            teacher,
         })
     }
 }
@@ -284,6 +321,18 @@ mod tests {
         assert_eq!(t.command_timeout, Duration::from_micros(2500));
         assert_eq!(parse(&["--grip-wait", "0"]).expect("0").grip_wait, 0.0);
         assert_eq!(c.scene.impratio, handsync_sim::DEFAULT_IMPRATIO);
+        assert!(c.teacher.is_none());
+        let t = parse(&[
+            "--teacher",
+            "rolling",
+            "--seed",
+            "3",
+            "--teacher-tasks",
+            "2",
+        ])
+        .expect("teacher");
+        let script = t.teacher.expect("teacher settings");
+        assert_eq!((script.seed, script.tasks), (3, 2));
         assert_eq!(parse(&["--impratio", "1"]).expect("1").scene.impratio, 1.0);
         assert_eq!(c.scene.mass_scale, 1.0);
         let k = parse(&["--mass-scale", "1.1"]).expect("1.1");
@@ -351,6 +400,8 @@ mod tests {
             &["--command-timeout-ms", "0"],
             &["--command-timeout-ms", "nan"],
             &["--command-timeout-ms", "5000"],
+            &["--teacher", "rolling", "--stepping", "lockstep"],
+            &["--teacher", "rolling", "--teacher-tasks", "0"],
         ] {
             assert!(parse(bad).is_err(), "{bad:?} accepted");
         }

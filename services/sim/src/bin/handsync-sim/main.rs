@@ -16,6 +16,7 @@ use clap::Parser;
 use counters::{BurstLog, CommandDrops, Counters};
 use handsync_bus::{Node, latest_value_handler};
 use handsync_proto::v1 as pb;
+use handsync_sim::teacher::RollingTeacher;
 use handsync_sim::{Plant, PlantOptions};
 use sim_loop::{CommandSlot, Inputs, SimLoop};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -29,8 +30,39 @@ const HEALTH_REFRESH: Duration = Duration::from_millis(250);
 async fn main() -> Result<()> {
     handsync_bus::cli::init_logging();
     let args = args::Args::parse();
-    let cfg = args.loop_config()?;
+    let mut cfg = args.loop_config()?;
     let bus = args.bus.resolve()?;
+    let teacher = match &cfg.teacher {
+        Some(script) => {
+            let kind = cfg
+                .scene
+                .object
+                .ok_or_else(|| anyhow!("--teacher needs a scene with an object (the cuboid)"))?;
+            let start = cfg
+                .scene
+                .object_pose_in_palm
+                .unwrap_or_else(|| handsync_sim::default_object_pose(kind));
+            let mut t = RollingTeacher::new(
+                script,
+                handsync_hand::HandModel::allegro_left(),
+                kind,
+                start,
+                &cfg.scene.initial_hand_q,
+            )?;
+            // The demonstration starts in the grasp: the hand starts at the first frame.
+            cfg.scene.initial_hand_q = t.frame(0.0).hand_q;
+            cfg.release_after = None;
+            let end = t.duration();
+            cfg.duration = Some(cfg.duration.map_or(end, |d| d.min(end)));
+            tracing::info!(
+                "teacher: {} rolling task(s) of the cuboid over {end:.2} s (seed {})",
+                script.tasks,
+                script.seed
+            );
+            Some(t)
+        }
+        None => None,
+    };
     let plant = Plant::new(
         cfg.scene.clone(),
         PlantOptions {
@@ -44,7 +76,7 @@ async fn main() -> Result<()> {
     node.set_state("starting", "");
     let _metrics = args.metrics.serve(&node).await?;
     let keys = node.keys().clone();
-    let outputs = outputs::Outputs::declare(&node, &cfg.scene_name).await?;
+    let outputs = outputs::Outputs::declare(&node, &cfg.scene_name, teacher.is_some()).await?;
 
     // Torque commands: the bus subscriber validates (16 finite values), drops (and counts)
     // those from any other source than the configured controller, and writes the latest into
@@ -96,6 +128,7 @@ async fn main() -> Result<()> {
         inputs,
         counters.clone(),
         stop.clone(),
+        teacher,
     )?;
     let (done_tx, mut done_rx) = tokio::sync::oneshot::channel();
     let thread = std::thread::Builder::new()

@@ -20,13 +20,15 @@ pub struct Outputs {
     object: TypedPublisher<pb::ObjectState>,
     tactile: [TypedPublisher<pb::TactileFrame>; 4],
     contacts: [TypedPublisher<pb::ContactFrame>; 4],
+    /// Demonstration mode only.
+    teacher: Option<TypedPublisher<pb::TeacherPhase>>,
     joint_msg: pb::JointState,
     object_name: String,
     errors: BurstLog,
 }
 
 impl Outputs {
-    pub async fn declare(node: &Node, object_name: &str) -> BusResult<Outputs> {
+    pub async fn declare(node: &Node, object_name: &str, teacher: bool) -> BusResult<Outputs> {
         let keys: &Keys = node.keys();
         let mut tactile = Vec::with_capacity(4);
         let mut contacts = Vec::with_capacity(4);
@@ -41,6 +43,10 @@ impl Outputs {
             object: node.publisher(&keys.object_state(), Qos::Stream).await?,
             tactile: four(tactile),
             contacts: four(contacts),
+            teacher: match teacher {
+                true => Some(node.publisher(&keys.debug_teacher(), Qos::Stream).await?),
+                false => None,
+            },
             joint_msg: pb::JointState {
                 position: Vec::with_capacity(16),
                 velocity: Vec::with_capacity(16),
@@ -105,6 +111,33 @@ impl Outputs {
             &self.object,
             &mut m,
             o.time,
+            counters,
+            &mut self.errors,
+        );
+    }
+
+    /// The teacher's phase at the plant's time (demonstration mode).
+    pub fn teacher_phase(
+        &mut self,
+        frame: &handsync_sim::teacher::TeacherFrame,
+        plant: &Plant,
+        counters: &Counters,
+    ) {
+        let Some(publisher) = &self.teacher else {
+            return;
+        };
+        let mut m = pb::TeacherPhase {
+            phase: frame.phase.label(),
+            name: frame.phase.name().to_string(),
+            task: frame.task as u32,
+            ik_residual_m: frame.ik_residual,
+            ..Default::default()
+        };
+        Self::put(
+            &self.runtime,
+            publisher,
+            &mut m,
+            plant.time(),
             counters,
             &mut self.errors,
         );

@@ -9,6 +9,7 @@ use crate::outputs::Outputs;
 use handsync_bus::SlotReader;
 use handsync_proto::v1 as pb;
 use handsync_sim::stepping::{Lockstep, RealTime, SimSchedule, StepDecision};
+use handsync_sim::teacher::{RollingTeacher, TeacherFrame};
 use handsync_sim::{CommandError, CommandOrder, CommandWatchdog, Plant, SimError};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -87,6 +88,9 @@ pub struct SimLoop {
     reject_log: BurstLog,
     request_log: BurstLog,
     timeout_log: BurstLog,
+    /// Demonstration mode: the teacher poses the plant; commands are not read.
+    teacher: Option<RollingTeacher>,
+    teacher_frame: Option<TeacherFrame>,
 }
 
 impl SimLoop {
@@ -97,6 +101,7 @@ impl SimLoop {
         inputs: Inputs,
         counters: Arc<Counters>,
         stop: Arc<AtomicBool>,
+        teacher: Option<RollingTeacher>,
     ) -> Result<SimLoop, SimError> {
         let bad_rate = |what: &str| SimError::Config(format!("{what} rate must be > 0"));
         let watchdog = CommandWatchdog::new(cfg.command_timeout)?;
@@ -118,6 +123,8 @@ impl SimLoop {
             reject_log: BurstLog::new("torque command rejected"),
             request_log: BurstLog::new("sim request rejected"),
             timeout_log: BurstLog::new("command timeout"),
+            teacher,
+            teacher_frame: None,
         })
     }
 
@@ -229,10 +236,13 @@ impl SimLoop {
                 .dropped_periods
                 .store(rt.dropped(), Ordering::Relaxed);
             for _ in 0..due {
-                let (cmd, fresh) = self.inputs.commands.read();
                 // A command admitted now drives this period, however late the sim read it.
-                if !(fresh && self.admit(&cmd)) {
-                    self.fail_safe();
+                // (The teacher's demonstration applies no torque: commands are not read.)
+                if self.teacher.is_none() {
+                    let (cmd, fresh) = self.inputs.commands.read();
+                    if !(fresh && self.admit(&cmd)) {
+                        self.fail_safe();
+                    }
                 }
                 self.period()?;
                 self.out.joint_state(&self.plant, &self.counters);
@@ -377,7 +387,15 @@ impl SimLoop {
             }
         }
         for _ in 0..self.cfg.steps_per_period {
-            self.plant.step()?;
+            match self.teacher.as_mut() {
+                Some(teacher) => {
+                    let frame = teacher.frame(self.plant.time() + self.plant.timestep());
+                    self.plant
+                        .pose_kinematically(&frame.hand_q, &frame.object_in_palm)?;
+                    self.teacher_frame = Some(frame);
+                }
+                None => self.plant.step()?,
+            }
             self.publish_sensors();
         }
         add(&self.counters.periods, 1);
@@ -392,6 +410,9 @@ impl SimLoop {
         let t = self.plant.time();
         if self.object_due.due(t) {
             self.out.object(&self.plant, &self.counters);
+            if let Some(frame) = &self.teacher_frame {
+                self.out.teacher_phase(frame, &self.plant, &self.counters);
+            }
         }
         self.out.tactile(&mut self.plant, &self.counters);
         if self.contact_due.due(t) {

@@ -1,0 +1,13 @@
+//! Finger gaiting learned from demonstration (Section VII-D, Appendix D, Table III): the
+//! demonstrations the sim's teacher makes, as the segmenter reads them ([`demonstration`]),
+//! what it learned from them ([`summary`]) and the plan run on the hand ([`execution`]).
+
+pub mod demonstration;
+pub mod execution;
+pub mod summary;
+pub mod table;
+
+pub use demonstration::{AssemblyStats, DemoRecording, SEGMENTER_FINGERS};
+pub use execution::{ExecutionSettings, GoalCommand, Observation, PlanExecutor, SegmentLog};
+pub use summary::plan_summary;
+pub use table::{PAPER_TABLE_III, table_iii};
