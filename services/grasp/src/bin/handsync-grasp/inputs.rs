@@ -340,4 +340,49 @@ mod tests {
         });
         assert_eq!(s.rejects.count("object state"), 1);
     }
+
+    #[test]
+    fn shape_contacts_come_from_the_cuboid_pose_and_the_fingertips() {
+        let shape = crate::settings::known_shape("cuboid").expect("cuboid");
+        let s = Shared::with_shape(Some(ShapeSource {
+            shape,
+            tolerance: 0.002,
+            fresh: std::time::Duration::from_secs(1),
+        }));
+        let hand = HandModel::allegro_left();
+        // A hand posture, and the cuboid placed so that the index's fingertip touches its
+        // face: the site 12 mm (the fingertip radius) above the face centre.
+        let q = SVector::<f64, 16>::from_fn(|k, _| [0.0, 0.6, 0.6, 0.6][k % 4]);
+        let tip = hand.fingertip_position(
+            handsync_hand::Finger::Index,
+            &HandModel::finger_joints(&q, handsync_hand::Finger::Index),
+        );
+        s.on_joint_state(pb::JointState {
+            position: q.iter().copied().collect(),
+            velocity: vec![0.0; 16],
+            ..Default::default()
+        });
+        let centre = tip - Vector3::new(0.0, 0.0, 0.012 + 0.025);
+        s.on_object_state(pb::ObjectState {
+            position: Some(wire::vec3(&centre)),
+            orientation: Some(pb::Quat {
+                w: 1.0,
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+            }),
+            frame: PALM.into(),
+            ..Default::default()
+        });
+        let i = s.inputs.lock().unwrap();
+        let index = i.contacts[0].as_ref().expect("index sample");
+        assert!(index.in_contact, "the index touches the face under it");
+        let n = wire::vector(&index.message.normal, "normal").unwrap();
+        assert!(
+            (n - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-9,
+            "n̂ into the cuboid"
+        );
+        assert!(i.new_contacts);
+        assert_eq!(s.rejects.count("contact frame"), 0);
+    }
 }
