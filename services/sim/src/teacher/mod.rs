@@ -219,6 +219,29 @@ impl RollingTeacher {
         }
     }
 
+    /// The smallest distance between the finger's tip capsule and the cuboid's surface (m;
+    /// negative: pressed in), at the finger's current joints and the object at `pose`.
+    fn capsule_clearance(&self, finger: usize, pose: &Isometry3<f64>) -> f64 {
+        let f = Finger::ALL[finger];
+        let tip = self.hand.fingertip_pose(f, &self.q[finger]);
+        let cap = self.hand.fingertip_capsule(f);
+        let h = &self.surface.half;
+        (0..=6)
+            .map(|k| {
+                let u = -1.0 + k as f64 / 3.0;
+                let local = cap.center + cap.axis.into_inner() * (u * cap.half_length);
+                let palm = tip.transform_point(&local.into());
+                let p = pose.inverse_transform_point(&palm).coords;
+                let outside = Vector3::from_fn(|i, _| (p[i].abs() - h[i]).max(0.0)).norm();
+                let inside = (0..3)
+                    .map(|i| h[i] - p[i].abs())
+                    .fold(f64::INFINITY, f64::min);
+                let distance = if outside > 0.0 { outside } else { -inside };
+                distance - cap.radius
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// The frame at time t (s from the start of the demonstration).
     pub fn frame(&mut self, t: f64) -> TeacherFrame {
         let (k, s) = self.script.locate(t);
@@ -249,9 +272,20 @@ impl RollingTeacher {
                 }
                 _ => at(self.anchors[k][finger]),
             };
-            let target = pose.transform_point(&site_local.into()).coords;
             let f = Finger::ALL[finger];
-            let residual = fingertip_ik(&self.hand, f, &target, &mut self.q[finger], &self.ik);
+            let outward = pose.rotation * self.surface.nearest(&site_local).1.into_inner();
+            let mut target = pose.transform_point(&site_local.into()).coords;
+            let mut residual = fingertip_ik(&self.hand, f, &target, &mut self.q[finger], &self.ik);
+            // The press depth is the capsule's, wherever it touches: when another part of the
+            // fingertip (its cylinder) reaches deeper than the site's sphere, back off.
+            for _ in 0..3 {
+                let excess = -press - self.capsule_clearance(finger, &pose);
+                if excess < 1e-4 {
+                    break;
+                }
+                target += outward * excess;
+                residual = fingertip_ik(&self.hand, f, &target, &mut self.q[finger], &self.ik);
+            }
             worst = worst.max(residual);
             for j in 0..4 {
                 hand_q[4 * finger + j] = self.q[finger][j];
