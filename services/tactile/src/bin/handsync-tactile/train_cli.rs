@@ -183,7 +183,10 @@ pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome, TactileError> {
         retare: args.retare.then(EpisodeOptions::default),
         ..Default::default()
     };
-    let (report, net) = train_report(&dataset, &options)?;
+    let (mut report, net) = train_report(&dataset, &options)?;
+    // The report goes into committed files too (the model's metadata, --report-json).
+    let source = display_source(&dataset.source);
+    report.data_source = source.clone();
     if let Some(path) = &args.report_json {
         let text = serde_json::to_string_pretty(&report).map_err(|e| TactileError::Metadata {
             path: path.display().to_string(),
@@ -204,7 +207,6 @@ pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome, TactileError> {
             "biotac_trial1"
         };
         let name = args.name.as_deref().unwrap_or(default_name);
-        let source = display_source(&dataset.source);
         Some(SavedModel::save(
             &net,
             &dir,
