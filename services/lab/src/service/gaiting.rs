@@ -16,8 +16,8 @@ use handsync_segmenter::JobOutcome;
 
 use super::binaries::Binaries;
 use super::error::RunError;
-use super::observe::{Observer, sim_seconds};
-use super::stack::{alive_names, spawn, stop_children};
+use super::observe::{Observer, hand_finger, sim_seconds};
+use super::stack::{spawn, stop_children, wait_for_tokens};
 use crate::LabError;
 use crate::gaiting::{AssemblyStats, DemoRecording};
 
@@ -47,18 +47,6 @@ pub struct LearnedPlan {
     pub plan_path: PathBuf,
     pub demo_wall_s: f64,
     pub segment_wall_s: f64,
-}
-
-/// The hand model's finger a message names.
-pub(super) fn hand_finger(f: i32) -> Option<handsync_hand::Finger> {
-    use handsync_hand::Finger;
-    match pb::Finger::try_from(f).ok()? {
-        pb::Finger::Index => Some(Finger::Index),
-        pb::Finger::Middle => Some(Finger::Middle),
-        pb::Finger::Ring => Some(Finger::Ring),
-        pb::Finger::Thumb => Some(Finger::Thumb),
-        _ => None,
-    }
 }
 
 /// Subscriptions that fill one shared recording.
@@ -197,29 +185,21 @@ async fn demonstrate(
     Ok(recorder.take())
 }
 
-/// Waits until `name` holds a liveliness token on the bus.
+/// Waits until `name` holds a liveliness token on the bus (`child` must not exit first).
 pub(super) async fn wait_alive(
     node: &handsync_bus::Node,
     child: &mut tokio::process::Child,
     name: &str,
     limit: Duration,
 ) -> Result<(), RunError> {
-    let t0 = Instant::now();
-    loop {
-        if alive_names(node.session(), node.keys())
-            .await?
-            .contains(name)
-        {
-            return Ok(());
-        }
-        if let Ok(Some(s)) = child.try_wait() {
-            return Err(LabError::Invalid(format!("{name} exited during start-up ({s})")).into());
-        }
-        if t0.elapsed() > limit {
-            return Err(RunError::Bus(handsync_bus::BusError::Timeout(limit)));
-        }
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
+    wait_for_tokens(node.session(), node.keys(), &[name], limit, || {
+        child
+            .try_wait()
+            .ok()
+            .flatten()
+            .map(|s| format!("{name} ({s})"))
+    })
+    .await
 }
 
 /// The learning stage: demonstrations → segmenter → plan.

@@ -16,11 +16,11 @@ use nalgebra::{Isometry3, Quaternion, SVector, Translation3, UnitQuaternion, Vec
 
 use super::binaries::Binaries;
 use super::error::RunError;
-use super::gaiting::{hand_finger, wait_alive};
-use super::observe::{Observer, sim_seconds};
-use super::stack::{spawn, stop_children};
-use crate::LabError;
+use super::gaiting::wait_alive;
+use super::observe::{Observer, hand_finger, sim_seconds};
+use super::stack::{controller_args, spawn, stop_children};
 use crate::gaiting::{ExecutionSettings, GoalCommand, Observation, PlanExecutor, SegmentLog};
+use crate::{Controller, LabError};
 
 /// The hand-over: the sim releases the cuboid this long after the controller's first ACTIVE
 /// command (once every fingertip touches it, within the grip wait), and the executor starts
@@ -165,16 +165,7 @@ pub async fn run_replicate(
             return Err(e);
         }
     }
-    let ctrl_args: Vec<String> = [
-        "--controller",
-        "adaptive",
-        "--status-every",
-        "0",
-        "--stale-periods",
-        "100",
-    ]
-    .map(String::from)
-    .to_vec();
+    let ctrl_args = controller_args(Controller::Adaptive, false);
     children.push((
         "controller",
         spawn(
@@ -189,7 +180,7 @@ pub async fn run_replicate(
     let hand = HandModel::allegro_left();
     let mut observer = Observer::default();
     let mut contact: [Option<(bool, f64)>; 4] = [None; 4];
-    let mut tips: Option<[Vector3<f64>; 4]> = None;
+    let mut joints_q: Option<SVector<f64, 16>> = None;
     let mut active_at: Option<f64> = None;
     let mut latest_t = 0.0;
     let mut exec_start: Option<Isometry3<f64>> = None;
@@ -240,7 +231,9 @@ pub async fn run_replicate(
                 } else {
                     loose_since = None;
                 }
-                let Some(fingertips) = tips else { continue };
+                let Some(q) = joints_q else { continue };
+                let fingertips = handsync_hand::Finger::ALL
+                    .map(|f| hand.fingertip_position(f, &HandModel::finger_joints(&q, f)));
                 let obs = Observation { t: s.t, object: pose, fingertips, in_contact };
                 if let Some(goal) = executor.step(&obs) {
                     goal_pub.put(task_goal(&goal)).await?;
@@ -252,10 +245,7 @@ pub async fn run_replicate(
             m = joints.recv() => {
                 if let Some((_, m)) = m
                     && let Ok(q) = <[f64; 16]>::try_from(m.position.as_slice()) {
-                    let q = SVector::<f64, 16>::from(q);
-                    tips = Some(handsync_hand::Finger::ALL.map(|f| {
-                        hand.fingertip_position(f, &HandModel::finger_joints(&q, f))
-                    }));
+                    joints_q = Some(SVector::<f64, 16>::from(q));
                 }
             }
             m = contacts.recv() => {

@@ -119,19 +119,8 @@ impl Stack {
                 Duration::from_secs(60),
             )
             .await?;
-        let mut ctrl_args: Vec<String> = [
-            "--controller",
-            spec.controller.name(),
-            "--status-every",
-            "0",
-            "--stale-periods",
-            "100",
-        ]
-        .map(String::from)
-        .to_vec();
-        if spec.keep_gains.is_some() && spec.controller == Controller::Adaptive {
-            ctrl_args.push("--save-gains".into());
-        }
+        let save_gains = spec.keep_gains.is_some() && spec.controller == Controller::Adaptive;
+        let ctrl_args = controller_args(spec.controller, save_gains);
         stack.children.push((
             "controller",
             spawn(
@@ -152,22 +141,7 @@ impl Stack {
         names: &[&str],
         limit: Duration,
     ) -> Result<(), RunError> {
-        let t0 = Instant::now();
-        loop {
-            let alive = alive_names(session, keys).await?;
-            if names.iter().all(|n| alive.contains(*n)) {
-                return Ok(());
-            }
-            if let Some(dead) = self.exited() {
-                return Err(RunError::Lab(crate::LabError::Invalid(format!(
-                    "{dead} exited during start-up"
-                ))));
-            }
-            if t0.elapsed() > limit {
-                return Err(RunError::Bus(handsync_bus::BusError::Timeout(limit)));
-            }
-            tokio::time::sleep(Duration::from_millis(100)).await;
-        }
+        wait_for_tokens(session, keys, names, limit, || self.exited()).await
     }
 
     /// The first child that has exited, if any.
@@ -181,6 +155,53 @@ impl Stack {
     pub async fn stop(mut self, grace: Duration) {
         stop_children(&mut self.children, grace).await;
     }
+}
+
+/// Waits (at most `limit`) until every service in `names` holds a liveliness token; fails
+/// early when `exited` names a child that has exited.
+pub(super) async fn wait_for_tokens(
+    session: &zenoh::Session,
+    keys: &Keys,
+    names: &[&str],
+    limit: Duration,
+    mut exited: impl FnMut() -> Option<String>,
+) -> Result<(), RunError> {
+    let t0 = Instant::now();
+    loop {
+        let alive = alive_names(session, keys).await?;
+        if names.iter().all(|n| alive.contains(*n)) {
+            return Ok(());
+        }
+        if let Some(dead) = exited() {
+            return Err(RunError::Lab(crate::LabError::Invalid(format!(
+                "{dead} exited during start-up"
+            ))));
+        }
+        if t0.elapsed() > limit {
+            return Err(RunError::Bus(handsync_bus::BusError::Timeout(limit)));
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+/// The controller's flags in a lab run: no periodic status lines, 100 stale periods before
+/// the safe stop (lockstep on a loaded machine), and `--save-gains` for Algorithm 1's warm
+/// start.
+pub(super) fn controller_args(controller: Controller, save_gains: bool) -> Vec<String> {
+    let mut a: Vec<String> = [
+        "--controller",
+        controller.name(),
+        "--status-every",
+        "0",
+        "--stale-periods",
+        "100",
+    ]
+    .map(String::from)
+    .to_vec();
+    if save_gains {
+        a.push("--save-gains".into());
+    }
+    a
 }
 
 /// The services whose liveliness tokens are up (asked for 300 ms).

@@ -32,36 +32,40 @@ impl Plant {
         let dt = self.timestep();
         let first = self.kinematic_frames == 0;
         let world = self.palm_pose() * object_in_palm;
+        let ids = &self.ids;
+        let old_hand: [f64; 16] = std::array::from_fn(|k| self.data.qpos()[ids.hand_qpos[k]]);
+        let old_object = ids.object.as_ref().map(|o| {
+            let p = &self.data.qpos()[o.qpos..o.qpos + 7];
+            (
+                Vector3::new(p[0], p[1], p[2]),
+                UnitQuaternion::from_quaternion(Quaternion::new(p[3], p[4], p[5], p[6])),
+            )
+        });
         {
-            let ids = &self.ids;
-            let qpos = self.data.qpos().to_vec();
-            let mut new_vel = self.data.qvel().to_vec();
-            let mut new_pos = qpos.clone();
-            for ((&a, &d), &q) in ids.hand_qpos.iter().zip(&ids.hand_dof).zip(hand_q) {
-                new_pos[a] = q;
-                new_vel[d] = if first { 0.0 } else { (q - qpos[a]) / dt };
+            let qpos = self.data.qpos_mut();
+            for (&a, &q) in ids.hand_qpos.iter().zip(hand_q) {
+                qpos[a] = q;
             }
             if let Some(o) = ids.object.as_ref() {
-                let p = &qpos[o.qpos..o.qpos + 7];
-                let old_rot =
-                    UnitQuaternion::from_quaternion(Quaternion::new(p[3], p[4], p[5], p[6]));
-                let old_pos = Vector3::new(p[0], p[1], p[2]);
-                let t = world.translation.vector;
-                let r = world.rotation;
-                new_pos[o.qpos..o.qpos + 7].copy_from_slice(&[t.x, t.y, t.z, r.w, r.i, r.j, r.k]);
-                // Free joint: linear velocity in the world, angular velocity in the body frame.
-                let (v, w) = if first {
-                    (Vector3::zeros(), Vector3::zeros())
-                } else {
-                    (
-                        (t - old_pos) / dt,
-                        (old_rot.inverse() * r).scaled_axis() / dt,
-                    )
-                };
-                new_vel[o.dof..o.dof + 6].copy_from_slice(&[v.x, v.y, v.z, w.x, w.y, w.z]);
+                let (t, r) = (world.translation.vector, world.rotation);
+                qpos[o.qpos..o.qpos + 7].copy_from_slice(&[t.x, t.y, t.z, r.w, r.i, r.j, r.k]);
             }
-            self.data.qpos_mut().copy_from_slice(&new_pos);
-            self.data.qvel_mut().copy_from_slice(&new_vel);
+        }
+        let qvel = self.data.qvel_mut();
+        for ((&d, &q), old) in ids.hand_dof.iter().zip(hand_q).zip(old_hand) {
+            qvel[d] = if first { 0.0 } else { (q - old) / dt };
+        }
+        if let (Some(o), Some((old_pos, old_rot))) = (ids.object.as_ref(), old_object) {
+            // Free joint: linear velocity in the world, angular velocity in the body frame.
+            let (v, w) = if first {
+                (Vector3::zeros(), Vector3::zeros())
+            } else {
+                (
+                    (world.translation.vector - old_pos) / dt,
+                    (old_rot.inverse() * world.rotation).scaled_axis() / dt,
+                )
+            };
+            qvel[o.dof..o.dof + 6].copy_from_slice(&[v.x, v.y, v.z, w.x, w.y, w.z]);
         }
         if self.object_held() {
             self.release_object()?;

@@ -225,19 +225,13 @@ impl RollingTeacher {
         let f = Finger::ALL[finger];
         let tip = self.hand.fingertip_pose(f, &self.q[finger]);
         let cap = self.hand.fingertip_capsule(f);
-        let h = &self.surface.half;
         (0..=6)
             .map(|k| {
                 let u = -1.0 + k as f64 / 3.0;
                 let local = cap.center + cap.axis.into_inner() * (u * cap.half_length);
                 let palm = tip.transform_point(&local.into());
                 let p = pose.inverse_transform_point(&palm).coords;
-                let outside = Vector3::from_fn(|i, _| (p[i].abs() - h[i]).max(0.0)).norm();
-                let inside = (0..3)
-                    .map(|i| h[i] - p[i].abs())
-                    .fold(f64::INFINITY, f64::min);
-                let distance = if outside > 0.0 { outside } else { -inside };
-                distance - cap.radius
+                self.surface.signed_distance(&p) - cap.radius
             })
             .fold(f64::INFINITY, f64::min)
     }

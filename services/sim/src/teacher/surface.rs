@@ -36,6 +36,12 @@ impl BoxSurface {
         n[axis] = sign;
         (q, Unit::new_unchecked(n))
     }
+
+    /// Distance from `p` to the surface (m): positive outside the box, negative inside.
+    pub fn signed_distance(&self, p: &Vector3<f64>) -> f64 {
+        let (q, n) = self.nearest(p);
+        (p - q).dot(&n)
+    }
 }
 
 #[cfg(test)]
@@ -68,5 +74,7 @@ mod tests {
         let (q, n) = cube().nearest(&Vector3::new(0.0, -0.02, 0.01));
         assert!((q - Vector3::new(0.0, -0.025, 0.01)).norm() < 1e-12);
         assert!((n.into_inner() + Vector3::y()).norm() < 1e-12);
+        assert!((cube().signed_distance(&Vector3::new(0.0, -0.02, 0.01)) + 0.005).abs() < 1e-12);
+        assert!((cube().signed_distance(&Vector3::new(0.0, 0.04, 0.0)) - 0.015).abs() < 1e-12);
     }
 }
