@@ -2,6 +2,10 @@
 //!
 //! Plain proto3 (package `handsync.v1`), so any protobuf toolchain can use the same files; the
 //! Python example in `examples/python/` generates its code from them with `grpcio-tools`.
+//!
+//! The conversions to and from the libraries' types live here too, once (`From` impls and
+//! checked accessors such as [`v1::Vec3::finite`], [`v1::Finger::named`]; nalgebra and the hand
+//! model's finger with the `model` feature).
 
 #[allow(clippy::all, missing_docs)]
 pub mod v1 {
@@ -18,5 +22,7 @@ pub const NUM_JOINTS: usize = 16;
 pub const NUM_FINGERS: usize = 4;
 /// BioTac electrodes per fingertip.
 pub const NUM_ELECTRODES: usize = 19;
+
+mod wire;
 
 pub use v1::*;

@@ -11,38 +11,59 @@
 //! - [`latest_slot`]: the wait-free latest-value hand-over to a real-time loop.
 //! - [`metrics`]: the node's counters and a service's own gauges in Prometheus text format.
 //! - [`testing`]: isolated loopback sessions for tests, every wait bounded.
+//!
+//! Without the default `session` feature only [`latest_slot`] and [`Percentiles`] remain: no
+//! zenoh, tokio or prost, so a library's real-time code can use the hand-over with no bus.
 
 #[cfg(feature = "cli")]
 pub mod cli;
+#[cfg(feature = "session")]
 mod config;
+#[cfg(feature = "session")]
 mod error;
+#[cfg(feature = "session")]
 mod keys;
 mod latency;
+#[cfg(feature = "session")]
 mod message;
+#[cfg(feature = "session")]
 pub mod metrics;
+#[cfg(feature = "session")]
 mod node;
+#[cfg(feature = "session")]
 mod publisher;
 mod slot;
+#[cfg(feature = "session")]
 mod stats;
+#[cfg(feature = "session")]
 mod subscriber;
+#[cfg(feature = "session")]
 pub mod testing;
 
-pub use config::{
-    BusConfig, BusLayer, DEFAULT_HAND, DEFAULT_LISTEN, DEFAULT_MAX_MESSAGE_SIZE,
-    DEFAULT_RENDEZVOUS, MIN_MAX_MESSAGE_SIZE, Mode,
-};
-pub use error::{BusError, BusResult};
-pub use keys::{
-    FINGERS, Keys, ROOT, check_part, finger_chunk, is_command_key, message_type_of, parse_finger,
-    segmenter,
-};
 pub use latency::Percentiles;
-pub use message::BusMessage;
-pub use node::{Node, NodeOptions, alive_services, decode_health};
-pub use publisher::{Qos, TypedPublisher, wall_clock_ns};
 pub use slot::{SlotReader, SlotWriter, latest_slot};
-pub use stats::{KeyStats, StatsRegistry};
-pub use subscriber::{TypedSubscriber, decode, latest_value_handler};
 
-/// Re-exported so services depend on one zenoh version through this crate.
-pub use zenoh;
+#[cfg(feature = "session")]
+pub use session::*;
+
+/// What the `session` feature adds.
+#[cfg(feature = "session")]
+mod session {
+    pub use crate::config::{
+        BusConfig, BusLayer, DEFAULT_HAND, DEFAULT_LISTEN, DEFAULT_MAX_MESSAGE_SIZE,
+        DEFAULT_RENDEZVOUS, MIN_MAX_MESSAGE_SIZE, Mode,
+    };
+    pub use crate::error::{BusError, BusResult};
+    pub use crate::keys::{
+        FINGERS, Keys, ROOT, check_part, finger_chunk, is_command_key, message_type_of,
+        parse_finger, segmenter,
+    };
+    pub use crate::message::BusMessage;
+    pub use crate::node::{Node, NodeOptions, alive_services, decode_health};
+    pub use crate::publisher::{Qos, TypedPublisher, wall_clock_ns};
+    pub use crate::stats::{KeyStats, StatsRegistry};
+    pub use crate::subscriber::{TypedSubscriber, decode, latest_value_handler};
+
+    /// Re-exported so services depend on one zenoh version through this crate.
+    pub use zenoh;
+}

@@ -75,6 +75,19 @@ impl<M: BusMessage> TypedPublisher<M> {
         Ok(seq)
     }
 
+    /// [`TypedPublisher::put`] without an async runtime: for a plain thread or a zenoh
+    /// callback, where `block_on` is not allowed (the controller's command paths).
+    pub fn put_wait(&self, mut msg: M) -> BusResult<u64> {
+        use zenoh::Wait;
+        let seq = self.stamp(&mut msg);
+        self.publisher
+            .put(msg.encode_to_vec())
+            .wait()
+            .map_err(BusError::zenoh)?;
+        self.stats.on_published();
+        Ok(seq)
+    }
+
     /// Stamps the header of `msg` as [`TypedPublisher::put`] would, without sending it.
     pub fn stamp(&self, msg: &mut M) -> u64 {
         let seq = self.sequence.fetch_add(1, Ordering::Relaxed) + 1;

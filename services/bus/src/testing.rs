@@ -16,7 +16,11 @@ pub async fn within<T>(limit: Duration, fut: impl Future<Output = T>) -> BusResu
         .map_err(|_| BusError::Timeout(limit))
 }
 
-fn isolated(listen: &[String], connect: &[String]) -> BusResult<zenoh::Config> {
+/// The zenoh configuration of an isolated loopback peer, as the services build theirs
+/// ([`BusConfig`] layers) with multicast and gossip scouting off: listening on `listen`,
+/// connecting to `connect`. For a session opened synchronously (`zenoh::Wait`) in a test or
+/// bench process of its own.
+pub fn isolated_config(listen: &[String], connect: &[String]) -> BusResult<zenoh::Config> {
     let cfg = BusConfig::from_layers(
         BusLayer::default(),
         BusLayer::default(),
@@ -49,7 +53,7 @@ pub async fn listening_peer() -> BusResult<(zenoh::Session, String)> {
     let mut last = None;
     for _ in 0..5 {
         let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
-        match zenoh::open(isolated(std::slice::from_ref(&endpoint), &[])?).await {
+        match zenoh::open(isolated_config(std::slice::from_ref(&endpoint), &[])?).await {
             Ok(s) => return Ok((s, endpoint)),
             Err(e) => last = Some(e.to_string()),
         }
@@ -62,7 +66,7 @@ pub async fn listening_peer() -> BusResult<(zenoh::Session, String)> {
 
 /// A peer connected to `endpoint` (and listening nowhere).
 pub async fn connected_peer(endpoint: &str) -> BusResult<zenoh::Session> {
-    zenoh::open(isolated(&[], &[endpoint.to_string()])?)
+    zenoh::open(isolated_config(&[], &[endpoint.to_string()])?)
         .await
         .map_err(BusError::zenoh)
 }

@@ -2,11 +2,16 @@
 //! JointState and times until the TorqueCommand answering its sequence arrives from the real
 //! handsync-controller (child process, `--trigger state`, ACTIVE with the built-in approach),
 //! next to the bare zenoh hop measured in the same run: a pong child process (this bench
-//! binary re-executed with `--pong`) that echoes the state's bytes back. The controller runs
-//! twice: woken by each state (default) and with `--spin` (loop and publisher threads
-//! busy-poll their slots: no thread wake-up on the path).
+//! binary re-executed with `--pong`) that echoes the state's bytes back from its zenoh
+//! callback (zenoh's z_ping/z_pong pattern). The controller runs in each release mode:
+//! `--trigger state` (the loop thread woken by each state, the publisher thread by each
+//! command), `--trigger callback` (the cycle and the publish in zenoh's callback thread, as
+//! the pong does), and `--trigger state --spin` (loop and publisher threads busy-poll their
+//! slots). The busy modes are compared with the bare hop under two nice-19 spinner threads
+//! (on a VM most of an idle hop is the vCPUs' wake-up from halt), and the callback mode is
+//! measured under the same spinners too.
 //!
-//!     cargo bench -p handsync-controller --bench bus_latency [-- --count 5000]
+//!     cargo bench -p handsync-controller --bench bus_latency [-- --count 2000 --rounds 3]
 //!
 //! Added latency = controller round trip − bare round trip (medians, and p99).
 
@@ -14,7 +19,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use handsync_bus::testing::{free_port, listening_peer};
+use handsync_bus::testing::{free_port, isolated_config, listening_peer};
 use handsync_bus::zenoh::qos::{CongestionControl, Priority};
 use handsync_bus::zenoh::{self, Wait};
 use handsync_bus::{Keys, Percentiles};
@@ -61,21 +66,10 @@ fn state(seq: u64, q: &[f64; 16]) -> Vec<u8> {
     .encode_to_vec()
 }
 
-fn isolated_connect(endpoint: &str) -> zenoh::Config {
-    let mut c = zenoh::Config::default();
-    let set = |c: &mut zenoh::Config, k: &str, v: &str| c.insert_json5(k, v).expect(k);
-    set(&mut c, "mode", "\"peer\"");
-    set(&mut c, "connect/endpoints", &format!("[\"{endpoint}\"]"));
-    set(&mut c, "listen/endpoints", "[]");
-    set(&mut c, "scouting/multicast/enabled", "false");
-    set(&mut c, "scouting/gossip/enabled", "false");
-    c
-}
-
 /// The pong child: echoes each joint state's bytes on the pong key.
 fn pong(endpoint: &str) {
     let keys = Keys::new("left").expect("keys");
-    let session = zenoh::open(isolated_connect(endpoint))
+    let session = zenoh::open(isolated_config(&[], &[endpoint.to_string()]).expect("config"))
         .wait()
         .expect("session");
     let publisher = session
@@ -111,7 +105,7 @@ fn measure(
     warmup: usize,
     count: usize,
     before_each: &dyn Fn(),
-) -> (Percentiles, usize) {
+) -> (Vec<Duration>, usize) {
     let (tx, rx) = mpsc::channel::<(u64, Instant)>();
     let _sub = plant
         .session
@@ -156,7 +150,7 @@ fn measure(
         let next = t0 + Duration::from_micros(1000);
         std::thread::sleep(next.saturating_duration_since(Instant::now()));
     }
-    (Percentiles::of(&mut rtts).expect("samples"), lost)
+    (rtts, lost)
 }
 
 fn rand_seq() -> u64 {
@@ -169,19 +163,49 @@ fn kill(mut c: Child) {
     let _ = c.wait();
 }
 
+/// The modes measured, in the order of each round: (name, controller flags or `None` for the
+/// bare hop, with two nice-19 spinners).
+const MODES: [(&str, Option<&[&str]>, bool); 6] = [
+    ("bare zenoh hop (pong process)", None, false),
+    (
+        "handsync-controller --trigger state",
+        Some(&["--trigger", "state"]),
+        false,
+    ),
+    (
+        "handsync-controller --trigger callback",
+        Some(&["--trigger", "callback"]),
+        false,
+    ),
+    ("bare hop, 2 nice-19 spinners", None, true),
+    (
+        "handsync-controller --spin",
+        Some(&["--trigger", "state", "--spin"]),
+        true,
+    ),
+    (
+        "--trigger callback, 2 nice-19 spinners",
+        Some(&["--trigger", "callback"]),
+        true,
+    ),
+];
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if let Some(i) = args.iter().position(|a| a == "--pong") {
         pong(&args[i + 1]);
         return;
     }
-    let count = args
-        .iter()
-        .position(|a| a == "--count")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(5000usize);
-    let warmup = 500;
+    let flag = |name: &str, default: usize| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(default)
+    };
+    let count = flag("--count", 2000);
+    let rounds = flag("--rounds", 3);
+    let warmup = 300;
     let rt = tokio::runtime::Runtime::new().expect("runtime");
     let (session, endpoint) = rt.block_on(listening_peer()).expect("listening peer");
     let keys = Keys::new("left").expect("keys");
@@ -197,58 +221,72 @@ fn main() {
         keys: keys.clone(),
         state: state_pub,
     };
-
-    // 1. Bare hop: pong process.
+    // The pong process stays up (idle between its rounds).
     let pong_child = Command::new(std::env::current_exe().expect("exe"))
         .args(["--pong", &endpoint])
         .stdout(Stdio::null())
         .spawn()
         .expect("pong child");
     std::thread::sleep(Duration::from_millis(500));
-    let bare_hop = || {
-        measure(
-            &plant,
-            keys.bus_pong(),
-            |b| pb::JointState::decode(b).ok()?.header.map(|h| h.sequence),
-            warmup,
-            count,
-            &|| {},
-        )
-    };
-    let (bare, bare_lost) = bare_hop();
-    // The same hop with both CPUs kept out of idle by two nice-19 spinner threads: the
-    // baseline for `--spin`, whose busy threads do the same (on a VM most of the idle bare
-    // hop is the vCPUs' wake-up from halt).
-    let (bare_busy, bare_busy_lost) = with_spinners(2, bare_hop);
+
+    // Rounds interleave the modes so that the machine's drift falls on all of them alike; each
+    // mode's samples are pooled over the rounds.
+    let mut samples: Vec<Vec<Duration>> = vec![Vec::new(); MODES.len()];
+    let mut lost = [0usize; MODES.len()];
+    let mut round_medians: Vec<Vec<f64>> = vec![Vec::new(); MODES.len()];
+    for _ in 0..rounds {
+        for (i, (_, flags, spinners)) in MODES.iter().enumerate() {
+            let once = || match flags {
+                None => measure(
+                    &plant,
+                    keys.bus_pong(),
+                    |b| pb::JointState::decode(b).ok()?.header.map(|h| h.sequence),
+                    warmup,
+                    count,
+                    &|| {},
+                ),
+                Some(flags) => controller_round_trip(&plant, &endpoint, flags, warmup, count),
+            };
+            let (mut got, l) = if *spinners {
+                with_spinners(2, once)
+            } else {
+                once()
+            };
+            lost[i] += l;
+            round_medians[i].push(Percentiles::of(&mut got.clone()).expect("samples").p50);
+            samples[i].append(&mut got);
+        }
+    }
     kill(pong_child);
+    let stats: Vec<Percentiles> = samples
+        .iter_mut()
+        .map(|s| Percentiles::of(s).expect("samples"))
+        .collect();
 
-    // 2. The controller (release build of the real binary), state trigger, ACTIVE: woken by
-    // the state's arrival, then with --spin (busy-polling loop and publisher threads).
-    let (ctrl_rtt, ctrl_lost) = controller_round_trip(&plant, &endpoint, &[], warmup, count);
-    let (spin_rtt, spin_lost) =
-        controller_round_trip(&plant, &endpoint, &["--spin"], warmup, count);
-
-    println!("sensor → command round trip, {count} samples each after {warmup} warm-up (µs)");
+    println!(
+        "sensor → command round trip, {rounds} interleaved rounds of {count} samples per mode after {warmup} warm-up, pooled (µs)"
+    );
     println!("{}", Percentiles::header());
-    println!("{}", bare.row("bare zenoh hop (pong process)"));
-    println!("{}", ctrl_rtt.row("handsync-controller (trigger state)"));
-    println!("{}", bare_busy.row("bare hop, 2 nice-19 spinners"));
-    println!("{}", spin_rtt.row("handsync-controller --spin"));
-    for (name, rtt, lost, base, base_name, base_lost) in [
-        ("woken", &ctrl_rtt, ctrl_lost, &bare, "bare hop", bare_lost),
-        (
-            "--spin",
-            &spin_rtt,
-            spin_lost,
-            &bare_busy,
-            "bare hop with spinners",
-            bare_busy_lost,
-        ),
-    ] {
+    for ((name, _, _), p) in MODES.iter().zip(&stats) {
+        println!("{}", p.row(name));
+    }
+    for ((name, _, _), m) in MODES.iter().zip(&round_medians) {
+        let m: Vec<String> = m.iter().map(|x| format!("{x:.1}")).collect();
+        println!("  median per round, {name}: {}", m.join(" / "));
+    }
+    // (mode, its baseline): the woken modes over the idle bare hop, the busy ones over the
+    // bare hop with spinners.
+    for (i, base) in [(1, 0), (2, 0), (4, 3), (5, 3)] {
+        let (rtt, b) = (&stats[i], &stats[base]);
         println!(
-            "added latency ({name}, over the {base_name}): median {:.1} µs, p99 {:.1} µs (goal: median ≤ 20 µs); lost: bare {base_lost}, controller {lost}",
-            rtt.p50 - base.p50,
-            rtt.p99 - base.p99,
+            "added latency ({}, over the {}): median {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs (goal: median ≤ 20, p99 ≤ 50); lost: bare {}, controller {}",
+            MODES[i].0,
+            MODES[base].0,
+            rtt.p50 - b.p50,
+            rtt.p99 - b.p99,
+            rtt.p999 - b.p999,
+            lost[base],
+            lost[i],
         );
     }
 }
@@ -276,14 +314,14 @@ fn with_spinners<T>(n: usize, f: impl FnOnce() -> T) -> T {
     out
 }
 
-/// Round trips through a handsync-controller child started with `extra` flags.
+/// Round trips through a handsync-controller child started with `flags`.
 fn controller_round_trip(
     plant: &Plant,
     endpoint: &str,
-    extra: &[&str],
+    flags: &[&str],
     warmup: usize,
     count: usize,
-) -> (Percentiles, usize) {
+) -> (Vec<Duration>, usize) {
     let keys = &plant.keys;
     let listen = format!("tcp/127.0.0.1:{}", free_port().expect("port"));
     let models = std::env::temp_dir().join(format!("handsync-ctrl-bench-{}", std::process::id()));
@@ -296,8 +334,7 @@ fn controller_round_trip(
             "--status-every",
             "0",
         ])
-        .args(["--trigger", "state"])
-        .args(extra)
+        .args(flags)
         .env("HANDSYNC_MODELS_DIR", &models)
         .env("RUST_LOG", "warn")
         .stdout(Stdio::null())

@@ -1,14 +1,10 @@
 //! The fingertip kinematics the controller needs, as a trait so that any model plugs in.
 //!
-//! Adapting handsync-hand's `HandModel` is one small impl per finger, e.g.
-//! ```ignore
-//! struct HandFinger { model: std::sync::Arc<HandModel>, finger: Finger }
-//! impl FingerKinematics for HandFinger {
-//!     fn position(&self, q: &JointVector) -> TaskVector { self.model.fingertip_position(self.finger, q) }
-//!     fn jacobian(&self, q: &JointVector) -> FingerJacobian { self.model.fingertip_jacobian(self.finger, q) }
-//!     fn joint_limits(&self) -> JointLimits { self.model.joint_limits(self.finger) }
-//! }
-//! ```
+//! [`HandFinger`] adapts handsync-hand's Allegro [`HandModel`] to it.
+
+use std::sync::Arc;
+
+use handsync_hand::{Finger, HandModel};
 
 use crate::types::{FingerJacobian, JointLimits, JointVector, TaskVector};
 
@@ -33,5 +29,34 @@ impl<K: FingerKinematics + ?Sized> FingerKinematics for &K {
     }
     fn joint_limits(&self) -> JointLimits {
         (**self).joint_limits()
+    }
+}
+
+/// One finger of handsync-hand's model (palm frame): the service's kinematics.
+#[derive(Clone)]
+pub struct HandFinger {
+    model: Arc<HandModel>,
+    finger: Finger,
+}
+
+impl HandFinger {
+    /// The four fingers in controller order (ff, mf, rf, th).
+    pub fn all(model: Arc<HandModel>) -> [HandFinger; 4] {
+        Finger::ALL.map(|finger| HandFinger {
+            model: model.clone(),
+            finger,
+        })
+    }
+}
+
+impl FingerKinematics for HandFinger {
+    fn position(&self, q: &JointVector) -> TaskVector {
+        self.model.fingertip_position(self.finger, q)
+    }
+    fn jacobian(&self, q: &JointVector) -> FingerJacobian {
+        self.model.fingertip_jacobian(self.finger, q)
+    }
+    fn joint_limits(&self) -> JointLimits {
+        self.model.joint_limits(self.finger)
     }
 }

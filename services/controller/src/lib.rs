@@ -13,6 +13,8 @@
 //!   [`AdaptiveLaw`].
 //! * The service's real-time cycle over plain `Copy` inputs/outputs (no bus): [`ControlLoop`];
 //!   the built-in grasp approach when no plan arrived: [`approach_plan`].
+//! * The real-time thread, the hand-off-free callback path, their slot I/O: [`RtThread`],
+//!   [`CallbackLoop`], [`SlotIo`] (the binary wires them to zenoh).
 //! * Passive-DS basis completion and f ≈ 0: [`PassiveDs`], [`damping_basis`].
 
 mod control_loop;
@@ -22,6 +24,7 @@ mod finger;
 mod hand;
 mod joint_control;
 mod kinematics;
+mod realtime;
 mod regulation;
 mod telemetry;
 mod types;
@@ -60,7 +63,11 @@ pub use joint_control::passive_ds::{PassiveDs, PassiveDsParams, damping_basis};
 pub use joint_control::reference_model::{
     InputMatrix, ReferenceModel, ReferenceModelParams, StateMatrix,
 };
-pub use kinematics::FingerKinematics;
+pub use kinematics::{FingerKinematics, HandFinger};
+pub use realtime::{
+    BusEnds, CallbackLoop, RtThread, SlotIo, ThreadSetup, TryExclusive, configure_current_thread,
+    instant_ns, loop_slots, now_ns, sleep_until,
+};
 pub use regulation::pinv::DampedLeastSquares;
 pub use regulation::qp::{QpRegulation, QpWeights};
 pub use regulation::qp_condensed::CondensedQpRegulation;

@@ -1,21 +1,21 @@
-//! The service's per-cycle function allocates nothing: slot read → watchdog → controller step
-//! → command slot write (+ unpark of the publisher) → deadline accounting → telemetry slot
-//! write, N times after warm-up, on the real Allegro model, through handsync-bus's wait-free
-//! slots, counted by a per-thread counting global allocator. The pinv IK path; the QP path
-//! allocates once per clarabel solve inside clarabel (pinned in tests/no_alloc.rs), which this
-//! test also pins for the loop so that the figure cannot drift unnoticed.
+//! The service's own real-time code allocates nothing per cycle: the library's `RtThread`
+//! (what the binary's loop thread runs: wait for the state → slot reads → watchdog →
+//! controller step → command slot write + unpark of the publisher → deadline accounting →
+//! telemetry slot write) and its `CallbackLoop` (the `--trigger callback` path the zenoh
+//! thread runs), N times after warm-up, on the real Allegro model through handsync-bus's
+//! wait-free slots, counted by a per-thread counting global allocator. The pinv IK path; the QP
+//! path allocates once per clarabel solve inside clarabel (pinned in tests/no_alloc.rs), which
+//! this test also pins for the loop so that the figure cannot drift unnoticed.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::Arc;
-use std::time::Instant;
 
-use handsync_bus::{SlotReader, SlotWriter, latest_slot};
 use handsync_controller::{
-    AdaptiveFinger, AnyFingerController, CommandOut, ControlLoop, CoupledDs, FingerJacobian,
-    FingerKinematics, HandConfig, HandController, IkPath, JointLimits, JointVector, LoopConfig,
-    LoopIo, LoopMode, LoopTelemetry, NoGravity, ObjectSample, PassiveDsFinger, PassiveDsParams,
-    PlanInput, QpWeights, StateSample, TaskVector, Trigger,
+    AdaptiveFinger, AnyFingerController, CallbackLoop, ControlLoop, CoupledDs, HandConfig,
+    HandController, HandFinger, IkPath, JointVector, LoopConfig, LoopMode, LoopTelemetry,
+    NoGravity, ObjectSample, PassiveDsFinger, PassiveDsParams, QpWeights, RtThread, StateSample,
+    Trigger, loop_slots, now_ns,
 };
 use handsync_hand::{Finger, HandModel};
 
@@ -46,56 +46,6 @@ fn allocations() -> usize {
     ALLOCATIONS.with(|c| c.get())
 }
 
-struct HandFinger {
-    model: Arc<HandModel>,
-    finger: Finger,
-}
-
-impl FingerKinematics for HandFinger {
-    fn position(&self, q: &JointVector) -> TaskVector {
-        self.model.fingertip_position(self.finger, q)
-    }
-    fn jacobian(&self, q: &JointVector) -> FingerJacobian {
-        self.model.fingertip_jacobian(self.finger, q)
-    }
-    fn joint_limits(&self) -> JointLimits {
-        self.model.joint_limits(self.finger)
-    }
-}
-
-/// The loop's slot ends, as the service wires them (plus the bus-side writers, driven here).
-struct Io {
-    state: SlotReader<StateSample>,
-    object: SlotReader<ObjectSample>,
-    plan: SlotReader<PlanInput>,
-    command: SlotWriter<CommandOut>,
-    telemetry: SlotWriter<LoopTelemetry>,
-    publisher: std::thread::Thread,
-}
-
-impl LoopIo for Io {
-    fn read_state(&mut self) -> (StateSample, bool) {
-        self.state.read()
-    }
-    fn read_object(&mut self) -> ObjectSample {
-        self.object.read().0
-    }
-    fn read_plan(&mut self) -> PlanInput {
-        self.plan.read().0
-    }
-    fn write_command(&mut self, c: &CommandOut) {
-        self.command.write(*c);
-        self.publisher.unpark();
-    }
-    fn write_telemetry(&mut self, t: &LoopTelemetry) {
-        self.telemetry.write(*t);
-    }
-}
-
-fn now_ns(epoch: Instant) -> u64 {
-    epoch.elapsed().as_nanos() as u64
-}
-
 fn pose() -> [f64; 16] {
     let mut q = [0.0; 16];
     for i in 0..3 {
@@ -105,51 +55,60 @@ fn pose() -> [f64; 16] {
     q
 }
 
-/// Runs `warm_up` then `cycles` cycles (state trigger: a new state before each cycle, moved
-/// by a crude joint plant) and returns (allocations during `cycles`, final telemetry).
-fn count(
-    fingers: [AnyFingerController; 4],
-    warm_up: usize,
-    cycles: usize,
-) -> (usize, LoopTelemetry) {
-    let model = Arc::new(HandModel::allegro_left());
-    let kin = Finger::ALL.map(|finger| HandFinger {
-        model: model.clone(),
-        finger,
-    });
+type Loop = ControlLoop<HandFinger, AnyFingerController, NoGravity>;
+
+/// The service's loop on the Allegro model: 1 kHz, stale after 5 periods.
+fn control_loop(fingers: [AnyFingerController; 4], trigger: Trigger) -> Loop {
     let hand = HandController::new(
-        kin,
+        HandFinger::all(Arc::new(HandModel::allegro_left())),
         fingers,
         CoupledDs::default(),
         NoGravity,
         HandConfig::default(),
     )
     .unwrap();
-    let mut control = ControlLoop::new(
+    ControlLoop::new(
         hand,
         LoopConfig {
             period_ns: 1_000_000,
             stale_periods: 5,
-            trigger: Trigger::State,
+            trigger,
             approach_depth: 0.01,
         },
     )
-    .unwrap();
-    let (mut state_w, state_r) = latest_slot(StateSample::NONE);
-    let (mut object_w, object_r) = latest_slot(ObjectSample::default());
-    let (_plan_w, plan_r) = latest_slot(PlanInput::NONE);
-    let (cmd_w, mut cmd_r) = latest_slot(CommandOut::IDLE);
-    let (tel_w, mut tel_r) = latest_slot(LoopTelemetry::default());
-    let mut io = Io {
-        state: state_r,
-        object: object_r,
-        plan: plan_r,
-        command: cmd_w,
-        telemetry: tel_w,
-        publisher: std::thread::current(),
-    };
-    let epoch = Instant::now();
-    let clock = move || now_ns(epoch);
+    .unwrap()
+}
+
+/// Which of the service's release paths runs the cycles.
+#[derive(Clone, Copy, PartialEq)]
+enum Path {
+    /// `RtThread::iterate` (state trigger, woken by `unpark`).
+    LoopThread,
+    /// `CallbackLoop::on_state` (callback trigger).
+    Callback,
+}
+
+/// Runs `warm_up` then `cycles` cycles (a new state before each, moved by a crude joint
+/// plant) through `path` and returns (allocations during `cycles`, final telemetry).
+fn count(
+    fingers: [AnyFingerController; 4],
+    warm_up: usize,
+    cycles: usize,
+    path: Path,
+) -> (usize, LoopTelemetry) {
+    let model = Arc::new(HandModel::allegro_left());
+    let control = control_loop(
+        fingers,
+        match path {
+            Path::LoopThread => Trigger::State,
+            Path::Callback => Trigger::Callback,
+        },
+    );
+    let (mut bus, mut io) = loop_slots();
+    // The loop "wakes the publisher" (this thread): the unpark token it leaves is consumed by
+    // the next iterate's park, as the bus callback's would be.
+    let me = std::thread::current();
+    io.wake_after_command(me.clone());
     let mut q = pose();
     let mut qd = [0.0; 16];
     // Object centre = mean fingertip (the built-in approach needs one).
@@ -163,25 +122,45 @@ fn count(
             c[k] += x[k] / 4.0;
         }
     }
-    object_w.write(ObjectSample {
+    bus.object.write(ObjectSample {
         position: c,
         valid: true,
     });
+    enum Runner {
+        Thread(
+            RtThread<HandFinger, AnyFingerController, NoGravity>,
+            handsync_bus::SlotReader<handsync_controller::CommandOut>,
+        ),
+        Callback(CallbackLoop<HandFinger, AnyFingerController, NoGravity>),
+    }
+    // The callback loop owns the command slot's reader and hands each command back itself.
+    let mut runner = match path {
+        Path::LoopThread => Runner::Thread(RtThread::new(control, io, false), bus.command),
+        Path::Callback => Runner::Callback(CallbackLoop::new(control, io, bus.command)),
+    };
     let mut seq = 0;
     let mut run = |n: usize, q: &mut [f64; 16], qd: &mut [f64; 16]| {
         for _ in 0..n {
             seq += 1;
-            let now = clock();
-            state_w.write(StateSample {
+            let now = now_ns();
+            bus.state.write(StateSample {
                 q: *q,
                 qd: *qd,
                 sequence: seq,
                 stamp_ns: seq * 1_000_000,
                 arrival_ns: now,
             });
-            control.cycle(now, &clock, &mut io);
-            let (cmd, fresh) = cmd_r.read();
-            assert!(fresh && cmd.state_sequence == seq);
+            let cmd = match &mut runner {
+                Runner::Thread(rt, commands) => {
+                    me.unpark();
+                    rt.iterate();
+                    let (cmd, fresh) = commands.read();
+                    assert!(fresh);
+                    cmd
+                }
+                Runner::Callback(cb) => cb.on_state(now).expect("a command per new state"),
+            };
+            assert_eq!(cmd.state_sequence, seq);
             for k in 0..16 {
                 qd[k] += (20.0 * cmd.torque[k] - 2.0 * qd[k]) * 1e-3;
                 q[k] += qd[k] * 1e-3;
@@ -192,7 +171,7 @@ fn count(
     let before = allocations();
     run(cycles, &mut q, &mut qd);
     let n = allocations() - before;
-    (n, tel_r.read().0)
+    (n, bus.telemetry.read().0)
 }
 
 /// An adaptive finger with Λ = 0.05: the default rate (tuned for the simulated hand's damped
@@ -213,12 +192,15 @@ fn slow_adaptive(ik: IkPath) -> AdaptiveFinger {
     AdaptiveFinger::new(law, ik)
 }
 
-#[test]
-fn pinv_loop_cycle_allocates_nothing() {
-    let fingers = std::array::from_fn(|_| {
+fn pinv_fingers() -> [AnyFingerController; 4] {
+    std::array::from_fn(|_| {
         AnyFingerController::Adaptive(slow_adaptive(IkPath::PseudoInverse(Default::default())))
-    });
-    let (n, t) = count(fingers, 200, 3_000);
+    })
+}
+
+#[test]
+fn pinv_loop_thread_allocates_nothing() {
+    let (n, t) = count(pinv_fingers(), 200, 3_000, Path::LoopThread);
     assert_eq!(
         t.mode,
         LoopMode::Active,
@@ -229,25 +211,74 @@ fn pinv_loop_cycle_allocates_nothing() {
 }
 
 #[test]
-fn passive_ds_loop_cycle_allocates_nothing() {
+fn pinv_callback_path_allocates_nothing() {
+    let (n, t) = count(pinv_fingers(), 200, 3_000, Path::Callback);
+    assert_eq!(t.mode, LoopMode::Active);
+    assert_eq!(t.steps, 3_200);
+    assert_eq!(n, 0, "allocations in 3000 cycles");
+}
+
+#[test]
+fn passive_ds_loop_thread_allocates_nothing() {
     let fingers = std::array::from_fn(|_| {
         AnyFingerController::PassiveDs(PassiveDsFinger::new(PassiveDsParams::default()).unwrap())
     });
-    let (n, t) = count(fingers, 200, 3_000);
+    let (n, t) = count(fingers, 200, 3_000, Path::LoopThread);
     assert_eq!(t.mode, LoopMode::Active);
     assert_eq!(n, 0);
 }
 
 /// The QP path: exactly one allocation per clarabel solve (4 per cycle), nothing else.
 #[test]
-fn qp_loop_cycle_allocates_only_inside_clarabel() {
+fn qp_loop_thread_allocates_only_inside_clarabel() {
     let fingers = std::array::from_fn(|_| {
         AnyFingerController::Adaptive(slow_adaptive(
             IkPath::condensed_qp(QpWeights::default(), 1e-3).unwrap(),
         ))
     });
     let cycles = 300;
-    let (n, t) = count(fingers, 50, cycles);
+    let (n, t) = count(fingers, 50, cycles, Path::LoopThread);
     assert_eq!(t.mode, LoopMode::Active);
     assert_eq!(n, 4 * cycles);
+}
+
+/// The callback path's watchdog: with no state for 5 periods the loop stops commanding
+/// torque (SAFE_STOP, zero torque) from the watchdog's tick, and a new state resumes it.
+#[test]
+fn callback_watchdog_stops_safely_when_states_stop() {
+    let control = control_loop(pinv_fingers(), Trigger::Callback);
+    let (mut bus, io) = loop_slots();
+    let cb = CallbackLoop::new(control, io, bus.command);
+    // Before any state: the watchdog's cycle finds none and commands idle (zero torque).
+    now_ns();
+    std::thread::sleep(std::time::Duration::from_millis(2));
+    let idle = cb.on_watchdog_tick().expect("no cycle ran yet");
+    assert_eq!(idle.mode, LoopMode::Idle);
+    let q = pose();
+    bus.state.write(StateSample {
+        q,
+        qd: [0.0; 16],
+        sequence: 1,
+        stamp_ns: 1_000_000,
+        arrival_ns: now_ns(),
+    });
+    cb.on_state(now_ns()).expect("a command for the state");
+    // Within one period the watchdog leaves the loop alone.
+    assert!(cb.on_watchdog_tick().is_none());
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(2);
+    let stop = loop {
+        std::thread::sleep(std::time::Duration::from_millis(1));
+        if let Some(c) = cb.on_watchdog_tick()
+            && c.mode == LoopMode::SafeStop
+        {
+            break c;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no SAFE_STOP within 2 s"
+        );
+    };
+    assert!(stop.torque.iter().all(|t| *t == 0.0), "{:?}", stop.torque);
+    assert_eq!(cb.skipped(), 0);
+    assert!(cb.with_loop(|c| c.telemetry().stale_events) >= 1);
 }

@@ -35,9 +35,19 @@ async fn idle_zero_torque_before_any_state() {
 /// plant (a crude joint-space integrator) moves.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn commands_answer_the_right_state_within_limits() {
+    answers_within_limits("state").await;
+}
+
+/// The same with the cycle run in the bus thread that delivers the state.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn callback_trigger_answers_the_right_state_within_limits() {
+    answers_within_limits("callback").await;
+}
+
+async fn answers_within_limits(trigger: &str) {
     // Generous watchdog: this test is about answers and limits, not staleness, and a loaded
     // machine can delay a state past 5 ms between its arrival and the cycle.
-    let mut p = Plant::start(&["--stale-periods", "200"]).await;
+    let mut p = Plant::start(&["--stale-periods", "200", "--trigger", trigger]).await;
     let mut q = pose();
     p.until_mode(&q, pb::ControlMode::Active).await;
     let mut qd = [0.0; 16];
@@ -69,7 +79,17 @@ async fn commands_answer_the_right_state_within_limits() {
 /// Joint state stops → SAFE_STOP (zero torque) within a few periods; state resumes → ACTIVE.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn stale_state_safe_stop_then_active_again() {
-    let mut p = Plant::start(&["--stale-periods", "5"]).await;
+    safe_stop_then_active("state").await;
+}
+
+/// The same with the callback trigger, whose watchdog thread runs the stale cycle.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn callback_trigger_stale_state_safe_stop_then_active_again() {
+    safe_stop_then_active("callback").await;
+}
+
+async fn safe_stop_then_active(trigger: &str) {
+    let mut p = Plant::start(&["--stale-periods", "5", "--trigger", trigger]).await;
     let q = pose();
     p.until_mode(&q, pb::ControlMode::Active).await;
     let qd = [0.1; 16];

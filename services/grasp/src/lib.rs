@@ -15,6 +15,7 @@
 //!
 //! No bus here: the service binary wraps this library.
 
+mod anchors;
 mod attractor;
 mod contact_frame;
 mod error;
@@ -28,6 +29,7 @@ mod shape_contact;
 mod solver;
 mod virtual_frame;
 
+pub use anchors::{ANCHOR_SLIP, Anchors};
 pub use attractor::{ObjectTwist, Stiffness, grasp_attractor, manipulation_attractor};
 pub use contact_frame::{ContactFrame, FRAME_TOLERANCE};
 pub use error::GraspError;

@@ -85,11 +85,7 @@ fn finite(name: &str, v: &[f64]) -> MonitorResult<()> {
 }
 
 fn vec3(v: [f64; 3]) -> Vec3 {
-    Vec3 {
-        x: v[0],
-        y: v[1],
-        z: v[2],
-    }
+    v.into()
 }
 
 /// Parses and checks a goal body.

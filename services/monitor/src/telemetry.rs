@@ -9,13 +9,8 @@ use std::time::{Duration, Instant};
 
 /// Index of a finger in the arrays of a frame (ff, mf, rf, th).
 pub fn finger_index(f: i32) -> Option<usize> {
-    match Finger::try_from(f).ok()? {
-        Finger::Index => Some(0),
-        Finger::Middle => Some(1),
-        Finger::Ring => Some(2),
-        Finger::Thumb => Some(3),
-        Finger::Unspecified => None,
-    }
+    // The wire's values are 1..=4 in that order (FINGER_UNSPECIFIED = 0).
+    Finger::named(f).map(|f| f as usize - 1)
 }
 
 fn mode_name(m: i32) -> &'static str {

@@ -12,6 +12,7 @@ mod command;
 mod contacts;
 mod disturbance;
 mod error;
+mod hand_over;
 mod objects;
 mod plant;
 mod scene;
@@ -25,6 +26,7 @@ pub use disturbance::{
     Disturbance, MAX_DISTURBANCE_DURATION_S, MAX_DISTURBANCE_FORCE_N, MAX_MASS_SHIFT_M,
 };
 pub use error::{CommandError, SimError};
+pub use hand_over::{HandOver, Release};
 pub use objects::{GRAVITY, InternalJoint, InternalMass, MassProperties, ObjectKind, Part};
 pub use plant::{
     JointState, Lifecycle, ObjectState, Plant, PlantOptions, TACTILE_RATE_HZ, TactileFrame,

@@ -37,6 +37,9 @@ pub trait LoopIo {
 pub enum Trigger {
     /// A new joint state (the watchdog still runs once per period without one).
     State,
+    /// A new joint state, the cycle run in the thread that delivers it (no hand-off; see
+    /// `CallbackLoop`). The cycle itself behaves as with [`Trigger::State`].
+    Callback,
     /// A fixed-rate timer with absolute deadlines.
     Timer,
 }
@@ -214,7 +217,7 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
         let period = self.config.period_ns as f64 * 1e-9;
         let dt = match self.config.trigger {
             Trigger::Timer => period,
-            Trigger::State => {
+            Trigger::State | Trigger::Callback => {
                 let prev = self.last_stepped_stamp_ns;
                 let d = state.stamp_ns.saturating_sub(prev);
                 if prev != 0 && d > 0 && d <= 20 * self.config.period_ns {

@@ -81,16 +81,13 @@ pub fn query_problem(p: &pb::GraspProblem) -> Vec<u8> {
 }
 
 pub fn vec3(v: &Vector3<f64>) -> pb::Vec3 {
-    pb::Vec3 {
-        x: v.x,
-        y: v.y,
-        z: v.z,
-    }
+    v.into()
 }
 
 pub fn vector(v: &Option<pb::Vec3>) -> Vector3<f64> {
-    let v = v.as_ref().expect("vector present");
-    Vector3::new(v.x, v.y, v.z)
+    v.as_ref()
+        .and_then(pb::Vec3::vector)
+        .expect("finite vector present")
 }
 
 /// A library contact frame as the proto message a sensor would publish (full frame).

@@ -16,7 +16,7 @@ use handsync_segmenter::JobOutcome;
 
 use super::binaries::Binaries;
 use super::error::RunError;
-use super::observe::{Observer, hand_finger, sim_seconds};
+use super::observe::{Observer, sim_seconds};
 use super::stack::{spawn, stop_children, wait_for_tokens};
 use crate::LabError;
 use crate::gaiting::{AssemblyStats, DemoRecording};
@@ -87,7 +87,8 @@ impl Recorder {
         let r = recording.clone();
         subs.push(
             node.subscribe::<pb::ContactFrame, _>(&keys.debug_contact_all(), move |m, _| {
-                let (Some(t), Some(f)) = (sim_seconds(&m.header), hand_finger(m.finger)) else {
+                let (Some(t), Some(f)) = (sim_seconds(&m.header), pb::Finger::hand_of(m.finger))
+                else {
                     return;
                 };
                 let on = m.status == pb::ContactStatus::InContact as i32;

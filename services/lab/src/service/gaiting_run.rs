@@ -12,12 +12,12 @@ use handsync_bus::{Node, Qos};
 use handsync_hand::HandModel;
 use handsync_proto::v1 as pb;
 use handsync_segmenter::TaskPlan;
-use nalgebra::{Isometry3, Quaternion, SVector, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Quaternion, SVector, Translation3, UnitQuaternion};
 
 use super::binaries::Binaries;
 use super::error::RunError;
 use super::gaiting::wait_alive;
-use super::observe::{Observer, hand_finger, sim_seconds};
+use super::observe::{Observer, sim_seconds};
 use super::stack::{controller_args, spawn, stop_children};
 use crate::gaiting::{ExecutionSettings, GoalCommand, Observation, PlanExecutor, SegmentLog};
 use crate::{Controller, LabError};
@@ -53,14 +53,6 @@ pub struct GaitingTrial {
     pub wall_s: f64,
 }
 
-fn vec3(v: &Vector3<f64>) -> pb::Vec3 {
-    pb::Vec3 {
-        x: v.x,
-        y: v.y,
-        z: v.z,
-    }
-}
-
 const WIRE_FINGERS: [pb::Finger; 4] = [
     pb::Finger::Index,
     pb::Finger::Middle,
@@ -80,8 +72,12 @@ pub fn task_goal(g: &GoalCommand) -> pb::TaskGoal {
             } else {
                 pb::FingerRole::Detached
             } as i32,
-            x1: g.attractors.map_or(vec![], |a| vec![vec3(&a[i].0)]),
-            x2: g.attractors.map_or(vec![], |a| vec![vec3(&a[i].1)]),
+            x1: g
+                .attractors
+                .map_or(vec![], |a| vec![pb::Vec3::from(&a[i].0)]),
+            x2: g
+                .attractors
+                .map_or(vec![], |a| vec![pb::Vec3::from(&a[i].1)]),
         })
         .collect();
     pb::TaskGoal {
@@ -250,7 +246,7 @@ pub async fn run_replicate(
             }
             m = contacts.recv() => {
                 if let Some((_, c)) = m
-                    && let (Some(t), Some(f)) = (sim_seconds(&c.header), hand_finger(c.finger)) {
+                    && let (Some(t), Some(f)) = (sim_seconds(&c.header), pb::Finger::hand_of(c.finger)) {
                     contact[f.index()] = Some((c.status == pb::ContactStatus::InContact as i32, t));
                 }
             }

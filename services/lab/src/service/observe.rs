@@ -24,21 +24,9 @@ pub(super) fn sim_seconds(h: &Option<pb::Header>) -> Option<f64> {
     (h.clock == pb::Clock::Sim as i32).then_some(h.stamp_ns as f64 * 1e-9)
 }
 
-/// The hand model's finger a message names (`None`: unspecified or unknown).
-pub(super) fn hand_finger(f: i32) -> Option<handsync_hand::Finger> {
-    use handsync_hand::Finger;
-    match pb::Finger::try_from(f).ok()? {
-        pb::Finger::Index => Some(Finger::Index),
-        pb::Finger::Middle => Some(Finger::Middle),
-        pb::Finger::Ring => Some(Finger::Ring),
-        pb::Finger::Thumb => Some(Finger::Thumb),
-        pb::Finger::Unspecified => None,
-    }
-}
-
 impl Observer {
     pub fn contact(&mut self, m: &pb::ContactFrame) {
-        let Some(i) = hand_finger(m.finger).map(|f| f.index()) else {
+        let Some(i) = pb::Finger::hand_of(m.finger).map(|f| f.index()) else {
             self.refused += 1;
             return;
         };

@@ -145,14 +145,6 @@ impl Outputs {
     }
 }
 
-fn vec3(p: [f64; 3]) -> Option<pb::Vec3> {
-    Some(pb::Vec3 {
-        x: p[0],
-        y: p[1],
-        z: p[2],
-    })
-}
-
 /// The command of the experiment, sent at the reference.
 async fn command(out: &Outputs, spec: &TrialSpec, reference: &PoseSample) -> Result<(), RunError> {
     match spec.task {
@@ -172,7 +164,7 @@ async fn command(out: &Outputs, spec: &TrialSpec, reference: &PoseSample) -> Res
                 .put(pb::TaskGoal {
                     header: None,
                     z_desired: 0.0,
-                    object_target_position: vec3(p),
+                    object_target_position: Some(p.into()),
                     object_target_orientation: Some(pb::Quat {
                         w: q[0],
                         x: q[1],

@@ -43,10 +43,26 @@ pub enum IkArg {
 /// What releases a cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum TriggerArg {
-    /// As soon as a new joint state arrives (the watchdog still runs once per period).
+    /// As soon as a new joint state arrives, in the loop thread the bus callback wakes (the
+    /// watchdog still runs once per period).
     State,
+    /// As soon as a new joint state arrives, in the bus thread that delivers it, which also
+    /// publishes the command: no thread hand-off on the sensor → torque path. A watchdog
+    /// thread runs the cycle when no state came for 1.5 periods (→ SAFE_STOP when stale).
+    Callback,
     /// Fixed rate with absolute deadlines.
     Timer,
+}
+
+impl TriggerArg {
+    /// The library's trigger.
+    pub fn trigger(self) -> handsync_controller::Trigger {
+        match self {
+            TriggerArg::State => handsync_controller::Trigger::State,
+            TriggerArg::Callback => handsync_controller::Trigger::Callback,
+            TriggerArg::Timer => handsync_controller::Trigger::Timer,
+        }
+    }
 }
 
 /// handsync-controller: the coupled-DS adaptive finger controller on the bus.
@@ -82,7 +98,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "state")]
     pub trigger: TriggerArg,
     /// Busy-wait instead of sleeping until woken: the loop thread polls for the next joint
-    /// state (state trigger) and the publisher thread for the next command. Takes the two
+    /// state (state trigger) and the publisher thread for the next command (no effect with
+    /// `--trigger callback`, which has no hand-off to wait for). Takes the two
     /// thread wake-ups out of the sensor → command path at the cost of two busy CPUs: for
     /// isolated cores (with --cpu), not for a shared laptop.
     #[arg(long)]
@@ -93,7 +110,8 @@ pub struct Args {
     /// Joint state older than this many periods → SAFE_STOP.
     #[arg(long, default_value_t = 5)]
     pub stale_periods: u32,
-    /// SCHED_FIFO priority of the loop thread (1–99); 0 leaves the default scheduler.
+    /// SCHED_FIFO priority of the loop thread (the watchdog thread with `--trigger callback`,
+    /// whose cycles run in zenoh's threads) (1–99); 0 leaves the default scheduler.
     #[arg(long, default_value_t = 0)]
     pub rt_priority: i32,
     /// Pin the loop thread to this CPU.

@@ -12,27 +12,21 @@ pub fn state_sample(m: &pb::JointState, arrival_ns: u64) -> Option<StateSample> 
     StateSample::new(&m.position, &m.velocity, h.sequence, h.stamp_ns, arrival_ns).ok()
 }
 
-/// The object's palm-frame position.
+/// The object's palm-frame position (`None` when absent or not finite).
 pub fn object_sample(m: &pb::ObjectState) -> Option<ObjectSample> {
-    let p = m.position.as_ref()?;
     Some(ObjectSample {
-        position: [p.x, p.y, p.z],
+        position: m.position.as_ref()?.finite()?,
         valid: true,
     })
 }
 
+/// The controller's finger index (ff, mf, rf, th = 0..4) a message names.
 fn finger_index(f: i32) -> Option<usize> {
-    match pb::Finger::try_from(f).ok()? {
-        pb::Finger::Index => Some(0),
-        pb::Finger::Middle => Some(1),
-        pb::Finger::Ring => Some(2),
-        pb::Finger::Thumb => Some(3),
-        pb::Finger::Unspecified => None,
-    }
+    pb::Finger::hand_of(f).map(|f| f.index())
 }
 
 fn v3(v: &Option<pb::Vec3>) -> Option<[f64; 3]> {
-    v.as_ref().map(|v| [v.x, v.y, v.z])
+    v.as_ref()?.finite()
 }
 
 /// A grasp plan (force closure, not stale) as a two-waypoint plan x⁽¹⁾ → x⁽²⁾ with z^d = 0
@@ -53,8 +47,8 @@ pub fn grasp_plan(m: &pb::GraspPlan, generation: u64) -> Result<PlanInput, Strin
     let mut roles = [FingerRole::Inactive; FINGERS];
     for f in &m.fingers {
         let i = finger_index(f.finger).ok_or("finger unspecified")?;
-        w[0][i] = v3(&f.x1).ok_or("finger plan without x1")?;
-        w[1][i] = v3(&f.x2).ok_or("finger plan without x2")?;
+        w[0][i] = v3(&f.x1).ok_or("finger plan without a finite x1")?;
+        w[1][i] = v3(&f.x2).ok_or("finger plan without a finite x2")?;
         roles[i] = if f.coupled {
             FingerRole::Coupled
         } else {
@@ -91,9 +85,9 @@ pub fn task_goal(m: &pb::TaskGoal, generation: u64) -> Result<PlanInput, String>
         if *steps.get_or_insert(n) != n {
             return Err("fingers have different numbers of steps".into());
         }
-        w[0][i] = v3(&Some(f.x1[0])).ok_or("x1")?;
+        w[0][i] = f.x1[0].finite().ok_or("x1 not finite")?;
         for (k, x) in f.x2.iter().enumerate() {
-            w[k + 1][i] = [x.x, x.y, x.z];
+            w[k + 1][i] = x.finite().ok_or("x2 not finite")?;
         }
         roles[i] = match pb::FingerRole::try_from(f.role).unwrap_or(pb::FingerRole::Contributing) {
             pb::FingerRole::Detached => FingerRole::Independent,
@@ -122,19 +116,8 @@ pub fn control_mode(mode: LoopMode) -> pb::ControlMode {
     }
 }
 
-const FINGERS_PB: [pb::Finger; FINGERS] = [
-    pb::Finger::Index,
-    pb::Finger::Middle,
-    pb::Finger::Ring,
-    pb::Finger::Thumb,
-];
-
 fn vec3(v: [f64; 3]) -> Option<pb::Vec3> {
-    Some(pb::Vec3 {
-        x: v[0],
-        y: v[1],
-        z: v[2],
-    })
+    Some(v.into())
 }
 
 /// The telemetry message of a loop telemetry snapshot.
@@ -151,7 +134,7 @@ pub fn telemetry(
         z_desired: t.z_desired,
         fingers: (0..FINGERS)
             .map(|i| pb::FingerTelemetry {
-                finger: FINGERS_PB[i] as i32,
+                finger: pb::Finger::from(handsync_hand::Finger::ALL[i]) as i32,
                 alpha: h.alpha[i],
                 z: h.z[i],
                 position: vec3(h.x[i]),

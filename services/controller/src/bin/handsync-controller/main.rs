@@ -1,37 +1,37 @@
 //! handsync-controller: the coupled-DS adaptive finger controller (Khadivar & Billard,
 //! Sections IV–V) wired to the bus.
 //!
-//! Threads: the real-time loop (std thread, SCHED_FIFO/pinned where permitted, `rt_loop`),
-//! the command publisher (`publisher`), zenoh's callback threads (writing the wait-free input
-//! slots) and tokio (telemetry, status, health). See the crate README for the data flow.
+//! Threads: the real-time loop (the library's `RtThread`, SCHED_FIFO/pinned where
+//! permitted), the command publisher (`publisher`), zenoh's callback threads (writing the
+//! wait-free input slots) and tokio (telemetry, status, health); with `--trigger callback` the
+//! zenoh thread delivering the joint state runs the cycle and publishes (the library's
+//! `CallbackLoop`) and a watchdog thread replaces the loop thread. See the crate README.
 
 mod args;
 mod convert;
-mod kinematics;
+mod cycles;
+mod gains;
 mod publisher;
 mod repeat_log;
-mod rt;
-mod rt_loop;
 mod telemetry;
 
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use anyhow::Context;
 use clap::Parser;
-use handsync_bus::{Node, Qos, latest_slot};
+use handsync_bus::{Node, Qos};
 use handsync_controller::{
-    AdaptationParams, AdaptiveFinger, AdaptiveGains, AdaptiveLaw, AnyFingerController, CommandOut,
-    ControlLoop, CoupledDs, HAND_JOINTS, HandConfig, HandController, IkPath, LoopConfig,
-    LoopTelemetry, NoGravity, ObjectSample, PassiveDsFinger, PassiveDsParams, PlanInput, QpWeights,
-    ReferenceModel, StateSample, Trigger, default_models_dir, load_gains, save_gains,
+    AdaptationParams, AdaptiveFinger, AdaptiveGains, AdaptiveLaw, AnyFingerController, BusEnds,
+    ControlLoop, CoupledDs, HAND_JOINTS, HandConfig, HandController, HandFinger, IkPath,
+    LoopConfig, NoGravity, PassiveDsFinger, PassiveDsParams, QpWeights, ReferenceModel,
 };
 use handsync_hand::{Finger, HandModel};
 use handsync_proto::v1 as pb;
 
-use args::{Args, ControllerArg, IkArg, TriggerArg};
-use kinematics::HandFinger;
+use args::{Args, ControllerArg, IkArg};
+use cycles::{Running, start_cycles};
+use gains::{gains_path, load_initial_gains, save_final_gains};
 
 type Loop = ControlLoop<HandFinger, AnyFingerController, NoGravity>;
 
@@ -90,10 +90,7 @@ fn build_loop(args: &Args, model: Arc<HandModel>) -> anyhow::Result<(Loop, [f64;
         NoGravity,
         config,
     )?;
-    let trigger = match args.trigger {
-        TriggerArg::State => Trigger::State,
-        TriggerArg::Timer => Trigger::Timer,
-    };
+    let trigger = args.trigger.trigger();
     let control = ControlLoop::new(
         hand,
         LoopConfig {
@@ -106,57 +103,41 @@ fn build_loop(args: &Args, model: Arc<HandModel>) -> anyhow::Result<(Loop, [f64;
     Ok((control, torque_limit))
 }
 
-fn gains_path(args: &Args, hand: &str) -> PathBuf {
-    args.gains
-        .clone()
-        .unwrap_or_else(|| default_models_dir().join(format!("gains-{hand}.json")))
-}
-
-fn load_initial_gains(control: &mut Loop, path: &std::path::Path) {
-    if !path.exists() {
-        tracing::info!(path = %path.display(), "no gains file: adaptive gains start at zero");
-        return;
+/// After the stop: saves the gains (if asked) and prints the loop's counters and jitter.
+fn finish(
+    args: &Args,
+    control: &Loop,
+    gains_file: &std::path::Path,
+    rejected_states: u64,
+    skipped: u64,
+) {
+    if args.save_gains && args.controller == ControllerArg::Adaptive {
+        save_final_gains(control, gains_file);
     }
-    match load_gains(path) {
-        Ok(gains) => {
-            let mut n = 0;
-            for (f, g) in control.hand_mut().fingers_mut().iter_mut().zip(gains) {
-                if let AnyFingerController::Adaptive(a) = f {
-                    if let Err(e) = a.law_mut().set_gains(g) {
-                        tracing::warn!("gains rejected: {e}");
-                    } else {
-                        n += 1;
-                    }
-                }
-            }
-            tracing::info!(path = %path.display(), fingers = n, "adaptive gains loaded");
-        }
-        Err(e) => {
-            tracing::warn!(path = %path.display(), "gains file unusable ({e}); starting at zero")
-        }
-    }
-}
-
-fn save_final_gains(control: &Loop, path: &std::path::Path) {
-    let fingers = control.hand().fingers();
-    let mut gains = [handsync_controller::AdaptiveGains::default(); 4];
-    for (g, f) in gains.iter_mut().zip(fingers) {
-        match f {
-            AnyFingerController::Adaptive(a) => *g = *a.law().gains(),
-            AnyFingerController::PassiveDs(_) => {
-                tracing::info!("passive-ds has no adaptive gains to save");
-                return;
-            }
-        }
-    }
-    let note = format!(
-        "saved by handsync-controller after {} cycles",
-        control.telemetry().cycles
+    let t = control.telemetry();
+    tracing::info!(
+        cycles = t.cycles,
+        deadline_misses = t.deadline_misses,
+        stale_events = t.stale_events,
+        rejected_states,
+        callback_skips = skipped,
+        "loop stopped"
     );
-    match save_gains(path, &gains, &note) {
-        Ok(()) => tracing::info!(path = %path.display(), "adaptive gains saved"),
-        Err(e) => tracing::warn!("saving gains failed: {e}"),
-    }
+    let h = control.timing().jitter_histogram();
+    // One machine-readable line on stdout (the jitter bench parses it).
+    println!(
+        "jitter: cycles {} p50_us {} p99_us {} p999_us {} max_us {:.1} deadline_misses {} trigger {:?} rate_hz {}",
+        h.total(),
+        h.quantile_us(0.5).unwrap_or(0),
+        h.quantile_us(0.99).unwrap_or(0),
+        h.quantile_us(0.999).unwrap_or(0),
+        h.max_ns() as f64 * 1e-3,
+        t.deadline_misses,
+        args.trigger,
+        args.rate_hz
+    );
+    let hist: Vec<String> = h.buckets().map(|(us, n)| format!("{us}:{n}")).collect();
+    println!("jitter_hist_us: {}", hist.join(" "));
 }
 
 #[tokio::main]
@@ -166,7 +147,7 @@ async fn main() -> anyhow::Result<()> {
     let shutdown = handsync_bus::cli::shutdown_signal();
     let args = Args::parse();
     let bus = args.bus.resolve()?;
-    rt_loop::now_ns();
+    handsync_controller::now_ns();
     let model = Arc::new(HandModel::allegro_left());
     let (mut control, limits) = build_loop(&args, model)?;
     let gains_file = gains_path(&args, &bus.hand);
@@ -186,59 +167,34 @@ async fn main() -> anyhow::Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
 
     // Slots: bus side → loop, loop → publisher / telemetry.
-    let (state_w, state_r) = latest_slot(StateSample::NONE);
-    let (object_w, object_r) = latest_slot(ObjectSample::default());
-    let (plan_w, plan_r) = latest_slot(PlanInput::NONE);
-    let (cmd_w, cmd_r) = latest_slot(CommandOut::IDLE);
-    let (tel_w, tel_r) = latest_slot(LoopTelemetry::default());
-
-    // Command publisher thread.
-    let cmd_pub = node
-        .publisher::<pb::TorqueCommand>(&keys.joints_command(), Qos::Control)
-        .await?;
-    let runtime = tokio::runtime::Handle::current();
-    let spin = args.spin;
-    let publisher_thread = {
-        let stop = stop.clone();
-        std::thread::Builder::new()
-            .name("ctrl-publish".into())
-            .spawn(move || publisher::run(cmd_pub, cmd_r, limits, runtime, stop, spin))?
-    };
-
-    // The real-time loop thread.
-    let io = rt_loop::SlotIo {
-        state: state_r,
-        object: object_r,
-        plan: plan_r,
-        command: cmd_w,
-        telemetry: tel_w,
-        publisher: publisher_thread.thread().clone(),
-    };
-    let (prio, cpu) = (args.rt_priority, args.cpu);
-    let loop_thread = {
-        let stop = stop.clone();
-        std::thread::Builder::new()
-            .name("ctrl-loop".into())
-            .spawn(move || {
-                rt::configure_current_thread(prio, cpu);
-                rt_loop::run(control, io, stop, spin)
-            })?
-    };
+    let (bus_ends, io) = handsync_controller::loop_slots();
+    let BusEnds {
+        state: state_w,
+        object: object_w,
+        plan: plan_w,
+        command: cmd_r,
+        telemetry: tel_r,
+    } = bus_ends;
+    let cmd_pub = Arc::new(
+        node.publisher::<pb::TorqueCommand>(&keys.joints_command(), Qos::Control)
+            .await?,
+    );
+    let (running, after_state) =
+        start_cycles(&args, control, io, cmd_r, cmd_pub, limits, stop.clone())?;
 
     // Inputs: zenoh callbacks write the slots (writer behind a mutex the loop never touches).
-    let loop_handle = loop_thread.thread().clone();
     let state_w = Mutex::new(state_w);
     let rejected_states = Arc::new(AtomicU64::new(0));
     let rejected = rejected_states.clone();
-    let _state_sub = node
+    let state_sub = node
         .subscribe::<pb::JointState, _>(&keys.joints_state(), move |m, _| {
-            let arrival = rt_loop::now_ns();
+            let arrival = handsync_controller::now_ns();
             match convert::state_sample(&m, arrival) {
                 Some(s) => {
                     if let Ok(mut w) = state_w.lock() {
                         w.write(s);
                     }
-                    loop_handle.unpark();
+                    after_state(arrival);
                 }
                 None => {
                     if rejected
@@ -338,38 +294,27 @@ async fn main() -> anyhow::Result<()> {
     tracing::info!("stopping");
     telemetry_task.abort();
     stop.store(true, Ordering::Release);
-    loop_thread.thread().unpark();
-    let control = loop_thread
-        .join()
-        .map_err(|_| anyhow::anyhow!("control loop thread panicked"))?;
-    publisher_thread.thread().unpark();
-    let _ = publisher_thread.join();
-    if args.save_gains && args.controller == ControllerArg::Adaptive {
-        save_final_gains(&control, &gains_file);
+    let rejected_states = rejected_states.load(Ordering::Relaxed);
+    match running {
+        Running::Threads {
+            loop_thread,
+            publisher,
+        } => {
+            loop_thread.thread().unpark();
+            let control = loop_thread
+                .join()
+                .map_err(|_| anyhow::anyhow!("control loop thread panicked"))?;
+            publisher.thread().unpark();
+            let _ = publisher.join();
+            finish(&args, &control, &gains_file, rejected_states, 0);
+        }
+        Running::Callback { control, watchdog } => {
+            let _ = state_sub.undeclare().await;
+            let _ = watchdog.join();
+            let skipped = control.skipped();
+            control.with_loop(|c| finish(&args, c, &gains_file, rejected_states, skipped));
+        }
     }
-    let t = control.telemetry();
-    tracing::info!(
-        cycles = t.cycles,
-        deadline_misses = t.deadline_misses,
-        stale_events = t.stale_events,
-        rejected_states = rejected_states.load(Ordering::Relaxed),
-        "loop stopped"
-    );
-    let h = control.timing().jitter_histogram();
-    // One machine-readable line on stdout (the jitter bench parses it).
-    println!(
-        "jitter: cycles {} p50_us {} p99_us {} p999_us {} max_us {:.1} deadline_misses {} trigger {:?} rate_hz {}",
-        h.total(),
-        h.quantile_us(0.5).unwrap_or(0),
-        h.quantile_us(0.99).unwrap_or(0),
-        h.quantile_us(0.999).unwrap_or(0),
-        h.max_ns() as f64 * 1e-3,
-        t.deadline_misses,
-        args.trigger,
-        args.rate_hz
-    );
-    let hist: Vec<String> = h.buckets().map(|(us, n)| format!("{us}:{n}")).collect();
-    println!("jitter_hist_us: {}", hist.join(" "));
     node.stop().await?;
     Ok(())
 }

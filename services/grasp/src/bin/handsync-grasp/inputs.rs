@@ -10,7 +10,7 @@ use handsync_bus::parse_finger;
 use handsync_grasp::ObjectShape;
 use handsync_hand::HandModel;
 use handsync_proto::v1 as pb;
-use nalgebra::{Quaternion, SVector, UnitQuaternion, Vector3};
+use nalgebra::{SVector, UnitQuaternion, Vector3};
 use tokio::sync::Notify;
 
 use crate::rejects::Rejects;
@@ -195,7 +195,7 @@ impl Shared {
 }
 
 fn contact_sample(m: pb::ContactFrame, key: &str) -> Result<(usize, ContactSample), InputError> {
-    let finger = wire::finger(m.finger)
+    let finger = pb::Finger::named(m.finger)
         .ok_or_else(|| InputError::Invalid(format!("finger {} is not a finger", m.finger)))?;
     let from_key = key.rsplit('/').next().and_then(parse_finger);
     if from_key != Some(finger) {
@@ -211,7 +211,7 @@ fn contact_sample(m: pb::ContactFrame, key: &str) -> Result<(usize, ContactSampl
         let stand_in = m.point.is_none().then(Vector3::zeros);
         wire::contact_observation(&m, "contact", stand_in)?;
     }
-    let index = wire::hand_finger(finger).map(|f| f.index()).unwrap_or(0);
+    let index = finger.hand().map(|f| f.index()).unwrap_or(0);
     Ok((
         index,
         ContactSample {
@@ -222,23 +222,11 @@ fn contact_sample(m: pb::ContactFrame, key: &str) -> Result<(usize, ContactSampl
     ))
 }
 
-fn quaternion(q: &Option<pb::Quat>, what: &str) -> Result<Option<UnitQuaternion<f64>>, InputError> {
-    let Some(q) = q else { return Ok(None) };
-    let q = Quaternion::new(q.w, q.x, q.y, q.z);
-    let n = q.norm();
-    if !n.is_finite() || n < 1e-9 {
-        return Err(InputError::Invalid(format!(
-            "{what} is not a rotation (norm {n})"
-        )));
-    }
-    Ok(Some(UnitQuaternion::from_quaternion(q)))
-}
-
 fn object_sample(m: &pb::ObjectState) -> Result<ObjectSample, InputError> {
     check_frame(&m.frame)?;
     Ok(ObjectSample {
         position: wire::vector(&m.position, "object position")?,
-        orientation: quaternion(&m.orientation, "object orientation")?,
+        orientation: wire::rotation(&m.orientation, "object orientation")?,
         received: Instant::now(),
     })
 }
@@ -254,8 +242,8 @@ fn goal_sample(m: &pb::TaskGoal) -> Result<GoalSample, InputError> {
     let mut roles = [pb::FingerRole::Unspecified; 4];
     let mut detached_targets = [None; 4];
     for a in &m.fingers {
-        let f = wire::finger(a.finger)
-            .and_then(wire::hand_finger)
+        let f = pb::Finger::named(a.finger)
+            .and_then(pb::Finger::hand)
             .ok_or_else(|| InputError::Invalid(format!("task goal names finger {}", a.finger)))?;
         let role = pb::FingerRole::try_from(a.role).unwrap_or(pb::FingerRole::Unspecified);
         roles[f.index()] = role;
@@ -268,7 +256,10 @@ fn goal_sample(m: &pb::TaskGoal) -> Result<GoalSample, InputError> {
     }
     Ok(GoalSample {
         target_position,
-        target_orientation: quaternion(&m.object_target_orientation, "object target orientation")?,
+        target_orientation: wire::rotation(
+            &m.object_target_orientation,
+            "object target orientation",
+        )?,
         roles,
         detached_targets,
     })
@@ -364,7 +355,7 @@ mod tests {
         });
         let centre = tip - Vector3::new(0.0, 0.0, 0.012 + 0.025);
         s.on_object_state(pb::ObjectState {
-            position: Some(wire::vec3(&centre)),
+            position: Some(pb::Vec3::from(&centre)),
             orientation: Some(pb::Quat {
                 w: 1.0,
                 x: 0.0,

@@ -6,7 +6,6 @@
 //! the GraspPlan on `grasp/plan`; answers GraspProblem queries on `grasp/solve`.
 //! See services/grasp/README.md.
 
-mod anchors;
 mod inputs;
 mod query;
 mod rejects;

@@ -119,7 +119,7 @@ fn solve(p: &pb::GraspProblem, settings: &Settings) -> Result<pb::GraspPlan, Inp
         if !wire::in_contact(c)? {
             return Err(bad(format!("contact {i} has status NO_CONTACT")));
         }
-        fingers.push(wire::finger(c.finger));
+        fingers.push(pb::Finger::named(c.finger));
         observations.push(wire::contact_observation(c, &format!("contact {i}"), None)?);
     }
     let zeta = match &p.desired_object_velocity {

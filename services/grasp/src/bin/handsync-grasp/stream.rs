@@ -10,10 +10,10 @@ use handsync_grasp::{ContactObservation, DesiredObjectVelocity, GraspPlanner};
 use handsync_proto::v1 as pb;
 use nalgebra::Vector3;
 
-use crate::anchors::Anchors;
 use crate::inputs::{GoalSample, Inputs, ObjectSample, Shared};
 use crate::settings::Settings;
 use crate::wire;
+use handsync_grasp::Anchors;
 
 pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Result<()> {
     let publisher = node
@@ -126,7 +126,7 @@ pub fn compute(
         if !s.in_contact || !fresh(s.received, now, settings) || exempt(index) {
             continue;
         }
-        let Some(f) = wire::finger(s.message.finger) else {
+        let Some(f) = pb::Finger::named(s.message.finger) else {
             continue;
         };
         let name = finger_chunk(f);
@@ -188,7 +188,7 @@ pub fn compute(
     let mut plan = match result {
         Ok(out) => wire::plan_message(out, &fingers, &fingertip_of, |i| {
             let role = fingers[i]
-                .and_then(wire::hand_finger)
+                .and_then(pb::Finger::hand)
                 .zip(roles)
                 .map(|(f, r)| r[f.index()]);
             !matches!(
@@ -232,9 +232,9 @@ fn add_detached_fingers(
             continue;
         }
         plan.fingers.push(pb::FingerPlan {
-            finger: wire::wire_finger(f) as i32,
-            x1: Some(wire::vec3(&tips[i])),
-            x2: Some(wire::vec3(&target)),
+            finger: pb::Finger::from(f) as i32,
+            x1: Some(pb::Vec3::from(&tips[i])),
+            x2: Some(pb::Vec3::from(&target)),
             lambda: Some(pb::Vec3::default()),
             coupled: false,
         });

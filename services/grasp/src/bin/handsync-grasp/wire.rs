@@ -5,7 +5,7 @@ use handsync_bus::finger_chunk;
 use handsync_grasp::ContactFrame;
 use handsync_grasp::{ContactObservation, GraspOutcome, NoForceClosureReason, PlanOutput};
 use handsync_proto::v1 as pb;
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::{DMatrix, UnitQuaternion, Vector3};
 
 /// Why a message (or part of one) was not used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -20,21 +20,21 @@ pub enum InputError {
 
 /// A `Vec3` field that must be present and finite.
 pub fn vector(v: &Option<pb::Vec3>, what: &str) -> Result<Vector3<f64>, InputError> {
-    let v = v.as_ref().ok_or_else(|| InputError::Missing(what.into()))?;
-    let out = Vector3::new(v.x, v.y, v.z);
-    if out.iter().all(|c| c.is_finite()) {
-        Ok(out)
-    } else {
-        Err(InputError::NonFinite(what.into()))
-    }
+    v.as_ref()
+        .ok_or_else(|| InputError::Missing(what.into()))?
+        .vector()
+        .ok_or_else(|| InputError::NonFinite(what.into()))
 }
 
-pub fn vec3(v: &Vector3<f64>) -> pb::Vec3 {
-    pb::Vec3 {
-        x: v.x,
-        y: v.y,
-        z: v.z,
-    }
+/// A `Quat` field that may be absent but, when present, must be a rotation.
+pub fn rotation(
+    q: &Option<pb::Quat>,
+    what: &str,
+) -> Result<Option<UnitQuaternion<f64>>, InputError> {
+    let Some(q) = q else { return Ok(None) };
+    q.unit()
+        .map(Some)
+        .ok_or_else(|| InputError::Invalid(format!("{what} is not a rotation ({q:?})")))
 }
 
 /// Row-major copy of a matrix, so anyone can audit the LP.
@@ -50,35 +50,6 @@ pub fn matrix(m: &DMatrix<f64>) -> pb::Matrix {
     }
 }
 
-/// The finger a message names; `FINGER_UNSPECIFIED` and unknown values are `None`.
-pub fn finger(value: i32) -> Option<pb::Finger> {
-    match pb::Finger::try_from(value) {
-        Ok(pb::Finger::Unspecified) | Err(_) => None,
-        Ok(f) => Some(f),
-    }
-}
-
-/// The hand model's finger for a protobuf finger.
-pub fn hand_finger(f: pb::Finger) -> Option<handsync_hand::Finger> {
-    match f {
-        pb::Finger::Index => Some(handsync_hand::Finger::Index),
-        pb::Finger::Middle => Some(handsync_hand::Finger::Middle),
-        pb::Finger::Ring => Some(handsync_hand::Finger::Ring),
-        pb::Finger::Thumb => Some(handsync_hand::Finger::Thumb),
-        pb::Finger::Unspecified => None,
-    }
-}
-
-/// The protobuf finger of a hand-model finger.
-pub fn wire_finger(f: handsync_hand::Finger) -> pb::Finger {
-    match f {
-        handsync_hand::Finger::Index => pb::Finger::Index,
-        handsync_hand::Finger::Middle => pb::Finger::Middle,
-        handsync_hand::Finger::Ring => pb::Finger::Ring,
-        handsync_hand::Finger::Thumb => pb::Finger::Thumb,
-    }
-}
-
 /// A contact found on the object's shape (`--shape-contacts`) as the contact message the
 /// tactile service would have sent (palm frame; no tangents: the planner completes them).
 pub fn shape_contact_message(
@@ -86,13 +57,13 @@ pub fn shape_contact_message(
     c: Option<&handsync_grasp::ShapeContact>,
 ) -> pb::ContactFrame {
     pb::ContactFrame {
-        finger: wire_finger(f) as i32,
+        finger: pb::Finger::from(f) as i32,
         status: match c {
             Some(_) => pb::ContactStatus::InContact,
             None => pb::ContactStatus::NoContact,
         } as i32,
-        point: c.map(|c| vec3(&c.point)),
-        normal: c.map(|c| vec3(&c.normal)),
+        point: c.map(|c| pb::Vec3::from(&c.point)),
+        normal: c.map(|c| pb::Vec3::from(&c.normal)),
         frame: crate::inputs::PALM.into(),
         ..Default::default()
     }
@@ -154,10 +125,10 @@ pub fn contact_frame_message(c: &ContactFrame, f: pb::Finger, frame: &str) -> pb
         header: None,
         finger: f as i32,
         status: pb::ContactStatus::InContact as i32,
-        point: Some(vec3(&c.position())),
-        normal: Some(vec3(&c.normal())),
-        tangent: Some(vec3(&c.tangent())),
-        bitangent: Some(vec3(&c.other_tangent())),
+        point: Some(pb::Vec3::from(&c.position())),
+        normal: Some(pb::Vec3::from(&c.normal())),
+        tangent: Some(pb::Vec3::from(&c.tangent())),
+        bitangent: Some(pb::Vec3::from(&c.other_tangent())),
         frame: frame.to_string(),
         force: 0.0,
     }
@@ -219,9 +190,9 @@ pub fn plan_message(
                     let x1 = fingertips.get(i).copied().flatten().unwrap_or(c.x1);
                     pb::FingerPlan {
                         finger: fingers.get(i).copied().flatten().map_or(0, |f| f as i32),
-                        x1: Some(vec3(&x1)),
-                        x2: Some(vec3(&(x1 + (c.x2 - c.x1)))),
-                        lambda: Some(vec3(&c.lambda)),
+                        x1: Some(pb::Vec3::from(&x1)),
+                        x2: Some(pb::Vec3::from(&(x1 + (c.x2 - c.x1)))),
+                        lambda: Some(pb::Vec3::from(&c.lambda)),
                         coupled: coupled(i),
                     }
                 })
@@ -336,13 +307,6 @@ mod tests {
         assert_eq!(in_contact(&m), Ok(false));
         m.status = 9;
         assert!(in_contact(&m).is_err());
-        assert_eq!(finger(0), None);
-        assert_eq!(finger(42), None);
-        assert_eq!(finger(4), Some(pb::Finger::Thumb));
-        assert_eq!(
-            hand_finger(pb::Finger::Ring),
-            Some(handsync_hand::Finger::Ring)
-        );
     }
 
     #[test]

@@ -8,39 +8,14 @@ use nalgebra::{Isometry3, Vector3};
 /// Name of the frame every vector the sim publishes is expressed in.
 pub const PALM_FRAME: &str = "palm";
 
-pub fn vec3(v: &Vector3<f64>) -> pb::Vec3 {
-    pb::Vec3 {
-        x: v.x,
-        y: v.y,
-        z: v.z,
-    }
-}
-
 fn to_vector(v: &Option<pb::Vec3>) -> Vector3<f64> {
     v.as_ref()
         .map_or_else(Vector3::zeros, |v| Vector3::new(v.x, v.y, v.z))
 }
 
-/// Model finger (ff, mf, rf, th) → wire finger.
-pub fn wire_finger(f: HandFinger) -> pb::Finger {
-    match f {
-        HandFinger::Index => pb::Finger::Index,
-        HandFinger::Middle => pb::Finger::Middle,
-        HandFinger::Ring => pb::Finger::Ring,
-        HandFinger::Thumb => pb::Finger::Thumb,
-    }
-}
-
 fn model_finger(f: i32) -> Result<HandFinger, String> {
-    match pb::Finger::try_from(f) {
-        Ok(pb::Finger::Index) => Ok(HandFinger::Index),
-        Ok(pb::Finger::Middle) => Ok(HandFinger::Middle),
-        Ok(pb::Finger::Ring) => Ok(HandFinger::Ring),
-        Ok(pb::Finger::Thumb) => Ok(HandFinger::Thumb),
-        _ => Err(format!(
-            "finger {f} is not one of index, middle, ring, thumb"
-        )),
-    }
+    pb::Finger::hand_of(f)
+        .ok_or_else(|| format!("finger {f} is not one of index, middle, ring, thumb"))
 }
 
 /// What a Disturbance message asks the plant to do.
@@ -106,7 +81,7 @@ pub fn tangent_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 /// it touches (the object), `force` is the normal force magnitude (N).
 pub fn contact_frame(finger: HandFinger, c: Option<&FingertipContact>) -> pb::ContactFrame {
     let mut m = pb::ContactFrame {
-        finger: wire_finger(finger) as i32,
+        finger: pb::Finger::from(finger) as i32,
         frame: PALM_FRAME.into(),
         status: pb::ContactStatus::NoContact as i32,
         ..Default::default()
@@ -114,10 +89,10 @@ pub fn contact_frame(finger: HandFinger, c: Option<&FingertipContact>) -> pb::Co
     if let Some(c) = c.filter(|c| c.normal_force > 0.0 && c.normal.norm() > 0.5) {
         let (t, o) = tangent_basis(&c.normal);
         m.status = pb::ContactStatus::InContact as i32;
-        m.point = Some(vec3(&c.point));
-        m.normal = Some(vec3(&c.normal));
-        m.tangent = Some(vec3(&t));
-        m.bitangent = Some(vec3(&o));
+        m.point = Some(pb::Vec3::from(&c.point));
+        m.normal = Some(pb::Vec3::from(&c.normal));
+        m.tangent = Some(pb::Vec3::from(&t));
+        m.bitangent = Some(pb::Vec3::from(&o));
         m.force = c.normal_force;
     }
     m
@@ -129,19 +104,13 @@ pub fn object_state(
     pose_palm: &Isometry3<f64>,
     twist: (Vector3<f64>, Vector3<f64>),
 ) -> pb::ObjectState {
-    let q = pose_palm.rotation.quaternion();
     pb::ObjectState {
         header: None,
         name: name.into(),
-        position: Some(vec3(&pose_palm.translation.vector)),
-        orientation: Some(pb::Quat {
-            w: q.w,
-            x: q.i,
-            y: q.j,
-            z: q.k,
-        }),
-        linear_velocity: Some(vec3(&twist.0)),
-        angular_velocity: Some(vec3(&twist.1)),
+        position: Some(pb::Vec3::from(&pose_palm.translation.vector)),
+        orientation: Some(pb::Quat::from(&pose_palm.rotation)),
+        linear_velocity: Some(pb::Vec3::from(&twist.0)),
+        angular_velocity: Some(pb::Vec3::from(&twist.1)),
         frame: PALM_FRAME.into(),
     }
 }

@@ -7,7 +7,6 @@
 mod args;
 mod convert;
 mod counters;
-mod hand_over;
 mod outputs;
 mod sim_loop;
 

@@ -1,6 +1,6 @@
 //! What the plant publishes, stamped with the SIM clock, from the simulation thread.
 
-use crate::convert::{contact_frame, object_state, sim_ns, wire_finger};
+use crate::convert::{contact_frame, object_state, sim_ns};
 use crate::counters::{BurstLog, Counters, add};
 use handsync_bus::{BusMessage, BusResult, Keys, Node, Qos, TypedPublisher};
 use handsync_hand::Finger;
@@ -33,7 +33,7 @@ impl Outputs {
         let mut tactile = Vec::with_capacity(4);
         let mut contacts = Vec::with_capacity(4);
         for f in Finger::ALL {
-            let w = wire_finger(f);
+            let w = pb::Finger::from(f);
             tactile.push(node.publisher(&keys.tactile_raw(w), Qos::Stream).await?);
             contacts.push(node.publisher(&keys.debug_contact(w), Qos::Stream).await?);
         }
@@ -151,7 +151,7 @@ impl Outputs {
         for f in frames {
             let mut m = pb::TactileFrame {
                 header: None,
-                finger: wire_finger(f.finger) as i32,
+                finger: pb::Finger::from(f.finger) as i32,
                 electrodes: f.reading.electrodes.to_vec(),
                 pressure: f.reading.pressure,
                 synthetic: f.synthetic,

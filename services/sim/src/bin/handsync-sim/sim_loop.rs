@@ -4,13 +4,13 @@
 use crate::args::{LoopConfig, Stepping};
 use crate::convert::{DisturbanceRequest, disturbance};
 use crate::counters::{BurstLog, Counters, add};
-use crate::hand_over::{HandOver, Release};
 use crate::outputs::Outputs;
 use handsync_bus::SlotReader;
 use handsync_proto::v1 as pb;
 use handsync_sim::stepping::{Lockstep, RealTime, SimSchedule, StepDecision};
 use handsync_sim::teacher::{RollingTeacher, TeacherFrame};
 use handsync_sim::{CommandError, CommandOrder, CommandWatchdog, Plant, SimError};
+use handsync_sim::{HandOver, Release};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::thread::Thread;

@@ -5,13 +5,13 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use handsync_bus::{Keys, Node, Qos, TypedPublisher};
-use handsync_hand::{Finger as HandFinger, HandModel};
+use handsync_hand::HandModel;
 use handsync_proto::v1::{ContactFrame, ContactStatus, Finger, JointState, TactileFrame, Vec3};
 use handsync_tactile::{
     ContactEstimate, ContactEstimator, ELECTRODE_COUNT, EstimatorConfig, NormalModel, Rejection,
     SavedModel, TorchScriptModel,
 };
-use nalgebra::{SVector, Vector3};
+use nalgebra::SVector;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct ServiceArgs {
@@ -60,24 +60,6 @@ impl Rejected {
             self.out_of_range, self.finger_mismatch, self.no_joint_state, self.other
         )
     }
-}
-
-fn hand_finger(f: Finger) -> Option<HandFinger> {
-    match f {
-        Finger::Index => Some(HandFinger::Index),
-        Finger::Middle => Some(HandFinger::Middle),
-        Finger::Ring => Some(HandFinger::Ring),
-        Finger::Thumb => Some(HandFinger::Thumb),
-        Finger::Unspecified => None,
-    }
-}
-
-fn vec3(v: &Vector3<f64>) -> Option<Vec3> {
-    Some(Vec3 {
-        x: v.x,
-        y: v.y,
-        z: v.z,
-    })
 }
 
 fn load_estimator(args: &ServiceArgs) -> anyhow::Result<ContactEstimator> {
@@ -190,7 +172,7 @@ pub async fn run(bus: handsync_bus::cli::BusArgs, args: ServiceArgs) -> anyhow::
             node.set_state("running", &rejected.detail());
             continue;
         }
-        let Some(hf) = hand_finger(finger) else {
+        let Some(hf) = finger.hand() else {
             continue;
         };
         let qf: SVector<f64, 4> = HandModel::finger_joints(&SVector::from(q), hf);
@@ -210,10 +192,10 @@ pub async fn run(bus: handsync_bus::cli::BusArgs, args: ServiceArgs) -> anyhow::
             }
             Ok(ContactEstimate::InContact { frame: c, .. }) => {
                 msg.status = ContactStatus::InContact as i32;
-                msg.point = vec3(&c.point);
-                msg.normal = vec3(&c.normal);
-                msg.tangent = vec3(&c.tangent);
-                msg.bitangent = vec3(&c.bitangent);
+                msg.point = Some(Vec3::from(&c.point));
+                msg.normal = Some(Vec3::from(&c.normal));
+                msg.tangent = Some(Vec3::from(&c.tangent));
+                msg.bitangent = Some(Vec3::from(&c.bitangent));
             }
             Err(why) => {
                 match why {

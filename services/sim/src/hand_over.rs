@@ -1,6 +1,7 @@
 //! When the scene lets go of the object it holds, as a person handing it over would: not
-//! before `--release-after` simulated seconds after the first ACTIVE command, and then as soon
-//! as every fingertip touches the object, or at the latest `--grip-wait` seconds later.
+//! before `release_after` simulated seconds after the first ACTIVE command (the service's
+//! `--release-after`), and then as soon as every fingertip touches the object, or at the
+//! latest `grip_wait` seconds later (`--grip-wait`).
 
 /// The hand-over's schedule, started by the first ACTIVE command.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -14,7 +15,7 @@ pub struct HandOver {
 pub enum Release {
     /// Every fingertip touched it.
     Gripped,
-    /// `--grip-wait` ran out first.
+    /// The grip wait ran out first.
     WaitedOut,
 }
 
