@@ -28,6 +28,7 @@ mod realtime;
 mod regulation;
 mod telemetry;
 mod types;
+mod workspace;
 
 pub use control_loop::approach::{
     DEFAULT_APPROACH_DEPTH, SPREAD_KEPT, THUMB_STANDOFF, approach_plan,
@@ -77,3 +78,4 @@ pub use types::{
     FINGERS, FingerJacobian, HAND_JOINTS, JOINTS_PER_FINGER, JointLimits, JointState, JointVector,
     STATE_DIM, TaskVector, joint_state,
 };
+pub use workspace::{FingerWorkspace, HandWorkspace, WORKSPACE_MARGIN};

@@ -5,10 +5,11 @@ mod support;
 
 use std::time::Duration;
 
+use handsync_bus::Qos;
 use handsync_bus::testing::within;
 use handsync_proto::v1 as pb;
 use prost::Message;
-use support::plant::{Plant, WAIT, pose, torque_limits};
+use support::plant::{Plant, WAIT, fingertips, pose, torque_limits};
 
 fn within_limits(c: &pb::TorqueCommand) -> bool {
     let l = torque_limits();
@@ -207,5 +208,81 @@ async fn telemetry_is_published() {
     assert_eq!(t.fingers.len(), 4);
     assert!(t.cycles > 0);
     assert!(t.fingers.iter().all(|f| f.torque.len() == 4 && f.coupled));
+    assert_eq!(p.stop().await, Some(0));
+}
+
+/// A task goal with an attractor 1 m from the hand (another frame or unit) is refused: the
+/// controller, which has no other plan (no object known), stays IDLE on it; the same goal
+/// with every attractor reachable turns it ACTIVE.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn unreachable_task_goal_is_refused() {
+    let mut p = Plant::start(&["--stale-periods", "200"]).await;
+    let goals = p
+        .node
+        .publisher::<pb::TaskGoal>(&p.keys.task_goal(), Qos::Reliable)
+        .await
+        .expect("goal publisher");
+    let q = pose();
+    let tips = fingertips(&q);
+    let goal = |far: bool| pb::TaskGoal {
+        z_desired: 0.0,
+        name: if far { "far" } else { "near" }.into(),
+        fingers: (0..4)
+            .map(|i| pb::FingerAttractors {
+                finger: i as i32 + 1,
+                role: pb::FingerRole::Contributing as i32,
+                x1: vec![tips[i].into()],
+                x2: vec![
+                    if far && i == 1 {
+                        [1.0, 0.0, 0.0]
+                    } else {
+                        [tips[i][0] + 0.01, tips[i][1], tips[i][2]]
+                    }
+                    .into(),
+                ],
+            })
+            .collect(),
+        ..Default::default()
+    };
+    let qd = [0.0; 16];
+    // Discovery: the first states may go unanswered, the first goal unheard.
+    within(WAIT, async {
+        loop {
+            let seq = p.publish_state(&q, &qd).await;
+            let answer = tokio::time::timeout(Duration::from_millis(20), p.commands.recv()).await;
+            if matches!(answer, Ok(Some((_, c))) if c.state_sequence == seq)
+                && goals.has_subscribers().await
+            {
+                return;
+            }
+        }
+    })
+    .await
+    .expect("discovery");
+    goals.put(goal(true)).await.expect("far goal");
+    for _ in 0..300 {
+        let seq = p.publish_state(&q, &qd).await;
+        let c = p.command_where(WAIT, |c| c.state_sequence >= seq).await;
+        assert_eq!(
+            c.mode,
+            pb::ControlMode::Idle as i32,
+            "the far goal was applied"
+        );
+        tokio::time::sleep(Duration::from_millis(1)).await;
+    }
+    goals.put(goal(false)).await.expect("near goal");
+    let c = within(WAIT, async {
+        loop {
+            let seq = p.publish_state(&q, &qd).await;
+            let c = p.command_where(WAIT, |c| c.state_sequence >= seq).await;
+            if c.mode == pb::ControlMode::Active as i32 {
+                return c;
+            }
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+    })
+    .await
+    .expect("the reachable goal turns the loop ACTIVE");
+    assert!(within_limits(&c));
     assert_eq!(p.stop().await, Some(0));
 }

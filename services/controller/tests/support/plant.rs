@@ -24,14 +24,21 @@ pub fn pose() -> [f64; 16] {
     q
 }
 
-/// The mean fingertip position at `q` (a stand-in "object centre", palm frame).
-pub fn object_centre(q: &[f64; 16]) -> [f64; 3] {
+/// The fingertips at `q` (palm frame), finger order.
+pub fn fingertips(q: &[f64; 16]) -> [[f64; 3]; 4] {
     let m = HandModel::allegro_left();
-    let mut c = [0.0; 3];
-    for f in Finger::ALL {
+    Finger::ALL.map(|f| {
         let qi =
             nalgebra::SVector::<f64, 4>::from_column_slice(&q[f.index() * 4..f.index() * 4 + 4]);
         let x = m.fingertip_position(f, &qi);
+        [x[0], x[1], x[2]]
+    })
+}
+
+/// The mean fingertip position at `q` (a stand-in "object centre", palm frame).
+pub fn object_centre(q: &[f64; 16]) -> [f64; 3] {
+    let mut c = [0.0; 3];
+    for x in fingertips(q) {
         for k in 0..3 {
             c[k] += x[k] / 4.0;
         }
@@ -139,11 +146,7 @@ impl Plant {
 
     pub async fn publish_object(&self, c: [f64; 3]) {
         let msg = pb::ObjectState {
-            position: Some(pb::Vec3 {
-                x: c[0],
-                y: c[1],
-                z: c[2],
-            }),
+            position: Some(c.into()),
             name: "test".into(),
             frame: "palm".into(),
             ..Default::default()

@@ -129,6 +129,10 @@ pub struct Args {
     /// Save the adaptive gains to the gains file on stop.
     #[arg(long)]
     pub save_gains: bool,
+    /// Padding of each finger's workspace box (m): a grasp plan or task goal with an attractor
+    /// outside it is refused, with the finger and point in the log.
+    #[arg(long, default_value_t = handsync_controller::WORKSPACE_MARGIN)]
+    pub workspace_margin: f64,
     /// Depth of the built-in approach's x⁽²⁾ inside the object, m.
     #[arg(long, default_value_t = handsync_controller::DEFAULT_APPROACH_DEPTH)]
     pub approach_depth: f64,

@@ -23,8 +23,8 @@ use clap::Parser;
 use handsync_bus::{Node, Qos};
 use handsync_controller::{
     AdaptationParams, AdaptiveFinger, AdaptiveGains, AdaptiveLaw, AnyFingerController, BusEnds,
-    ControlLoop, CoupledDs, HAND_JOINTS, HandConfig, HandController, HandFinger, IkPath,
-    LoopConfig, NoGravity, PassiveDsFinger, PassiveDsParams, QpWeights, ReferenceModel,
+    ControlLoop, CoupledDs, HAND_JOINTS, HandConfig, HandController, HandFinger, HandWorkspace,
+    IkPath, LoopConfig, NoGravity, PassiveDsFinger, PassiveDsParams, QpWeights, ReferenceModel,
 };
 use handsync_hand::{Finger, HandModel};
 use handsync_proto::v1 as pb;
@@ -149,6 +149,12 @@ async fn main() -> anyhow::Result<()> {
     let bus = args.bus.resolve()?;
     handsync_controller::now_ns();
     let model = Arc::new(HandModel::allegro_left());
+    anyhow::ensure!(
+        args.workspace_margin.is_finite() && args.workspace_margin >= 0.0,
+        "--workspace-margin must be ≥ 0"
+    );
+    // Plans whose attractors no finger can reach are refused on the bus thread.
+    let workspace = HandWorkspace::of(&HandFinger::all(model.clone()), args.workspace_margin);
     let (mut control, limits) = build_loop(&args, model)?;
     let gains_file = gains_path(&args, &bus.hand);
     if args.controller == ControllerArg::Adaptive {
@@ -222,7 +228,7 @@ async fn main() -> anyhow::Result<()> {
     let _grasp_sub = node
         .subscribe::<pb::GraspPlan, _>(&keys.grasp_plan(), move |m, _| {
             let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
-            match convert::grasp_plan(&m, g) {
+            match convert::grasp_plan(&m, g).and_then(|p| workspace.check(&p).map(|()| p)) {
                 Ok(p) => {
                     if let Ok(mut w) = pw.lock() {
                         w.write(p);
@@ -240,7 +246,7 @@ async fn main() -> anyhow::Result<()> {
     let _goal_sub = node
         .subscribe::<pb::TaskGoal, _>(&keys.task_goal(), move |m, _| {
             let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
-            match convert::task_goal(&m, g) {
+            match convert::task_goal(&m, g).and_then(|p| workspace.check(&p).map(|()| p)) {
                 Ok(p) => {
                     if let Ok(mut w) = pw.lock() {
                         w.write(p);
