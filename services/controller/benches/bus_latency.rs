@@ -13,7 +13,10 @@
 //!
 //!     cargo bench -p handsync-controller --bench bus_latency [-- --count 2000 --rounds 3]
 //!
-//! Added latency = controller round trip − bare round trip (medians, and p99).
+//! Added latency = controller round trip − bare round trip (medians, and p99). The row "in
+//! process" times the controller's own CPU work on the callback path with no bus (decode +
+//! validate, the cycle through `CallbackLoop::on_state`, encode): what the added latency is
+//! made of beyond it is thread scheduling and zenoh.
 
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
@@ -163,6 +166,79 @@ fn kill(mut c: Child) {
     let _ = c.wait();
 }
 
+/// The controller process's own share of the callback path, with no bus: decode and validate
+/// the JointState bytes (as the typed subscriber does), build the loop's sample, run the cycle
+/// through the library's `CallbackLoop::on_state` (ACTIVE, the built-in approach, 4 adaptive
+/// fingers, pinv IK), encode the TorqueCommand. Per iteration, after a warm-up.
+fn in_process_callback_path(count: usize) -> Percentiles {
+    use handsync_controller::{
+        AdaptiveFinger, AdaptiveGains, AdaptiveLaw, AnyFingerController, CallbackLoop, ControlLoop,
+        CoupledDs, HandConfig, HandController, HandFinger, IkPath, LoopConfig, NoGravity,
+        ObjectSample, ReferenceModel, StateSample, Trigger, loop_slots, now_ns,
+    };
+    let model = std::sync::Arc::new(HandModel::allegro_left());
+    let fingers = std::array::from_fn(|_| {
+        let law = AdaptiveLaw::new(
+            ReferenceModel::default(),
+            Default::default(),
+            AdaptiveGains::default(),
+        )
+        .expect("law");
+        AnyFingerController::Adaptive(AdaptiveFinger::new(
+            law,
+            IkPath::PseudoInverse(Default::default()),
+        ))
+    });
+    let hand = HandController::new(
+        HandFinger::all(model),
+        fingers,
+        CoupledDs::default(),
+        NoGravity,
+        HandConfig::default(),
+    )
+    .expect("hand");
+    let control = ControlLoop::new(
+        hand,
+        LoopConfig {
+            period_ns: 1_000_000,
+            stale_periods: 1_000,
+            trigger: Trigger::Callback,
+            approach_depth: handsync_controller::DEFAULT_APPROACH_DEPTH,
+        },
+    )
+    .expect("loop");
+    let (mut bus, io) = loop_slots();
+    let q = pose();
+    bus.object.write(ObjectSample {
+        position: centre(&q),
+        valid: true,
+    });
+    let cb = CallbackLoop::new(control, io, bus.command);
+    let mut times = Vec::with_capacity(count);
+    for seq in 1..=(count + 1000) as u64 {
+        let bytes = state(seq, &q);
+        let t0 = Instant::now();
+        let m: pb::JointState = handsync_bus::decode(&bytes).expect("valid state");
+        let h = m.header.as_ref().expect("header");
+        let sample = StateSample::new(&m.position, &m.velocity, h.sequence, h.stamp_ns, now_ns())
+            .expect("sample");
+        bus.state.write(sample);
+        let c = cb.on_state(now_ns()).expect("a command");
+        let out = pb::TorqueCommand {
+            header: None,
+            torque: c.torque.to_vec(),
+            state_sequence: c.state_sequence,
+            mode: pb::ControlMode::Active as i32,
+        }
+        .encode_to_vec();
+        std::hint::black_box(out);
+        if seq > 1000 {
+            times.push(t0.elapsed());
+        }
+    }
+    Percentiles::of(&mut times).expect("samples")
+}
+
 /// The modes measured, in the order of each round: (name, controller flags or `None` for the
 /// bare hop, with two nice-19 spinners).
 const MODES: [(&str, Option<&[&str]>, bool); 6] = [
@@ -206,6 +282,7 @@ fn main() {
     let count = flag("--count", 2000);
     let rounds = flag("--rounds", 3);
     let warmup = 300;
+    let in_process = in_process_callback_path(20_000);
     let rt = tokio::runtime::Runtime::new().expect("runtime");
     let (session, endpoint) = rt.block_on(listening_peer()).expect("listening peer");
     let keys = Keys::new("left").expect("keys");
@@ -270,6 +347,7 @@ fn main() {
     for ((name, _, _), p) in MODES.iter().zip(&stats) {
         println!("{}", p.row(name));
     }
+    println!("{}", in_process.row("in process: decode + cycle + encode"));
     for ((name, _, _), m) in MODES.iter().zip(&round_medians) {
         let m: Vec<String> = m.iter().map(|x| format!("{x:.1}")).collect();
         println!("  median per round, {name}: {}", m.join(" / "));
