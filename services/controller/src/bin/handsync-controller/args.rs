@@ -95,7 +95,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "pinv")]
     pub ik: IkArg,
     /// What releases a cycle.
-    #[arg(long, value_enum, default_value = "state")]
+    #[arg(long, value_enum, default_value = "state", env = "HANDSYNC_TRIGGER")]
     pub trigger: TriggerArg,
     /// Busy-wait instead of sleeping until woken: the loop thread polls for the next joint
     /// state (state trigger) and the publisher thread for the next command (no effect with
