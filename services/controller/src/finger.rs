@@ -50,6 +50,7 @@ pub struct FingerTelemetry {
 }
 
 /// A low-level finger controller that an experiment can swap (Eq. 2).
+#[doc(alias = "Eq. 2")]
 pub trait FingerController {
     /// Called once at `start` with the measured state.
     fn start(&mut self, q: &JointVector, qd: &JointVector);

@@ -16,6 +16,7 @@ pub const ANCHOR_SLIP: f64 = 0.005;
 
 /// Per hand finger (model order), the anchor of its current contact.
 #[derive(Debug, Default, Clone)]
+#[doc(alias = "Eq. 16")]
 pub struct Anchors([Option<Vector3<f64>>; 4]);
 
 impl Anchors {

@@ -90,6 +90,7 @@ impl ObjectTwist {
 ///   contact displacement R_v v δ + (R_v ω δ) × (p_i − c). For planar motion
 ///   ζ̇_o^d = [ẋ_o, ẏ_o, θ̇_z] embeds as v = (ẋ_o, ẏ_o, 0), ω = (0, 0, θ̇_z), matching the
 ///   planar G_i = rows (f_x, f_y, m_z) of the block.
+#[doc(alias = "Eq. 16")]
 pub fn grasp_attractor(
     contact: &ContactFrame,
     lambda_i: &Vector3<f64>,
@@ -101,6 +102,7 @@ pub fn grasp_attractor(
 
 /// Eq. 17: x_i^(2) = G_iᵀ ζ̇_o^d δ + K_x⁻¹ G_i λ_i + x_i^(1) for contact `i` of `problem`, with
 /// the displacement term read as R_v v δ + (R_v ω δ) × (p_i − c) (see [`grasp_attractor`] for the reading of G_i). δ > 0.
+#[doc(alias = "Eq. 17")]
 pub fn manipulation_attractor(
     problem: &GraspProblem,
     i: usize,

@@ -73,6 +73,7 @@ impl Default for SolverOptions {
 /// The sparsity pattern depends only on (n_f, d, m) and keeps every entry of G and of the
 /// F_i blocks as a structural entry (even when its value is 0), so a new grasp of the same
 /// shape is a pure value update of A (`DefaultSolver::update_A`).
+#[doc(alias = "Eq. 15")]
 pub struct ForceClosureSolver {
     options: SolverOptions,
     settings: DefaultSettings<f64>,
@@ -229,6 +230,7 @@ impl ForceClosureSolver {
 }
 
 /// Solve one problem statelessly with a fresh clarabel solver.
+#[doc(alias = "Eq. 15")]
 pub fn solve_force_closure(problem: &GraspProblem) -> Result<GraspSolution, GraspError> {
     let mut solver = ForceClosureSolver::new(SolverOptions::default())?;
     solver.solve(problem)?;

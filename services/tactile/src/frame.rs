@@ -47,6 +47,7 @@ pub fn contact_point_on_capsule(
 }
 
 /// Eq. 28: n̂_N = R n̂_B with R = `fingertip_pose.rotation`, tangents and the contact point.
+#[doc(alias = "Eq. 28")]
 pub fn contact_frame_in_palm(
     fingertip_pose: &Isometry3<f64>,
     capsule: &FingertipCapsule,

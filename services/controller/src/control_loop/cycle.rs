@@ -58,6 +58,7 @@ pub struct LoopConfig {
 }
 
 /// The service's control loop around a [`HandController`].
+#[doc(alias = "Algorithm 1")]
 pub struct ControlLoop<K, C, G> {
     hand: HandController<K, C, G>,
     config: LoopConfig,

@@ -12,6 +12,7 @@ pub const MIN_SEGMENT_LENGTH: f64 = 1e-9;
 /// A zero-length pair (x⁽¹⁾ = x⁽²⁾, a finger that stays put in a segment) is allowed: its
 /// relative distance α reads 0 (the end point) and Eq. 6 reduces to ẋ = −A_x (x − x⁽²⁾).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[doc(alias("Eq. 3", "Eq. 4", "Eq. 7"))]
 pub struct AttractorPair {
     x1: TaskVector,
     x2: TaskVector,

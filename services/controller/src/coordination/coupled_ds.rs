@@ -67,6 +67,7 @@ impl<const N: usize> Default for Coordination<N> {
 
 /// Eq. 9–10 with Algorithm 1's clamping, for N fingertips.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[doc(alias("Eq. 8", "Eq. 9"))]
 pub struct CoupledDs<const N: usize> {
     intermediate: IntermediateDs,
     task_space: TaskSpaceDs,

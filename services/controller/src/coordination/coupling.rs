@@ -3,6 +3,7 @@
 /// Eq. 10: z^c = (z^d + Σᵢ αᵢ) / (n_f + 1), over the coupled fingers' measured relative
 /// distances `alphas` (n_f = `alphas.len()`; with no coupled finger z^c = z^d).
 #[inline]
+#[doc(alias = "Eq. 10")]
 pub fn coupling_variable(z_desired: f64, alphas: &[f64]) -> f64 {
     (z_desired + alphas.iter().sum::<f64>()) / (alphas.len() as f64 + 1.0)
 }

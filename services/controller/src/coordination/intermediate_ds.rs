@@ -6,6 +6,7 @@ use crate::error::{ControllerError, ensure_positive};
 ///
 /// The paper's choice (Section IV-B3) is β₁ = 1, β₂ = 5, the [`Default`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[doc(alias = "Eq. 5")]
 pub struct IntermediateDs {
     beta1: f64,
     beta2: f64,

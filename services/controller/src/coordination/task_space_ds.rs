@@ -10,6 +10,7 @@ use crate::types::TaskVector;
 ///
 /// The paper's choice (Section IV-B3) is A_x = 5 I, the [`Default`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[doc(alias("Eq. 1", "Eq. 6"))]
 pub struct TaskSpaceDs {
     a_x: Matrix3<f64>,
 }

@@ -57,7 +57,7 @@ impl AdaptiveGains {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AdaptationParams {
     /// Which reading of the regulation term (`--adaptation printed|authors`); see
-    /// [`crate::joint_control::impedance_regulation`].
+    /// [`Regulation`](crate::Regulation) (`src/joint_control/impedance_regulation.rs`).
     #[serde(default)]
     pub form: AdaptationForm,
     /// Diagonal of Λ_ζ ≻ 0.
@@ -209,7 +209,7 @@ pub struct AdaptationTelemetry {
 /// equation as printed and the first author's implementation, the default. Their S, Υ, the
 /// error clip with its dead zone, and the authors' fixed point ‖Ψⱼ‖ → κⱼ* (with the bias
 /// κⱼ* + |gⱼ|‖ξ‖/Sⱼⱼ a remaining gradient leaves) are derived in
-/// [`crate::joint_control::impedance_regulation`].
+/// `src/joint_control/impedance_regulation.rs` ([`Regulation`](crate::Regulation)).
 ///
 /// # Choices where the paper is loose
 /// * **e.** Section V-C and Appendix B-B write e = ζ − ζ^d, but the error dynamics Eq. 25
@@ -236,6 +236,7 @@ pub struct AdaptationTelemetry {
 ///   their `get_impedance`). The diagonal entry −(Ψ_ζ)ⱼⱼ is not the closed-loop stiffness:
 ///   with the pseudo-inverse r the q terms of Ψ_ζ and Ψ_r cancel at ideal matching.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[doc(alias("Eq. 13", "Eq. 14"))]
 pub struct AdaptiveLaw {
     model: ReferenceModel,
     params: AdaptationParams,

@@ -10,6 +10,7 @@ use crate::error::ControllerError;
 ///
 /// Returns an error unless the solution is symmetric positive definite, which for Q ≻ 0 holds
 /// exactly when A is Hurwitz.
+#[doc(alias = "Eq. 18")]
 pub fn solve_lyapunov<const N: usize>(
     a: &SMatrix<f64, N, N>,
     q: &SMatrix<f64, N, N>,

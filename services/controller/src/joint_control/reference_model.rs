@@ -49,6 +49,7 @@ impl Default for ReferenceModelParams {
 /// r = −B_r† A_r ζ^d = q^d + K⁻¹ D q̇^d, so q̈_r = K (q^d − q_r) + D (q̇^d − q̇_r): the reference
 /// is a PD tracker of ζ^d with the same time constant on every joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[doc(alias = "Eq. 11")]
 pub struct ReferenceModel {
     a_r: StateMatrix,
     b_r: InputMatrix,

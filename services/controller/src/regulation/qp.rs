@@ -113,6 +113,7 @@ impl QpWeights {
 }
 
 /// Eq. 23 with a clarabel solver built once and updated in place every cycle.
+#[doc(alias = "Eq. 23")]
 pub struct QpRegulation {
     solver: DefaultSolver<f64>,
     weights: QpWeights,

@@ -40,6 +40,7 @@ const UPPER: [(usize, usize); 10] = [
 ];
 
 /// Eq. 23 with equalities eliminated, clarabel solver built once and updated in place.
+#[doc(alias = "Eq. 23")]
 pub struct CondensedQpRegulation {
     solver: DefaultSolver<f64>,
     weights: QpWeights,
