@@ -153,6 +153,29 @@ pub(crate) fn settings() -> Result<DefaultSettings<f64>, ControllerError> {
         .map_err(|e| ControllerError::QpSetup(format!("settings: {e}")))
 }
 
+/// Clarabel's solver for this problem, built once with [`settings`], which every cycle then
+/// updates in place (refused if clarabel would not allow data updates), and the
+/// pseudo-inverse fallback of the same weights for a cycle whose solve fails.
+pub(crate) fn updatable_solver(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    weights: &QpWeights,
+) -> Result<(DefaultSolver<f64>, DampedLeastSquares), ControllerError> {
+    let solver = DefaultSolver::new(p, q, a, b, cones, settings()?)
+        .map_err(|e| ControllerError::QpSetup(format!("{e}")))?;
+    if !solver.is_data_update_allowed() {
+        return Err(ControllerError::QpSetup(
+            "clarabel refuses in-place data updates".into(),
+        ));
+    }
+    let fallback =
+        DampedLeastSquares::new((weights.w3 / weights.w1).sqrt(), weights.velocity_limit)?;
+    Ok((solver, fallback))
+}
+
 impl QpRegulation {
     /// Builds the solver once for this reference model (B_r† A_r enters A) and these weights.
     /// `nominal_dt` is the control period the matrix is first built with.
@@ -243,15 +266,7 @@ impl QpRegulation {
             SupportedConeT::ZeroConeT(N_EQ),
             SupportedConeT::NonnegativeConeT(N_INEQ),
         ];
-        let solver = DefaultSolver::new(&p, &q_vec, &a, &b, &cones, settings()?)
-            .map_err(|e| ControllerError::QpSetup(format!("{e}")))?;
-        if !solver.is_data_update_allowed() {
-            return Err(ControllerError::QpSetup(
-                "clarabel refuses in-place data updates".into(),
-            ));
-        }
-        let fallback =
-            DampedLeastSquares::new((weights.w3 / weights.w1).sqrt(), weights.velocity_limit)?;
+        let (solver, fallback) = updatable_solver(&p, &q_vec, &a, &b, &cones, &weights)?;
         Ok(Self {
             solver,
             weights,

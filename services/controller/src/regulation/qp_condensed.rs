@@ -21,7 +21,7 @@ use nalgebra::Matrix4;
 use crate::error::{ControllerError, ensure_positive};
 use crate::joint_control::reference_model::ReferenceModel;
 use crate::regulation::pinv::DampedLeastSquares;
-use crate::regulation::qp::{QpWeights, settings};
+use crate::regulation::qp::{QpWeights, updatable_solver};
 use crate::regulation::{RegulationInput, RegulationOutput, RegulationStatus, widened_limits};
 use crate::types::{JOINTS_PER_FINGER as NJ, JointVector, joint_state};
 
@@ -87,23 +87,14 @@ impl CondensedQpRegulation {
         );
         let q_vec = vec![0.0; NJ];
         let b = vec![1.0; 2 * NJ];
-        let settings = settings()?;
-        let solver = DefaultSolver::new(
+        let (solver, fallback) = updatable_solver(
             &p,
             &q_vec,
             &a,
             &b,
             &[SupportedConeT::NonnegativeConeT(2 * NJ)],
-            settings,
-        )
-        .map_err(|e| ControllerError::QpSetup(format!("{e}")))?;
-        if !solver.is_data_update_allowed() {
-            return Err(ControllerError::QpSetup(
-                "clarabel refuses in-place data updates".into(),
-            ));
-        }
-        let fallback =
-            DampedLeastSquares::new((weights.w3 / weights.w1).sqrt(), weights.velocity_limit)?;
+            &weights,
+        )?;
         Ok(Self {
             solver,
             weights,
