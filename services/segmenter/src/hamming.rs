@@ -80,6 +80,27 @@ pub fn hamming_error(inferred: &[Vec<usize>], truth: &[Vec<usize>]) -> Option<f6
     if total == 0 {
         return None;
     }
+    let a = best_assignment(inferred, truth);
+    let matched: f64 = (0..a.confusion.len())
+        .map(|i| a.confusion[i][a.assign[i]])
+        .sum();
+    Some(1.0 - matched / total as f64)
+}
+
+/// The confusion matrix of inferred × true labels and the assignment of inferred to true
+/// labels that maximises the matched samples.
+struct Assignment {
+    /// Number of inferred labels.
+    inferred_labels: usize,
+    /// Number of true labels.
+    true_labels: usize,
+    /// Square, n × n with n the larger label count: samples per (inferred, true) pair.
+    confusion: Vec<Vec<f64>>,
+    /// `assign[inferred] = true` label.
+    assign: Vec<usize>,
+}
+
+fn best_assignment(inferred: &[Vec<usize>], truth: &[Vec<usize>]) -> Assignment {
     let ki = inferred.iter().flatten().max().map_or(0, |m| m + 1);
     let kt = truth.iter().flatten().max().map_or(0, |m| m + 1);
     let n = ki.max(kt);
@@ -90,23 +111,23 @@ pub fn hamming_error(inferred: &[Vec<usize>], truth: &[Vec<usize>]) -> Option<f6
         }
     }
     let assign = max_weight_assignment(&confusion);
-    let matched: f64 = (0..n).map(|i| confusion[i][assign[i]]).sum();
-    Some(1.0 - matched / total as f64)
+    Assignment {
+        inferred_labels: ki,
+        true_labels: kt,
+        confusion,
+        assign,
+    }
 }
 
 /// The best matching of inferred labels to true labels (`map[inferred] = true`), by the same
 /// criterion as [`hamming_error`]; `None` where an inferred label matches no true label.
 pub fn match_labels(inferred: &[Vec<usize>], truth: &[Vec<usize>]) -> Vec<Option<usize>> {
-    let ki = inferred.iter().flatten().max().map_or(0, |m| m + 1);
-    let kt = truth.iter().flatten().max().map_or(0, |m| m + 1);
-    let n = ki.max(kt);
-    let mut confusion = vec![vec![0.0; n]; n];
-    for (a, b) in inferred.iter().zip(truth) {
-        for (&i, &t) in a.iter().zip(b) {
-            confusion[i][t] += 1.0;
-        }
-    }
-    let assign = max_weight_assignment(&confusion);
+    let Assignment {
+        inferred_labels: ki,
+        true_labels: kt,
+        confusion,
+        assign,
+    } = best_assignment(inferred, truth);
     (0..ki)
         .map(|i| {
             let j = assign[i];
