@@ -32,22 +32,28 @@ pub struct AttractorSequence<const N: usize> {
     current: usize,
 }
 
+/// A plan has at least two hand-wide attractors and z^d ∈ [0, 1] (Eq. 3).
+fn check_plan(waypoints: usize, z_desired: f64) -> Result<(), ControllerError> {
+    if waypoints < 2 {
+        return Err(ControllerError::InvalidParameter {
+            name: "waypoints",
+            reason: "need at least two hand-wide attractors",
+        });
+    }
+    ensure_finite(&[z_desired], "z^d")?;
+    if !(0.0..=1.0).contains(&z_desired) {
+        return Err(ControllerError::InvalidParameter {
+            name: "z^d",
+            reason: "must lie in [0, 1]",
+        });
+    }
+    Ok(())
+}
+
 impl<const N: usize> AttractorSequence<N> {
     /// A sequence through `waypoints` (at least two) with z^d for every segment.
     pub fn new(waypoints: &[[TaskVector; N]], z_desired: f64) -> Result<Self, ControllerError> {
-        if waypoints.len() < 2 {
-            return Err(ControllerError::InvalidParameter {
-                name: "waypoints",
-                reason: "need at least two hand-wide attractors",
-            });
-        }
-        ensure_finite(&[z_desired], "z^d")?;
-        if !(0.0..=1.0).contains(&z_desired) {
-            return Err(ControllerError::InvalidParameter {
-                name: "z^d",
-                reason: "must lie in [0, 1]",
-            });
-        }
+        check_plan(waypoints.len(), z_desired)?;
         let mut segments = Vec::with_capacity(waypoints.len() - 1);
         for w in waypoints.windows(2) {
             let mut seg = [AttractorPair::new(TaskVector::zeros(), TaskVector::zeros())?; N];
@@ -72,19 +78,7 @@ impl<const N: usize> AttractorSequence<N> {
         waypoints: &[[TaskVector; N]],
         z_desired: f64,
     ) -> Result<(), ControllerError> {
-        if waypoints.len() < 2 {
-            return Err(ControllerError::InvalidParameter {
-                name: "waypoints",
-                reason: "need at least two hand-wide attractors",
-            });
-        }
-        ensure_finite(&[z_desired], "z^d")?;
-        if !(0.0..=1.0).contains(&z_desired) {
-            return Err(ControllerError::InvalidParameter {
-                name: "z^d",
-                reason: "must lie in [0, 1]",
-            });
-        }
+        check_plan(waypoints.len(), z_desired)?;
         for w in waypoints {
             for x in w {
                 ensure_finite(x.as_slice(), "attractor")?;
