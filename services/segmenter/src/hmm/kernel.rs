@@ -56,6 +56,39 @@ impl Isa {
     }
 }
 
+/// Runs a kernel on the instruction set `isa` names: each arm's expression compiled inside a
+/// `#[target_feature]` function for AVX-512F + AVX2 + FMA or AVX2 + FMA (x86-64), or plain
+/// for the portable path, over the same named arguments (`name: type = value`). The arms may
+/// differ (e.g. in the block size).
+macro_rules! on_isa {
+    ($isa:expr, ($($arg:ident: $ty:ty = $val:expr),* $(,)?) -> $ret:ty,
+     avx512 => $avx512:expr, avx2 => $avx2:expr, portable => $portable:expr $(,)?) => {{
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f,avx2,fma")]
+        fn avx512($($arg: $ty),*) -> $ret {
+            $avx512
+        }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2($($arg: $ty),*) -> $ret {
+            $avx2
+        }
+        match $isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::Avx512` is only selected (by `detect`, or by callers checking
+            // `supported`) on CPUs that report AVX-512F, AVX2 and FMA.
+            Isa::Avx512 => unsafe { avx512($($val),*) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above, for AVX2 and FMA.
+            Isa::Avx2Fma => unsafe { avx2($($val),*) },
+            _ => {
+                $(let $arg: $ty = $val;)*
+                $portable
+            }
+        }
+    }};
+}
+
 /// The emission parameters of all L states, in the kernel's layout.
 pub(crate) struct StateGaussians<'a> {
     pub d: usize,
@@ -82,46 +115,20 @@ pub(crate) fn log_likelihoods(
     row_max: &mut [f64],
 ) {
     debug_assert_eq!(tp % STEP_BLOCK, 0);
-    match isa {
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => {
-            // SAFETY: `Isa::Avx512` is only selected (by `detect`, or by callers checking
-            // `supported`) on CPUs that report AVX-512F, AVX2 and FMA.
-            unsafe { loglik_avx512(g, y_dm, tp, ll, lik, row_max) }
-        }
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2Fma => {
-            // SAFETY: as above, for AVX2 and FMA.
-            unsafe { loglik_avx2(g, y_dm, tp, ll, lik, row_max) }
-        }
-        _ => loglik_body::<8>(g, y_dm, tp, ll, lik, row_max),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-fn loglik_avx512(
-    g: &StateGaussians<'_>,
-    y: &[f64],
-    tp: usize,
-    ll: &mut [f64],
-    lik: &mut [f64],
-    mx: &mut [f64],
-) {
-    loglik_body::<64>(g, y, tp, ll, lik, mx)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn loglik_avx2(
-    g: &StateGaussians<'_>,
-    y: &[f64],
-    tp: usize,
-    ll: &mut [f64],
-    lik: &mut [f64],
-    mx: &mut [f64],
-) {
-    loglik_body::<32>(g, y, tp, ll, lik, mx)
+    on_isa!(
+        isa,
+        (
+            g: &StateGaussians<'_> = g,
+            y: &[f64] = y_dm,
+            tp: usize = tp,
+            ll: &mut [f64] = ll,
+            lik: &mut [f64] = lik,
+            mx: &mut [f64] = row_max,
+        ) -> (),
+        avx512 => loglik_body::<64>(g, y, tp, ll, lik, mx),
+        avx2 => loglik_body::<32>(g, y, tp, ll, lik, mx),
+        portable => loglik_body::<8>(g, y, tp, ll, lik, mx),
+    )
 }
 
 #[inline(always)]
@@ -201,43 +208,19 @@ pub(crate) fn backward_messages(
     b: &mut [f64],
     b_new: &mut [f64],
 ) -> f64 {
-    match isa {
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => {
-            // SAFETY: only selected on CPUs with AVX-512F, AVX2 and FMA.
-            unsafe { backward_avx512(l, pi_t, seq, b, b_new) }
-        }
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2Fma => {
-            // SAFETY: only selected on CPUs with AVX2 and FMA.
-            unsafe { backward_avx2(l, pi_t, seq, b, b_new) }
-        }
-        _ => backward_body(l, pi_t, seq, b, b_new),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-fn backward_avx512(
-    l: usize,
-    p: &[f64],
-    s: SequenceLikelihoods<'_>,
-    b: &mut [f64],
-    n: &mut [f64],
-) -> f64 {
-    backward_body(l, p, s, b, n)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn backward_avx2(
-    l: usize,
-    p: &[f64],
-    s: SequenceLikelihoods<'_>,
-    b: &mut [f64],
-    n: &mut [f64],
-) -> f64 {
-    backward_body(l, p, s, b, n)
+    on_isa!(
+        isa,
+        (
+            l: usize = l,
+            p: &[f64] = pi_t,
+            s: SequenceLikelihoods<'_> = seq,
+            b: &mut [f64] = b,
+            n: &mut [f64] = b_new,
+        ) -> f64,
+        avx512 => backward_body(l, p, s, b, n),
+        avx2 => backward_body(l, p, s, b, n),
+        portable => backward_body(l, p, s, b, n),
+    )
 }
 
 /// w_t = lik_t ∘ b_t, rescaled from the log domain when every entry is tiny; returns the
@@ -372,31 +355,20 @@ pub(crate) fn sufficient_statistics(
     sum: &mut [f64],
     sum_sq: &mut [f64],
 ) {
-    match isa {
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => {
-            // SAFETY: only selected on CPUs with AVX-512F, AVX2 and FMA.
-            unsafe { stats_avx512(d, z, y_rm, counts, sum, sum_sq) }
-        }
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2Fma => {
-            // SAFETY: only selected on CPUs with AVX2 and FMA.
-            unsafe { stats_avx2(d, z, y_rm, counts, sum, sum_sq) }
-        }
-        _ => stats_body(d, z, y_rm, counts, sum, sum_sq),
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-fn stats_avx512(d: usize, z: &[usize], y: &[f64], c: &mut [f64], s: &mut [f64], q: &mut [f64]) {
-    stats_body(d, z, y, c, s, q)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn stats_avx2(d: usize, z: &[usize], y: &[f64], c: &mut [f64], s: &mut [f64], q: &mut [f64]) {
-    stats_body(d, z, y, c, s, q)
+    on_isa!(
+        isa,
+        (
+            d: usize = d,
+            z: &[usize] = z,
+            y: &[f64] = y_rm,
+            c: &mut [f64] = counts,
+            s: &mut [f64] = sum,
+            q: &mut [f64] = sum_sq,
+        ) -> (),
+        avx512 => stats_body(d, z, y, c, s, q),
+        avx2 => stats_body(d, z, y, c, s, q),
+        portable => stats_body(d, z, y, c, s, q),
+    )
 }
 
 /// Runs of equal states are accumulated in registers first (a state sequence is piecewise
