@@ -176,6 +176,22 @@ pub(crate) fn updatable_solver(
     Ok((solver, fallback))
 }
 
+/// Solves; the status and the solution when clarabel solved (or almost solved) the problem
+/// and the solution has `n_vars` finite entries, `None` otherwise (the caller falls back).
+pub(crate) fn solve_checked(
+    solver: &mut DefaultSolver<f64>,
+    n_vars: usize,
+) -> Option<(RegulationStatus, &[f64])> {
+    solver.solve();
+    let status = match solver.solution.status {
+        SolverStatus::Solved => RegulationStatus::QpSolved,
+        SolverStatus::AlmostSolved => RegulationStatus::QpAlmostSolved,
+        _ => return None,
+    };
+    let x = &solver.solution.x;
+    (x.len() == n_vars && x.iter().all(|v| v.is_finite())).then_some((status, x.as_slice()))
+}
+
 impl QpRegulation {
     /// Builds the solver once for this reference model (B_r† A_r enters A) and these weights.
     /// `nominal_dt` is the control period the matrix is first built with.
@@ -369,16 +385,7 @@ impl QpRegulation {
             self.b[ROW_VMIN + k] = self.weights.velocity_limit[k];
         }
         self.solver.update_b(&self.b).ok()?;
-        self.solver.solve();
-        let status = match self.solver.solution.status {
-            SolverStatus::Solved => RegulationStatus::QpSolved,
-            SolverStatus::AlmostSolved => RegulationStatus::QpAlmostSolved,
-            _ => return None,
-        };
-        let x = &self.solver.solution.x;
-        if x.len() != N_VARS || !x.iter().all(|v| v.is_finite()) {
-            return None;
-        }
+        let (status, x) = solve_checked(&mut self.solver, N_VARS)?;
         let r = JointVector::from_column_slice(&x[R..R + NJ]);
         let qp = JointVector::from_column_slice(&x[QP..QP + NJ]);
         let qd = JointVector::from_column_slice(&x[QD..QD + NJ]);

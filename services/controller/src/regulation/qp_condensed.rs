@@ -15,13 +15,13 @@
 //! pattern fixed), `update_q` (c) and `update_b` (the bounds); A = [I; −I] never changes.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{DefaultSolver, SupportedConeT};
 use nalgebra::Matrix4;
 
 use crate::error::{ControllerError, ensure_positive};
 use crate::joint_control::reference_model::ReferenceModel;
 use crate::regulation::pinv::DampedLeastSquares;
-use crate::regulation::qp::{QpWeights, updatable_solver};
+use crate::regulation::qp::{QpWeights, solve_checked, updatable_solver};
 use crate::regulation::{RegulationInput, RegulationOutput, RegulationStatus, widened_limits};
 use crate::types::{JOINTS_PER_FINGER as NJ, JointVector, joint_state};
 
@@ -156,16 +156,7 @@ impl CondensedQpRegulation {
         self.solver.update_P(&self.p_nz).ok()?;
         self.solver.update_q(&self.q_vec).ok()?;
         self.solver.update_b(&self.b).ok()?;
-        self.solver.solve();
-        let status = match self.solver.solution.status {
-            SolverStatus::Solved => RegulationStatus::QpSolved,
-            SolverStatus::AlmostSolved => RegulationStatus::QpAlmostSolved,
-            _ => return None,
-        };
-        let x = &self.solver.solution.x;
-        if x.len() != NJ || !x.iter().all(|v| v.is_finite()) {
-            return None;
-        }
+        let (status, x) = solve_checked(&mut self.solver, NJ)?;
         let qd = JointVector::from_column_slice(x);
         let qp = input.q + qd * dt;
         let zeta_desired = joint_state(&qp, &qd);
