@@ -221,8 +221,7 @@ async fn sigterm_during_a_restart_backoff_stops_the_launcher() {
     })
     .await
     .unwrap_or_else(|_| panic!("no restart within 30 s: {seen:#?}"));
-    // SAFETY: signalling our own child by its pid.
-    unsafe { libc::kill(child.id().unwrap() as i32, libc::SIGTERM) };
+    assert!(handsync_bus::testing::sigterm(&child));
     let mut stdout = child.stdout.take().unwrap();
     let (mut out, mut rest) = (String::new(), String::new());
     let status = within(Duration::from_secs(20), async {

@@ -295,13 +295,8 @@ async fn killing_the_controller_mid_grasp_zeroes_the_torque_at_the_plant_within_
     assert_eq!(nonzero_after_zero, 0, "zero torque held with no controller");
     assert!(zero_states > 100, "{zero_states} zero-torque states in 1 s");
 
-    if let Some(pid) = sim.id() {
-        // SAFETY: signalling our own child by its pid.
-        unsafe { libc::kill(pid as i32, libc::SIGTERM) };
-    }
-    let status = within(Duration::from_secs(10), sim.wait())
+    let status = handsync_bus::testing::terminate(&mut sim, Duration::from_secs(10))
         .await
-        .expect("the sim exits on SIGTERM")
-        .unwrap();
+        .expect("the sim exits on SIGTERM");
     assert!(status.success());
 }

@@ -591,11 +591,7 @@ async fn fuzz(count: usize) {
         }
     }
     for mut c in children {
-        if let Some(pid) = c.id() {
-            // SAFETY: signalling our own child by its pid.
-            unsafe { libc::kill(pid as i32, libc::SIGTERM) };
-        }
-        let _ = within(Duration::from_secs(10), c.wait()).await;
+        let _ = handsync_bus::testing::terminate(&mut c, Duration::from_secs(10)).await;
     }
 }
 

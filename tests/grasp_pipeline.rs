@@ -49,10 +49,7 @@ fn spawn(bin: &Path, listen: &str, connect: &[&str], args: &[&str]) -> Child {
 }
 
 async fn stop(mut child: Child) -> String {
-    if let Some(pid) = child.id() {
-        // SAFETY: signalling our own child by its pid.
-        unsafe { libc::kill(pid as i32, libc::SIGTERM) };
-    }
+    handsync_bus::testing::sigterm(&child);
     let mut err = String::new();
     if let Some(mut e) = child.stderr.take() {
         let _ = within(Duration::from_secs(10), e.read_to_string(&mut err)).await;

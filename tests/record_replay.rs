@@ -247,8 +247,7 @@ async fn sigterm_mid_recording_keeps_every_message_received_before_it() {
     let settled = seq;
     // Mid-burst: TERM with samples in flight and in the recorder's queue.
     burst(1500, &mut seq).await;
-    // SAFETY: signalling our own child by its pid.
-    unsafe { libc::kill(recorder.id().unwrap() as i32, libc::SIGTERM) };
+    assert!(handsync_bus::testing::sigterm(&recorder));
     burst(1500, &mut seq).await;
     let mut out = String::new();
     let mut stdout = recorder.stdout.take().unwrap();

@@ -28,6 +28,9 @@ pub enum BusError {
     /// A bounded wait ran out.
     #[error("timed out after {0:?}")]
     Timeout(std::time::Duration),
+    /// A child process (a service under test) could not be signalled or waited for.
+    #[error("process: {0}")]
+    Process(String),
 }
 
 impl BusError {

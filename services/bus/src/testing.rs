@@ -6,6 +6,31 @@ use crate::error::{BusError, BusResult};
 use std::future::Future;
 use std::time::Duration;
 
+/// Sends SIGTERM (the clean stop every service handles) to `child`. `false` when it was
+/// already reaped or the signal could not be sent.
+pub fn sigterm(child: &tokio::process::Child) -> bool {
+    let Some(pid) = child.id() else { return false };
+    let Ok(pid) = libc::pid_t::try_from(pid) else {
+        return false;
+    };
+    // SAFETY: kill(2) on our own child's pid with a valid signal number.
+    unsafe { libc::kill(pid, libc::SIGTERM) == 0 }
+}
+
+/// SIGTERM, then `child`'s exit status within `limit`: a service under test stops cleanly or
+/// the test learns it did not.
+pub async fn terminate(
+    child: &mut tokio::process::Child,
+    limit: Duration,
+) -> BusResult<std::process::ExitStatus> {
+    if !sigterm(child) {
+        return Err(BusError::Process("SIGTERM could not be sent".into()));
+    }
+    within(limit, child.wait())
+        .await?
+        .map_err(|e| BusError::Process(e.to_string()))
+}
+
 /// The bound used by the helpers here.
 pub const DEFAULT_WAIT: Duration = Duration::from_secs(10);
 

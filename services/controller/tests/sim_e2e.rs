@@ -109,9 +109,7 @@ async fn sim_and_controller_grasp_the_cuboid_in_sync() {
         .expect("sim finishes its simulated seconds")
         .unwrap();
     assert!(status.success());
-    // SAFETY: signalling our own child by its pid.
-    unsafe { libc::kill(ctrl.id().unwrap() as i32, libc::SIGTERM) };
-    let _ = within(Duration::from_secs(5), ctrl.wait()).await;
+    let _ = handsync_bus::testing::terminate(&mut ctrl, Duration::from_secs(5)).await;
     let _ = std::fs::remove_dir_all(&models);
 
     let mut last_active = None;

@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use handsync_bus::testing::{free_port, listening_peer, wait_until, within};
+use handsync_bus::testing::{free_port, listening_peer, wait_until};
 use handsync_bus::{FINGERS, Keys};
 use handsync_hand::biotac::{BiotacContact, BiotacModel, BiotacParams};
 use handsync_hand::{Finger as HandFinger, HandModel};
@@ -138,12 +138,8 @@ async fn publishes_contact_frames_per_finger() {
     let err = n.angle(&truth).to_degrees();
     assert!(err < 20.0, "palm-frame normal {err:.1}° off");
 
-    let pid = child.id().unwrap() as i32;
-    // SAFETY: plain kill(2) on our own child.
-    unsafe { libc::kill(pid, libc::SIGTERM) };
-    let status = within(Duration::from_secs(5), child.wait())
+    let status = handsync_bus::testing::terminate(&mut child, Duration::from_secs(5))
         .await
-        .expect("exits within 5 s of SIGTERM")
-        .unwrap();
+        .expect("exits within 5 s of SIGTERM");
     assert!(status.success(), "{status}");
 }

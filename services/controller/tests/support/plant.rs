@@ -195,14 +195,9 @@ impl Plant {
     }
 
     pub async fn stop(mut self) -> Option<i32> {
-        if let Some(pid) = self.child.id() {
-            // SAFETY: signalling our own child by its pid.
-            unsafe { libc::kill(pid as i32, libc::SIGTERM) };
-        }
-        let status = within(Duration::from_secs(5), self.child.wait())
+        let status = handsync_bus::testing::terminate(&mut self.child, Duration::from_secs(5))
             .await
-            .expect("controller exits within 5 s after SIGTERM")
-            .expect("wait");
+            .expect("controller exits within 5 s after SIGTERM");
         let _ = std::fs::remove_dir_all(&self.models_dir);
         status.code()
     }

@@ -147,12 +147,7 @@ pub fn check_constraints(plan: &pb::GraspPlan) -> f64 {
 
 /// SIGTERM, then the exit status (must come within 5 s).
 pub async fn terminate(child: &mut Child) -> ExitStatus {
-    let pid = child.id().expect("child still running") as i32;
-    // SAFETY: kill(2) on our own child's pid with a valid signal number.
-    let rc = unsafe { libc::kill(pid, libc::SIGTERM) };
-    assert_eq!(rc, 0, "kill failed");
-    within(Duration::from_secs(5), child.wait())
+    handsync_bus::testing::terminate(child, Duration::from_secs(5))
         .await
         .expect("exit within 5 s after SIGTERM")
-        .expect("wait")
 }
