@@ -161,8 +161,7 @@ fn rand_seq() -> u64 {
 }
 
 fn kill(mut c: Child) {
-    // SAFETY: signalling our own child by its pid.
-    unsafe { libc::kill(c.id() as i32, libc::SIGTERM) };
+    handsync_bus::testing::sigterm_pid(c.id());
     let _ = c.wait();
 }
 

@@ -112,8 +112,7 @@ fn main() {
         }
         std::thread::sleep(Duration::from_micros(1000));
     }
-    // SAFETY: signalling our own child by its pid.
-    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    handsync_bus::testing::sigterm_pid(child.id());
     let mut out = String::new();
     if let Some(mut s) = child.stdout.take() {
         let _ = s.read_to_string(&mut out);

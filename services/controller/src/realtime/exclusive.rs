@@ -48,13 +48,16 @@ impl<T> TryExclusive<T> {
     /// Runs `f` on the value, spinning (with yields) until it is free. Not for the real-time
     /// path: for start-up and shutdown (saving gains, reading final counters).
     pub fn with_spin<R>(&self, f: impl FnOnce(&mut T) -> R) -> R {
-        let mut f = Some(f);
-        loop {
-            if let Some(r) = self.try_with(|v| (f.take().expect("called once"))(v)) {
-                return r;
-            }
+        while self
+            .busy
+            .compare_exchange_weak(false, true, Ordering::Acquire, Ordering::Relaxed)
+            .is_err()
+        {
             std::thread::yield_now();
         }
+        let _release = Release(&self.busy);
+        // SAFETY: this thread set `busy`; see the Sync impl.
+        f(unsafe { &mut *self.value.get() })
     }
 
     /// The value back.
