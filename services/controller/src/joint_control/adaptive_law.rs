@@ -13,14 +13,15 @@ pub const PAPER_KAPPA_STAR: [f64; NJ] = [0.15, 0.12, 0.1, 0.05];
 pub const PAPER_EPSILON: f64 = 0.02;
 /// s₀ of the authors' activation S (fkhadivar/allegro_toolkit).
 pub const AUTHORS_ACTIVATION_PEAK: f64 = 0.5;
-/// e_max of the authors' error clip, in this controller's error units: the authors clip at 0.5
-/// an error e = ζ − ζ^d whose velocity part is their desired velocity −5 (q − q^d), so
-/// ‖e‖ ≈ 5.1 ‖q − q^d‖ and their clip is ≈ 0.1 rad of joint-position error; here
-/// e = ζ − ζ_r has a velocity part near 0 at rest, so the same position error needs e_max 0.1
-/// (dead zone 0.01 rad). With 0.5 the Fig. 8 RMSE was 9–12 mm (Passive-DS 7–10).
-pub const AUTHORS_ERROR_CLIP: f64 = 0.1;
-/// The authors' dead zone, a fraction of e_max.
-pub const AUTHORS_DEAD_ZONE: f64 = 0.1;
+/// e_max of the authors' error clip, their value: ‖e‖ above it adapts as if it were e_max. It
+/// bounds how fast the gradient term moves the gains; with e = ζ − ζ_r a moving finger's error
+/// is mostly its velocity part (rad/s), so a clip of 0.1 (‖q − q^d‖ ≈ 0.1 rad in the authors'
+/// units) starved the approach: from zero gains the fingers of the cuboid grasp crawled and the
+/// cuboid fell at the hand-over in every trial.
+pub const AUTHORS_ERROR_CLIP: f64 = 0.5;
+/// e_dz, the authors' dead zone: their errors below a tenth of their e_max adapt nothing, i.e.
+/// ‖q − q^d‖ ≲ 0.01 rad; the same joint-position tolerance here.
+pub const AUTHORS_DEAD_ZONE: f64 = 0.01;
 /// Rows with a smaller norm have Υ = 0 in the authors' form.
 const AUTHORS_NORM_FLOOR: f64 = 1e-3;
 
@@ -77,7 +78,7 @@ pub struct AdaptationParams {
     pub activation_peak: f64,
     /// e_max: the authors' form clips ‖e‖ to it.
     pub error_clip: f64,
-    /// The authors' dead zone: ‖e‖ below `dead_zone` · e_max adapts nothing.
+    /// e_dz, the authors' dead zone: ‖e‖ below it adapts nothing.
     pub dead_zone: f64,
     /// Box of the gains, |(Ψ_ζ)ⱼₖ| ≤ bound for the joint-position columns k < n_j, N·m/rad
     /// (`f64::INFINITY`: unbounded). See [`AdaptiveLaw`], "Gain bounds".
@@ -91,7 +92,7 @@ pub struct AdaptationParams {
 impl Default for AdaptationParams {
     fn default() -> Self {
         Self {
-            form: AdaptationForm::Printed,
+            form: AdaptationForm::Authors,
             // The paper gives no values ("the adaptation rate has to be faster than the actual
             // dynamics"); 1.0 reaches contact with all four fingers of the simulated hand in
             // ≈ 2 s from zero gains (services/controller/README.md). With B_rᵀP ≈ [0.5, 5] per
@@ -148,10 +149,10 @@ impl AdaptationParams {
         }
         ensure_positive(self.activation_peak, "activation_peak")?;
         ensure_positive(self.error_clip, "error_clip")?;
-        if !(0.0..1.0).contains(&self.dead_zone) {
+        if !(0.0..self.error_clip).contains(&self.dead_zone) {
             return Err(ControllerError::InvalidParameter {
                 name: "dead_zone",
-                reason: "must be in [0, 1)",
+                reason: "must be in [0, error_clip)",
             });
         }
         ensure_positive(self.iota, "iota")
@@ -506,6 +507,13 @@ mod tests {
             };
             assert!(bad.validate().is_err(), "bound {bound}");
         }
+        for dead_zone in [-0.01, AUTHORS_ERROR_CLIP, f64::NAN] {
+            let bad = AdaptationParams {
+                dead_zone,
+                ..AdaptationParams::default()
+            };
+            assert!(bad.validate().is_err(), "dead zone {dead_zone} vs e_max");
+        }
         // Gains outside the box: rejected at construction and by set_gains.
         let params = AdaptationParams::default();
         let mut g = AdaptiveGains::default();
@@ -722,7 +730,7 @@ mod tests {
         let dqd = JointVector::new(0.03, -0.04, 0.02, 0.03);
         let zeta = joint_state(&(q0 + dq), &dqd);
         let e = zeta - joint_state(&q0, &JointVector::zeros());
-        assert!(e.norm() > params.dead_zone * params.error_clip && e.norm() < params.error_clip);
+        assert!(e.norm() > params.dead_zone && e.norm() < params.error_clip);
         for _ in 0..60_000 {
             law.update(&zeta, &q0, 1e-3);
         }

@@ -13,7 +13,7 @@
 //! # The authors' form (fkhadivar/allegro_toolkit, `Adaptive::update`)
 //! Per joint row j of Ψ ∈ {Ψ_ζ, Ψ_r}, with ξ = ζ or r:
 //! ```text
-//! ẽ   = clip(e): e · e_max/‖e‖ if ‖e‖ > e_max, 0 if ‖e‖ < d·e_max, e otherwise
+//! ẽ   = clip(e): e · e_max/‖e‖ if ‖e‖ > e_max, 0 if ‖e‖ < e_dz, e otherwise
 //! Sⱼⱼ = s₀ exp(−ẽⱼ² / (2εⱼ²))                    (on *inside* the band, as the text says)
 //! Υⱼⱼ = 1 − κⱼ* / ‖Ψⱼ‖   (0 while ‖Ψⱼ‖ < n_min: the term is off for a zero row)
 //! Ψ̇ⱼ  = −λⱼ (B_rᵀ P ẽ)ⱼ ξᵀ − Sⱼⱼ Υⱼⱼ Ψⱼ
@@ -24,10 +24,11 @@
 //! gradient gⱼ = λⱼ (B_rᵀ P ẽ)ⱼ and regressor ξ the steady row is Ψⱼ = −(gⱼ / (Sⱼⱼ Υⱼⱼ)) ξᵀ,
 //! so Sⱼⱼ (n − κⱼ*) = |gⱼ| ‖ξ‖: the norm settles at κⱼ* + |gⱼ| ‖ξ‖ / Sⱼⱼ, above κ* by the bias
 //! the remaining gradient leaves. Outside the band S → 0 and the MRAC gradient dominates.
-//! The dead zone is what lets the regulation act: below d·e_max the gradient is exactly 0.
+//! The dead zone is what lets the regulation act: below e_dz the gradient is exactly 0.
 //!
-//! The authors' values: s₀ = 0.5, εⱼ = 0.02 (their kernel width), e_max = 0.5 (0.1 in this
-//! controller's error units, see `AUTHORS_ERROR_CLIP`), d = 0.1, n_min = 10⁻³; their κ* is the
+//! The authors' values: s₀ = 0.5, εⱼ = 0.02 (their kernel width), e_max = 0.5, n_min = 10⁻³;
+//! their dead zone, a tenth of e_max on an error ≈ 5 ‖q − q^d‖, is 0.01 rad of joint-position
+//! error, and e_dz = 0.01 here (`AUTHORS_DEAD_ZONE`); their κ* is the
 //! paper's [0.15, 0.12, 0.1, 0.05].
 
 use crate::types::JointState;
@@ -36,13 +37,11 @@ use crate::types::JointState;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AdaptationForm {
-    /// Eq. 14 as printed (S outside the band, Υ a leakage towards 0), e unclipped. The
-    /// default: the grasps hold with it (services/controller/README.md, "The grasp and the
-    /// authors' form").
-    #[default]
+    /// Eq. 14 as printed (S outside the band, Υ a leakage towards 0), e unclipped.
     Printed,
-    /// The first author's implementation: S inside the band, Υ with κ* as the row norm's
-    /// target, e clipped with a dead zone.
+    /// The first author's implementation, the default: S inside the band, Υ with κ* as the
+    /// row norm's target, e clipped with a dead zone.
+    #[default]
     Authors,
 }
 
@@ -65,7 +64,7 @@ pub struct Regulation {
     pub activation_peak: f64,
     /// e_max, the error's norm clip (authors' form).
     pub error_clip: f64,
-    /// d: errors with ‖e‖ < d·e_max are zeroed (authors' form).
+    /// e_dz: errors with ‖e‖ < e_dz are zeroed (authors' form).
     pub dead_zone: f64,
     /// n_min: rows with a smaller norm have Υ = 0 (authors' form).
     pub norm_floor: f64,
@@ -83,7 +82,7 @@ impl Regulation {
                 let n = e.norm();
                 if n > self.error_clip {
                     e * (self.error_clip / n)
-                } else if n < self.dead_zone * self.error_clip {
+                } else if n < self.dead_zone {
                     JointState::zeros()
                 } else {
                     *e
@@ -141,7 +140,7 @@ mod tests {
             form: AdaptationForm::Authors,
             activation_peak: 0.5,
             error_clip: 0.5,
-            dead_zone: 0.1,
+            dead_zone: 0.05,
             norm_floor: 1e-3,
             iota: 1.0,
         }

@@ -14,10 +14,10 @@ pub enum ControllerArg {
 /// Which reading of Eq. 14's regulation term (adaptive controller only).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum AdaptationArg {
-    /// Eq. 14 exactly as printed (the default: the grasps hold with it).
+    /// Eq. 14 exactly as printed.
     Printed,
-    /// The first author's implementation: S on inside the error band, Υ drawing the gain
-    /// rows' norms to κ*, the error clipped with a dead zone.
+    /// The first author's implementation (the default): S on inside the error band, Υ drawing
+    /// the gain rows' norms to κ*, the error clipped with a dead zone.
     Authors,
 }
 
@@ -83,14 +83,16 @@ pub struct Args {
     #[arg(
         long,
         value_enum,
-        default_value = "printed",
+        default_value = "authors",
         env = "HANDSYNC_ADAPTATION"
     )]
     pub adaptation: AdaptationArg,
-    /// e_max of the authors' form: ‖e‖ clipped to it, zeroed below a tenth of it (rad, rad/s);
-    /// default `AUTHORS_ERROR_CLIP`.
+    /// e_max of the authors' form: ‖e‖ clipped to it (rad, rad/s); default `AUTHORS_ERROR_CLIP`.
     #[arg(long, env = "HANDSYNC_ADAPTATION_ERROR_CLIP")]
     pub error_clip: Option<f64>,
+    /// e_dz of the authors' form: ‖e‖ below it adapts nothing; default `AUTHORS_DEAD_ZONE`.
+    #[arg(long, env = "HANDSYNC_ADAPTATION_DEAD_ZONE")]
+    pub dead_zone: Option<f64>,
     /// IK path of the adaptive controller.
     #[arg(long, value_enum, default_value = "pinv")]
     pub ik: IkArg,
@@ -124,7 +126,7 @@ pub struct Args {
     #[arg(long)]
     pub gains: Option<PathBuf>,
     /// Adaptation rate Λ_ζ = Λ_r (Eq. 14, every joint); default: `AdaptationParams::default()`.
-    #[arg(long)]
+    #[arg(long, env = "HANDSYNC_ADAPTATION_RATE")]
     pub adaptation_rate: Option<f64>,
     /// Save the adaptive gains to the gains file on stop.
     #[arg(long)]

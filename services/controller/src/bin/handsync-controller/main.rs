@@ -66,13 +66,16 @@ fn build_loop(args: &Args, model: Arc<HandModel>) -> anyhow::Result<(Loop, [f64;
                 if let Some(clip) = args.error_clip {
                     params.error_clip = clip;
                 }
+                if let Some(dz) = args.dead_zone {
+                    params.dead_zone = dz;
+                }
                 if let Some(rate) = args.adaptation_rate {
                     params.lambda_zeta = [rate; 4];
                     params.lambda_r = [rate; 4];
                 }
                 let law =
                     AdaptiveLaw::new(ReferenceModel::default(), params, AdaptiveGains::default())
-                        .context("--adaptation-rate / --error-clip")?;
+                        .context("--adaptation-rate / --error-clip / --dead-zone")?;
                 AnyFingerController::Adaptive(AdaptiveFinger::new(law, ik))
             }
             ControllerArg::PassiveDs => {
