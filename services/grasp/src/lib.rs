@@ -11,7 +11,10 @@
 //! - [`ObjectShape`]: contact frames from the object's known shape, its pose and the hand's
 //!   forward kinematics (the contact source of Section VII-D3);
 //! - [`GraspPlanner`]: the service's re-solve step (contact observations → problem → LP updated
-//!   in place → attractors).
+//!   in place → attractors);
+//! - [`PlanStream`]: one re-solve of the service's plan stream from the latest per-finger
+//!   inputs (which fingers form the grasp, the COM, ζ̇_o^d of Eq. 17, x⁽¹⁾ anchors, detached
+//!   fingers).
 //!
 //! No bus here: the service binary wraps this library.
 
@@ -27,6 +30,7 @@ mod planner;
 mod problem;
 mod shape_contact;
 mod solver;
+mod stream;
 mod virtual_frame;
 
 pub use anchors::{ANCHOR_SLIP, Anchors};
@@ -45,4 +49,8 @@ pub use problem::{
 };
 pub use shape_contact::{ObjectShape, ShapeContact};
 pub use solver::{ForceClosureSolver, SolverOptions, SolverReuse, solve_force_closure};
+pub use stream::{
+    ContactReading, ContactSample, DetachedPlan, FingerRole, GoalSample, MissingPoint,
+    ObjectSample, PlanStream, Replan, StreamConfig, StreamInputs, StreamPlan, desired_velocity,
+};
 pub use virtual_frame::VirtualFrame;

@@ -35,6 +35,17 @@ impl Finger {
         }
     }
 
+    /// The finger's name as the bus keys and plan messages spell it: `index`, `middle`, `ring`,
+    /// `thumb`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Finger::Index => "index",
+            Finger::Middle => "middle",
+            Finger::Ring => "ring",
+            Finger::Thumb => "thumb",
+        }
+    }
+
     /// The MJCF name prefix: `ff`, `mf`, `rf`, `th`.
     pub const fn prefix(self) -> &'static str {
         match self {

@@ -7,10 +7,12 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use handsync_bus::parse_finger;
-use handsync_grasp::ObjectShape;
+use handsync_grasp::{
+    ContactReading, ContactSample, FingerRole, GoalSample, ObjectSample, ObjectShape, StreamInputs,
+};
 use handsync_hand::HandModel;
 use handsync_proto::v1 as pb;
-use nalgebra::{SVector, UnitQuaternion, Vector3};
+use nalgebra::SVector;
 use tokio::sync::Notify;
 
 use crate::rejects::Rejects;
@@ -29,39 +31,12 @@ fn check_frame(frame: &str) -> Result<(), InputError> {
     }
 }
 
-/// The latest contact message of one finger.
-#[derive(Debug, Clone)]
-pub struct ContactSample {
-    pub message: pb::ContactFrame,
-    pub in_contact: bool,
-    pub received: Instant,
-}
-
-#[derive(Debug, Clone, Copy)]
-pub struct ObjectSample {
-    pub position: Vector3<f64>,
-    pub orientation: Option<UnitQuaternion<f64>>,
-    pub received: Instant,
-}
-
-#[derive(Debug, Clone, Copy)]
-pub struct GoalSample {
-    pub target_position: Option<Vector3<f64>>,
-    pub target_orientation: Option<UnitQuaternion<f64>>,
-    /// Per finger (ff, mf, rf, th).
-    pub roles: [pb::FingerRole; 4],
-    /// Where a detached finger goes (its attractors' last x2, palm frame), per finger.
-    pub detached_targets: [Option<Vector3<f64>>; 4],
-}
-
-/// Everything the loop reads.
+/// Everything the loop reads: the re-solve's inputs and when to re-solve.
 #[derive(Debug, Clone, Default)]
 pub struct Inputs {
-    pub contacts: [Option<ContactSample>; 4],
+    /// The latest per-finger inputs of the plan stream.
+    pub latest: StreamInputs,
     pub last_contact_message: Option<Instant>,
-    pub fingertips: Option<([Vector3<f64>; 4], Instant)>,
-    pub object: Option<ObjectSample>,
-    pub goal: Option<GoalSample>,
     /// Set by every accepted contact message, cleared by the loop when it re-solves.
     pub new_contacts: bool,
 }
@@ -110,11 +85,11 @@ impl Shared {
 
     /// A contact frame from `key` (`.../contact/<finger>` or `.../debug/contact/<finger>`).
     pub fn on_contact(&self, m: pb::ContactFrame, key: &str) {
-        match contact_sample(m, key) {
+        match contact_sample(&m, key) {
             Ok((index, sample)) => {
                 self.update(|i| {
                     i.last_contact_message = Some(sample.received);
-                    i.contacts[index] = Some(sample);
+                    i.latest.contacts[index] = Some(sample);
                     i.new_contacts = true;
                 });
                 self.wake.notify_one();
@@ -136,13 +111,13 @@ impl Shared {
                 .fingertip_position(f, &HandModel::finger_joints(&q, f))
         });
         let now = Instant::now();
-        self.update(|i| i.fingertips = Some((tips, now)));
+        self.update(|i| i.latest.fingertips = Some((tips, now)));
     }
 
     pub fn on_object_state(&self, m: pb::ObjectState) {
         match object_sample(&m) {
             Ok(s) => {
-                self.update(|i| i.object = Some(s));
+                self.update(|i| i.latest.object = Some(s));
                 if self.shape.is_some() {
                     self.shape_contacts(&s);
                 }
@@ -159,7 +134,7 @@ impl Shared {
         };
         let pose = nalgebra::Isometry3::from_parts(object.position.into(), rotation);
         let tips = match self.inputs.lock() {
-            Ok(i) => i.fingertips,
+            Ok(i) => i.latest.fingertips,
             Err(_) => return,
         };
         let Some((tips, at)) = tips.filter(|(_, t)| t.elapsed() <= src.fresh) else {
@@ -171,13 +146,16 @@ impl Shared {
                 src.shape
                     .fingertip_contact(&pose, &tips[f.index()], radius, src.tolerance);
             ContactSample {
-                message: wire::shape_contact_message(f, contact.as_ref()),
-                in_contact: contact.is_some(),
+                contact: contact.map(|c| ContactReading {
+                    point: Some(c.point),
+                    normal: c.normal,
+                    tangents: None,
+                }),
                 received: at.max(object.received),
             }
         });
         self.update(|i| {
-            for (slot, s) in i.contacts.iter_mut().zip(samples) {
+            for (slot, s) in i.latest.contacts.iter_mut().zip(samples) {
                 *slot = Some(s);
             }
             i.last_contact_message = Some(object.received);
@@ -188,13 +166,13 @@ impl Shared {
 
     pub fn on_task_goal(&self, m: pb::TaskGoal) {
         match goal_sample(&m) {
-            Ok(g) => self.update(|i| i.goal = Some(g)),
+            Ok(g) => self.update(|i| i.latest.goal = Some(g)),
             Err(e) => self.rejects.reject("task goal", &e),
         }
     }
 }
 
-fn contact_sample(m: pb::ContactFrame, key: &str) -> Result<(usize, ContactSample), InputError> {
+fn contact_sample(m: &pb::ContactFrame, key: &str) -> Result<(usize, ContactSample), InputError> {
     let finger = pb::Finger::named(m.finger)
         .ok_or_else(|| InputError::Invalid(format!("finger {} is not a finger", m.finger)))?;
     let from_key = key.rsplit('/').next().and_then(parse_finger);
@@ -205,18 +183,16 @@ fn contact_sample(m: pb::ContactFrame, key: &str) -> Result<(usize, ContactSampl
         )));
     }
     check_frame(&m.frame)?;
-    let in_contact = wire::in_contact(&m)?;
-    if in_contact {
-        // validate now (the point may come from FK later: check the rest with a stand-in)
-        let stand_in = m.point.is_none().then(Vector3::zeros);
-        wire::contact_observation(&m, "contact", stand_in)?;
-    }
+    // validated now; a missing point comes from FK at the re-solve
+    let contact = match wire::in_contact(m)? {
+        true => Some(wire::contact_reading(m, "contact")?),
+        false => None,
+    };
     let index = finger.hand().map(|f| f.index()).unwrap_or(0);
     Ok((
         index,
         ContactSample {
-            message: m,
-            in_contact,
+            contact,
             received: Instant::now(),
         },
     ))
@@ -239,15 +215,19 @@ fn goal_sample(m: &pb::TaskGoal) -> Result<GoalSample, InputError> {
             "object target position",
         )?),
     };
-    let mut roles = [pb::FingerRole::Unspecified; 4];
+    let mut roles = [FingerRole::Contributing; 4];
     let mut detached_targets = [None; 4];
     for a in &m.fingers {
         let f = pb::Finger::named(a.finger)
             .and_then(pb::Finger::hand)
             .ok_or_else(|| InputError::Invalid(format!("task goal names finger {}", a.finger)))?;
-        let role = pb::FingerRole::try_from(a.role).unwrap_or(pb::FingerRole::Unspecified);
+        let role = match pb::FingerRole::try_from(a.role) {
+            Ok(pb::FingerRole::Detached) => FingerRole::Detached,
+            Ok(pb::FingerRole::Idle) => FingerRole::Idle,
+            _ => FingerRole::Contributing,
+        };
         roles[f.index()] = role;
-        if role == pb::FingerRole::Detached {
+        if role == FingerRole::Detached {
             detached_targets[f.index()] = match a.x2.last() {
                 Some(x) => Some(wire::vector(&Some(*x), "detached finger's attractor")?),
                 None => None,
@@ -268,6 +248,7 @@ fn goal_sample(m: &pb::TaskGoal) -> Result<GoalSample, InputError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
     fn contact(f: pb::Finger) -> pb::ContactFrame {
         pb::ContactFrame {
@@ -287,7 +268,7 @@ mod tests {
     fn contacts_are_checked_against_key_and_frame() {
         let s = Shared::new();
         s.on_contact(contact(pb::Finger::Thumb), "handsync/left/contact/thumb");
-        assert!(s.inputs.lock().unwrap().contacts[3].is_some());
+        assert!(s.inputs.lock().unwrap().latest.contacts[3].is_some());
         s.on_contact(contact(pb::Finger::Thumb), "handsync/left/contact/index");
         let mut world = contact(pb::Finger::Index);
         world.frame = "world".into();
@@ -296,7 +277,7 @@ mod tests {
         no_normal.normal = None;
         s.on_contact(no_normal, "handsync/left/contact/ring");
         assert_eq!(s.rejects.count("contact frame"), 3);
-        assert!(s.inputs.lock().unwrap().contacts[0].is_none());
+        assert!(s.inputs.lock().unwrap().latest.contacts[0].is_none());
     }
 
     #[test]
@@ -307,7 +288,7 @@ mod tests {
             velocity: vec![0.0; 16],
             ..Default::default()
         });
-        let tips = s.inputs.lock().unwrap().fingertips.unwrap().0;
+        let tips = s.inputs.lock().unwrap().latest.fingertips.unwrap().0;
         let hand = HandModel::allegro_left();
         let q0 = SVector::<f64, 4>::zeros();
         assert_eq!(
@@ -322,8 +303,8 @@ mod tests {
             }],
             ..Default::default()
         });
-        let g = s.inputs.lock().unwrap().goal.unwrap();
-        assert_eq!(g.roles[2], pb::FingerRole::Detached);
+        let g = s.inputs.lock().unwrap().latest.goal.unwrap();
+        assert_eq!(g.roles[2], FingerRole::Detached);
         s.on_object_state(pb::ObjectState {
             position: Some(pb::Vec3::default()),
             orientation: Some(pb::Quat::default()),
@@ -366,9 +347,11 @@ mod tests {
             ..Default::default()
         });
         let i = s.inputs.lock().unwrap();
-        let index = i.contacts[0].as_ref().expect("index sample");
-        assert!(index.in_contact, "the index touches the face under it");
-        let n = wire::vector(&index.message.normal, "normal").unwrap();
+        let index = i.latest.contacts[0].as_ref().expect("index sample");
+        let n = index
+            .contact
+            .expect("the index touches the face under it")
+            .normal;
         assert!(
             (n - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-9,
             "n̂ into the cuboid"

@@ -47,7 +47,7 @@ async fn main() -> anyhow::Result<()> {
                 .ok_or_else(|| anyhow::anyhow!("--shape-contacts {name}: no known shape"))?
                 .validated()?,
             tolerance: settings::positive_mm(cli.grasp.shape_tolerance_mm, "shape-tolerance-mm")?,
-            fresh: settings.stale_after,
+            fresh: settings.stream.stale_after,
         }),
         None => None,
     };

@@ -145,7 +145,7 @@ fn solve(p: &pb::GraspProblem, settings: &Settings) -> Result<pb::GraspPlan, Inp
     let out = planner
         .plan(&observations, &com, &velocity)
         .map_err(|e| bad(e.to_string()))?;
-    Ok(wire::plan_message(out, &fingers, &[], |_| true))
+    Ok(wire::plan_message(out, &fingers, &[]))
 }
 
 fn or_default(value: f64, default: f64, what: &str) -> Result<f64, InputError> {

@@ -3,7 +3,7 @@
 use std::time::Duration;
 
 use handsync_grasp::{
-    Friction, FrictionPyramid, ModelChoice, ObjectShape, PlannerConfig, Stiffness,
+    Friction, FrictionPyramid, ModelChoice, ObjectShape, PlannerConfig, Stiffness, StreamConfig,
     TABLE_IV_NORMAL_ERROR_DEG,
 };
 use nalgebra::Vector3;
@@ -102,11 +102,9 @@ pub struct Settings {
     pub pyramid: FrictionPyramid,
     pub model: ModelChoice,
     pub period: Duration,
-    pub stale_after: Duration,
     pub delta: f64,
-    pub object_gain: f64,
-    pub max_object_speed: f64,
-    pub max_object_angular_speed: f64,
+    /// Freshness and the object DS of the plan stream.
+    pub stream: StreamConfig,
 }
 
 impl Default for Settings {
@@ -118,11 +116,13 @@ impl Default for Settings {
             pyramid: FrictionPyramid::default(),
             model: ModelChoice::Auto,
             period: Duration::from_secs_f64(1.0 / 60.0),
-            stale_after: Duration::from_secs_f64(5.0 / 60.0),
             delta: 1.0 / 60.0,
-            object_gain: 1.0,
-            max_object_speed: 0.05,
-            max_object_angular_speed: 0.5,
+            stream: StreamConfig {
+                stale_after: Duration::from_secs_f64(5.0 / 60.0),
+                object_gain: 1.0,
+                max_object_speed: 0.05,
+                max_object_angular_speed: 0.5,
+            },
         }
     }
 }
@@ -151,14 +151,16 @@ impl Settings {
                 _ => ModelChoice::Auto,
             },
             period: Duration::from_secs_f64(1.0 / rate),
-            stale_after: Duration::from_secs_f64(a.stale_periods as f64 / rate),
             delta: positive(a.delta.unwrap_or(1.0 / rate), "delta")?,
-            object_gain: positive(a.object_gain, "object-gain")?,
-            max_object_speed: positive(a.max_object_speed, "max-object-speed")?,
-            max_object_angular_speed: positive(
-                a.max_object_angular_speed,
-                "max-object-angular-speed",
-            )?,
+            stream: StreamConfig {
+                stale_after: Duration::from_secs_f64(a.stale_periods as f64 / rate),
+                object_gain: positive(a.object_gain, "object-gain")?,
+                max_object_speed: positive(a.max_object_speed, "max-object-speed")?,
+                max_object_angular_speed: positive(
+                    a.max_object_angular_speed,
+                    "max-object-angular-speed",
+                )?,
+            },
         };
         s.planner_config()?;
         Ok(s)

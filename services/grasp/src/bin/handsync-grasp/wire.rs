@@ -3,7 +3,9 @@
 use handsync_bus::finger_chunk;
 #[cfg(test)]
 use handsync_grasp::ContactFrame;
-use handsync_grasp::{ContactObservation, GraspOutcome, NoForceClosureReason, PlanOutput};
+use handsync_grasp::{
+    ContactObservation, ContactReading, GraspOutcome, NoForceClosureReason, PlanOutput, StreamPlan,
+};
 use handsync_proto::v1 as pb;
 use nalgebra::{DMatrix, UnitQuaternion, Vector3};
 
@@ -50,25 +52,6 @@ pub fn matrix(m: &DMatrix<f64>) -> pb::Matrix {
     }
 }
 
-/// A contact found on the object's shape (`--shape-contacts`) as the contact message the
-/// tactile service would have sent (palm frame; no tangents: the planner completes them).
-pub fn shape_contact_message(
-    f: handsync_hand::Finger,
-    c: Option<&handsync_grasp::ShapeContact>,
-) -> pb::ContactFrame {
-    pb::ContactFrame {
-        finger: pb::Finger::from(f) as i32,
-        status: match c {
-            Some(_) => pb::ContactStatus::InContact,
-            None => pb::ContactStatus::NoContact,
-        } as i32,
-        point: c.map(|c| pb::Vec3::from(&c.point)),
-        normal: c.map(|c| pb::Vec3::from(&c.normal)),
-        frame: crate::inputs::PALM.into(),
-        ..Default::default()
-    }
-}
-
 /// Whether a contact message reports a contact. `IN_CONTACT` does; `NO_CONTACT` does not;
 /// `UNSPECIFIED` counts as a contact exactly when a normal is given.
 pub fn in_contact(c: &pb::ContactFrame) -> Result<bool, InputError> {
@@ -83,20 +66,15 @@ pub fn in_contact(c: &pb::ContactFrame) -> Result<bool, InputError> {
     }
 }
 
-/// A proto contact frame as a library observation. The normal is required; the point too,
-/// unless `fallback_point` supplies one (the service's fingertip FK); t̂ and ô come both or
-/// not at all (then the planner completes the frame). Unit length, orthogonality and
-/// handedness of a full frame are checked by [`ContactFrame::new`] when the problem is built.
-pub fn contact_observation(
-    c: &pb::ContactFrame,
-    what: &str,
-    fallback_point: Option<Vector3<f64>>,
-) -> Result<ContactObservation, InputError> {
+/// A proto contact frame as a library reading. The normal is required, the point optional
+/// (the service's fingertip FK stands in for a missing one); t̂ and ô come both or not at all
+/// (then the planner completes the frame). Unit length, orthogonality and handedness of a full
+/// frame are checked by `ContactFrame::new` when the problem is built.
+pub fn contact_reading(c: &pb::ContactFrame, what: &str) -> Result<ContactReading, InputError> {
     let normal = vector(&c.normal, &format!("{what} normal"))?;
-    let position = match (&c.point, fallback_point) {
-        (Some(_), _) => vector(&c.point, &format!("{what} point"))?,
-        (None, Some(p)) => p,
-        (None, None) => return Err(InputError::Missing(format!("{what} point"))),
+    let point = match &c.point {
+        Some(_) => Some(vector(&c.point, &format!("{what} point"))?),
+        None => None,
     };
     let tangents = match (&c.tangent, &c.bitangent) {
         (None, None) => None,
@@ -110,11 +88,23 @@ pub fn contact_observation(
             )));
         }
     };
-    Ok(ContactObservation {
-        position,
+    Ok(ContactReading {
+        point,
         normal,
         tangents,
     })
+}
+
+/// A proto contact frame as a library observation ([`contact_reading`]); the point is
+/// required unless `fallback_point` supplies one.
+pub fn contact_observation(
+    c: &pb::ContactFrame,
+    what: &str,
+    fallback_point: Option<Vector3<f64>>,
+) -> Result<ContactObservation, InputError> {
+    contact_reading(c, what)?
+        .observation(fallback_point)
+        .ok_or_else(|| InputError::Missing(format!("{what} point")))
 }
 
 /// A library contact frame as a proto message (full frame: point, n̂, t̂, ô); the reverse of
@@ -151,11 +141,11 @@ pub fn invalid_plan(message: impl Into<String>) -> pb::GraspPlan {
     }
 }
 
-/// The plan message of one re-solve. `fingers[i]` names contact i; `coupled(i)` says whether
-/// the controller keeps contact i coupled (FingerPlan.coupled).
+/// The plan message of one solve. `fingers[i]` names contact i; every contact of the grasp is
+/// coupled (FingerPlan.coupled).
 ///
 /// `fingertips[i]`, when known, is finger i's fingertip position from the hand's FK (anchored
-/// while the contact lasts, see `anchors.rs`): the point the controller drives (its x in
+/// while the contact lasts, see the library's `Anchors`): the point the controller drives (its x in
 /// Eq. 7), a fingertip radius away from the contact point on the surface. The attractors are
 /// then expressed for that point: x⁽¹⁾ = the fingertip at the contact, x⁽²⁾ = x⁽¹⁾ + (x⁽²⁾ − p_i) with the Eq. 16/17 offset computed at the contact point
 /// p_i. (Attractors at p_i itself would ask the controller to push the fingertip's centre onto
@@ -164,7 +154,6 @@ pub fn plan_message(
     out: &PlanOutput,
     fingers: &[Option<pb::Finger>],
     fingertips: &[Option<Vector3<f64>>],
-    coupled: impl Fn(usize) -> bool,
 ) -> pb::GraspPlan {
     let mut plan = pb::GraspPlan {
         grasp_matrix: Some(matrix(&out.grasp_matrix)),
@@ -193,7 +182,7 @@ pub fn plan_message(
                         x1: Some(pb::Vec3::from(&x1)),
                         x2: Some(pb::Vec3::from(&(x1 + (c.x2 - c.x1)))),
                         lambda: Some(pb::Vec3::from(&c.lambda)),
-                        coupled: coupled(i),
+                        coupled: true,
                     }
                 })
                 .collect();
@@ -218,6 +207,35 @@ pub fn plan_message(
         }
     }
     plan
+}
+
+/// The plan message of one re-solve of the plan stream: the LP's plan over the grasp's fingers,
+/// the detached fingers' uncoupled plans, then the stream's notes.
+pub fn stream_plan_message(plan: &StreamPlan) -> pb::GraspPlan {
+    let (output, fingers, fingertips, detached, notes) = match plan {
+        StreamPlan::Invalid(why) => return invalid_plan(why.clone()),
+        StreamPlan::Solved {
+            output,
+            fingers,
+            fingertips,
+            detached,
+            notes,
+        } => (output, fingers, fingertips, detached, notes),
+    };
+    let named: Vec<_> = fingers.iter().map(|&f| Some(pb::Finger::from(f))).collect();
+    let mut msg = plan_message(output, &named, fingertips);
+    msg.fingers.extend(detached.iter().map(|d| pb::FingerPlan {
+        finger: pb::Finger::from(d.finger) as i32,
+        x1: Some(pb::Vec3::from(&d.x1)),
+        x2: Some(pb::Vec3::from(&d.x2)),
+        lambda: Some(pb::Vec3::default()),
+        coupled: false,
+    }));
+    for n in notes {
+        msg.message.push_str("; ");
+        msg.message.push_str(n);
+    }
+    msg
 }
 
 #[cfg(test)]
