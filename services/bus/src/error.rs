@@ -34,6 +34,7 @@ pub enum BusError {
 }
 
 impl BusError {
+    #[cfg(feature = "session")]
     pub(crate) fn zenoh(e: impl std::fmt::Display) -> Self {
         BusError::Zenoh(e.to_string())
     }

@@ -13,18 +13,20 @@
 //! - [`testing`]: isolated loopback sessions for tests, every wait bounded.
 //!
 //! Without the default `session` feature only [`latest_slot`] and [`Percentiles`] remain: no
-//! zenoh, tokio or prost, so a library's real-time code can use the hand-over with no bus.
+//! zenoh, tokio or prost, so a library's real-time code can use the hand-over with no bus. The
+//! `wire` feature adds back the keys and the payload contract ([`BusMessage`]), still without
+//! zenoh or tokio.
 
 #[cfg(feature = "cli")]
 pub mod cli;
 #[cfg(feature = "session")]
 mod config;
-#[cfg(feature = "session")]
+#[cfg(feature = "wire")]
 mod error;
-#[cfg(feature = "session")]
+#[cfg(feature = "wire")]
 mod keys;
 mod latency;
-#[cfg(feature = "session")]
+#[cfg(feature = "wire")]
 mod message;
 #[cfg(feature = "session")]
 pub mod metrics;
@@ -43,6 +45,20 @@ pub mod testing;
 pub use latency::Percentiles;
 pub use slot::{SlotReader, SlotWriter, latest_slot};
 
+#[cfg(feature = "wire")]
+pub use wire::*;
+
+/// What the `wire` feature adds.
+#[cfg(feature = "wire")]
+mod wire {
+    pub use crate::error::{BusError, BusResult};
+    pub use crate::keys::{
+        FINGERS, Keys, ROOT, check_part, finger_chunk, is_command_key, message_type_of,
+        parse_finger, segmenter,
+    };
+    pub use crate::message::BusMessage;
+}
+
 #[cfg(feature = "session")]
 pub use session::*;
 
@@ -53,12 +69,6 @@ mod session {
         BusConfig, BusLayer, DEFAULT_HAND, DEFAULT_LISTEN, DEFAULT_MAX_MESSAGE_SIZE,
         DEFAULT_RENDEZVOUS, MIN_MAX_MESSAGE_SIZE, Mode,
     };
-    pub use crate::error::{BusError, BusResult};
-    pub use crate::keys::{
-        FINGERS, Keys, ROOT, check_part, finger_chunk, is_command_key, message_type_of,
-        parse_finger, segmenter,
-    };
-    pub use crate::message::BusMessage;
     pub use crate::node::{Node, NodeOptions, alive_services, decode_health};
     pub use crate::publisher::{Qos, TypedPublisher, wall_clock_ns};
     pub use crate::stats::{KeyStats, StatsRegistry};

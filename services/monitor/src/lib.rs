@@ -10,7 +10,9 @@
 //!   the only two commands (task goal, sim disturbance), behind the operator token ([`auth`]).
 //!
 //! No bus here: the `handsync-monitor` binary subscribes over zenoh and feeds the aggregator,
-//! so everything in this library is tested with plain messages.
+//! so everything in this library is tested with plain messages. The keys and message checks
+//! come from `handsync-bus` without its session (its `wire` feature); [`web`] (axum, tokio)
+//! is part of the `service` feature.
 
 pub mod aggregate;
 pub mod assets;
@@ -21,6 +23,7 @@ pub mod frame;
 pub mod geometry;
 pub mod services;
 pub mod telemetry;
+#[cfg(feature = "service")]
 pub mod web;
 
 pub use aggregate::Aggregator;
