@@ -15,39 +15,27 @@
 //! all) or in `HANDSYNC_BIN_DIR` (e.g. target/release); without them the test says SKIPPED.
 
 mod support;
-use support::{endpoint, service};
+use support::{endpoint, linked, service};
 
 use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use handsync_bus::testing::{listening_peer, within};
+use handsync_bus::testing::{ServiceProcess, listening_peer, within};
 use handsync_bus::{Node, NodeOptions};
 use handsync_proto::v1 as pb;
-use tokio::process::{Child, Command};
 
-fn spawn(bin: &Path, listen: &str, connect: &[&str], args: &[&str]) -> Child {
-    let mut c = Command::new(bin);
-    c.args(["--hand", "left", "--listen", listen]);
-    for e in connect {
-        c.args(["--connect", e]);
-    }
-    c.args(args)
-        .env_remove("HANDSYNC_CONFIG")
-        .env_remove("HANDSYNC_ZENOH_CONNECT")
-        .env_remove("HANDSYNC_ZENOH_LISTEN")
-        .env_remove("HANDSYNC_ZENOH_CONFIG")
-        .env_remove("HANDSYNC_SIM_COMMAND_TIMEOUT_MS")
-        .env(
-            "RUST_LOG",
-            std::env::var("FAILSAFE_LOG").unwrap_or_else(|_| "warn".into()),
-        )
-        .env("NO_COLOR", "1")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .kill_on_drop(true)
-        .spawn()
-        .unwrap_or_else(|e| panic!("spawn {}: {e}", bin.display()))
+fn spawn(bin: &Path, listen: &str, connect: &[&str], args: &[&str]) -> ServiceProcess {
+    ServiceProcess::spawn(
+        linked(bin, listen, connect, args)
+            .env_remove("HANDSYNC_SIM_COMMAND_TIMEOUT_MS")
+            .env(
+                "RUST_LOG",
+                std::env::var("FAILSAFE_LOG").unwrap_or_else(|_| "warn".into()),
+            )
+            .stdout(Stdio::null()),
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// `command timeouts N (zero torque X ms after the last valid command)` in the sim's detail.
@@ -180,8 +168,11 @@ async fn killing_the_controller_mid_grasp_zeroes_the_torque_at_the_plant_within_
         last_command = Some(c);
     }
 
-    controller.start_kill().expect("SIGKILL the controller");
-    let _ = within(Duration::from_secs(5), controller.wait()).await;
+    controller
+        .child()
+        .start_kill()
+        .expect("SIGKILL the controller");
+    let _ = within(Duration::from_secs(5), controller.child().wait()).await;
     let killed = Instant::now();
     // One more simulated second with no controller.
     tokio::time::sleep(Duration::from_secs(1)).await;
@@ -295,7 +286,8 @@ async fn killing_the_controller_mid_grasp_zeroes_the_torque_at_the_plant_within_
     assert_eq!(nonzero_after_zero, 0, "zero torque held with no controller");
     assert!(zero_states > 100, "{zero_states} zero-torque states in 1 s");
 
-    let status = handsync_bus::testing::terminate(&mut sim, Duration::from_secs(10))
+    let status = sim
+        .terminate(Duration::from_secs(10))
         .await
         .expect("the sim exits on SIGTERM");
     assert!(status.success());

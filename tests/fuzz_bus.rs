@@ -16,37 +16,26 @@
 //! binaries are looked up beside `handsync` or in `HANDSYNC_BIN_DIR`; without them: SKIPPED.
 
 mod support;
-use support::{endpoint, service};
+use support::{endpoint, linked, service};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use handsync_bus::testing::{free_port, listening_peer, within};
+use handsync_bus::testing::{ServiceProcess, free_port, listening_peer, within};
 use handsync_bus::{Keys, Node, NodeOptions};
 use handsync_proto::v1 as pb;
 use prost::Message;
-use tokio::process::{Child, Command};
 
-fn spawn(bin: &Path, listen: &str, connect: &[&str], args: &[&str]) -> Child {
-    let mut c = Command::new(bin);
-    c.args(["--hand", "left", "--listen", listen]);
-    for e in connect {
-        c.args(["--connect", e]);
-    }
-    c.args(args)
-        .env_remove("HANDSYNC_CONFIG")
-        .env_remove("HANDSYNC_ZENOH_CONNECT")
-        .env_remove("HANDSYNC_ZENOH_LISTEN")
-        .env_remove("HANDSYNC_ZENOH_CONFIG")
-        .env_remove("HANDSYNC_MONITOR_TOKEN")
-        .env("RUST_LOG", "error")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .kill_on_drop(true)
-        .spawn()
-        .unwrap_or_else(|e| panic!("spawn {}: {e}", bin.display()))
+fn spawn(bin: &Path, listen: &str, connect: &[&str], args: &[&str]) -> ServiceProcess {
+    ServiceProcess::spawn(
+        linked(bin, listen, connect, args)
+            .env_remove("HANDSYNC_MONITOR_TOKEN")
+            .env("RUST_LOG", "error")
+            .stdout(Stdio::null()),
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A small deterministic generator (xorshift64*): the same seed, the same payloads.
@@ -387,7 +376,10 @@ async fn fuzz(count: usize) {
     })
     .await
     .unwrap_or_else(|_| panic!("services up within 60 s: {up:?}"));
-    let rss0: Vec<Option<u64>> = children.iter().map(|c| c.id().and_then(rss_kb)).collect();
+    let rss0: Vec<Option<u64>> = children
+        .iter_mut()
+        .map(|c| c.child().id().and_then(rss_kb))
+        .collect();
 
     let targets: Vec<(&str, String, Kind)> = vec![
         ("sim", keys.joints_command(), Kind::TorqueCommand),
@@ -466,7 +458,7 @@ async fn fuzz(count: usize) {
     // Alive: no exit, and a fresh health from each.
     for (c, name) in children.iter_mut().zip(names) {
         assert!(
-            c.try_wait().expect("try_wait").is_none(),
+            c.exited().expect("try_wait").is_none(),
             "{name} exited under fuzzing"
         );
     }
@@ -482,7 +474,10 @@ async fn fuzz(count: usize) {
     })
     .await
     .expect("every service still reports health");
-    let rss1: Vec<Option<u64>> = children.iter().map(|c| c.id().and_then(rss_kb)).collect();
+    let rss1: Vec<Option<u64>> = children
+        .iter_mut()
+        .map(|c| c.child().id().and_then(rss_kb))
+        .collect();
 
     // A good message still works.
     while states.try_recv().is_ok() {}
@@ -591,7 +586,7 @@ async fn fuzz(count: usize) {
         }
     }
     for mut c in children {
-        let _ = handsync_bus::testing::terminate(&mut c, Duration::from_secs(10)).await;
+        let _ = c.terminate(Duration::from_secs(10)).await;
     }
 }
 

@@ -16,45 +16,38 @@
 //! all) or in `HANDSYNC_BIN_DIR`; without them the test says SKIPPED.
 
 mod support;
-use support::{endpoint, service};
+use support::{endpoint, linked, service};
 
 use std::path::{Path, PathBuf};
+use std::process::Stdio;
 use std::time::Duration;
 
-use handsync_bus::testing::{listening_peer, within};
+use handsync_bus::testing::{ServiceProcess, listening_peer, within};
 use handsync_bus::{Node, NodeOptions};
 use handsync_proto::v1 as pb;
 use tokio::io::AsyncReadExt;
-use tokio::process::{Child, Command};
 
 const SIM_SECONDS: f64 = 8.0;
 
-/// A service child listening on `listen` and linked to every endpoint in `connect` (peers do
-/// not route for each other, so each links to every peer it exchanges data with).
-fn spawn(bin: &Path, listen: &str, connect: &[&str], args: &[&str]) -> Child {
-    let mut c = Command::new(bin);
-    c.args(["--listen", listen]);
-    for e in connect {
-        c.args(["--connect", e]);
-    }
-    c.args(args)
-        // "grasp plan applied" is a debug line of the controller.
-        .env("RUST_LOG", "info,handsync_controller=debug")
-        .env("NO_COLOR", "1")
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .kill_on_drop(true)
-        .spawn()
-        .unwrap_or_else(|e| panic!("spawn {}: {e}", bin.display()))
+fn spawn(bin: &Path, listen: &str, connect: &[&str], args: &[&str]) -> ServiceProcess {
+    ServiceProcess::spawn(
+        linked(bin, listen, connect, args)
+            // "grasp plan applied" is a debug line of the controller.
+            .env("RUST_LOG", "info,handsync_controller=debug")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped()),
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
-async fn stop(mut child: Child) -> String {
-    handsync_bus::testing::sigterm(&child);
+/// SIGTERM, then what the service wrote to stderr until it exited (every wait bounded).
+async fn stop(mut service: ServiceProcess) -> String {
+    handsync_bus::testing::sigterm(service.child());
     let mut err = String::new();
-    if let Some(mut e) = child.stderr.take() {
+    if let Some(mut e) = service.child().stderr.take() {
         let _ = within(Duration::from_secs(10), e.read_to_string(&mut err)).await;
     }
-    let _ = within(Duration::from_secs(5), child.wait()).await;
+    let _ = within(Duration::from_secs(5), service.child().wait()).await;
     err
 }
 
@@ -110,17 +103,15 @@ async fn tactile_normals_feed_force_closure_plans_the_controller_holds_the_cuboi
     let tactile = spawn(&bins[1], &t, &[&s, &g, &observer], &[]);
     // Give the services a moment to link before the lockstep sim starts stepping.
     tokio::time::sleep(Duration::from_secs(2)).await;
-    let mut sim = Command::new(&bins[0])
-        .args(["--listen", &s, "--connect", &observer])
-        .args(["--connect", &t, "--connect", &g, "--connect", &c])
-        .args(["--stepping", "lockstep", "--scene", "cuboid"])
-        .args(["--lockstep-timeout-ms", "1000"])
-        .args(["--duration", &SIM_SECONDS.to_string()])
-        .env("RUST_LOG", "warn")
-        .kill_on_drop(true)
-        .spawn()
-        .expect("spawn handsync-sim");
-    let status = within(Duration::from_secs(180), sim.wait())
+    let mut sim = ServiceProcess::spawn(
+        linked(&bins[0], &s, &[&observer, &t, &g, &c], &[])
+            .args(["--stepping", "lockstep", "--scene", "cuboid"])
+            .args(["--lockstep-timeout-ms", "1000"])
+            .args(["--duration", &SIM_SECONDS.to_string()])
+            .env("RUST_LOG", "warn"),
+    )
+    .expect("spawn handsync-sim");
+    let status = within(Duration::from_secs(180), sim.child().wait())
         .await
         .expect("sim finishes its simulated seconds")
         .unwrap();

@@ -1,5 +1,5 @@
-//! What the cross-service tests share: where the service binaries are and a free loopback
-//! endpoint.
+//! What the cross-service tests share: where the service binaries are, a free loopback
+//! endpoint and a service's command linked to its peers.
 
 use std::path::{Path, PathBuf};
 
@@ -25,4 +25,22 @@ pub fn endpoint() -> String {
         "tcp/127.0.0.1:{}",
         handsync_bus::testing::free_port().unwrap()
     )
+}
+
+/// `bin` for hand `left` as a [`ServiceProcess`](handsync_bus::testing::ServiceProcess)
+/// command, listening on `listen` and linked to every endpoint in `connect` (peers do not
+/// route for each other, so each links to every peer it exchanges data with), then `args`.
+pub fn linked(
+    bin: &Path,
+    listen: &str,
+    connect: &[&str],
+    args: &[&str],
+) -> tokio::process::Command {
+    let mut c = handsync_bus::testing::ServiceProcess::command(bin);
+    c.args(["--hand", "left", "--listen", listen]);
+    for e in connect {
+        c.args(["--connect", e]);
+    }
+    c.args(args);
+    c
 }

@@ -10,7 +10,8 @@
 //!   burst and dropped; never a panic.
 //! - [`latest_slot`]: the wait-free latest-value hand-over to a real-time loop.
 //! - [`metrics`]: the node's counters and a service's own gauges in Prometheus text format.
-//! - [`testing`]: isolated loopback sessions for tests, every wait bounded.
+//! - [`testing`]: isolated loopback sessions for tests, every wait bounded, and
+//!   [`testing::ServiceProcess`], a service binary under test on such a bus.
 //!
 //! Without the default `session` feature only [`latest_slot`] and [`Percentiles`] remain: no
 //! zenoh, tokio or prost, so a library's real-time code can use the hand-over with no bus. The

@@ -1,10 +1,14 @@
 //! Isolated loopback sessions for tests: explicit `tcp/127.0.0.1` endpoints on ports the OS
-//! picks, multicast and gossip scouting off, every wait bounded.
+//! picks, multicast and gossip scouting off, every wait bounded; and [`ServiceProcess`], a
+//! service binary under test on such a bus.
 
 use crate::config::{BusConfig, BusLayer, Mode};
 use crate::error::{BusError, BusResult};
+use crate::keys::Keys;
+use std::ffi::OsStr;
 use std::future::Future;
-use std::time::Duration;
+use std::process::{ExitStatus, Stdio};
+use std::time::{Duration, Instant};
 
 /// Sends SIGTERM (the clean stop every service handles) to `child`. `false` when it was
 /// already reaped or the signal could not be sent.
@@ -147,4 +151,150 @@ pub async fn wait_until(limit: Duration, mut cond: impl AsyncFnMut() -> bool) ->
         }
     })
     .await
+}
+
+/// The environment variables of the bus configuration a child must not inherit from the user
+/// (a config file, a hand, endpoints, a mode).
+const BUS_ENV: [&str; 6] = [
+    "HANDSYNC_CONFIG",
+    "HANDSYNC_HAND",
+    "HANDSYNC_ZENOH_MODE",
+    "HANDSYNC_ZENOH_CONNECT",
+    "HANDSYNC_ZENOH_LISTEN",
+    "HANDSYNC_ZENOH_CONFIG",
+];
+
+/// How long a dropped [`ServiceProcess`] gets to exit after SIGTERM before it is killed.
+pub const DROP_WAIT: Duration = Duration::from_secs(5);
+
+/// A service binary under test: spawned with the bus configuration cleared from its
+/// environment (no config file, hand or endpoints from the user; multicast scouting off, so it
+/// listens on a loopback port the OS picks unless told otherwise) and stdin closed; on drop it
+/// gets SIGTERM and is reaped within [`DROP_WAIT`], then killed.
+#[derive(Debug)]
+pub struct ServiceProcess {
+    child: tokio::process::Child,
+}
+
+impl ServiceProcess {
+    /// `bin` as a command with the bus isolation set: add the test's own arguments
+    /// (`--connect`, `--listen`, …) and environment, then [`ServiceProcess::spawn`] it.
+    pub fn command(bin: impl AsRef<OsStr>) -> tokio::process::Command {
+        let mut cmd = tokio::process::Command::new(bin);
+        for k in BUS_ENV {
+            cmd.env_remove(k);
+        }
+        cmd.env("HANDSYNC_ZENOH_MULTICAST", "false")
+            .env("NO_COLOR", "1")
+            .stdin(Stdio::null())
+            .kill_on_drop(true);
+        cmd
+    }
+
+    /// Starts `cmd` (made by [`ServiceProcess::command`]).
+    pub fn spawn(cmd: &mut tokio::process::Command) -> BusResult<Self> {
+        let program = cmd.as_std().get_program().to_string_lossy().into_owned();
+        cmd.spawn()
+            .map(|child| Self { child })
+            .map_err(|e| BusError::Process(format!("spawn {program}: {e}")))
+    }
+
+    /// The child process (its pipes, its pid).
+    pub fn child(&mut self) -> &mut tokio::process::Child {
+        &mut self.child
+    }
+
+    /// The exit status, if it has exited (without waiting).
+    pub fn exited(&mut self) -> BusResult<Option<ExitStatus>> {
+        self.child
+            .try_wait()
+            .map_err(|e| BusError::Process(e.to_string()))
+    }
+
+    /// Waits until the service's liveliness token `alive/<service>/<instance>` (for `keys`'
+    /// hand) is seen from `session`, at most `limit`; an error if the process exits first.
+    pub async fn wait_alive(
+        &mut self,
+        session: &zenoh::Session,
+        keys: &Keys,
+        service: &str,
+        instance: &str,
+        limit: Duration,
+    ) -> BusResult<()> {
+        let key = keys.alive(service, instance)?;
+        let deadline = Instant::now() + limit;
+        loop {
+            if let Some(status) = self.exited()? {
+                return Err(BusError::Process(format!(
+                    "{service}/{instance} exited ({status}) before it was alive"
+                )));
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Err(BusError::Timeout(limit));
+            }
+            let replies = session
+                .liveliness()
+                .get(key.as_str())
+                .timeout(left.min(Duration::from_millis(500)))
+                .await
+                .map_err(BusError::zenoh)?;
+            if let Ok(Ok(reply)) = within(left, replies.recv_async()).await
+                && reply.result().is_ok()
+            {
+                return Ok(());
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+
+    /// SIGTERM, then the exit status within `limit` ([`terminate`]).
+    pub async fn terminate(&mut self, limit: Duration) -> BusResult<ExitStatus> {
+        terminate(&mut self.child, limit).await
+    }
+}
+
+impl Drop for ServiceProcess {
+    fn drop(&mut self) {
+        if !matches!(self.child.try_wait(), Ok(None)) {
+            return;
+        }
+        if sigterm(&self.child) {
+            let deadline = Instant::now() + DROP_WAIT;
+            while Instant::now() < deadline {
+                if !matches!(self.child.try_wait(), Ok(None)) {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+        let _ = self.child.start_kill();
+        let _ = self.child.try_wait();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_process_that_exits_is_never_alive_and_a_dropped_one_is_reaped() {
+        let (session, _) = listening_peer().await.unwrap();
+        let keys = Keys::new("left").unwrap();
+        let mut gone = ServiceProcess::spawn(&mut ServiceProcess::command("true")).unwrap();
+        let e = gone
+            .wait_alive(&session, &keys, "none", "0", DEFAULT_WAIT)
+            .await
+            .unwrap_err();
+        assert!(matches!(e, BusError::Process(_)), "{e}");
+
+        let mut sleeper =
+            ServiceProcess::spawn(ServiceProcess::command("sleep").arg("30")).unwrap();
+        let pid = sleeper.child().id().unwrap() as libc::pid_t;
+        let t0 = Instant::now();
+        drop(sleeper);
+        assert!(t0.elapsed() < DROP_WAIT, "SIGTERM ends it before the bound");
+        // SAFETY: signal 0 only checks whether the (reaped) pid still exists.
+        assert_ne!(unsafe { libc::kill(pid, 0) }, 0, "reaped");
+    }
 }

@@ -12,10 +12,11 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use handsync_bus::testing::{connected_peer_when_listening, free_port, listening_peer, within};
+use handsync_bus::testing::{
+    ServiceProcess, connected_peer_when_listening, free_port, listening_peer, within,
+};
 use handsync_bus::{Node, NodeOptions};
 use handsync_proto::v1 as pb;
-use tokio::process::Command;
 
 fn sim_binary() -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("HANDSYNC_SIM_BIN") {
@@ -36,7 +37,7 @@ const SIM_SECONDS: f64 = 8.0;
 const MID_APPROACH_Z: f64 = 0.6;
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sim_and_controller_grasp_the_cuboid_in_sync() {
-    let Some(sim) = sim_binary() else {
+    let Some(sim_bin) = sim_binary() else {
         eprintln!(
             "SKIPPED: handsync-sim not built (cargo build -p handsync-sim) and HANDSYNC_SIM_BIN unset"
         );
@@ -45,17 +46,17 @@ async fn sim_and_controller_grasp_the_cuboid_in_sync() {
     // Peers do not route for each other: everyone links to everyone (observer, sim, controller).
     let (session, observer) = listening_peer().await.expect("observer peer");
     let endpoint = format!("tcp/127.0.0.1:{}", free_port().unwrap());
-    let mut sim_child = Command::new(&sim)
-        .args(["--listen", &endpoint, "--connect", &observer])
-        .args(["--stepping", "lockstep", "--scene", "cuboid"])
-        // Wait for every answer (up to 1 s) so the run is deterministic however loaded the
-        // machine is: a timeout would hold the previous command for a period.
-        .args(["--lockstep-timeout-ms", "1000"])
-        .args(["--duration", &SIM_SECONDS.to_string()])
-        .env("RUST_LOG", "warn")
-        .kill_on_drop(true)
-        .spawn()
-        .expect("spawn handsync-sim");
+    let mut sim = ServiceProcess::spawn(
+        ServiceProcess::command(&sim_bin)
+            .args(["--listen", &endpoint, "--connect", &observer])
+            .args(["--stepping", "lockstep", "--scene", "cuboid"])
+            // Wait for every answer (up to 1 s) so the run is deterministic however loaded the
+            // machine is: a timeout would hold the previous command for a period.
+            .args(["--lockstep-timeout-ms", "1000"])
+            .args(["--duration", &SIM_SECONDS.to_string()])
+            .env("RUST_LOG", "warn"),
+    )
+    .expect("spawn handsync-sim");
     let node = Node::with_session(session, "left", "observer", "test", NodeOptions::default())
         .await
         .unwrap();
@@ -70,23 +71,17 @@ async fn sim_and_controller_grasp_the_cuboid_in_sync() {
         .unwrap();
     let models = std::env::temp_dir().join(format!("handsync-ctrl-e2e-{}", std::process::id()));
     let listen = format!("tcp/127.0.0.1:{}", free_port().unwrap());
-    let mut ctrl = Command::new(env!("CARGO_BIN_EXE_handsync-controller"))
-        .args([
-            "--connect",
-            &endpoint,
-            "--listen",
-            &listen,
-            "--status-every",
-            "0",
-        ])
-        // Lockstep: the sim waits for every answer (below), so wall-clock staleness is not what
-        // this test is about; a loaded machine can take longer than 100 ms for a step.
-        .args(["--stale-periods", "5000"])
-        .env("HANDSYNC_MODELS_DIR", &models)
-        .env("RUST_LOG", "warn")
-        .kill_on_drop(true)
-        .spawn()
-        .expect("spawn handsync-controller");
+    let mut ctrl = ServiceProcess::spawn(
+        ServiceProcess::command(env!("CARGO_BIN_EXE_handsync-controller"))
+            .args(["--connect", &endpoint, "--listen", &listen])
+            .args(["--status-every", "0"])
+            // Lockstep: the sim waits for every answer (below), so wall-clock staleness is not what
+            // this test is about; a loaded machine can take longer than 100 ms for a step.
+            .args(["--stale-periods", "5000"])
+            .env("HANDSYNC_MODELS_DIR", &models)
+            .env("RUST_LOG", "warn"),
+    )
+    .expect("spawn handsync-controller");
     // A second observer session linked straight to the controller, for its telemetry.
     let ctrl_session = connected_peer_when_listening(&listen, Duration::from_secs(10))
         .await
@@ -104,12 +99,12 @@ async fn sim_and_controller_grasp_the_cuboid_in_sync() {
         .subscribe_channel::<pb::ControllerTelemetry>(&keys.controller_telemetry(), 8192)
         .await
         .unwrap();
-    let status = within(Duration::from_secs(60), sim_child.wait())
+    let status = within(Duration::from_secs(60), sim.child().wait())
         .await
         .expect("sim finishes its simulated seconds")
         .unwrap();
     assert!(status.success());
-    let _ = handsync_bus::testing::terminate(&mut ctrl, Duration::from_secs(5)).await;
+    let _ = ctrl.terminate(Duration::from_secs(5)).await;
     let _ = std::fs::remove_dir_all(&models);
 
     let mut last_active = None;

@@ -178,6 +178,6 @@ async fn solve_queries_satisfy_every_constraint_and_match_the_library() {
         "README's worked example: eta {eta}"
     );
 
-    let status = terminate(&mut svc.child).await;
+    let status = terminate(&mut svc).await;
     assert!(status.success(), "exit status {status}");
 }

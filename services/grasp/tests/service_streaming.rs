@@ -214,6 +214,6 @@ async fn plans_stream_then_go_stale_when_contacts_stop() {
     assert!(invalid.fingers.is_empty());
 
     publisher.abort();
-    let status = terminate(&mut svc.child).await;
+    let status = terminate(&mut svc).await;
     assert!(status.success(), "exit status {status}");
 }

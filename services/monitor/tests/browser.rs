@@ -321,5 +321,8 @@ async fn dashboard_in_headless_chromium() {
     let _ = std::fs::remove_dir_all(&profile);
     scene.abort();
     controller.stop().await.unwrap();
-    mon.child.kill().await.unwrap();
+    mon.process
+        .terminate(DEFAULT_WAIT)
+        .await
+        .expect("the monitor stops on SIGTERM");
 }

@@ -255,7 +255,10 @@ async fn dashboard_streams_the_bus_accepts_commands_and_exports_metrics() {
     let _ = ws.send(Message::Close(None)).await;
     scene.abort();
     controller.stop().await.unwrap();
-    mon.child.kill().await.unwrap();
+    mon.process
+        .terminate(DEFAULT_WAIT)
+        .await
+        .expect("the monitor stops on SIGTERM");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -279,5 +282,8 @@ async fn without_a_token_the_monitor_is_read_only() {
     }
     let (s, _) = http(&mon.http, "GET", "/", &[], "").await;
     assert_eq!(s, 200);
-    mon.child.kill().await.unwrap();
+    mon.process
+        .terminate(DEFAULT_WAIT)
+        .await
+        .expect("the monitor stops on SIGTERM");
 }

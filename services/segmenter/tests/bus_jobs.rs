@@ -81,8 +81,8 @@ async fn killed_worker_mid_job_still_gives_the_single_worker_result() {
     // Mid-job: at least one trial finished, more to run.
     let _ = read_until(&mut lines, "1/8 trials").await;
     let victim = if coordinator == "wa" { &mut b } else { &mut a };
-    victim.start_kill().expect("kill");
-    let _ = victim.wait().await;
+    victim.child().start_kill().expect("kill");
+    let _ = victim.child().wait().await;
     let rest = read_until(&mut lines, "DONE").await;
     assert!(exit_ok(&mut sub).await, "submit failed: {rest:#?}");
     let persisted = dir.join("kill1.json");
@@ -277,10 +277,7 @@ async fn malformed_jobs_get_a_clear_error() {
     assert_eq!(p.job_id, "psi-only");
     assert_eq!(p.state, pb::JobState::Queued as i32);
     wait_file(&dir.join("psi-only.json")).await;
-    assert!(
-        a.try_wait().unwrap().is_none(),
-        "the service must still run"
-    );
+    assert!(a.exited().unwrap().is_none(), "the service must still run");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

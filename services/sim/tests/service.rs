@@ -2,7 +2,9 @@
 //! MuJoCo exactly, bad commands are rejected and counted while the sim keeps running, and the
 //! sensor streams come at their rates in simulated time.
 
-use handsync_bus::testing::{DEFAULT_WAIT, free_port, listening_peer, wait_until, within};
+use handsync_bus::testing::{
+    DEFAULT_WAIT, ServiceProcess, free_port, listening_peer, wait_until, within,
+};
 use handsync_bus::{Keys, Node, NodeOptions, Qos, TypedPublisher};
 use handsync_proto::{
     Clock, ContactFrame, ContactStatus, Header, Health, JointState, ObjectState, TactileFrame,
@@ -12,7 +14,6 @@ use handsync_sim::{GravityPose, Plant, PlantOptions, SceneConfig};
 use prost::Message;
 use std::process::Stdio;
 use std::time::Duration;
-use tokio::process::{Child, Command};
 
 /// A constant torque: flexes every finger; joint 0 and the thumb's base beyond the motor
 /// limits, so the plant has to clamp them.
@@ -20,26 +21,20 @@ const TAU: [f64; 16] = [
     5.0, 0.25, 0.2, 0.15, 0.0, 0.25, 0.2, 0.15, 0.0, 0.25, 0.2, 0.15, -5.0, 0.2, 0.2, 0.15,
 ];
 
-fn spawn_sim(endpoint: &str, args: &[&str]) -> Child {
+fn spawn_sim(endpoint: &str, args: &[&str]) -> ServiceProcess {
     let listen = format!("tcp/127.0.0.1:{}", free_port().expect("a free port"));
-    Command::new(env!("CARGO_BIN_EXE_handsync-sim"))
-        .args(["--hand", "left", "--connect", endpoint, "--listen", &listen])
-        // The test node's publishers stamp their headers `simtest/ctl`.
-        .args(["--controller-source", "simtest/ctl"])
-        .args(args)
-        .env_remove("HANDSYNC_CONFIG")
-        .env_remove("HANDSYNC_HAND")
-        .env_remove("HANDSYNC_ZENOH_CONNECT")
-        .env_remove("HANDSYNC_ZENOH_LISTEN")
-        .env_remove("HANDSYNC_ZENOH_CONFIG")
-        .env_remove("HANDSYNC_SIM_COMMAND_TIMEOUT_MS")
-        .env_remove("HANDSYNC_SIM_CONTROLLER_SOURCE")
-        .env("RUST_LOG", "error")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .kill_on_drop(true)
-        .spawn()
-        .expect("handsync-sim starts")
+    ServiceProcess::spawn(
+        ServiceProcess::command(env!("CARGO_BIN_EXE_handsync-sim"))
+            .args(["--hand", "left", "--connect", endpoint, "--listen", &listen])
+            // The test node's publishers stamp their headers `simtest/ctl`.
+            .args(["--controller-source", "simtest/ctl"])
+            .args(args)
+            .env_remove("HANDSYNC_SIM_COMMAND_TIMEOUT_MS")
+            .env_remove("HANDSYNC_SIM_CONTROLLER_SOURCE")
+            .env("RUST_LOG", "error")
+            .stdout(Stdio::null()),
+    )
+    .expect("handsync-sim starts")
 }
 
 async fn test_node() -> (Node, String, Keys) {
@@ -55,8 +50,8 @@ fn sim_seconds(h: &Option<Header>) -> f64 {
     h.as_ref().map_or(f64::NAN, |h| h.stamp_ns as f64 * 1e-9)
 }
 
-async fn exit_code(child: &mut Child, limit: Duration) -> Option<i32> {
-    within(limit, child.wait())
+async fn exit_code(sim: &mut ServiceProcess, limit: Duration) -> Option<i32> {
+    within(limit, sim.child().wait())
         .await
         .expect("the sim exits in time")
         .expect("wait")
@@ -77,7 +72,7 @@ async fn lockstep_joint_states_follow_mujoco_step_for_step() {
         .await
         .expect("publisher");
     let duration = 0.3;
-    let mut child = spawn_sim(
+    let mut sim = spawn_sim(
         &endpoint,
         &[
             "--scene",
@@ -117,7 +112,7 @@ async fn lockstep_joint_states_follow_mujoco_step_for_step() {
             got.last().map(|js| sim_seconds(&js.header))
         )
     });
-    assert_eq!(exit_code(&mut child, DEFAULT_WAIT).await, Some(0));
+    assert_eq!(exit_code(&mut sim, DEFAULT_WAIT).await, Some(0));
 
     let dt = 0.001;
     let step_of = |js: &JointState| (sim_seconds(&js.header) / dt).round() as usize;
@@ -249,7 +244,7 @@ async fn bad_commands_are_rejected_and_counted_and_the_sim_keeps_running() {
         .publisher::<TorqueCommand>(&keys.joints_command(), Qos::Reliable)
         .await
         .expect("publisher");
-    let mut child = spawn_sim(&endpoint, &["--scene", "hand", "--stepping", "realtime"]);
+    let mut sim = spawn_sim(&endpoint, &["--scene", "hand", "--stepping", "realtime"]);
     within(DEFAULT_WAIT, states.recv())
         .await
         .expect("a first state");
@@ -315,17 +310,11 @@ async fn bad_commands_are_rejected_and_counted_and_the_sim_keeps_running() {
     .expect("the good command is applied");
     assert!(applied.measured_torque[0] > 0.0 && applied.measured_torque[0] < 9.0);
 
-    let pid = child.id().expect("pid").to_string();
-    let killed = std::process::Command::new("kill")
-        .args(["-TERM", &pid])
-        .status()
-        .expect("kill");
-    assert!(killed.success());
-    assert_eq!(
-        exit_code(&mut child, Duration::from_secs(5)).await,
-        Some(0),
-        "exits 0 within 5 s of SIGTERM"
-    );
+    let status = sim
+        .terminate(Duration::from_secs(5))
+        .await
+        .expect("exits within 5 s of SIGTERM");
+    assert_eq!(status.code(), Some(0), "exits 0 on SIGTERM");
 }
 
 /// (c) Object pose at 250 Hz, tactile frames at 60 Hz per finger and contacts at 60 Hz, counted
@@ -345,7 +334,7 @@ async fn sensor_streams_come_at_their_rates_in_simulated_time() {
         .subscribe_channel::<ContactFrame>(&keys.debug_contact_all(), 8192)
         .await
         .expect("subscribe");
-    let mut child = spawn_sim(
+    let mut sim = spawn_sim(
         &endpoint,
         &[
             "--scene",
@@ -358,10 +347,7 @@ async fn sensor_streams_come_at_their_rates_in_simulated_time() {
             "2.0",
         ],
     );
-    assert_eq!(
-        exit_code(&mut child, Duration::from_secs(20)).await,
-        Some(0)
-    );
+    assert_eq!(exit_code(&mut sim, Duration::from_secs(20)).await, Some(0));
     tokio::time::sleep(Duration::from_millis(200)).await;
     let window = |h: &Option<Header>| (1.0 - 1e-9..1.5 - 1e-9).contains(&sim_seconds(h));
 
@@ -427,7 +413,7 @@ async fn the_object_is_released_only_after_active_commands() {
             .publisher::<TorqueCommand>(&keys.joints_command(), Qos::Control)
             .await
             .expect("publisher");
-        let mut child = spawn_sim(
+        let mut sim = spawn_sim(
             &endpoint,
             &[
                 "--scene",
@@ -466,7 +452,7 @@ async fn the_object_is_released_only_after_active_commands() {
                         last = [p.x, p.y, p.z];
                         first.get_or_insert(last);
                     }
-                    _ = child.wait() => break,
+                    _ = sim.child().wait() => break,
                 }
             }
         })
@@ -519,7 +505,7 @@ async fn no_valid_command_for_the_timeout_zeroes_the_torque() {
         .publisher::<TorqueCommand>(&keys.joints_command(), Qos::Control)
         .await
         .expect("publisher");
-    let mut child = spawn_sim(&endpoint, &["--scene", "hand", "--stepping", "realtime"]);
+    let sim = spawn_sim(&endpoint, &["--scene", "hand", "--stepping", "realtime"]);
     within(DEFAULT_WAIT, states.recv())
         .await
         .expect("a first state");
@@ -616,8 +602,7 @@ async fn no_valid_command_for_the_timeout_zeroes_the_torque() {
     })
     .await
     .expect("commands are applied again");
-    let _ = child.start_kill();
-    let _ = within(Duration::from_secs(5), child.wait()).await;
+    drop(sim);
 }
 
 /// (f) Freshness across a controller restart: a new session (sequence from 1 again, stamped
@@ -639,7 +624,7 @@ async fn a_restarted_controller_is_followed_and_a_replayed_session_is_not() {
         .await
         .expect("publisher");
     // A long fail-safe timeout: this test is about which commands are applied.
-    let mut child = spawn_sim(
+    let sim = spawn_sim(
         &endpoint,
         &[
             "--scene",
@@ -709,8 +694,7 @@ async fn a_restarted_controller_is_followed_and_a_replayed_session_is_not() {
     .await
     .expect("health counts the replayed commands rejected");
     assert!(!h.detail.contains("stale 0"), "{}", h.detail);
-    let _ = child.start_kill();
-    let _ = within(Duration::from_secs(5), child.wait()).await;
+    drop(sim);
 }
 
 /// (g) A 1e30 N push over the bus is rejected (counted in health), the sim keeps stepping; a
@@ -730,7 +714,7 @@ async fn an_absurd_disturbance_is_rejected_and_the_sim_steps_on() {
         .publisher::<handsync_proto::Disturbance>(&keys.sim_disturbance(), Qos::Reliable)
         .await
         .expect("publisher");
-    let mut child = spawn_sim(&endpoint, &["--scene", "cuboid", "--stepping", "realtime"]);
+    let mut sim = spawn_sim(&endpoint, &["--scene", "cuboid", "--stepping", "realtime"]);
     within(DEFAULT_WAIT, states.recv())
         .await
         .expect("a first state");
@@ -777,10 +761,6 @@ async fn an_absurd_disturbance_is_rejected_and_the_sim_steps_on() {
     .await
     .expect("the sim steps on");
     assert!(later.position.iter().all(|q| q.is_finite()));
-    assert!(
-        child.try_wait().expect("wait").is_none(),
-        "the sim still runs"
-    );
-    let _ = child.start_kill();
-    let _ = within(Duration::from_secs(5), child.wait()).await;
+    assert!(sim.exited().expect("wait").is_none(), "the sim still runs");
+    drop(sim);
 }

@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use handsync_bus::testing::{free_port, listening_peer, wait_until};
+use handsync_bus::testing::{ServiceProcess, free_port, listening_peer, wait_until};
 use handsync_bus::{FINGERS, Keys};
 use handsync_hand::biotac::{BiotacContact, BiotacModel, BiotacParams};
 use handsync_hand::{Finger as HandFinger, HandModel};
@@ -18,16 +18,16 @@ async fn publishes_contact_frames_per_finger() {
     let (session, endpoint) = listening_peer().await.unwrap();
     let hand_name = format!("tactiletest{}", std::process::id());
     let keys = Keys::new(&hand_name).unwrap();
-    let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_handsync-tactile"))
-        .args(["--hand", &hand_name, "--connect", &endpoint])
-        .args([
-            "--listen",
-            &format!("tcp/127.0.0.1:{}", free_port().unwrap()),
-        ])
-        .env("RUST_LOG", "warn")
-        .kill_on_drop(true)
-        .spawn()
-        .unwrap();
+    let mut tactile = ServiceProcess::spawn(
+        ServiceProcess::command(env!("CARGO_BIN_EXE_handsync-tactile"))
+            .args(["--hand", &hand_name, "--connect", &endpoint])
+            .args([
+                "--listen",
+                &format!("tcp/127.0.0.1:{}", free_port().unwrap()),
+            ])
+            .env("RUST_LOG", "warn"),
+    )
+    .unwrap();
 
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel::<ContactFrame>();
     let _sub = session
@@ -138,7 +138,8 @@ async fn publishes_contact_frames_per_finger() {
     let err = n.angle(&truth).to_degrees();
     assert!(err < 20.0, "palm-frame normal {err:.1}° off");
 
-    let status = handsync_bus::testing::terminate(&mut child, Duration::from_secs(5))
+    let status = tactile
+        .terminate(Duration::from_secs(5))
         .await
         .expect("exits within 5 s of SIGTERM");
     assert!(status.success(), "{status}");

@@ -5,11 +5,10 @@
 
 use std::time::Duration;
 
-use handsync_bus::testing::{free_port, listening_peer, within};
+use handsync_bus::testing::{ServiceProcess, free_port, listening_peer, within};
 use handsync_bus::{Keys, Node, NodeOptions, Qos, TypedPublisher, TypedSubscriber};
 use handsync_hand::{Finger, HandModel};
 use handsync_proto::v1 as pb;
-use tokio::process::{Child, Command};
 use tokio::sync::mpsc::Receiver;
 
 pub const WAIT: Duration = Duration::from_secs(10);
@@ -63,7 +62,7 @@ pub struct Plant {
     pub state: TypedPublisher<pb::JointState>,
     pub object: TypedPublisher<pb::ObjectState>,
     pub commands: Receiver<(String, pb::TorqueCommand)>,
-    pub child: Child,
+    pub process: ServiceProcess,
     _commands_sub: TypedSubscriber,
     pub models_dir: std::path::PathBuf,
 }
@@ -94,25 +93,16 @@ impl Plant {
             free_port().expect("port")
         ));
         let listen = format!("tcp/127.0.0.1:{}", free_port().expect("port"));
-        let child = Command::new(env!("CARGO_BIN_EXE_handsync-controller"))
-            .args([
-                "--hand",
-                "left",
-                "--connect",
-                &endpoint,
-                "--listen",
-                &listen,
-            ])
-            .args(["--status-every", "0"])
+        let mut cmd = ServiceProcess::command(env!("CARGO_BIN_EXE_handsync-controller"));
+        cmd.args(["--hand", "left", "--connect", &endpoint])
+            .args(["--listen", &listen, "--status-every", "0"])
             // The stand-in plant (q̈ = 20 τ − 2 q̇, a joint 100× heavier than the Allegro's)
             // is tuned for Λ = 0.05; the default rate is tuned for the simulated hand.
             .args(["--adaptation-rate", "0.05"])
             .args(extra)
             .env("HANDSYNC_MODELS_DIR", &models_dir)
-            .env("RUST_LOG", "warn")
-            .kill_on_drop(true)
-            .spawn()
-            .expect("spawn handsync-controller");
+            .env("RUST_LOG", "warn");
+        let process = ServiceProcess::spawn(&mut cmd).expect("spawn handsync-controller");
         Plant {
             node,
             keys,
@@ -120,7 +110,7 @@ impl Plant {
             state,
             object,
             commands,
-            child,
+            process,
             _commands_sub: commands_sub,
             models_dir,
         }
@@ -195,7 +185,9 @@ impl Plant {
     }
 
     pub async fn stop(mut self) -> Option<i32> {
-        let status = handsync_bus::testing::terminate(&mut self.child, Duration::from_secs(5))
+        let status = self
+            .process
+            .terminate(Duration::from_secs(5))
             .await
             .expect("controller exits within 5 s after SIGTERM");
         let _ = std::fs::remove_dir_all(&self.models_dir);

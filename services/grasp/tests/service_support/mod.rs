@@ -2,42 +2,40 @@
 //! loopback bus, queries, and an independent check of a returned plan's LP constraints.
 #![allow(dead_code)]
 
-use std::process::{ExitStatus, Stdio};
+use std::process::ExitStatus;
 use std::time::Duration;
 
-use handsync_bus::testing::{DEFAULT_WAIT, listening_peer, within};
+use handsync_bus::testing::{DEFAULT_WAIT, ServiceProcess, listening_peer, within};
 use handsync_bus::zenoh;
 use handsync_grasp::ContactFrame;
 use handsync_proto::v1 as pb;
 use nalgebra::{DMatrix, DVector, Vector3};
 use prost::Message;
-use tokio::process::{Child, Command};
 
 /// Constraint tolerance (clarabel's tolerances are 1e-8).
 pub const TOL: f64 = 1e-6;
 
 /// The service under test and the test's own session on the same loopback bus.
 pub struct Service {
-    pub child: Child,
+    pub process: ServiceProcess,
     pub session: zenoh::Session,
 }
 
-/// Starts the binary connected to a fresh listening peer (listening nowhere itself).
+/// Starts the binary connected to a fresh listening peer, once its liveliness token is up.
 pub async fn start(extra: &[&str]) -> Service {
     let (session, endpoint) = listening_peer().await.expect("loopback peer");
-    let child = Command::new(env!("CARGO_BIN_EXE_handsync-grasp"))
-        .args(["--hand", "left", "--connect", &endpoint])
-        .args(extra)
-        .env("HANDSYNC_ZENOH_LISTEN", "")
-        .env("HANDSYNC_ZENOH_MULTICAST", "false")
-        .env_remove("HANDSYNC_CONFIG")
-        .env_remove("HANDSYNC_ZENOH_CONFIG")
-        .env("RUST_LOG", "warn")
-        .stdin(Stdio::null())
-        .kill_on_drop(true)
-        .spawn()
-        .expect("spawning handsync-grasp");
-    Service { child, session }
+    let mut process = ServiceProcess::spawn(
+        ServiceProcess::command(env!("CARGO_BIN_EXE_handsync-grasp"))
+            .args(["--hand", "left", "--connect", &endpoint])
+            .args(extra)
+            .env("RUST_LOG", "warn"),
+    )
+    .expect("spawning handsync-grasp");
+    process
+        .wait_alive(&session, &keys(), "grasp", "0", DEFAULT_WAIT)
+        .await
+        .expect("handsync-grasp alive");
+    Service { process, session }
 }
 
 pub fn keys() -> handsync_bus::Keys {
@@ -146,8 +144,9 @@ pub fn check_constraints(plan: &pb::GraspPlan) -> f64 {
 }
 
 /// SIGTERM, then the exit status (must come within 5 s).
-pub async fn terminate(child: &mut Child) -> ExitStatus {
-    handsync_bus::testing::terminate(child, Duration::from_secs(5))
+pub async fn terminate(svc: &mut Service) -> ExitStatus {
+    svc.process
+        .terminate(Duration::from_secs(5))
         .await
         .expect("exit within 5 s after SIGTERM")
 }

@@ -3,13 +3,12 @@
 
 #![allow(dead_code)]
 
-use handsync_bus::testing::{free_port, within};
+use handsync_bus::testing::{ServiceProcess, free_port, within};
 use handsync_bus::{Keys, Node, NodeOptions, Qos};
 use handsync_proto::v1 as pb;
 use std::process::Stdio;
 use std::time::Duration;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
-use tokio::process::{Child, Command};
 
 pub const MONITOR: &str = env!("CARGO_BIN_EXE_handsync-monitor");
 pub const HAND: &str = "left";
@@ -17,7 +16,7 @@ pub const TOKEN: &str = "test-operator-token";
 
 /// A running monitor.
 pub struct Monitor {
-    pub child: Child,
+    pub process: ServiceProcess,
     pub http: String,
     pub metrics: String,
 }
@@ -34,11 +33,12 @@ pub async fn peers(n: usize) -> (Vec<zenoh::Session>, Vec<String>) {
     (sessions, endpoints)
 }
 
-/// Starts the monitor connected to `endpoints` only, on free ports.
+/// Starts the monitor connected to `endpoints` only, on free ports; returns once the
+/// dashboard listens.
 pub async fn spawn_monitor(endpoints: &[String], token: Option<&str>) -> Monitor {
     let http = format!("127.0.0.1:{}", free_port().unwrap());
     let metrics = format!("127.0.0.1:{}", free_port().unwrap());
-    let mut cmd = Command::new(MONITOR);
+    let mut cmd = ServiceProcess::command(MONITOR);
     for e in endpoints {
         cmd.args(["--connect", e]);
     }
@@ -56,16 +56,13 @@ pub async fn spawn_monitor(endpoints: &[String], token: Option<&str>) -> Monitor
     .env_remove("HANDSYNC_MONITOR_TOKEN")
     .env_remove("HANDSYNC_METRICS")
     .env_remove("HANDSYNC_MONITOR_HTTP")
-    .stdin(Stdio::null())
     .stdout(Stdio::null())
-    .stderr(Stdio::inherit())
-    .kill_on_drop(true);
+    .stderr(Stdio::inherit());
     if let Some(t) = token {
         cmd.env("HANDSYNC_MONITOR_TOKEN", t);
     }
-    let child = cmd.spawn().expect("the monitor starts");
     let m = Monitor {
-        child,
+        process: ServiceProcess::spawn(&mut cmd).expect("the monitor starts"),
         http,
         metrics,
     };

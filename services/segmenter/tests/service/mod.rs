@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::Stdio;
 use std::time::Duration;
 
-use handsync_bus::testing::free_port;
+use handsync_bus::testing::{ServiceProcess, free_port};
 use tokio::io::{AsyncBufReadExt, BufReader, Lines};
 use tokio::process::{Child, ChildStdout, Command};
 
@@ -31,9 +31,9 @@ pub fn bus_env(cmd: &mut Command) -> &mut Command {
 }
 
 /// A worker listening on `listen` and connected to `connect`.
-pub fn worker(instance: &str, listen: &str, connect: &[&str], plans: &Path) -> Child {
-    let mut cmd = Command::new(BIN);
-    bus_env(&mut cmd)
+pub fn worker(instance: &str, listen: &str, connect: &[&str], plans: &Path) -> ServiceProcess {
+    let mut cmd = ServiceProcess::command(BIN);
+    cmd.env("RUST_LOG", "info,zenoh=warn")
         .args(["serve", "--instance", instance, "--threads", "1"])
         .args(["--slots-per-worker", "1", "--listen", listen])
         .arg("--plans-dir")
@@ -41,10 +41,8 @@ pub fn worker(instance: &str, listen: &str, connect: &[&str], plans: &Path) -> C
     for c in connect {
         cmd.args(["--connect", c]);
     }
-    cmd.stdout(Stdio::null())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("spawn worker")
+    cmd.stdout(Stdio::null()).stderr(Stdio::inherit());
+    ServiceProcess::spawn(&mut cmd).expect("spawn worker")
 }
 
 /// The small synthetic job's arguments (2 short demonstrations, few sweeps: debug-build sized).
