@@ -7,6 +7,8 @@
 //! checked accessors such as [`v1::Vec3::finite`], [`v1::Finger::named`]; nalgebra and the hand
 //! model's finger with the `model` feature).
 
+#![warn(missing_docs)]
+
 #[allow(clippy::all, missing_docs)]
 pub mod v1 {
     include!(concat!(env!("OUT_DIR"), "/handsync.v1.rs"));

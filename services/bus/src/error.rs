@@ -11,18 +11,27 @@ pub enum BusError {
     Config(String),
     /// A key expression part (hand, service, instance, job id) is not a single plain chunk.
     #[error("invalid key part {part:?}: {why}")]
-    InvalidKeyPart { part: String, why: &'static str },
+    InvalidKeyPart {
+        /// The part as given.
+        part: String,
+        /// What is wrong with it.
+        why: &'static str,
+    },
     /// A payload could not be decoded as the expected protobuf message.
     #[error("decode {type_name}: {source}")]
     Decode {
+        /// The expected message's protobuf type name.
         type_name: &'static str,
+        /// prost's reason.
         #[source]
         source: prost::DecodeError,
     },
     /// A payload decoded but its content breaks the message's contract.
     #[error("invalid {type_name}: {why}")]
     Invalid {
+        /// The message's protobuf type name.
         type_name: &'static str,
+        /// The broken rule, from [`BusMessage::validate`](crate::BusMessage::validate).
         why: String,
     },
     /// A bounded wait ran out.

@@ -18,6 +18,8 @@
 //! `wire` feature adds back the keys and the payload contract ([`BusMessage`]), still without
 //! zenoh or tokio.
 
+#![warn(missing_docs)]
+
 #[cfg(feature = "cli")]
 pub mod cli;
 #[cfg(feature = "session")]

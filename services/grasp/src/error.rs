@@ -113,8 +113,11 @@ pub enum GraspError {
         "contact {contact}'s normal is {degrees:.1}° out of the plane of motion (planar model: at most {max_degrees:.0}°); use the spatial model"
     )]
     NormalOutOfPlane {
+        /// The contact's index.
         contact: usize,
+        /// Its normal's angle out of the plane (degrees).
         degrees: f64,
+        /// The largest the planar model accepts (degrees).
         max_degrees: f64,
     },
     /// K_x is not symmetric positive definite.

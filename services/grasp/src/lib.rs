@@ -18,6 +18,8 @@
 //!
 //! No bus here: the service binary wraps this library.
 
+#![warn(missing_docs)]
+
 mod anchors;
 mod attractor;
 mod contact_frame;

@@ -18,13 +18,19 @@ use crate::error::{GraspError, check_finite, check_positive};
 pub enum ObjectShape {
     /// A box of the given half extents (m).
     Box {
+        /// Half extents along x, y, z (m).
         half: Vector3<f64>,
     },
+    /// A sphere.
     Sphere {
+        /// Radius (m).
         radius: f64,
     },
+    /// A cylinder along z.
     Cylinder {
+        /// Radius (m).
         radius: f64,
+        /// Half its height (m).
         half_height: f64,
     },
 }

@@ -10,7 +10,9 @@ use nalgebra::{Isometry3, SMatrix, SVector, Translation3, Unit, UnitQuaternion, 
 /// A hinge joint: the point `origin` on its axis and the unit `axis`, both in its body frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointAxis {
+    /// A point on the axis (body frame, m).
     pub origin: Vector3<f64>,
+    /// The axis' direction (body frame).
     pub axis: Unit<Vector3<f64>>,
 }
 

@@ -4,9 +4,13 @@
 /// ring `rf`, thumb `th`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Finger {
+    /// The index (first) finger, `ff`.
     Index,
+    /// The middle finger, `mf`.
     Middle,
+    /// The ring finger, `rf`.
     Ring,
+    /// The thumb, `th`.
     Thumb,
 }
 

@@ -5,6 +5,8 @@
 //! Fingertip forward kinematics and translational Jacobians are fixed-size and allocation-free;
 //! everything is expressed in the PALM body frame (the hand frame {N} of the paper, Eq. 28).
 
+#![warn(missing_docs)]
+
 mod chain;
 mod error;
 mod finger;

@@ -24,7 +24,9 @@ pub struct FingertipCapsule {
     pub center: Vector3<f64>,
     /// Direction of the segment (MuJoCo capsules lie along their local z).
     pub axis: Unit<Vector3<f64>>,
+    /// Radius (m).
     pub radius: f64,
+    /// Half the segment's length (m).
     pub half_length: f64,
 }
 

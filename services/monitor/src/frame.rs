@@ -184,15 +184,21 @@ pub struct JobView {
 pub struct LabView {
     /// "wrist-rotation" or "in-hand".
     pub experiment: String,
+    /// The scene's object, e.g. "cuboid".
     pub object: String,
     /// In-hand task, empty in the wrist rotation.
     pub task: String,
+    /// "adaptive" or "passive-ds".
     pub controller: String,
     /// 1-based attempt of this object (and task).
     pub attempt: u32,
+    /// Successes so far of this object (and task).
     pub successes: u32,
+    /// Successes wanted.
     pub replicates: u32,
+    /// Attempts allowed.
     pub max_attempts: u32,
+    /// "grasp", "settle", "rotate", "manipulate" or "judged".
     pub phase: String,
     /// The last judged trial's verdict.
     pub verdict: String,

@@ -14,6 +14,8 @@
 //! come from `handsync-bus` without its session (its `wire` feature); [`web`] (axum, tokio)
 //! is part of the `service` feature.
 
+#![warn(missing_docs)]
+
 pub mod aggregate;
 pub mod assets;
 pub mod auth;

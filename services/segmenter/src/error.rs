@@ -7,7 +7,12 @@ use std::path::PathBuf;
 pub enum SegmenterError {
     /// A setting is out of its valid range.
     #[error("invalid setting `{name}`: {reason}")]
-    InvalidSetting { name: &'static str, reason: String },
+    InvalidSetting {
+        /// The setting's name.
+        name: &'static str,
+        /// Why its value is refused.
+        reason: String,
+    },
     /// Observation data of the wrong shape or with non-finite values.
     #[error("invalid observations: {0}")]
     InvalidObservations(String),
@@ -17,14 +22,18 @@ pub enum SegmenterError {
     /// A file could not be opened or read.
     #[error("cannot read {path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The operating system's reason.
         #[source]
         source: std::io::Error,
     },
     /// A file could not be written.
     #[error("cannot write {path}: {source}")]
     Write {
+        /// The file.
         path: PathBuf,
+        /// The operating system's reason.
         #[source]
         source: std::io::Error,
     },
@@ -32,14 +41,23 @@ pub enum SegmenterError {
     /// and the field.
     #[error("{path}:{line}: field `{field}`: {reason}")]
     Parse {
+        /// The file.
         path: PathBuf,
+        /// The line, 1-based (the header is line 1).
         line: u64,
+        /// The column's name.
         field: String,
+        /// What is wrong with the value.
         reason: String,
     },
     /// A demonstration is structurally wrong (missing column, too short, streams do not overlap).
     #[error("{path}: {reason}")]
-    Demonstration { path: PathBuf, reason: String },
+    Demonstration {
+        /// The demonstration's file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A numerical failure (a covariance lost positive definiteness).
     #[error("numerical failure: {0}")]
     Numerical(String),

@@ -11,6 +11,7 @@
 //! * [`build_plan`] / [`TaskPlan`]: finger roles, attractors and object velocity per segment;
 //! * [`segment`]: all of it, for the CLI and the service.
 
+#![warn(missing_docs)]
 // Index loops mirror the per-element formulas of the paper and of Fox et al.; iterator
 // chains over several parallel arrays would obscure them.
 #![allow(clippy::needless_range_loop)]

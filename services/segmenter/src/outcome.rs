@@ -7,14 +7,19 @@ use crate::plan::TaskPlan;
 /// A finished job, as persisted under `<plans-dir>/<job_id>.json`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JobOutcome {
+    /// The job's id (its file name).
     pub job_id: String,
     /// Segments: states covering at least the plan's minimum fraction of the steps.
     pub num_states: usize,
+    /// Distinct states in the best trial's kept sample.
     pub states_used: usize,
+    /// Joint log-likelihood of the best trial's kept sample.
     pub log_likelihood: f64,
+    /// The best trial's index.
     pub best_trial: u32,
     /// (trial, joint log-likelihood, states used) of every trial, by trial index.
     pub trials: Vec<(u32, f64, usize)>,
+    /// The best sample's state sequences, one per demonstration.
     pub state_sequences: Vec<Vec<usize>>,
     /// Hamming error after optimal label matching, when every demonstration was labelled.
     pub hamming: Option<f64>,

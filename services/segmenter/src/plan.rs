@@ -70,8 +70,9 @@ pub struct PlanSegment {
     pub state: usize,
     /// Steps in the segment over all demonstrations (after merging).
     pub steps: usize,
-    /// Number of runs (occurrences) and their mean duration (s).
+    /// Number of runs (occurrences).
     pub runs: usize,
+    /// Their mean duration (s).
     pub mean_duration_s: f64,
     /// ℓ_i(s) in [`FINGERS`] order.
     pub roles: [FingerRole; 4],
@@ -92,7 +93,9 @@ pub struct PlanSegment {
 pub struct SegmentRun {
     /// Index into [`TaskPlan::segments`].
     pub segment: usize,
+    /// Start time in the demonstration (s).
     pub start_s: f64,
+    /// End time in the demonstration (s).
     pub end_s: f64,
 }
 

@@ -77,6 +77,7 @@ pub struct SegmentationOutcome {
     pub merged_sequences: Vec<Vec<usize>>,
     /// Joint log-likelihood of the best sample and its trial.
     pub log_likelihood: f64,
+    /// The trial it came from.
     pub best_trial: u32,
     /// (trial, joint log-likelihood, states used) of every trial.
     pub trials: Vec<(u32, f64, usize)>,

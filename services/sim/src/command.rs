@@ -9,9 +9,13 @@ use std::time::Duration;
 /// Counters of what arrived.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct CommandStats {
+    /// Commands applied.
     pub accepted: u64,
+    /// Rejected: not 16 values.
     pub rejected_wrong_length: u64,
+    /// Rejected: a NaN or infinite value.
     pub rejected_non_finite: u64,
+    /// Rejected: not fresh (see [`CommandOrder`]).
     pub rejected_stale: u64,
     /// Accepted commands with at least one value outside the limits.
     pub clamped_commands: u64,
@@ -20,6 +24,7 @@ pub struct CommandStats {
 }
 
 impl CommandStats {
+    /// Commands rejected, for any reason.
     pub fn rejected(&self) -> u64 {
         self.rejected_wrong_length + self.rejected_non_finite + self.rejected_stale
     }
@@ -39,7 +44,9 @@ impl CommandStats {
 /// rejects commands only if it goes back past the session's start).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct CommandOrder {
+    /// The header's sequence number.
     pub sequence: u64,
+    /// The header's stamp (ns; 0 = unstamped).
     pub stamp_ns: u64,
 }
 
@@ -54,6 +61,7 @@ pub struct TorqueGate {
 }
 
 impl TorqueGate {
+    /// A gate clamping joint `j` to `ranges[j]` (N·m), with no command seen yet.
     pub fn new(ranges: [(f64, f64); 16]) -> TorqueGate {
         TorqueGate {
             ranges,
@@ -64,10 +72,12 @@ impl TorqueGate {
         }
     }
 
+    /// What arrived so far.
     pub fn stats(&self) -> CommandStats {
         self.stats
     }
 
+    /// The per-joint torque ranges (N·m).
     pub fn ranges(&self) -> &[(f64, f64); 16] {
         &self.ranges
     }
@@ -207,6 +217,7 @@ impl CommandWatchdog {
         })
     }
 
+    /// How long after the last valid command the torque goes to zero.
     pub fn timeout(&self) -> Duration {
         self.timeout
     }

@@ -18,24 +18,40 @@ pub const MAX_MASS_SHIFT_M: f64 = 0.1;
 pub enum Disturbance {
     /// Hold one finger's joints where they are for `duration_s` (an obstacle, Fig 6): joint
     /// equality constraints, so the motors cannot move it.
-    BlockFinger { finger: Finger, duration_s: f64 },
+    BlockFinger {
+        /// The finger.
+        finger: Finger,
+        /// How long (s).
+        duration_s: f64,
+    },
     /// Apply `force` (N, world frame) at the object's centre of mass for `duration_s`.
     PushObject {
+        /// The force (N, world frame).
         force: Vector3<f64>,
+        /// How long (s).
         duration_s: f64,
     },
     /// Apply `force` (N, world frame) at a fingertip's centre of mass for `duration_s`.
     PullFinger {
+        /// The finger.
         finger: Finger,
+        /// The force (N, world frame).
         force: Vector3<f64>,
+        /// How long (s).
         duration_s: f64,
     },
     /// Hang a pendulum of `mass_fraction` × the object's mass on a 0.1 m wire from the
     /// object's centre (Fig 18: 20 %).
-    HangPendulum { mass_fraction: f64 },
+    HangPendulum {
+        /// The pendulum's mass over the object's.
+        mass_fraction: f64,
+    },
     /// Move the object's internal mass (tumbler rice, glass water) by `displacement` (m, object
     /// frame), within its travel.
-    ShiftMass { displacement: Vector3<f64> },
+    ShiftMass {
+        /// The displacement (m, object frame).
+        displacement: Vector3<f64>,
+    },
 }
 
 impl Disturbance {

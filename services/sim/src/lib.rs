@@ -8,6 +8,8 @@
 //!
 //! Linking: see `scripts/install-mujoco.sh` and `build.rs` (MUJOCO_DYNAMIC_LINK_DIR).
 
+#![warn(missing_docs)]
+
 mod command;
 mod contacts;
 mod disturbance;

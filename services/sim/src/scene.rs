@@ -42,6 +42,8 @@ pub enum GravityPose {
 }
 
 impl GravityPose {
+    /// Gravity's direction in the palm frame at the start (an error for a zero or non-finite
+    /// direction).
     pub fn direction_in_palm(&self) -> Result<Unit<Vector3<f64>>, SimError> {
         let v = match self {
             GravityPose::X => -Vector3::x(),
@@ -64,6 +66,7 @@ impl GravityPose {
 pub struct SceneConfig {
     /// `None`: the hand alone.
     pub object: Option<ObjectKind>,
+    /// How the hand is mounted with respect to gravity.
     pub gravity: GravityPose,
     /// Physics timestep (s).
     pub timestep: f64,
@@ -153,10 +156,12 @@ pub struct MountGeometry {
     pub palm_in_wrist: Isometry3<f64>,
     /// Wrist hinge point and axis in the wrist (= mount) frame.
     pub pivot: Vector3<f64>,
+    /// The wrist hinge's axis (wrist frame).
     pub axis: Unit<Vector3<f64>>,
 }
 
 impl MountGeometry {
+    /// The mount that gives gravity the `gravity` direction in the palm at the start.
     pub fn new(gravity: &GravityPose) -> Result<MountGeometry, SimError> {
         let palm_in_wrist = Isometry3::from_parts(
             Translation3::identity(),
@@ -196,9 +201,13 @@ impl MountGeometry {
 /// A built scene: its MJCF and what the plant needs to know about it.
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// What was asked for.
     pub config: SceneConfig,
+    /// The generated MJCF (hand, mount, object).
     pub mjcf: String,
+    /// Where the hand is mounted.
     pub mount: MountGeometry,
+    /// The object and its mass properties (`None`: the hand alone).
     pub object: Option<(ObjectKind, MassProperties)>,
     /// Object pose in the world at start.
     pub object_start: Option<Isometry3<f64>>,

@@ -30,6 +30,7 @@ pub struct Lockstep {
 }
 
 impl Lockstep {
+    /// Lockstep that waits at most `timeout` for each answer.
     pub fn new(timeout: Duration) -> Lockstep {
         Lockstep {
             timeout,
@@ -89,10 +90,12 @@ impl Lockstep {
         self.awaiting.map(|(_, t)| t + self.timeout)
     }
 
+    /// Steps taken without the answer (the last command held).
     pub fn timeouts(&self) -> u64 {
         self.timeouts
     }
 
+    /// Commands that answered no awaited state (late, duplicate or foreign).
     pub fn ignored(&self) -> u64 {
         self.ignored
     }
@@ -183,6 +186,7 @@ impl SimSchedule {
         true
     }
 
+    /// The output period (s).
     pub fn period(&self) -> f64 {
         self.period
     }

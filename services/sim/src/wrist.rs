@@ -4,9 +4,13 @@
 /// Minimum-jerk move of the wrist angle from `from` to `to` over `[start, start + duration]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WristProfile {
+    /// Start angle (rad).
     pub from: f64,
+    /// End angle (rad).
     pub to: f64,
+    /// Start time (s).
     pub start: f64,
+    /// Duration (s).
     pub duration: f64,
 }
 
@@ -38,6 +42,7 @@ impl WristProfile {
         self.from + (self.to - self.from) * blend
     }
 
+    /// Whether the move is over at time `t` (s).
     pub fn finished(&self, t: f64) -> bool {
         t >= self.start + self.duration
     }

@@ -39,9 +39,21 @@ impl Default for EstimatorConfig {
 /// Why a frame was rejected (the service counts these).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Rejection {
+    /// Not 19 electrode values (the count given).
     WrongSize(usize),
-    NonFinite { electrode: Option<usize> },
-    OutOfRange { electrode: usize, value: f64 },
+    /// A NaN or infinite value.
+    NonFinite {
+        /// The electrode, or `None` for the pressure.
+        electrode: Option<usize>,
+    },
+    /// An electrode value outside the configured range.
+    OutOfRange {
+        /// The electrode.
+        electrode: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// f_NN failed on the frame.
     Model(String),
 }
 
@@ -62,7 +74,9 @@ impl std::fmt::Display for Rejection {
 /// The outcome for one accepted frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ContactEstimate {
+    /// The pressure did not rise enough over rest: no contact.
     NoContact,
+    /// A contact, its frame from f_NN(ρ) and the fingertip's pose.
     InContact {
         /// {C_i} in the palm frame (Eq. 28).
         frame: ContactFrameEstimate,
@@ -89,6 +103,8 @@ pub struct ContactEstimator {
 }
 
 impl ContactEstimator {
+    /// An estimator around `model` (f_NN) and `hand` (the fingertip poses); the rest
+    /// electrodes and pressure, when given, tare every finger from the start.
     pub fn new(
         model: Box<dyn NormalModel + Send>,
         hand: HandModel,

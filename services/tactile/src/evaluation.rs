@@ -14,13 +14,17 @@ use crate::training::angle_errors;
 /// Summary of a set of angle errors (degrees).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ErrorSummary {
+    /// Number of errors.
     pub count: usize,
+    /// Mean (degrees).
     pub mean: f64,
     /// Population standard deviation (as Table IV's ±).
     pub sd: f64,
+    /// Median.
     pub median: f64,
     /// 90th percentile.
     pub p90: f64,
+    /// Largest.
     pub max: f64,
 }
 
@@ -86,7 +90,9 @@ impl std::fmt::Display for ErrorSummary {
 /// (every value ≥ its lower edge, so outliers are counted, not dropped).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Histogram {
+    /// Bin width w (degrees).
     pub bin_width: f64,
+    /// Count per bin, from 0°.
     pub counts: Vec<u64>,
 }
 
@@ -136,6 +142,7 @@ impl Histogram {
         k as f64 * self.bin_width
     }
 
+    /// Errors counted.
     pub fn total(&self) -> u64 {
         self.counts.iter().sum()
     }
@@ -146,7 +153,9 @@ impl Histogram {
 pub struct Evaluation {
     /// Per sample, in the recording's order (degrees).
     pub errors: Vec<f64>,
+    /// Their summary.
     pub summary: ErrorSummary,
+    /// Their histogram.
     pub histogram: Histogram,
 }
 

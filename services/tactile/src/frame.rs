@@ -21,9 +21,13 @@ use handsync_hand::FingertipCapsule;
 /// A contact frame in the palm frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactFrameEstimate {
+    /// The contact point (palm frame, m).
     pub point: Vector3<f64>,
+    /// n̂ (palm frame).
     pub normal: Unit<Vector3<f64>>,
+    /// t̂, completing the frame.
     pub tangent: Unit<Vector3<f64>>,
+    /// ô = n̂ × t̂.
     pub bitangent: Unit<Vector3<f64>>,
 }
 

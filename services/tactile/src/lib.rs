@@ -15,6 +15,9 @@
 //!
 //! Nothing here uses the bus; the `handsync-tactile` binary wires it to zenoh.
 
+#![warn(missing_docs)]
+
+/// Training data: electrode readings paired with contact normals (Appendix C's 𝒟).
 pub mod dataset;
 mod error;
 mod estimator;

@@ -13,11 +13,14 @@ pub fn angle_deg(a: [f32; 3], b: [f32; 3]) -> f64 {
 /// Mean ± standard deviation (population) of a set of values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MeanStd {
+    /// Mean.
     pub mean: f64,
+    /// Population standard deviation.
     pub std: f64,
 }
 
 impl MeanStd {
+    /// Of `values` (NaN for none).
     pub fn of(values: &[f64]) -> MeanStd {
         if values.is_empty() {
             return MeanStd {

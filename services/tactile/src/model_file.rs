@@ -15,14 +15,21 @@ use crate::{ELECTRODE_COUNT, TactileError};
 /// Metadata JSON of a saved model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelMetadata {
+    /// The file format's name and version (`handsync-tactile/1`).
     pub format: String,
+    /// The network's shape.
     pub architecture: Architecture,
+    /// How the inputs were normalised.
     pub normalization: InputNormalization,
     /// File name of the weights, next to the JSON.
     pub weights: String,
+    /// SHA-256 of the weights file (hex).
     pub weights_sha256: String,
+    /// Where the training data came from.
     pub data_source: String,
+    /// SHA-256 of the training data (hex).
     pub data_sha256: String,
+    /// Whether the training data were SYNTHETIC.
     pub synthetic_data: bool,
     /// UTC, ISO 8601.
     pub created_utc: String,
@@ -35,13 +42,16 @@ pub struct ModelMetadata {
     /// resting rows): a recording is evaluated the same way ([`SavedModel::inputs`]).
     #[serde(default)]
     pub retare: Option<EpisodeOptions>,
+    /// The training report, when the model was trained with one.
     pub report: Option<TrainReport>,
 }
 
 /// A model loaded from disk.
 #[derive(Debug)]
 pub struct SavedModel {
+    /// The network.
     pub net: ContactNormalNet,
+    /// Its metadata.
     pub metadata: ModelMetadata,
 }
 

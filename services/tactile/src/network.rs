@@ -27,7 +27,9 @@ fn is_one(v: &usize) -> bool {
 /// such networks are averaged (1: the paper's single network).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Architecture {
+    /// Hidden layers.
     pub hidden_layers: usize,
+    /// Neurons per hidden layer.
     pub width: usize,
     /// Ensemble members (independently initialised networks, trained together on the same
     /// batches, their unit normals averaged).
@@ -217,14 +219,17 @@ impl ContactNormalNet {
         })
     }
 
+    /// The network's shape.
     pub fn architecture(&self) -> Architecture {
         self.architecture
     }
 
+    /// Its parameters.
     pub fn var_store(&self) -> &nn::VarStore {
         &self.vs
     }
 
+    /// Its parameters, to train or load them.
     pub fn var_store_mut(&mut self) -> &mut nn::VarStore {
         &mut self.vs
     }

@@ -9,7 +9,9 @@ use crate::{ELECTRODE_COUNT, TactileError};
 /// Per-electrode mean and standard deviation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InputNormalization {
+    /// Per-electrode mean.
     pub mean: Vec<f32>,
+    /// Per-electrode standard deviation.
     pub std: Vec<f32>,
 }
 

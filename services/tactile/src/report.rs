@@ -16,13 +16,17 @@ use crate::training::{FitOptions, angle_errors, fit};
 /// What to run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainOptions {
+    /// Folds per split kind (random and blocked).
     pub folds: usize,
+    /// Share of the samples held out for testing in each fold.
     pub test_fraction: f64,
     /// Grid search over layers × width before the folds (else `architecture` is used).
     pub grid: bool,
     /// Random folds per grid cell (the grid is scored on mean test error).
     pub grid_folds: usize,
+    /// The network's shape without a grid search.
     pub architecture: Architecture,
+    /// Optimiser settings.
     pub fit: FitOptions,
     /// Seed of the random splits.
     pub split_seed: u64,
@@ -53,13 +57,17 @@ impl Default for TrainOptions {
 /// Errors of one split kind over all its folds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SplitReport {
+    /// `random` or `blocked`.
     pub kind: String,
+    /// Folds run.
     pub folds: usize,
     /// Pooled over every sample of every fold: mean ± std of the absolute angle error (°).
     pub train: MeanStd,
+    /// The same on the test samples.
     pub test: MeanStd,
     /// Fold-to-fold spread: mean ± std of the per-fold mean errors (°).
     pub train_fold_means: MeanStd,
+    /// The same on the test samples.
     pub test_fold_means: MeanStd,
     /// Test error of the best constant guess (the training set's mean normal), for scale.
     pub baseline_test: MeanStd,
@@ -68,22 +76,34 @@ pub struct SplitReport {
 /// One grid cell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GridRow {
+    /// The cell's shape.
     pub architecture: Architecture,
+    /// Its training error (°).
     pub train: MeanStd,
+    /// Its test error (°).
     pub test: MeanStd,
 }
 
 /// The whole report.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainReport {
+    /// Where the data came from.
     pub data_source: String,
+    /// SHA-256 of the data (hex).
     pub data_sha256: String,
+    /// Number of samples.
     pub samples: usize,
+    /// Whether the data were SYNTHETIC.
     pub synthetic: bool,
+    /// The shape trained (the grid's best, or as given).
     pub architecture: Architecture,
+    /// What was run.
     pub options: TrainOptions,
+    /// The grid search's cells (empty without one).
     pub grid: Vec<GridRow>,
+    /// Random folds.
     pub random: SplitReport,
+    /// Blocked folds (one contiguous test window per fold).
     pub blocked: SplitReport,
     /// Error of the final model (trained on all samples) on those same samples.
     pub final_fit: MeanStd,

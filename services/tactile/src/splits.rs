@@ -12,7 +12,9 @@ use rand_chacha::ChaCha8Rng;
 /// Row indices of one fold.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Split {
+    /// Training rows.
     pub train: Vec<usize>,
+    /// Test rows.
     pub test: Vec<usize>,
 }
 

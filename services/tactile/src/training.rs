@@ -24,11 +24,15 @@ use crate::{ELECTRODE_COUNT, TactileError};
 /// Optimiser settings.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FitOptions {
+    /// Passes over the training samples.
     pub epochs: usize,
+    /// Samples per gradient step.
     pub batch_size: usize,
     /// Adam learning rate; it is halved at 50 %, 75 % and 90 % of the epochs.
     pub learning_rate: f64,
+    /// Adam's weight decay (an L2 penalty on the weights).
     pub weight_decay: f64,
+    /// Seed of the initialisation, the batches and the augmentation.
     pub seed: u64,
     /// Gain augmentation: each training sample's electrodes are scaled by 1 + N(0, gain_std²)
     /// (a firmer or lighter press of the same contact).

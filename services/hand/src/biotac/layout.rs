@@ -10,13 +10,16 @@ pub const ELECTRODE_COUNT: usize = 19;
 /// One electrode: a point on the capsule surface and the outward surface normal there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Electrode {
+    /// The point on the capsule surface (fingertip frame, m).
     pub position: Vector3<f64>,
+    /// The outward surface normal there.
     pub normal: Unit<Vector3<f64>>,
 }
 
 /// The 19 electrodes of one fingertip.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ElectrodeLayout {
+    /// The electrodes, in the sensor's order.
     pub electrodes: [Electrode; ELECTRODE_COUNT],
 }
 

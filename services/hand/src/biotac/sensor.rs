@@ -14,6 +14,7 @@ use crate::model::FingertipCapsule;
 pub struct BiotacParams {
     /// Resting impedance of electrode 0; electrode `i` rests at `baseline + baseline_spread·((7i) mod 11 − 5)`.
     pub baseline: f64,
+    /// The spread of the resting impedances (see `baseline`).
     pub baseline_spread: f64,
     /// Impedance change per newton of normal force at the contact point (counts/N).
     pub normal_gain: f64,
@@ -23,12 +24,15 @@ pub struct BiotacParams {
     pub spatial_sigma: f64,
     /// Saturation amplitude A of ρ − ρ₀ = A·tanh(Δ/A) (counts).
     pub saturation: f64,
-    /// Fluid pressure at rest, gain per newton of normal force, and saturation (counts).
+    /// Fluid pressure at rest (counts).
     pub pressure_baseline: f64,
+    /// Fluid pressure gain per newton of normal force (counts/N).
     pub pressure_gain: f64,
+    /// Saturation of the fluid pressure (counts).
     pub pressure_saturation: f64,
-    /// Standard deviations of the additive Gaussian noise (counts).
+    /// Standard deviation of the additive Gaussian noise on each electrode (counts).
     pub electrode_noise: f64,
+    /// Standard deviation of the additive Gaussian noise on the pressure (counts).
     pub pressure_noise: f64,
 }
 
@@ -73,8 +77,10 @@ pub struct BiotacReading {
 /// Bad input to the synthetic model.
 #[derive(Debug, Error, PartialEq)]
 pub enum BiotacError {
+    /// A contact quantity (named) is NaN or infinite.
     #[error("contact {0} is not finite")]
     NonFinite(&'static str),
+    /// The contact normal has zero length.
     #[error("contact normal has zero length")]
     ZeroNormal,
 }
@@ -111,10 +117,12 @@ impl BiotacModel {
         }
     }
 
+    /// The electrodes' positions and normals.
     pub fn layout(&self) -> &ElectrodeLayout {
         &self.layout
     }
 
+    /// The model's coefficients.
     pub fn params(&self) -> &BiotacParams {
         &self.params
     }

@@ -37,13 +37,25 @@ impl Default for ProtocolSettings {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Progress {
     /// A trial's sweeps so far.
-    Iterations { trial: u32, done: usize, of: usize },
+    Iterations {
+        /// The trial's index.
+        trial: u32,
+        /// Sweeps done.
+        done: usize,
+        /// Sweeps of the trial.
+        of: usize,
+    },
     /// A trial finished.
     TrialDone {
+        /// The trial's index.
         trial: u32,
+        /// ln p(y, z | π, θ) of its kept sample (what selects the best trial).
         joint_log_likelihood: f64,
+        /// Distinct states in its kept sample.
         states_used: usize,
+        /// Trials finished so far.
         finished: u32,
+        /// Trials of the protocol.
         of: u32,
     },
 }

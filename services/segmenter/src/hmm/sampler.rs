@@ -103,9 +103,11 @@ pub struct SweepStats {
     pub marginal_log_likelihood: f64,
     /// Distinct states in the sampled z.
     pub states_used: usize,
-    /// α, γ, κ after the sweep.
+    /// α (the DP concentration of the transitions) after the sweep.
     pub alpha: f64,
+    /// γ (the top-level DP concentration), likewise.
     pub gamma: f64,
+    /// κ (the self-transition stickiness), likewise.
     pub kappa: f64,
 }
 

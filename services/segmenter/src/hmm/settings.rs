@@ -132,8 +132,11 @@ pub enum EmissionPrior {
     /// such that E\[Σ\] = Ψ₀/(ν₀ − d − 1) = `covariance_fraction` × diag(data variance). A larger
     /// `dof_extra` holds state covariances closer to that guess (broader, fewer states).
     FromData {
+        /// κ₀, the prior's pseudo-count on the mean.
         kappa0: f64,
+        /// E\[Σ\] as a fraction of the data's per-dimension variance.
         covariance_fraction: f64,
+        /// ν₀ − (d + 1).
         dof_extra: f64,
     },
 }

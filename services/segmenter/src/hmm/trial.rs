@@ -32,9 +32,11 @@ pub struct TrialResult {
     pub states_used: usize,
     /// The kept state sequences, one per observation sequence.
     pub state_sequences: Vec<Vec<usize>>,
-    /// α, γ, κ when the kept sample was drawn.
+    /// α (the DP concentration of the transitions) when the kept sample was drawn.
     pub alpha: f64,
+    /// γ (the top-level DP concentration), likewise.
     pub gamma: f64,
+    /// κ (the self-transition stickiness), likewise.
     pub kappa: f64,
 }
 

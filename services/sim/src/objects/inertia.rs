@@ -6,8 +6,11 @@ use nalgebra::Vector3;
 /// A rigid part: mass, centre of mass (object frame) and diagonal inertia about that centre.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Part {
+    /// Mass (kg).
     pub mass: f64,
+    /// Centre of mass (object frame, m).
     pub com: Vector3<f64>,
+    /// Diagonal inertia about the centre of mass (kg·m²).
     pub inertia: Vector3<f64>,
 }
 

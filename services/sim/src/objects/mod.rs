@@ -61,10 +61,15 @@ pub const GRAVITY: f64 = 9.81;
 /// The objects of the paper's Fig 10 (and the glass of Fig 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ObjectKind {
+    /// The cuboid, 0.05 × 0.05 × 0.09 m.
     Cuboid,
+    /// The baseball, r 0.0366 m.
     Baseball,
+    /// The tumbler, with rice inside (an internal mass).
     Tumbler,
+    /// The ring.
     Ring,
+    /// The glass, with water inside (an internal mass).
     Glass,
 }
 
@@ -74,16 +79,23 @@ pub enum InternalJoint {
     /// Three orthogonal slides (object axes) within `[lower, upper]` per axis, with Coulomb
     /// friction loss (N) and viscous damping (N·s/m).
     Slides {
+        /// Lower travel per axis (m).
         lower: Vector3<f64>,
+        /// Upper travel per axis (m).
         upper: Vector3<f64>,
+        /// Coulomb friction loss (N).
         frictionloss: f64,
+        /// Viscous damping (N·s/m).
         damping: f64,
     },
     /// Spherical pendulum (two hinges about the object's x then y axes) of `length` hanging from
     /// `pivot` (object frame), with angular damping (N·m·s/rad).
     Pendulum {
+        /// The pivot (object frame, m).
         pivot: Vector3<f64>,
+        /// Its length (m).
         length: f64,
+        /// Angular damping (N·m·s/rad).
         damping: f64,
     },
 }
@@ -91,11 +103,13 @@ pub enum InternalJoint {
 /// A mass that moves inside the object.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InternalMass {
+    /// Mass (kg).
     pub mass: f64,
     /// Resting position of the mass (object frame).
     pub rest: Vector3<f64>,
     /// Its own (small) inertia about its centre.
     pub inertia: Vector3<f64>,
+    /// How it moves.
     pub joint: InternalJoint,
 }
 
@@ -104,10 +118,12 @@ pub struct InternalMass {
 pub struct MassProperties {
     /// The part that moves rigidly with the object's free joint.
     pub rigid: Part,
+    /// The mass that moves inside it, if any.
     pub internal: Option<InternalMass>,
 }
 
 impl MassProperties {
+    /// Rigid plus internal mass (kg).
     pub fn total_mass(&self) -> f64 {
         self.rigid.mass + self.internal.map_or(0.0, |m| m.mass)
     }
@@ -155,6 +171,7 @@ impl MassProperties {
 }
 
 impl ObjectKind {
+    /// Every object.
     pub const ALL: [ObjectKind; 5] = [
         ObjectKind::Cuboid,
         ObjectKind::Baseball,
@@ -163,6 +180,7 @@ impl ObjectKind {
         ObjectKind::Glass,
     ];
 
+    /// The scene name: `cuboid`, `baseball`, `tumbler`, `ring`, `glass`.
     pub fn name(self) -> &'static str {
         match self {
             ObjectKind::Cuboid => "cuboid",
@@ -173,6 +191,7 @@ impl ObjectKind {
         }
     }
 
+    /// The object a scene name names.
     pub fn from_name(name: &str) -> Result<ObjectKind, SimError> {
         ObjectKind::ALL
             .into_iter()

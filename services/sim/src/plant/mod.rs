@@ -33,14 +33,18 @@ pub const TACTILE_RATE_HZ: f64 = 60.0;
 pub struct PlantOptions {
     /// Seed of the synthetic BioTac noise (finger i uses seed + i).
     pub seed: u64,
+    /// The synthetic BioTac's coefficients.
     pub biotac: BiotacParams,
 }
 
 /// Where the plant is in its lifecycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Lifecycle {
+    /// Built, not started.
     Created,
+    /// Stepping.
     Running,
+    /// Stopped; `start` runs again from the start state.
     Stopped,
 }
 
@@ -178,6 +182,7 @@ impl Plant {
         self.phase = Lifecycle::Stopped;
     }
 
+    /// Where the plant is in its lifecycle.
     pub fn lifecycle(&self) -> Lifecycle {
         self.phase
     }
@@ -215,6 +220,7 @@ impl Plant {
         self.gate.sessions()
     }
 
+    /// What the torque gate counted.
     pub fn command_stats(&self) -> CommandStats {
         self.gate.stats()
     }
@@ -277,18 +283,22 @@ impl Plant {
         self.step_n(n)
     }
 
+    /// Simulated time (s).
     pub fn time(&self) -> f64 {
         self.data.time()
     }
 
+    /// MuJoCo's timestep (s).
     pub fn timestep(&self) -> f64 {
         self.data.model_opt().timestep
     }
 
+    /// The scene it simulates.
     pub fn scene(&self) -> &Scene {
         &self.scene
     }
 
+    /// The hand's kinematic model (from the same MJCF).
     pub fn hand_model(&self) -> &HandModel {
         &self.hand
     }
@@ -315,6 +325,7 @@ impl Plant {
         Ok(())
     }
 
+    /// The wrist move in progress (or the last one).
     pub fn wrist_profile(&self) -> &WristProfile {
         &self.wrist
     }

@@ -13,8 +13,11 @@ use crate::contacts::{ContactAccumulator, FingertipContact};
 /// Joint state of the 16 hand joints (model order).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointState {
+    /// Simulated time (s).
     pub time: f64,
+    /// Joint positions (rad).
     pub q: SVector<f64, 16>,
+    /// Joint velocities (rad/s).
     pub qd: SVector<f64, 16>,
     /// Torque the motors applied in the last step (N·m), after clamping.
     pub tau: SVector<f64, 16>,
@@ -23,20 +26,26 @@ pub struct JointState {
 /// Object pose and twist (the motion-capture stand-in).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObjectState {
+    /// Simulated time (s).
     pub time: f64,
+    /// Pose in the world frame.
     pub pose_world: Isometry3<f64>,
     /// Pose in the palm frame (the hand frame the controller works in).
     pub pose_palm: Isometry3<f64>,
-    /// Linear velocity of the object frame's origin and angular velocity, world frame.
+    /// Linear velocity of the object frame's origin, world frame (m/s).
     pub linear_velocity: Vector3<f64>,
+    /// Angular velocity, world frame (rad/s).
     pub angular_velocity: Vector3<f64>,
 }
 
 /// One synthetic BioTac frame of one finger.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TactileFrame {
+    /// Simulated time (s).
     pub time: f64,
+    /// The finger.
     pub finger: Finger,
+    /// Electrode impedances and fluid pressure.
     pub reading: BiotacReading,
     /// Always true: produced by the synthetic model in handsync_hand::biotac.
     pub synthetic: bool,
@@ -48,6 +57,7 @@ fn rotation_from_xmat(m: &[f64; 9]) -> UnitQuaternion<f64> {
 }
 
 impl Plant {
+    /// The hand's joint state now.
     pub fn joint_state(&self) -> JointState {
         let (qpos, qvel, force) = (
             self.data.qpos(),
@@ -77,6 +87,7 @@ impl Plant {
         self.scene.mount.palm_in_world(self.wrist_angle())
     }
 
+    /// The object's state now (`None` in the hand-only scene).
     pub fn object_state(&self) -> Option<ObjectState> {
         let o = self.ids.object.as_ref()?;
         let (qpos, qvel) = (self.data.qpos(), self.data.qvel());

@@ -8,6 +8,7 @@ use nalgebra::{Matrix3, SVector, Vector3};
 /// Settings of [`solve`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IkSettings {
+    /// Most damped-least-squares iterations per solve.
     pub max_iterations: usize,
     /// Stop below this residual (m).
     pub tolerance: f64,

@@ -46,11 +46,15 @@ const PRESS_RAMP_S: f64 = 0.04;
 /// One frame of the demonstration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TeacherFrame {
+    /// Time in the demonstration (s).
     pub time: f64,
     /// Hand joints (model order ff mf rf th).
     pub hand_q: [f64; 16],
+    /// The object's pose in the palm frame.
     pub object_in_palm: Isometry3<f64>,
+    /// The script's phase (the ground-truth segment).
     pub phase: TeacherPhase,
+    /// The rolling task, from 0.
     pub task: usize,
     /// The largest fingertip IK residual of the frame (m).
     pub ik_residual: f64,
@@ -126,6 +130,7 @@ impl RollingTeacher {
         Ok(teacher)
     }
 
+    /// The script the teacher follows.
     pub fn script(&self) -> &Script {
         &self.script
     }

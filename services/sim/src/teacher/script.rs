@@ -14,8 +14,11 @@ use rand_chacha::ChaCha8Rng;
 /// What a phase of the script does (its ground-truth segment label is the discriminant).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TeacherPhase {
+    /// Every finger in contact, rolling the object.
     Contributing = 0,
+    /// The thumb re-positions; the others hold.
     ThumbUpdating = 1,
+    /// The index re-positions; the others hold.
     IndexUpdating = 2,
 }
 
@@ -25,6 +28,7 @@ impl TeacherPhase {
         self as u32
     }
 
+    /// The phase's name: `contributing`, `thumb updating`, `index updating`.
     pub fn name(self) -> &'static str {
         match self {
             TeacherPhase::Contributing => "contributing",
@@ -46,6 +50,7 @@ impl TeacherPhase {
 /// Seeded variation of the demonstrations (a person never repeats a motion exactly).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScriptSettings {
+    /// Seed of the variation.
     pub seed: u64,
     /// Rolling tasks in succession (each: contributing, thumb updating, index updating).
     pub tasks: usize,
@@ -53,12 +58,14 @@ pub struct ScriptSettings {
     pub step_deg: (f64, f64),
     /// Overall speed: every duration divided by a factor drawn once within this range.
     pub speed: (f64, f64),
-    /// Contributing and updating durations at speed 1, drawn per phase (s).
+    /// Contributing durations at speed 1, drawn per phase (s).
     pub contributing_s: (f64, f64),
+    /// Updating durations at speed 1, drawn per phase (s).
     pub updating_s: (f64, f64),
     /// Fingertip press depth into the surface per phase and finger (m, model order), each
     /// scaled by a factor within ±`press_jitter`.
     pub press_m: [[f64; 4]; 3],
+    /// Relative jitter of the press depths.
     pub press_jitter: f64,
 }
 
@@ -85,10 +92,13 @@ impl Default for ScriptSettings {
 /// One phase of the script.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Phase {
+    /// What the phase does.
     pub kind: TeacherPhase,
     /// Rolling task, from 0.
     pub task: usize,
+    /// Start time (s).
     pub start: f64,
+    /// Duration (s).
     pub duration: f64,
     /// Roll of the object before the phase (rad).
     pub theta_start: f64,
@@ -101,6 +111,7 @@ pub struct Phase {
 /// The phases of one demonstration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Script {
+    /// The phases in order.
     pub phases: Vec<Phase>,
 }
 
@@ -113,6 +124,7 @@ fn draw(rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)) -> f64 {
 }
 
 impl Script {
+    /// The script drawn from `s` (the same settings, the same script).
     pub fn new(s: &ScriptSettings) -> Script {
         let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
         let speed = draw(&mut rng, s.speed).max(1e-3);

@@ -16,13 +16,16 @@ use crate::ELECTRODE_COUNT;
 /// One sample: 19 electrode values and the unit contact normal in the sensor frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
+    /// The electrode impedances ρ.
     pub electrodes: [f32; ELECTRODE_COUNT],
+    /// The unit contact normal n̂ (sensor frame).
     pub normal: [f32; 3],
 }
 
 /// A data set, in the order it was recorded (rows of a real recording are correlated in time).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
+    /// The samples, in recording order.
     pub samples: Vec<Sample>,
     /// Where it came from: a file path, or a description of the synthetic generator.
     pub source: String,
@@ -35,10 +38,12 @@ pub struct Dataset {
 }
 
 impl Dataset {
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.samples.len()
     }
 
+    /// Whether there is no sample.
     pub fn is_empty(&self) -> bool {
         self.samples.is_empty()
     }
@@ -61,7 +66,9 @@ pub struct LoadOptions {
 /// A row that could not be used, with its 1-based line number in the file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BadRow {
+    /// The line, 1-based.
     pub line: u64,
+    /// Why it was not used.
     pub reason: String,
 }
 

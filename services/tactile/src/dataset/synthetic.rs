@@ -19,7 +19,9 @@ use crate::{ELECTRODE_COUNT, TactileError};
 /// Generator settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SyntheticOptions {
+    /// Number of samples.
     pub samples: usize,
+    /// Seed of the contacts and the sensor noise.
     pub seed: u64,
     /// Normal force range (N).
     pub force_range: (f64, f64),
