@@ -31,6 +31,9 @@ pub async fn run(config: &BusConfig, opts: EchoOptions) -> Result<(u64, u64)> {
     let (mut printed, mut undecodable) = (0u64, 0u64);
     let deadline = opts.timeout.map(|t| tokio::time::Instant::now() + t);
     let stdout = std::io::stdout();
+    // One signal listener for the loop (a new one per pass can miss a SIGTERM between passes).
+    let shutdown = handsync_bus::cli::shutdown_signal();
+    tokio::pin!(shutdown);
     loop {
         if opts.count.is_some_and(|c| printed >= c) {
             break;
@@ -38,7 +41,7 @@ pub async fn run(config: &BusConfig, opts: EchoOptions) -> Result<(u64, u64)> {
         let next = sub.recv_async();
         let sample = tokio::select! {
             s = next => match s { Ok(s) => s, Err(_) => break },
-            _ = handsync_bus::cli::shutdown_signal() => break,
+            _ = &mut shutdown => break,
             _ = async { match deadline { Some(d) => tokio::time::sleep_until(d).await, None => std::future::pending().await } } => break,
         };
         let key = sample.key_expr().as_str().to_string();

@@ -19,13 +19,16 @@ pub async fn pong(config: &BusConfig) -> Result<()> {
         .declare_token(keys.alive("pong", &std::process::id().to_string())?)
         .await
         .map_err(|e| anyhow::anyhow!("{e}"))?;
+    // One signal listener for the loop (a new one per pass can miss a SIGTERM between passes).
+    let shutdown = handsync_bus::cli::shutdown_signal();
+    tokio::pin!(shutdown);
     loop {
         tokio::select! {
             s = sub.recv_async() => match s {
                 Ok(s) => { let _ = publisher.put(s.payload().clone()).await; }
                 Err(_) => break,
             },
-            _ = handsync_bus::cli::shutdown_signal() => break,
+            _ = &mut shutdown => break,
         }
     }
     let _ = session.close().await;

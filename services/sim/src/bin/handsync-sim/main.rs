@@ -155,11 +155,15 @@ async fn main() -> Result<()> {
         undecodable: s.stats().decode_errors(),
     };
     let mut tick = tokio::time::interval(HEALTH_REFRESH);
+    // One listener for the whole loop: a new one per pass missed a SIGTERM that arrived while
+    // the health tick was being handled, and the sim ran on until --duration.
+    let shutdown = handsync_bus::cli::shutdown_signal();
+    tokio::pin!(shutdown);
     let signalled = loop {
         tokio::select! {
             _ = tick.tick() => node.set_state("running", &counters.detail(drops(&command_sub))),
             _ = &mut done_rx => break false,
-            _ = handsync_bus::cli::shutdown_signal() => break true,
+            _ = &mut shutdown => break true,
         }
     };
     stop.store(true, Ordering::Relaxed);
