@@ -13,11 +13,10 @@ pub const PAPER_KAPPA_STAR: [f64; NJ] = [0.15, 0.12, 0.1, 0.05];
 pub const PAPER_EPSILON: f64 = 0.02;
 /// s₀ of the authors' activation S (fkhadivar/allegro_toolkit).
 pub const AUTHORS_ACTIVATION_PEAK: f64 = 0.5;
-/// e_max of the authors' error clip, their value: ‖e‖ above it adapts as if it were e_max. It
-/// bounds how fast the gradient term moves the gains; with e = ζ − ζ_r a moving finger's error
-/// is mostly its velocity part (rad/s), so a clip of 0.1 (‖q − q^d‖ ≈ 0.1 rad in the authors'
-/// units) starved the approach: from zero gains the fingers of the cuboid grasp crawled and the
-/// cuboid fell at the hand-over in every trial.
+/// e_max of the authors' error clip, their value: ‖e‖ above it adapts as if it were e_max, which
+/// bounds how fast the gradient term moves the gains. A moving finger's e = ζ − ζ_r is mostly
+/// its velocity part, and a smaller clip starved the approach from zero gains
+/// (docs/notes/2026-12-17-authors-form-error-clip.md).
 pub const AUTHORS_ERROR_CLIP: f64 = 0.5;
 /// e_dz, the authors' dead zone: their errors below a tenth of their e_max adapt nothing, i.e.
 /// ‖q − q^d‖ ≲ 0.01 rad; the same joint-position tolerance here.
