@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! handsync-controller: the finger controller of Khadivar & Billard, "Adaptive Fingers
 //! Coordination for Robust Grasp and In-Hand Manipulation under Disturbances and Unknown
 //! Dynamics" — coupled dynamical systems for finger synchronisation (Section IV, Eq. 3–10),
