@@ -56,16 +56,33 @@ pub enum Verdict {
     /// Success: held to the end (within the displacement bound where judged).
     Held,
     /// Fewer fingertips than needed on it when the motion was to start.
-    NotGrasped { contacts: u8 },
+    NotGrasped {
+        /// Fingertips on the object.
+        contacts: u8,
+    },
     /// Lost: at `t` s after the reference, for `why`.
-    Dropped { t: f64, why: String },
+    Dropped {
+        /// Simulated seconds after the reference.
+        t: f64,
+        /// Why it counts as lost.
+        why: String,
+    },
     /// Held, but it moved farther in the hand than the bound (m).
-    Displaced { max: f64, bound: f64 },
+    Displaced {
+        /// Largest in-hand displacement (m).
+        max: f64,
+        /// The bound it exceeded (m).
+        bound: f64,
+    },
     /// The trial could not be judged (no object data, a service died, ...).
-    Aborted { why: String },
+    Aborted {
+        /// Why it could not be judged.
+        why: String,
+    },
 }
 
 impl Verdict {
+    /// Whether the trial succeeded (held).
     pub fn is_success(&self) -> bool {
         matches!(self, Verdict::Held)
     }
@@ -115,6 +132,7 @@ pub struct GraspJudge {
 }
 
 impl GraspJudge {
+    /// A judge of `criteria`, before any sample.
     pub fn new(criteria: GraspCriteria) -> GraspJudge {
         GraspJudge {
             criteria,
@@ -127,6 +145,7 @@ impl GraspJudge {
         }
     }
 
+    /// The criteria it judges by.
     pub fn criteria(&self) -> &GraspCriteria {
         &self.criteria
     }

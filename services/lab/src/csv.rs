@@ -6,6 +6,7 @@ use std::path::Path;
 use crate::error::LabError;
 use crate::trial::TrialResult;
 
+/// The header row of `trials.csv`, one column per [`TrialResult`] field and variation.
 pub const HEADER: &str = "experiment,object,task,controller,attempt,verdict,success,detail,max_displacement_mm,final_displacement_mm,tracking_error_pct,force_closure_plans,dropped_messages,wall_s,offset_x_mm,offset_y_mm,offset_z_mm,rot_x_deg,rot_y_deg,rot_z_deg,release_after_s,mass_scale,sim_seed";
 
 /// The CSV text of `trials` (header first).
@@ -68,6 +69,7 @@ pub fn series_csv(trials: &[TrialResult]) -> String {
     out
 }
 
+/// Writes `text` to `path`, creating its folder.
 pub fn write(path: &Path, text: &str) -> Result<(), LabError> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(LabError::io(dir))?;

@@ -8,8 +8,11 @@ pub enum LabError {
     /// A name that is no experiment, object, task or controller.
     #[error("unknown {what} {name:?} (expected one of: {expected})")]
     Unknown {
+        /// Which kind of name (experiment, object, task, controller).
         what: &'static str,
+        /// The name given.
         name: String,
+        /// The names it could be, comma-separated.
         expected: String,
     },
     /// An option out of its range.
@@ -18,12 +21,19 @@ pub enum LabError {
     /// Writing an output file.
     #[error("writing {path}: {source}")]
     Io {
+        /// The file being written.
         path: PathBuf,
+        /// The I/O error.
         source: std::io::Error,
     },
     /// Drawing a figure.
     #[error("plotting {path}: {why}")]
-    Plot { path: PathBuf, why: String },
+    Plot {
+        /// The figure's file.
+        path: PathBuf,
+        /// What the plotting library reported.
+        why: String,
+    },
 }
 
 impl LabError {

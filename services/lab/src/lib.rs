@@ -9,6 +9,8 @@
 //! the report ([`report`]). The `service` feature adds [`service`]: the runner that starts
 //! the service binaries on an isolated loopback bus and drives each trial by bus messages.
 
+#![warn(missing_docs)]
+
 pub mod criteria;
 pub mod csv;
 pub mod error;

@@ -17,8 +17,11 @@ pub fn table1_attempts(object: LabObject) -> Option<u32> {
 /// successes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Table2Cell {
+    /// Mean steady-state tracking error (%).
     pub error_mean: f64,
+    /// Its standard deviation (%).
     pub error_sd: f64,
+    /// Trials performed for 10 successes.
     pub attempts: u32,
 }
 

@@ -28,6 +28,7 @@ pub enum Experiment {
 }
 
 impl Experiment {
+    /// Both experiments, wrist rotation first.
     pub const ALL: [Experiment; 2] = [Experiment::WristRotation, Experiment::InHand];
 
     /// Its command-line name.
@@ -38,6 +39,7 @@ impl Experiment {
         }
     }
 
+    /// The experiment of a command-line name.
     pub fn parse(name: &str) -> Result<Experiment, LabError> {
         Experiment::ALL
             .into_iter()
@@ -72,10 +74,15 @@ impl fmt::Display for Experiment {
 /// The objects of Fig 10 and the glass of Fig 1, by the sim's scene names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum LabObject {
+    /// The cuboid (Fig 10).
     Cuboid,
+    /// The tumbler filled with rice (Fig 10).
     Tumbler,
+    /// The baseball (Fig 10).
     Baseball,
+    /// The annulus ring (Fig 10).
     Ring,
+    /// The half-full glass (Fig 1).
     Glass,
 }
 
@@ -118,6 +125,7 @@ impl LabObject {
         }
     }
 
+    /// The object of a scene name.
     pub fn parse(name: &str) -> Result<LabObject, LabError> {
         LabObject::ALL
             .into_iter()
@@ -145,6 +153,7 @@ pub enum Controller {
 }
 
 impl Controller {
+    /// Both controllers, adaptive first.
     pub const ALL: [Controller; 2] = [Controller::Adaptive, Controller::PassiveDs];
 
     /// `handsync-controller --controller`.
@@ -155,6 +164,7 @@ impl Controller {
         }
     }
 
+    /// The controller of a command-line name.
     pub fn parse(name: &str) -> Result<Controller, LabError> {
         Controller::ALL
             .into_iter()
@@ -185,18 +195,30 @@ pub const ROTATION_AXIS: [f64; 3] = [1.0, 0.0, 0.0];
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Motion {
     /// Displacement (m) along a unit axis.
-    Translation { axis: [f64; 3], distance: f64 },
+    Translation {
+        /// Unit axis, palm frame.
+        axis: [f64; 3],
+        /// Distance (m).
+        distance: f64,
+    },
     /// Rotation (rad) about a unit axis.
-    Rotation { axis: [f64; 3], angle: f64 },
+    Rotation {
+        /// Unit axis, palm frame.
+        axis: [f64; 3],
+        /// Angle (rad).
+        angle: f64,
+    },
 }
 
 impl InHandTask {
+    /// Table II's order.
     pub const ALL: [InHandTask; 3] = [
         InHandTask::Translate20mm,
         InHandTask::Rotate30,
         InHandTask::Rotate45,
     ];
 
+    /// Its command-line name.
     pub fn name(self) -> &'static str {
         match self {
             InHandTask::Translate20mm => "translate-20mm",
@@ -214,6 +236,7 @@ impl InHandTask {
         }
     }
 
+    /// The commanded motion, relative to the object's pose when it starts.
     pub fn motion(self) -> Motion {
         match self {
             InHandTask::Translate20mm => Motion::Translation {
@@ -231,6 +254,7 @@ impl InHandTask {
         }
     }
 
+    /// The task of a command-line name.
     pub fn parse(name: &str) -> Result<InHandTask, LabError> {
         InHandTask::ALL
             .into_iter()
@@ -252,6 +276,7 @@ pub struct Protocol {
     /// Wrist rotation: the minimum-jerk profile's duration and target (rad, −π/2 = 90°
     /// clockwise).
     pub rotation_s: f64,
+    /// Wrist rotation: the profile's target wrist angle (rad).
     pub wrist_target: f64,
     /// Wrist rotation: held at the end of the rotation.
     pub hold_s: f64,
@@ -306,6 +331,8 @@ impl Protocol {
         }
     }
 
+    /// An error if a time is negative or not finite, the steady window outlasts the
+    /// manipulation, or the rotation takes no time.
     pub fn check(&self) -> Result<(), LabError> {
         let all = [
             self.release_after,

@@ -15,12 +15,19 @@ use crate::{csv, plots, tables};
 /// How a run was made (printed in the report's head).
 #[derive(Debug, Clone)]
 pub struct RunInfo {
+    /// The experiment run.
     pub experiment: Experiment,
+    /// The controllers run, in order.
     pub controllers: Vec<Controller>,
+    /// Successes wanted per cell.
     pub replicates: u32,
+    /// Attempts per cell at most.
     pub max_attempts: u32,
+    /// The sim's `--stepping`.
     pub stepping: String,
+    /// The run's `--seed`.
     pub seed: u64,
+    /// The schedule of every trial.
     pub protocol: Protocol,
     /// How the adaptive controller's gains start: "zero gains", "gains-left.json", with
     /// "warm start" when each trial carries on from its cell's previous one.
@@ -32,8 +39,11 @@ pub struct RunInfo {
 /// The files written.
 #[derive(Debug, Clone)]
 pub struct Written {
+    /// `report.md`.
     pub report: PathBuf,
+    /// The figure: Fig 12 or Fig 15.
     pub figure: PathBuf,
+    /// `trials.csv`.
     pub trials: PathBuf,
 }
 

@@ -12,10 +12,24 @@ use crate::protocol::{Experiment, Protocol};
 /// Where a trial is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Phase {
+    /// Waiting for the controller's first ACTIVE command.
     WaitActive,
-    Grasp { active_t: f64 },
-    Settle { release_t: f64 },
-    Motion { reference_t: f64 },
+    /// Closing on the object until the sim lets go of it.
+    Grasp {
+        /// When the first ACTIVE command was seen (simulated s).
+        active_t: f64,
+    },
+    /// From the release to the reference.
+    Settle {
+        /// When the sim let go of the object (simulated s).
+        release_t: f64,
+    },
+    /// The experiment's motion, from the reference.
+    Motion {
+        /// When the reference was taken (simulated s).
+        reference_t: f64,
+    },
+    /// The motion is over: judged.
     Done,
 }
 
@@ -46,6 +60,7 @@ pub enum Step {
     Finish,
 }
 
+/// The phases of one trial, from the events the runner feeds it.
 #[derive(Debug, Clone)]
 pub struct Schedule {
     protocol: Protocol,
@@ -65,6 +80,7 @@ impl Schedule {
         }
     }
 
+    /// Where the trial is now.
     pub fn phase(&self) -> Phase {
         self.phase
     }

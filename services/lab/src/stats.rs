@@ -19,12 +19,19 @@ pub fn mean_sd(values: &[f64]) -> Option<(f64, f64)> {
 /// Box-plot numbers: whiskers at the extremes within 1.5 IQR of the quartiles.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoxStats {
+    /// The smallest value within 1.5 IQR below Q1.
     pub lower_whisker: f64,
+    /// First quartile.
     pub q1: f64,
+    /// Median.
     pub median: f64,
+    /// Third quartile.
     pub q3: f64,
+    /// The largest value within 1.5 IQR above Q3.
     pub upper_whisker: f64,
+    /// The largest value.
     pub max: f64,
+    /// How many finite values.
     pub n: usize,
 }
 
@@ -35,6 +42,7 @@ fn quantile(s: &[f64], p: f64) -> f64 {
     s[lo] + (s[hi] - s[lo]) * (h - lo as f64)
 }
 
+/// Box-plot numbers of the finite `values`; `None` without any.
 pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
     let mut s: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
     if s.is_empty() {

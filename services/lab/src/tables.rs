@@ -10,12 +10,15 @@ use crate::trial::{TrialResult, objects_in};
 /// The trials of one object (and task) with one controller, summarised.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellSummary {
+    /// Trials run.
     pub attempts: u32,
+    /// Trials that succeeded.
     pub successes: u32,
     /// Steady-state tracking error of the successful trials (%): mean, sd.
     pub error: Option<(f64, f64)>,
     /// Median and largest in-hand displacement of the successful trials' maxima (m).
     pub displacement_median: Option<f64>,
+    /// Largest of the successful trials' maximum in-hand displacements (m).
     pub displacement_max: Option<f64>,
     /// Verdict kinds of the failures, counted.
     pub failures: BTreeMap<&'static str, u32>,

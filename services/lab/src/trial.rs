@@ -21,13 +21,19 @@ pub struct PoseSample {
 /// One trial: what was run, what it measured, and the verdict.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialResult {
+    /// The experiment.
     pub experiment: Experiment,
+    /// The object.
     pub object: LabObject,
+    /// The in-hand task (`None` for the wrist rotation).
     pub task: Option<InHandTask>,
+    /// The low-level controller.
     pub controller: Controller,
     /// 1-based attempt of this object (and task) with this controller.
     pub attempt: u32,
+    /// How this replicate varied.
     pub variation: Variation,
+    /// How it ended.
     pub verdict: Verdict,
     /// Largest in-hand displacement of the object from the reference over the motion (m).
     pub max_displacement: f64,
@@ -76,6 +82,7 @@ impl TrialResult {
         }
     }
 
+    /// Whether it succeeded (the object held).
     pub fn succeeded(&self) -> bool {
         self.verdict.is_success()
     }

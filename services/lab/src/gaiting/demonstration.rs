@@ -37,7 +37,9 @@ pub struct DemoRecording {
 /// Samples lost on the way or left out of the demonstration.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
 pub struct AssemblyStats {
+    /// Object poses kept (each with fingertips and a label).
     pub mocap: usize,
+    /// Pressure ticks kept (all four fingers present).
     pub pressure: usize,
     /// Object poses before the first joint state or teacher phase (no fingertips or label).
     pub mocap_dropped: usize,

@@ -45,8 +45,11 @@ pub struct ExecutionSettings {
     pub press_m: f64,
     /// A move is done within this of its target (m).
     pub reach_m: f64,
+    /// A re-positioning move ends after this at the latest (s).
     pub move_timeout_s: f64,
+    /// A rolling segment ends after this × its mean duration T (plus 1 s).
     pub timeout_factor: f64,
+    /// A rolling segment is done once the object has turned this fraction of ‖ω‖·T.
     pub angle_done_fraction: f64,
 }
 
@@ -81,9 +84,13 @@ pub struct GoalCommand {
 /// What the executor sees at one instant (hand frame, model finger order).
 #[derive(Debug, Clone, Copy)]
 pub struct Observation {
+    /// Simulated seconds.
     pub t: f64,
+    /// The object's pose, hand frame.
     pub object: Isometry3<f64>,
+    /// Fingertip positions (m), hand frame.
     pub fingertips: [Vector3<f64>; 4],
+    /// Which fingertips touch the object.
     pub in_contact: [bool; 4],
 }
 
@@ -97,9 +104,13 @@ enum Move {
 /// One segment as executed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SegmentLog {
+    /// Rolling task, from 0.
     pub task: usize,
+    /// The segment's index in the plan's `segments`.
     pub segment: usize,
+    /// Simulated time it started (s).
     pub start_t: f64,
+    /// Simulated time it ended (s).
     pub end_t: f64,
     /// Ended by its condition (not by a timeout).
     pub completed: bool,
@@ -117,11 +128,14 @@ pub struct PlanExecutor {
     moving: Option<(Move, f64, [Vector3<f64>; 4])>,
     /// Roll of each finished task about the plan's roll axis (rad).
     pub task_rolls: Vec<f64>,
+    /// Every segment executed, in order.
     pub log: Vec<SegmentLog>,
     done: bool,
 }
 
 impl PlanExecutor {
+    /// An executor of `plan`; an error if the plan has no order to run or nothing in it rolls
+    /// the object.
     pub fn new(plan: TaskPlan, s: ExecutionSettings) -> Result<PlanExecutor, LabError> {
         if plan.order.is_empty() || plan.order.iter().any(|&k| k >= plan.segments.len()) {
             return Err(LabError::Invalid(
@@ -148,6 +162,7 @@ impl PlanExecutor {
         Ok(e)
     }
 
+    /// Whether every rolling task has run.
     pub fn finished(&self) -> bool {
         self.done
     }

@@ -8,12 +8,17 @@ use super::error::RunError;
 /// The binaries a trial starts.
 #[derive(Debug, Clone)]
 pub struct Binaries {
+    /// `handsync-sim`, the simulated Allegro hand.
     pub sim: PathBuf,
+    /// `handsync-controller`, the low-level controller.
     pub controller: PathBuf,
+    /// `handsync-tactile`, the tactile service.
     pub tactile: PathBuf,
+    /// `handsync-grasp`, the grasp service.
     pub grasp: PathBuf,
     /// `handsync` itself (its `record` subcommand), when present.
     pub handsync: Option<PathBuf>,
+    /// `handsync-monitor` (`--monitor-http`), when present.
     pub monitor: Option<PathBuf>,
     /// `handsync-segmenter` (finger gaiting), when present.
     pub segmenter: Option<PathBuf>,

@@ -28,24 +28,34 @@ pub struct GaitingOptions {
     pub demos: u32,
     /// Rolling tasks per demonstration.
     pub rolling_tasks: usize,
+    /// Seed of the first demonstration.
     pub seed: u64,
     /// Segmenter trials and Gibbs sweeps per trial (the paper: 100 × 2,000).
     pub trials: u32,
+    /// Gibbs sweeps per segmenter trial.
     pub iterations: u32,
+    /// Output folder (demonstrations, outcome, plan).
     pub out: PathBuf,
+    /// The hand's name on the bus.
     pub hand: String,
+    /// The rendezvous the runner listens on (None: a free loopback port).
     pub listen: Option<String>,
 }
 
 /// What the learning stage produced.
 #[derive(Debug)]
 pub struct LearnedPlan {
+    /// Each demonstration (its name) and how its recording assembled.
     pub demonstrations: Vec<(String, AssemblyStats)>,
+    /// The segmenter's outcome: task segments, finger roles and attractors.
     pub outcome: JobOutcome,
     /// The persisted outcome (with the library plan) and the wire plan.
     pub outcome_path: PathBuf,
+    /// The wire plan (`plan.pb`).
     pub plan_path: PathBuf,
+    /// Wall-clock seconds of the demonstrations.
     pub demo_wall_s: f64,
+    /// Wall-clock seconds of the segmentation.
     pub segment_wall_s: f64,
 }
 

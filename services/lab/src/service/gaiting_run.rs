@@ -37,6 +37,7 @@ pub const ROLL_SUCCESS_FRACTION: f64 = 0.5;
 /// One replicate's outcome.
 #[derive(Debug, Clone)]
 pub struct GaitingTrial {
+    /// 0-based replicate.
     pub replicate: u32,
     /// Roll of each rolling task (rad), as far as the trial got.
     pub task_rolls: Vec<f64>,
@@ -44,12 +45,16 @@ pub struct GaitingTrial {
     pub planned_roll: f64,
     /// Per task: turned enough and held.
     pub task_success: Vec<bool>,
+    /// The object was dropped (not held).
     pub dropped: bool,
+    /// Why the trial stopped early, if it did.
     pub aborted: Option<String>,
+    /// The executor's log of the task segments it ran.
     pub segments: Vec<SegmentLog>,
     /// (t, roll about the plan's axis since the start of the execution (rad), fingers in
     /// contact), every 4th object pose.
     pub series: Vec<(f64, f64, u8)>,
+    /// Wall-clock seconds of the trial, start-up to stop.
     pub wall_s: f64,
 }
 

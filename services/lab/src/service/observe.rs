@@ -15,6 +15,7 @@ const CONTACT_FRESH_S: f64 = 0.1;
 pub struct Observer {
     /// (in contact, simulated time) per finger (ff, mf, rf, th).
     contacts: [Option<(bool, f64)>; 4],
+    /// Messages counted and dropped (they made no sense).
     pub refused: u64,
 }
 
@@ -25,6 +26,7 @@ pub(super) fn sim_seconds(h: &Option<pb::Header>) -> Option<f64> {
 }
 
 impl Observer {
+    /// Takes in a ground-truth contact frame, or counts it refused (unknown finger, no SIM stamp).
     pub fn contact(&mut self, m: &pb::ContactFrame) {
         let Some(i) = pb::Finger::hand_of(m.finger).map(|f| f.index()) else {
             self.refused += 1;

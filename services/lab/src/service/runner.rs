@@ -22,15 +22,21 @@ use crate::variation::Variation;
 /// Everything `handsync lab` was asked for.
 #[derive(Debug, Clone)]
 pub struct LabOptions {
+    /// The experiment.
     pub experiment: Experiment,
+    /// The objects.
     pub objects: Vec<LabObject>,
     /// In hand: only these tasks (default all three).
     pub tasks: Option<Vec<InHandTask>>,
+    /// The low-level controllers.
     pub controllers: Vec<Controller>,
     /// Successes wanted per cell.
     pub replicates: u32,
+    /// Attempts allowed per cell.
     pub max_attempts: u32,
+    /// How the sim advances.
     pub stepping: Stepping,
+    /// Seed of the replicates' variations.
     pub seed: u64,
     /// An MCAP file per trial under `out/mcap/`.
     pub record: bool,
@@ -41,8 +47,11 @@ pub struct LabOptions {
     /// trial of its cell (object, task) ended with, kept under `out/gains/`; the first starts
     /// from `initial_gains`.
     pub warm_start: bool,
+    /// Output folder.
     pub out: PathBuf,
+    /// The schedule of a trial (simulated seconds).
     pub protocol: Protocol,
+    /// The hand's name on the bus.
     pub hand: String,
     /// The rendezvous the runner listens on (None: a free loopback port).
     pub listen: Option<String>,
@@ -55,9 +64,13 @@ pub struct LabOptions {
 /// What a run produced.
 #[derive(Debug)]
 pub struct RunOutcome {
+    /// Every trial, in the order run.
     pub trials: Vec<TrialResult>,
+    /// What was run.
     pub info: RunInfo,
+    /// The files written.
     pub written: Written,
+    /// The results table.
     pub table: String,
 }
 

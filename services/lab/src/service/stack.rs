@@ -25,6 +25,7 @@ pub enum Stepping {
 }
 
 impl Stepping {
+    /// Its name on the command line (`lockstep`, `realtime`).
     pub fn name(self) -> &'static str {
         match self {
             Stepping::Lockstep => "lockstep",

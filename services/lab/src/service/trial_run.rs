@@ -24,13 +24,21 @@ const SERIES_EVERY: usize = 4;
 /// What one trial runs.
 #[derive(Debug, Clone)]
 pub struct TrialSpec {
+    /// The experiment.
     pub experiment: Experiment,
+    /// The object.
     pub object: LabObject,
+    /// The in-hand task (`None` for the wrist rotation).
     pub task: Option<InHandTask>,
+    /// The low-level controller.
     pub controller: Controller,
+    /// 1-based attempt of this object (and task) with this controller.
     pub attempt: u32,
+    /// How this replicate varies.
     pub variation: Variation,
+    /// The schedule of a trial (simulated seconds).
     pub protocol: Protocol,
+    /// How the sim advances.
     pub stepping: Stepping,
     /// MCAP file of the trial (`--record`).
     pub record: Option<PathBuf>,
