@@ -1,6 +1,7 @@
 //! Fixed-size `Copy` values that cross from the bus side to the real-time loop and back.
 
 use crate::coordination::coupled_ds::FingerRole;
+use crate::coordination::sequence::check_z_desired;
 use crate::error::{ControllerError, ensure_finite};
 use crate::telemetry::HandTelemetry;
 use crate::types::{FINGERS, HAND_JOINTS};
@@ -125,13 +126,7 @@ impl PlanInput {
                 reason: "a plan needs 2 to MAX_WAYPOINTS hand-wide attractors",
             });
         }
-        ensure_finite(&[z_desired], "z^d")?;
-        if !(0.0..=1.0).contains(&z_desired) {
-            return Err(ControllerError::InvalidParameter {
-                name: "z^d",
-                reason: "must lie in [0, 1]",
-            });
-        }
+        check_z_desired(z_desired)?;
         if generation == 0 {
             return Err(ControllerError::InvalidParameter {
                 name: "generation",

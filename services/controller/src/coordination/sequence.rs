@@ -40,6 +40,11 @@ fn check_plan(waypoints: usize, z_desired: f64) -> Result<(), ControllerError> {
             reason: "need at least two hand-wide attractors",
         });
     }
+    check_z_desired(z_desired)
+}
+
+/// z^d of Eq. 3 is finite and lies in [0, 1].
+pub(crate) fn check_z_desired(z_desired: f64) -> Result<(), ControllerError> {
     ensure_finite(&[z_desired], "z^d")?;
     if !(0.0..=1.0).contains(&z_desired) {
         return Err(ControllerError::InvalidParameter {
