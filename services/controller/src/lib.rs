@@ -79,4 +79,4 @@ pub use types::{
     FINGERS, FingerJacobian, HAND_JOINTS, JOINTS_PER_FINGER, JointLimits, JointState, JointVector,
     STATE_DIM, TaskVector, joint_state,
 };
-pub use workspace::{FingerWorkspace, HandWorkspace, WORKSPACE_MARGIN};
+pub use workspace::{FingerWorkspace, HandWorkspace, WORKSPACE_CLAMP, WORKSPACE_MARGIN};

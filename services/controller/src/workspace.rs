@@ -5,6 +5,12 @@
 //! conservative (it holds unreachable corners too): it rejects the gross errors, not every
 //! unreachable point. Grasp attractors x⁽²⁾ lie inside the object by the Eq. 16 offset
 //! K_x⁻¹ Gᵢ λᵢ (centimetres), so the margin must leave room for it.
+//!
+//! Eq. 17's attractors lead the contacts by Gᵢᵀ ζ̇_o^d δ, which for an in-hand translation is
+//! the object's whole remaining displacement times k δ (the lab's k = 2/s, δ = 3 s: 12 cm for
+//! 20 mm): a finger pushing the object may be sent beyond its reach on purpose. An attractor at
+//! most [`WORKSPACE_CLAMP`] outside its finger's box is therefore projected onto the box (the
+//! finger still pushes the same way, to where it can go); only one farther out refuses the plan.
 
 use crate::control_loop::samples::PlanInput;
 use crate::coordination::coupled_ds::FingerRole;
@@ -13,6 +19,11 @@ use crate::types::{FINGERS, JointVector, TaskVector};
 
 /// Default padding of each finger's box, m.
 pub const WORKSPACE_MARGIN: f64 = 0.03;
+
+/// Default distance beyond a finger's padded box within which an attractor is projected onto
+/// the box rather than refused, m (`--workspace-clamp`): more than the reach an Eq. 17 lead
+/// asks beyond the box, far less than a plan in millimetres or in the world frame is off.
+pub const WORKSPACE_CLAMP: f64 = 0.10;
 
 /// Joint-grid levels per joint when sampling a finger's reach.
 const LEVELS: usize = 7;
@@ -53,6 +64,11 @@ impl FingerWorkspace {
     pub fn contains(&self, x: &[f64; 3]) -> bool {
         (0..3).all(|k| x[k] >= self.min[k] && x[k] <= self.max[k])
     }
+
+    /// The point of the box nearest to `x` (`x` itself when inside).
+    pub fn nearest(&self, x: &[f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| x[k].clamp(self.min[k], self.max[k]))
+    }
 }
 
 /// The four fingers' boxes (ff, mf, rf, th).
@@ -67,22 +83,28 @@ impl HandWorkspace {
         }))
     }
 
-    /// `Ok` when every attractor of every finger the plan uses (not [`FingerRole::Inactive`])
-    /// lies in that finger's box; else which one does not, and where.
-    pub fn check(&self, plan: &PlanInput) -> Result<(), String> {
+    /// Fits `plan` into the boxes: every attractor of every finger the plan uses (not
+    /// [`FingerRole::Inactive`]) inside its finger's box stays, one at most `clamp` (m) outside
+    /// is moved to the nearest point of the box; returns how many were moved. Err, the plan
+    /// untouched, when one lies farther out: which finger, which point, which box.
+    pub fn fit(&self, plan: &mut PlanInput, clamp: f64) -> Result<usize, String> {
         const NAMES: [&str; FINGERS] = ["index", "middle", "ring", "thumb"];
+        let mut fitted = *plan;
+        let mut moved = 0;
         for (i, role) in plan.roles.iter().enumerate() {
             if *role == FingerRole::Inactive {
                 continue;
             }
             let w = &self.0[i];
-            for (m, step) in plan.waypoints[..plan.count].iter().enumerate() {
+            for (m, step) in fitted.waypoints[..plan.count].iter_mut().enumerate() {
                 let x = step[i];
-                if !w.contains(&x) {
+                let near = w.nearest(&x);
+                let off = (0..3).map(|k| (x[k] - near[k]).powi(2)).sum::<f64>().sqrt();
+                if off > clamp {
                     return Err(format!(
-                        "the {} finger's attractor {m} ({:.3}, {:.3}, {:.3}) m lies outside its \
-                         workspace (palm frame x {:.3}…{:.3}, y {:.3}…{:.3}, z {:.3}…{:.3} m): \
-                         another frame or unit?",
+                        "the {} finger's attractor {m} ({:.3}, {:.3}, {:.3}) m lies {off:.3} m \
+                         outside its workspace (palm frame x {:.3}…{:.3}, y {:.3}…{:.3}, z \
+                         {:.3}…{:.3} m; up to {clamp:.3} m is projected): another frame or unit?",
                         NAMES[i],
                         x[0],
                         x[1],
@@ -95,9 +117,14 @@ impl HandWorkspace {
                         w.max[2],
                     ));
                 }
+                if off > 0.0 {
+                    step[i] = near;
+                    moved += 1;
+                }
             }
         }
-        Ok(())
+        *plan = fitted;
+        Ok(moved)
     }
 }
 
@@ -147,20 +174,54 @@ mod tests {
             let x = fingers[i].position(&q);
             [x[0], x[1], x[2]]
         });
-        let good = PlanInput::new(1, &[tips, tips], [FingerRole::Coupled; FINGERS], 0.0).unwrap();
-        assert_eq!(ws.check(&good), Ok(()));
+        let mut good =
+            PlanInput::new(1, &[tips, tips], [FingerRole::Coupled; FINGERS], 0.0).unwrap();
+        let before = good;
+        assert_eq!(ws.fit(&mut good, WORKSPACE_CLAMP), Ok(0));
+        assert_eq!(good, before);
         let mut far = tips;
         far[1] = [1.0, 0.0, 0.0];
-        let bad = PlanInput::new(2, &[tips, far], [FingerRole::Coupled; FINGERS], 0.0).unwrap();
-        let why = ws.check(&bad).unwrap_err();
+        let mut bad = PlanInput::new(2, &[tips, far], [FingerRole::Coupled; FINGERS], 0.0).unwrap();
+        let before = bad;
+        let why = ws.fit(&mut bad, WORKSPACE_CLAMP).unwrap_err();
         assert!(
             why.contains("middle") && why.contains("(1.000, 0.000, 0.000)"),
             "{why}"
         );
+        assert_eq!(bad, before, "a refused plan is left as it came");
         // The same point for a finger the plan leaves out is no reason to refuse it.
         let mut roles = [FingerRole::Coupled; FINGERS];
         roles[1] = FingerRole::Inactive;
-        let ignored = PlanInput::new(3, &[tips, far], roles, 0.0).unwrap();
-        assert_eq!(ws.check(&ignored), Ok(()));
+        let mut ignored = PlanInput::new(3, &[tips, far], roles, 0.0).unwrap();
+        assert_eq!(ws.fit(&mut ignored, WORKSPACE_CLAMP), Ok(0));
+    }
+
+    #[test]
+    fn an_eq17_lead_past_the_box_is_projected_onto_it() {
+        let fingers = hand();
+        let ws = HandWorkspace::of(&fingers, WORKSPACE_MARGIN);
+        let q = JointVector::new(0.0, 0.4, 0.4, 0.3);
+        let tips: [[f64; 3]; FINGERS] = std::array::from_fn(|i| {
+            let x = fingers[i].position(&q);
+            [x[0], x[1], x[2]]
+        });
+        // Every attractor 12 cm along the palm's y (the lab's 20 mm translation, k δ = 6).
+        let lead: [[f64; 3]; FINGERS] = tips.map(|x| [x[0], x[1] + 0.12, x[2]]);
+        let mut plan =
+            PlanInput::new(1, &[tips, lead], [FingerRole::Coupled; FINGERS], 0.0).unwrap();
+        let moved = ws.fit(&mut plan, WORKSPACE_CLAMP).unwrap();
+        assert!(moved >= 1, "some lead leaves its box");
+        for i in 0..FINGERS {
+            let x = plan.waypoints[1][i];
+            assert!(ws.0[i].contains(&x), "finger {i} at {x:?}");
+            assert_eq!(plan.waypoints[0][i], tips[i], "x⁽¹⁾ inside stays");
+            // Projected along y only: still ahead of the fingertip, never behind it.
+            assert_eq!([x[0], x[2]], [lead[i][0], lead[i][2]]);
+            assert!(x[1] > tips[i][1], "finger {i}: {} ≤ {}", x[1], tips[i][1]);
+        }
+        // With no clamp the same plan is refused.
+        let mut strict =
+            PlanInput::new(2, &[tips, lead], [FingerRole::Coupled; FINGERS], 0.0).unwrap();
+        assert!(ws.fit(&mut strict, 0.0).is_err());
     }
 }

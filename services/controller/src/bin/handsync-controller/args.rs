@@ -132,9 +132,14 @@ pub struct Args {
     #[arg(long)]
     pub save_gains: bool,
     /// Padding of each finger's workspace box (m): a grasp plan or task goal with an attractor
-    /// outside it is refused, with the finger and point in the log.
+    /// outside it (by more than `--workspace-clamp`) is refused, with the finger and point in
+    /// the log.
     #[arg(long, default_value_t = handsync_controller::WORKSPACE_MARGIN)]
     pub workspace_margin: f64,
+    /// An attractor at most this far outside its finger's padded box (m) is projected onto the
+    /// box instead of refusing the plan (Eq. 17's lead of a pushing finger); 0: refuse any.
+    #[arg(long, env = "HANDSYNC_WORKSPACE_CLAMP", default_value_t = handsync_controller::WORKSPACE_CLAMP)]
+    pub workspace_clamp: f64,
     /// Depth of the built-in approach's x⁽²⁾ inside the object, m.
     #[arg(long, default_value_t = handsync_controller::DEFAULT_APPROACH_DEPTH)]
     pub approach_depth: f64,

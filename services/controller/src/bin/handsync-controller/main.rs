@@ -156,8 +156,15 @@ async fn main() -> anyhow::Result<()> {
         args.workspace_margin.is_finite() && args.workspace_margin >= 0.0,
         "--workspace-margin must be ≥ 0"
     );
-    // Plans whose attractors no finger can reach are refused on the bus thread.
+    anyhow::ensure!(
+        args.workspace_clamp.is_finite() && args.workspace_clamp >= 0.0,
+        "--workspace-clamp must be ≥ 0"
+    );
+    // Plans whose attractors no finger can reach are refused on the bus thread; those just
+    // beyond reach are projected onto it (counted in `projected`).
     let workspace = HandWorkspace::of(&HandFinger::all(model.clone()), args.workspace_margin);
+    let clamp = args.workspace_clamp;
+    let projected = Arc::new(AtomicU64::new(0));
     let (mut control, limits) = build_loop(&args, model)?;
     let gains_file = gains_path(&args, &bus.hand);
     if args.controller == ControllerArg::Adaptive {
@@ -226,12 +233,20 @@ async fn main() -> anyhow::Result<()> {
         .await?;
     let plan_w = Arc::new(Mutex::new(plan_w));
     let generation = Arc::new(AtomicU64::new(0));
-    let (pw, gen_) = (plan_w.clone(), generation.clone());
+    let fit = {
+        let projected = projected.clone();
+        move |p: &mut handsync_controller::PlanInput| {
+            let n = workspace.fit(p, clamp)?;
+            projected.fetch_add(n as u64, Ordering::Relaxed);
+            Ok::<(), String>(())
+        }
+    };
+    let (pw, gen_, fit_plan) = (plan_w.clone(), generation.clone(), fit.clone());
     let plan_log = repeat_log::RepeatLog::new("grasp plan");
     let _grasp_sub = node
         .subscribe::<pb::GraspPlan, _>(&keys.grasp_plan(), move |m, _| {
             let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
-            match convert::grasp_plan(&m, g).and_then(|p| workspace.check(&p).map(|()| p)) {
+            match convert::grasp_plan(&m, g).and_then(|mut p| fit_plan(&mut p).map(|()| p)) {
                 Ok(p) => {
                     if let Ok(mut w) = pw.lock() {
                         w.write(p);
@@ -249,7 +264,7 @@ async fn main() -> anyhow::Result<()> {
     let _goal_sub = node
         .subscribe::<pb::TaskGoal, _>(&keys.task_goal(), move |m, _| {
             let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
-            match convert::task_goal(&m, g).and_then(|p| workspace.check(&p).map(|()| p)) {
+            match convert::task_goal(&m, g).and_then(|mut p| fit(&mut p).map(|()| p)) {
                 Ok(p) => {
                     if let Ok(mut w) = pw.lock() {
                         w.write(p);
@@ -300,7 +315,10 @@ async fn main() -> anyhow::Result<()> {
             Some((state, detail)) = health_rx.recv() => node.set_state(state, &detail),
         }
     }
-    tracing::info!("stopping");
+    tracing::info!(
+        attractors_projected = projected.load(Ordering::Relaxed),
+        "stopping (attractors projected onto the fingers' workspace boxes)"
+    );
     telemetry_task.abort();
     stop.store(true, Ordering::Release);
     let rejected_states = rejected_states.load(Ordering::Relaxed);
