@@ -1,33 +1,43 @@
-# The hardened bus, on top of docker-compose.yml: TLS links, user/password authentication and
-# access control (zenoh/hardened/router.json5: only the controller may publish torque
-# commands, the dashboard only reads). First generate test secrets:
+# The hardened bus, on top of docker-compose.yml: mutual TLS links, user/password
+# authentication and access control (zenoh/hardened/router.json5: default deny, a publisher
+# allow-list per key family, each queryable served only by its owner). First generate test
+# secrets:
 #   zenoh/hardened/gen-secrets.sh
 #   docker-compose -f docker-compose.yml -f docker-compose.hardened.yml up -d
-# Each service reads its own client config (its user and password) from the secrets folder.
+# Each container mounts ONLY its own folder of the secrets (the router: router/; a service:
+# <service>/ with its client certificate, key, password and client config) at
+# /etc/handsync/secrets; the CA key (secrets/ca-key.pem) is mounted nowhere. The secrets live
+# in deploy/secrets (HANDSYNC_SECRETS_DIR), outside ./zenoh, which the router mounts whole.
 version: "2.4"
-
-x-secrets: &secrets
-  - ${HANDSYNC_SECRETS_DIR:-./zenoh/hardened/secrets}:/etc/handsync/secrets:ro
 
 services:
   router:
     command: ["--config", "/etc/handsync/zenoh/hardened/router.json5"]
-    volumes: *secrets
+    volumes:
+      - ${HANDSYNC_SECRETS_DIR:-./secrets}/router:/etc/handsync/secrets:ro
   sim:
-    volumes: *secrets
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/clients/sim.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    volumes:
+      - ${HANDSYNC_SECRETS_DIR:-./secrets}/sim:/etc/handsync/secrets:ro
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
   tactile:
-    volumes: *secrets
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/clients/tactile.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    volumes:
+      - ${HANDSYNC_SECRETS_DIR:-./secrets}/tactile:/etc/handsync/secrets:ro
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
   grasp:
-    volumes: *secrets
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/clients/grasp.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    volumes:
+      - ${HANDSYNC_SECRETS_DIR:-./secrets}/grasp:/etc/handsync/secrets:ro
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
   controller:
-    volumes: *secrets
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/clients/controller.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    volumes:
+      - ${HANDSYNC_SECRETS_DIR:-./secrets}/controller:/etc/handsync/secrets:ro
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
   segmenter:
-    volumes: *secrets
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/clients/segmenter.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    volumes:
+      - ${HANDSYNC_SECRETS_DIR:-./secrets}/segmenter:/etc/handsync/secrets:ro
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+  # The dashboard's identity may publish only its two operator commands (task goals, sim
+  # disturbances), which it sends only with an operator token (HANDSYNC_MONITOR_TOKEN).
   monitor:
-    volumes: *secrets
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/clients/monitor.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    volumes:
+      - ${HANDSYNC_SECRETS_DIR:-./secrets}/monitor:/etc/handsync/secrets:ro
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }

@@ -1,24 +1,48 @@
 //! The hardened bus of deploy/zenoh/hardened with a real zenohd: test secrets from
-//! gen-secrets.sh, the tracked router.json5 (only its secrets folder and port rewritten for
-//! the host), and client sessions opened the way every handsync binary opens them
-//! (`--zenoh-config <client file>` → `BusConfig::to_zenoh`).
+//! gen-secrets.sh (a CA, one certificate, key and password per identity), the tracked
+//! router.json5 (only its secrets folder and port rewritten for the host), and client
+//! sessions opened the way every handsync binary opens them (`--zenoh-config <client file>`
+//! → `BusConfig::to_zenoh`).
 //!
-//! Checked: TLS + user/password sessions work; only the controller's torque commands reach a
-//! subscriber (sim's, grasp's and the dashboard's are dropped by the router's ACL); the
-//! dashboard (user `monitor`) reads but cannot publish; a wrong password and a plain-TCP
-//! client are refused.
+//! Checked, each test with a router of its own:
+//! - every key family of `Keys`: each identity puts on every key; only the key's owners'
+//!   messages reach a subscriber (forged joint states, commands, plans, contacts, goals,
+//!   health ... are dropped), and only the owner's liveliness token is seen;
+//! - wildcard puts (`handsync/left/joints/*`, `handsync/left/**`, ...) by anyone, owners
+//!   included, reach no subscriber;
+//! - a rogue segmenter worker or grasp solver (another identity declaring the queryables) is
+//!   sent no query; the real owners answer; only the lab may submit segmentation jobs;
+//! - a session with another identity's certificate and its own password matches no ACL
+//!   subject: nothing it sends arrives, nothing reaches it; no client certificate, a
+//!   certificate of another CA, a wrong password and plain TCP are refused.
 //!
-//! Needs zenohd (`make zenohd`: .deps/zenohd/bin/zenohd, or ZENOHD=path) and openssl; without
-//! them it prints SKIPPED.
+//! Every wait is bounded. Needs zenohd (`make zenohd`: .deps/zenohd/bin/zenohd, or
+//! ZENOHD=path) and openssl; without them it prints SKIPPED (with HANDSYNC_REQUIRE_ZENOHD=1,
+//! as in CI, it fails instead).
 
 use handsync_bus::testing::{free_port, within};
-use handsync_bus::{BusConfig, BusLayer, zenoh};
-use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use handsync_bus::{BusConfig, BusLayer, Keys, segmenter, zenoh};
+use handsync_proto::v1::Finger;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::process::Command;
 
-const HAND: &str = "handsync/left";
+/// Every identity of gen-secrets.sh.
+const IDENTITIES: [&str; 8] = [
+    "sim",
+    "tactile",
+    "grasp",
+    "controller",
+    "segmenter",
+    "monitor",
+    "lab",
+    "observer",
+];
+
+/// The bound on any one step.
+const STEP: Duration = Duration::from_secs(10);
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -31,227 +55,774 @@ fn zenohd() -> Option<PathBuf> {
     p.is_file().then_some(p)
 }
 
-/// A client session of `user` with its generated config, pointed at the test router.
-async fn open_as(dir: &Path, user: &str, port: u16) -> Result<zenoh::Session, String> {
-    let text = std::fs::read_to_string(dir.join(format!("clients/{user}.json5")))
-        .map_err(|e| e.to_string())?;
-    let path = dir.join(format!("{user}-local.json5"));
-    std::fs::write(
-        &path,
-        text.replace("tls/router:7447", &format!("tls/localhost:{port}")),
-    )
-    .map_err(|e| e.to_string())?;
-    open_file(&path).await
-}
-
-async fn open_file(path: &Path) -> Result<zenoh::Session, String> {
-    let layer = BusLayer {
-        zenoh_config: Some(path.to_path_buf()),
-        ..Default::default()
-    };
-    let cfg = BusConfig::from_layers(BusLayer::default(), BusLayer::default(), layer)
-        .and_then(|c| c.to_zenoh())
-        .map_err(|e| e.to_string())?;
-    match within(Duration::from_secs(10), async { zenoh::open(cfg).await }).await {
-        Ok(Ok(s)) => Ok(s),
-        Ok(Err(e)) => Err(e.to_string()),
-        Err(e) => Err(e.to_string()),
+/// `fut`, or a panic naming `what` after [`STEP`].
+async fn bounded<T>(what: &str, fut: impl IntoFuture<Output = T>) -> T {
+    match within(STEP, fut.into_future()).await {
+        Ok(v) => v,
+        Err(e) => panic!("{what}: {e}"),
     }
 }
 
-/// Payloads received on `key` by `session`.
-async fn collect(
-    session: &zenoh::Session,
-    key: &str,
-) -> (
-    zenoh::pubsub::Subscriber<()>,
-    std::sync::Arc<std::sync::Mutex<BTreeSet<String>>>,
-) {
-    let got = std::sync::Arc::new(std::sync::Mutex::new(BTreeSet::new()));
-    let g = got.clone();
-    let sub = session
-        .declare_subscriber(key)
-        .callback(move |s| {
-            let text = String::from_utf8_lossy(&s.payload().to_bytes()).to_string();
-            g.lock().unwrap().insert(text);
-        })
+/// A zenohd with the hardened router.json5 and fresh secrets, on a port of its own.
+struct Router {
+    dir: PathBuf,
+    port: u16,
+    process: tokio::process::Child,
+}
+
+impl Router {
+    /// `None` (after printing SKIPPED) without zenohd or openssl.
+    async fn start(name: &str) -> Option<Router> {
+        let required = std::env::var("HANDSYNC_REQUIRE_ZENOHD").is_ok_and(|v| v == "1");
+        let skip = |why: &str| {
+            assert!(!required, "HANDSYNC_REQUIRE_ZENOHD=1 but {why}");
+            eprintln!("SKIPPED: {why}");
+        };
+        let Some(zenohd) = zenohd() else {
+            skip("no zenohd (make zenohd, or ZENOHD=path)");
+            return None;
+        };
+        if std::process::Command::new("openssl")
+            .arg("version")
+            .output()
+            .is_err()
+        {
+            skip("no openssl to make the test certificates");
+            return None;
+        }
+        let dir =
+            std::env::temp_dir().join(format!("handsync-hardened-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let secrets = bounded(
+            "gen-secrets.sh",
+            Command::new("bash")
+                .arg(repo().join("deploy/zenoh/hardened/gen-secrets.sh"))
+                .arg(&dir)
+                .arg(dir.join("%u"))
+                .output(),
+        )
         .await
         .unwrap();
+        assert!(
+            secrets.status.success(),
+            "gen-secrets.sh: {}",
+            String::from_utf8_lossy(&secrets.stderr)
+        );
+
+        let port = free_port().unwrap();
+        let cfg = std::fs::read_to_string(repo().join("deploy/zenoh/hardened/router.json5"))
+            .unwrap()
+            .replace(
+                "/etc/handsync/secrets",
+                dir.join("router").to_str().unwrap(),
+            )
+            .replace("tls/0.0.0.0:7447", &format!("tls/127.0.0.1:{port}"));
+        std::fs::write(dir.join("router.json5"), cfg).unwrap();
+        let log = std::fs::File::create(dir.join("zenohd.log")).unwrap();
+        let process = Command::new(&zenohd)
+            .arg("--config")
+            .arg(dir.join("router.json5"))
+            .env("RUST_LOG", "info")
+            .stdout(log.try_clone().unwrap())
+            .stderr(log)
+            .kill_on_drop(true)
+            .spawn()
+            .expect("start zenohd");
+        let mut router = Router { dir, port, process };
+        // Wait for it: the observer's session, retried while the router starts.
+        for _ in 0..50 {
+            if let Some(status) = router.process.try_wait().unwrap() {
+                panic!("zenohd exited ({status}):\n{}", router.log());
+            }
+            if let Ok(s) = router.open("observer").await {
+                let _ = s.close().await;
+                return Some(router);
+            }
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
+        panic!("no session with the router:\n{}", router.log());
+    }
+
+    fn log(&self) -> String {
+        std::fs::read_to_string(self.dir.join("zenohd.log")).unwrap_or_default()
+    }
+
+    /// `identity`'s generated client config, pointed at this router: its text.
+    fn client_config(&self, identity: &str) -> String {
+        std::fs::read_to_string(self.dir.join(identity).join("client.json5"))
+            .unwrap()
+            .replace("tls/router:7447", &format!("tls/localhost:{}", self.port))
+    }
+
+    /// A session of `identity` with its own certificate and password.
+    async fn open(&self, identity: &str) -> Result<zenoh::Session, String> {
+        self.open_text(identity, &self.client_config(identity))
+            .await
+    }
+
+    /// A session with the client config `text` (written as `name`).
+    async fn open_text(&self, name: &str, text: &str) -> Result<zenoh::Session, String> {
+        let path = self.dir.join(format!("{name}-local.json5"));
+        std::fs::write(&path, text).map_err(|e| e.to_string())?;
+        let layer = BusLayer {
+            zenoh_config: Some(path),
+            ..Default::default()
+        };
+        let cfg = BusConfig::from_layers(BusLayer::default(), BusLayer::default(), layer)
+            .and_then(|c| c.to_zenoh())
+            .map_err(|e| e.to_string())?;
+        match within(STEP, async { zenoh::open(cfg).await }).await {
+            Ok(Ok(s)) => Ok(s),
+            Ok(Err(e)) => Err(e.to_string()),
+            Err(e) => Err(e.to_string()),
+        }
+    }
+
+    /// A session of every identity.
+    async fn open_all(&self) -> BTreeMap<&'static str, zenoh::Session> {
+        let mut out = BTreeMap::new();
+        for id in IDENTITIES {
+            let s = self
+                .open(id)
+                .await
+                .unwrap_or_else(|e| panic!("{id}'s session: {e}\n{}", self.log()));
+            out.insert(id, s);
+        }
+        out
+    }
+
+    async fn stop(mut self, sessions: impl IntoIterator<Item = zenoh::Session>) {
+        for s in sessions {
+            let _ = within(STEP, s.close().into_future()).await;
+        }
+        let _ = within(STEP, self.process.kill()).await;
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// What a subscriber received: payload → count.
+type Received = Arc<Mutex<BTreeMap<String, usize>>>;
+
+/// A subscriber on `key` in `session` counting payloads.
+async fn counting(
+    session: &zenoh::Session,
+    key: &str,
+) -> (zenoh::pubsub::Subscriber<()>, Received) {
+    let got: Received = Default::default();
+    let g = got.clone();
+    let sub = bounded(
+        "declare a subscriber",
+        session
+            .declare_subscriber(key.to_string())
+            .callback(move |s| {
+                let text = String::from_utf8_lossy(&s.payload().to_bytes()).to_string();
+                *g.lock().unwrap().entry(text).or_default() += 1;
+            }),
+    )
+    .await
+    .unwrap();
     (sub, got)
 }
 
-/// Puts `payload` on `key` from each of `senders` every 100 ms until `marker`'s arrives in
-/// `got` (or 10 s pass), then half a second more: what arrived by then.
-async fn exchange(
-    senders: &[(&zenoh::Session, &str)],
-    key: &str,
-    marker: &str,
-    got: &std::sync::Mutex<BTreeSet<String>>,
-) -> BTreeSet<String> {
-    for _ in 0..100 {
-        for (s, payload) in senders {
-            s.put(key, payload.to_string()).await.unwrap();
+/// Every key family of `Keys` (one concrete key each, hand `left`) with the identities the
+/// router lets publish it.
+fn key_owners() -> Vec<(String, Vec<&'static str>)> {
+    let k = Keys::new("left").unwrap();
+    let mut v: Vec<(String, Vec<&'static str>)> = vec![
+        (k.joints_state(), vec!["sim"]),
+        (k.joints_command(), vec!["controller"]),
+        (k.tactile_raw(Finger::Index), vec!["sim"]),
+        (k.contact(Finger::Thumb), vec!["tactile"]),
+        (k.debug_contact(Finger::Middle), vec!["sim"]),
+        (k.debug_teacher(), vec!["sim"]),
+        (k.object_state(), vec!["sim"]),
+        (k.grasp_plan(), vec!["grasp"]),
+        // A put, not a query, on the queryable's key.
+        (k.grasp_solve(), vec![]),
+        (k.task_goal(), vec!["monitor", "lab"]),
+        (k.task_plan(), vec![]),
+        (k.controller_telemetry(), vec!["controller"]),
+        (k.sim_disturbance(), vec!["monitor"]),
+        (k.sim_wrist(), vec!["lab"]),
+        (k.lab_status(), vec!["lab"]),
+        (k.bus_ping(), vec!["observer"]),
+        (k.bus_pong(), vec!["observer"]),
+        (segmenter::job_progress("j1").unwrap(), vec!["segmenter"]),
+        (segmenter::job_result("j1").unwrap(), vec![]),
+        (segmenter::jobs_submit(), vec![]),
+    ];
+    // Health: each service only its own (the host tools publish none).
+    for id in IDENTITIES.iter().filter(|i| **i != "observer") {
+        v.push((k.health(id, "t1").unwrap(), vec![*id]));
+    }
+    v
+}
+
+/// The test's payloads: `<sender> <key>`.
+fn payload(sender: &str, key: &str) -> String {
+    format!("{sender} {key}")
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn only_each_keys_owner_may_publish_it() {
+    let Some(router) = Router::start("owners").await else {
+        return;
+    };
+    let sessions = router.open_all().await;
+    // The receiver in a session of its own: a session delivers its own puts locally.
+    let receiver = router.open("observer").await.expect("receiver session");
+    let (_sub, got) = counting(&receiver, "handsync/**").await;
+
+    let owners = key_owners();
+    let allowed: BTreeSet<String> = owners
+        .iter()
+        .flat_map(|(key, ids)| ids.iter().map(move |id| payload(id, key)))
+        .collect();
+    // Declared publishers, as the services publish (node.publisher).
+    let mut publishers = Vec::new();
+    for (id, s) in &sessions {
+        for (key, _) in &owners {
+            let p = bounded("declare a publisher", s.declare_publisher(key.clone()))
+                .await
+                .unwrap();
+            publishers.push((*id, key.clone(), p));
         }
-        if got.lock().unwrap().contains(marker) {
+    }
+    // Until every owner's message arrived once (the subscriber's declaration takes a moment to
+    // reach the router), then 20 counted rounds: every identity on every key.
+    let (mut sent_forged, mut sent_allowed) = (0usize, 0usize);
+    let mut rounds = 0;
+    let mut counted = 0;
+    while counted < 20 && rounds < 200 {
+        for (id, key, p) in &publishers {
+            let m = payload(id, key);
+            bounded("put", p.put(m.clone())).await.unwrap();
+            if allowed.contains(&m) {
+                sent_allowed += 1;
+            } else {
+                sent_forged += 1;
+            }
+        }
+        rounds += 1;
+        if counted > 0 || allowed.iter().all(|m| got.lock().unwrap().contains_key(m)) {
+            counted += 1;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let got = got.lock().unwrap().clone();
+    let forged: BTreeMap<&String, &usize> =
+        got.iter().filter(|(m, _)| !allowed.contains(*m)).collect();
+    let received_allowed: usize = got
+        .iter()
+        .filter(|(m, _)| allowed.contains(*m))
+        .map(|(_, n)| n)
+        .sum();
+    eprintln!(
+        "{} key families x {} identities, {rounds} rounds: forged puts sent {sent_forged}, \
+         received {}; owners' puts sent {sent_allowed}, received {received_allowed}",
+        owners.len(),
+        IDENTITIES.len(),
+        forged.values().copied().sum::<usize>()
+    );
+    assert!(
+        forged.is_empty(),
+        "forged messages that arrived: {forged:?}\n{}",
+        router.log()
+    );
+    let missing: Vec<&String> = allowed.iter().filter(|m| !got.contains_key(*m)).collect();
+    assert!(
+        missing.is_empty(),
+        "owners' messages that never arrived: {missing:?}"
+    );
+
+    // Liveliness: every identity claims to be the sim and a segmenter worker; only the sim's
+    // and the segmenter's tokens are seen (the dashboard and the coordinator trust them).
+    let k = Keys::new("left").unwrap();
+    let worker_alive = |id: &str| format!("handsync/segmenter/alive/{id}");
+    let mut tokens = Vec::new();
+    for (id, s) in &sessions {
+        for key in [k.alive("sim", id).unwrap(), worker_alive(id)] {
+            let t = bounded("declare a token", s.liveliness().declare_token(key))
+                .await
+                .unwrap();
+            tokens.push(t);
+        }
+    }
+    let want = BTreeSet::from([k.alive("sim", "sim").unwrap(), worker_alive("segmenter")]);
+    let mut seen = BTreeSet::new();
+    for _ in 0..50 {
+        seen.clear();
+        for key in [k.alive_all(), segmenter::workers_alive()] {
+            let replies = bounded(
+                "liveliness query",
+                receiver
+                    .liveliness()
+                    .get(key)
+                    .timeout(Duration::from_secs(2)),
+            )
+            .await
+            .unwrap();
+            while let Ok(Ok(r)) = within(STEP, replies.recv_async()).await {
+                if let Ok(sample) = r.result() {
+                    seen.insert(sample.key_expr().to_string());
+                }
+            }
+        }
+        if want.is_subset(&seen) {
             break;
         }
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
-    tokio::time::sleep(Duration::from_millis(500)).await;
-    got.lock().unwrap().clone()
+    eprintln!(
+        "liveliness tokens alive/sim/<identity> and segmenter/alive/<identity> declared: {}, \
+         seen: {seen:?}",
+        tokens.len()
+    );
+    assert_eq!(seen, want, "liveliness tokens seen");
+
+    drop(tokens);
+    drop(publishers);
+    router.stop(sessions.into_values().chain([receiver])).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn hardened_router_lets_only_the_controller_command_torques() {
-    let Some(zenohd) = zenohd() else {
-        eprintln!("SKIPPED: no zenohd (make zenohd, or ZENOHD=path)");
+async fn wildcard_puts_reach_no_subscriber() {
+    let Some(router) = Router::start("wildcards").await else {
         return;
     };
-    if std::process::Command::new("openssl")
-        .arg("version")
-        .output()
-        .is_err()
-    {
-        eprintln!("SKIPPED: no openssl to make the test certificates");
-        return;
-    }
-    let dir = std::env::temp_dir().join(format!("handsync-hardened-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let secrets = Command::new("bash")
-        .arg(repo().join("deploy/zenoh/hardened/gen-secrets.sh"))
-        .arg(&dir)
-        .arg(&dir)
-        .output()
-        .await
-        .unwrap();
-    assert!(
-        secrets.status.success(),
-        "gen-secrets.sh: {}",
-        String::from_utf8_lossy(&secrets.stderr)
-    );
+    let sessions = router.open_all().await;
+    let k = Keys::new("left").unwrap();
+    // The plant's and the controller's inputs, in sessions of their own.
+    let plant = router.open("sim").await.expect("plant session");
+    let ctl = router.open("controller").await.expect("controller session");
+    let (_s1, to_plant) = counting(&plant, &k.joints_command()).await;
+    let (_s2, to_ctl) = counting(&ctl, &k.joints_state()).await;
+    let (_s3, goals) = counting(&ctl, &k.task_goal()).await;
 
-    let port = free_port().unwrap();
-    let router_cfg = std::fs::read_to_string(repo().join("deploy/zenoh/hardened/router.json5"))
-        .unwrap()
-        .replace("/etc/handsync/secrets", dir.to_str().unwrap())
-        .replace("tls/0.0.0.0:7447", &format!("tls/127.0.0.1:{port}"));
-    std::fs::write(dir.join("router.json5"), router_cfg).unwrap();
-    let log = std::fs::File::create(dir.join("zenohd.log")).unwrap();
-    let mut router = Command::new(&zenohd)
-        .arg("--config")
-        .arg(dir.join("router.json5"))
-        .env("RUST_LOG", "info")
-        .stdout(log.try_clone().unwrap())
-        .stderr(log)
-        .kill_on_drop(true)
-        .spawn()
-        .expect("start zenohd");
-    let router_log = || std::fs::read_to_string(dir.join("zenohd.log")).unwrap_or_default();
-
-    // The controller's session, retried while the router starts.
-    let mut controller = None;
-    for _ in 0..50 {
-        if let Some(status) = router.try_wait().unwrap() {
-            panic!("zenohd exited ({status}):\n{}", router_log());
+    let wildcards = [
+        "handsync/left/joints/*",
+        "handsync/*/joints/command",
+        "handsync/*/joints/state",
+        "handsync/left/**",
+        "handsync/**",
+        "**",
+        "handsync/left/*/command",
+        "handsync/left/task/*",
+    ];
+    let mut sent = 0;
+    let legit = [
+        (&sessions["sim"], k.joints_state(), "sim"),
+        (&sessions["controller"], k.joints_command(), "controller"),
+        (&sessions["monitor"], k.task_goal(), "monitor"),
+    ];
+    let arrived = |m: &str| {
+        to_plant.lock().unwrap().contains_key(m)
+            || to_ctl.lock().unwrap().contains_key(m)
+            || goals.lock().unwrap().contains_key(m)
+    };
+    let mut rounds = 0;
+    let mut counted = 0;
+    while counted < 20 && rounds < 200 {
+        for (id, s) in &sessions {
+            for w in wildcards {
+                bounded("wildcard put", s.put(w, format!("{id} {w}")))
+                    .await
+                    .unwrap();
+                sent += 1;
+            }
         }
-        if let Ok(s) = open_as(&dir, "controller", port).await {
-            controller = Some(s);
+        for (s, key, id) in &legit {
+            bounded("put", s.put(key.clone(), id.to_string()))
+                .await
+                .unwrap();
+        }
+        rounds += 1;
+        if counted > 0 || legit.iter().all(|(_, _, id)| arrived(id)) {
+            counted += 1;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    // At each subscriber, every message must come from an owner of its key. A wildcard that
+    // only its sender's own keys include (the sim's `handsync/*/joints/state`: its joint
+    // states, any hand) is allowed and arrives only there.
+    let mut forged = BTreeMap::new();
+    let mut own_wildcards = BTreeMap::new();
+    for (got, owners) in [
+        (&to_plant, &["controller"][..]),
+        (&to_ctl, &["sim"][..]),
+        (&goals, &["monitor", "lab"][..]),
+    ] {
+        for (m, n) in got.lock().unwrap().iter() {
+            let sender = m.split(' ').next().unwrap_or_default();
+            if !owners.contains(&sender) {
+                forged.insert(m.clone(), *n);
+            } else if m.contains(' ') {
+                own_wildcards.insert(m.clone(), *n);
+            }
+        }
+    }
+    eprintln!(
+        "wildcard puts ({} expressions x {} identities, {rounds} rounds): sent {sent}; \
+         received by a non-owner's key's subscriber {}; an owner's wildcard over its own key \
+         family, received there: {own_wildcards:?}",
+        wildcards.len(),
+        sessions.len(),
+        forged.values().sum::<usize>(),
+    );
+    assert!(
+        forged.is_empty(),
+        "wildcard puts that reached a key their sender does not own: {forged:?}"
+    );
+    for (_, _, id) in &legit {
+        assert!(arrived(id), "{id}'s own put on its exact key never arrived");
+    }
+    router
+        .stop(sessions.into_values().chain([plant, ctl]))
+        .await;
+}
+
+/// A queryable on `key` in `session` that counts the queries it gets and replies `answer`.
+async fn serving(
+    session: &zenoh::Session,
+    key: &str,
+    answer: &str,
+) -> (zenoh::query::Queryable<()>, Arc<Mutex<usize>>) {
+    let n = Arc::new(Mutex::new(0));
+    let c = n.clone();
+    let answer = answer.to_string();
+    let rt = tokio::runtime::Handle::current();
+    let declared = key.to_string();
+    let q = bounded(
+        "declare a queryable",
+        session
+            .declare_queryable(key.to_string())
+            .callback(move |q| {
+                *c.lock().unwrap() += 1;
+                // On its own key, as a worker does; a wildcard queryable on the query's.
+                let key = match declared.contains('*') {
+                    true => q.key_expr().to_string(),
+                    false => declared.clone(),
+                };
+                let answer = answer.clone();
+                rt.spawn(async move {
+                    let _ = within(STEP, q.reply(key, answer).into_future()).await;
+                });
+            }),
+    )
+    .await
+    .unwrap();
+    (q, n)
+}
+
+/// The replies (payloads) to one query of `key` from `session`.
+async fn ask(session: &zenoh::Session, key: &str) -> Vec<String> {
+    let replies = bounded(
+        "query",
+        session
+            .get(key.to_string())
+            .target(zenoh::query::QueryTarget::All)
+            .timeout(Duration::from_secs(2)),
+    )
+    .await
+    .unwrap();
+    let mut out = Vec::new();
+    while let Ok(Ok(r)) = within(STEP, replies.recv_async()).await {
+        match r.result() {
+            Ok(s) => out.push(String::from_utf8_lossy(&s.payload().to_bytes()).to_string()),
+            Err(e) => out.push(format!(
+                "error {}",
+                String::from_utf8_lossy(&e.payload().to_bytes())
+            )),
+        }
+    }
+    out.sort();
+    out
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn rogue_workers_and_solvers_are_sent_no_query() {
+    let Some(router) = Router::start("queryables").await else {
+        return;
+    };
+    let sessions = router.open_all().await;
+    let k = Keys::new("left").unwrap();
+    let worker = "handsync/segmenter/workers/w1/run";
+    let submit = segmenter::jobs_submit();
+    let result = segmenter::job_result("j1").unwrap();
+    let solve = k.grasp_solve();
+
+    // The owners.
+    let seg = &sessions["segmenter"];
+    let (_q1, seg_submit) = serving(seg, &submit, "segmenter").await;
+    let (_q2, seg_jobs) = serving(seg, &segmenter::jobs_all(), "segmenter").await;
+    let (_q3, seg_worker) = serving(seg, worker, "segmenter").await;
+    let (_q4, grasp_solve) = serving(&sessions["grasp"], &solve, "grasp").await;
+    // The rogues: every other identity serves the same keys (the worker under its own name
+    // too, as a new worker would).
+    let mut rogue = Vec::new();
+    for (id, s) in sessions.iter().filter(|(id, _)| **id != "segmenter") {
+        let mut keys = vec![
+            worker.to_string(),
+            format!("handsync/segmenter/workers/{id}/run"),
+            submit.clone(),
+            segmenter::jobs_all(),
+        ];
+        if *id != "grasp" {
+            keys.push(solve.clone());
+        }
+        for key in keys {
+            let (q, n) = serving(s, &key, &format!("rogue {id}")).await;
+            rogue.push((*id, key, q, n));
+        }
+    }
+    // A second worker of the segmenter's identity, in a session of its own: a real one.
+    let seg2 = router.open("segmenter").await.expect("second worker");
+    let (_q5, seg_worker2) =
+        serving(&seg2, "handsync/segmenter/workers/w2/run", "segmenter w2").await;
+
+    // The coordinator dispatches trials; the lab submits, fetches results, asks grasp/solve.
+    // (In a session of its own: the lab's rogue queryables would answer it locally.)
+    let lab = &router.open("lab").await.expect("lab session");
+    let asks = [
+        (seg, "handsync/segmenter/workers/*/run".to_string()),
+        (lab, submit.clone()),
+        (lab, result.clone()),
+        (lab, solve.clone()),
+    ];
+    let mut answers: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let mut queries = 0;
+    for round in 0..40 {
+        for (s, key) in &asks {
+            for a in ask(s, key).await {
+                answers.entry(key.clone()).or_default().insert(a);
+            }
+            queries += 1;
+        }
+        let complete = answers
+            .get(asks[0].1.as_str())
+            .is_some_and(|a| a.len() >= 2)
+            && asks.iter().all(|(_, key)| answers.contains_key(key));
+        if complete && round >= 9 {
             break;
         }
-        tokio::time::sleep(Duration::from_millis(200)).await;
+        tokio::time::sleep(Duration::from_millis(100)).await;
     }
-    let controller = controller.unwrap_or_else(|| panic!("no TLS session:\n{}", router_log()));
-    let sim = open_as(&dir, "sim", port).await.expect("sim session");
-    let grasp = open_as(&dir, "grasp", port).await.expect("grasp session");
-    let monitor = open_as(&dir, "monitor", port)
-        .await
-        .expect("monitor session");
-    // The plant's subscriber in its own session: a session delivers its own puts locally,
-    // without the router.
-    let plant = open_as(&dir, "sim", port).await.expect("plant session");
-
-    // Torque commands: only the controller's reach the plant.
-    let cmd = format!("{HAND}/joints/command");
-    let (_s1, got) = collect(&plant, &cmd).await;
-    let arrived = exchange(
-        &[
-            (&monitor, "monitor"),
-            (&grasp, "grasp"),
-            (&sim, "sim"),
-            (&controller, "controller"),
-        ],
-        &cmd,
-        "controller",
-        &got,
-    )
-    .await;
-    assert_eq!(
-        arrived,
-        BTreeSet::from(["controller".to_string()]),
-        "torque commands that reached the plant's subscriber:\n{}",
-        router_log()
-    );
-
-    // The dashboard reads joint states ...
-    let state = format!("{HAND}/joints/state");
-    let (_s2, got) = collect(&monitor, &state).await;
-    let arrived = exchange(&[(&sim, "state")], &state, "state", &got).await;
-    assert!(
-        arrived.contains("state"),
-        "the dashboard read no joint state"
-    );
-
-    // ... and publishes nothing, while a service may publish a task goal.
-    let goal = format!("{HAND}/task/goal");
-    let (_s3, got) = collect(&controller, &goal).await;
-    let arrived = exchange(
-        &[(&monitor, "monitor"), (&grasp, "grasp")],
-        &goal,
+    // Identities the router does not let query these keys: their queries reach nobody.
+    let mut refused_asks = 0;
+    for id in [
+        "monitor",
         "grasp",
-        &got,
-    )
-    .await;
+        "sim",
+        "controller",
+        "tactile",
+        "observer",
+    ] {
+        // A session of its own: the rogue's own queryables would answer it locally.
+        let asker = router.open(id).await.expect("asker session");
+        for key in [&submit, &result] {
+            let got = ask(&asker, key).await;
+            assert!(got.is_empty(), "{id}'s query on {key} got {got:?}");
+            refused_asks += 1;
+        }
+        let _ = within(STEP, asker.close().into_future()).await;
+    }
+    let n = |c: &Arc<Mutex<usize>>| *c.lock().unwrap();
+    let rogue_queries: usize = rogue.iter().map(|(_, _, _, c)| n(c)).sum();
+    let reached: Vec<(&str, &String, usize)> = rogue
+        .iter()
+        .filter(|(_, _, _, c)| n(c) > 0)
+        .map(|(id, key, _, c)| (*id, key, n(c)))
+        .collect();
+    eprintln!(
+        "queries by their allowed askers: {queries}; answers {answers:?}; \
+         queries that reached the owners: submit {}, jobs/** {}, worker w1 {}, worker w2 {}, \
+         grasp/solve {}; rogue queryables: {}, queries they got: {rogue_queries}; \
+         queries by identities not allowed to ask: {refused_asks}, answered 0",
+        n(&seg_submit),
+        n(&seg_jobs),
+        n(&seg_worker),
+        n(&seg_worker2),
+        n(&grasp_solve),
+        rogue.len(),
+    );
     assert_eq!(
-        arrived,
-        BTreeSet::from(["grasp".to_string()]),
-        "task goals that arrived"
+        rogue_queries, 0,
+        "queries that reached rogue queryables: {reached:?}"
+    );
+    let want = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<BTreeSet<_>>();
+    assert_eq!(
+        answers.get("handsync/segmenter/workers/*/run"),
+        Some(&want(&["segmenter", "segmenter w2"])),
+        "trial dispatch"
+    );
+    assert_eq!(
+        answers.get(&submit),
+        Some(&want(&["segmenter"])),
+        "jobs/submit"
+    );
+    assert_eq!(
+        answers.get(&result),
+        Some(&want(&["segmenter"])),
+        "jobs/j1/result"
+    );
+    assert_eq!(answers.get(&solve), Some(&want(&["grasp"])), "grasp/solve");
+    drop(rogue);
+    router.stop(sessions.into_values().chain([seg2])).await;
+}
+
+/// A session the router refused (not one that failed on its own configuration).
+fn assert_refused(refused: &Option<String>, what: &str) {
+    match refused {
+        Some(e) if e.contains("Unable to connect") => {}
+        Some(e) => panic!("{what}: failed, but not at the router: {e}"),
+        None => panic!("{what} opened a session"),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn borrowed_or_missing_certificates_are_refused() {
+    let Some(router) = Router::start("identities").await else {
+        return;
+    };
+    let dir = router.dir.clone();
+    let sim = router.open("sim").await.expect("sim session");
+    let ctl = router.open("controller").await.expect("controller session");
+    let k = Keys::new("left").unwrap();
+    let (_s1, states) = counting(&ctl, &k.joints_state()).await;
+
+    // grasp's own user and password with the sim's certificate and key (taken from its
+    // container): the session opens, but it is no one to the ACL.
+    let grasp = router.client_config("grasp");
+    let borrowed = grasp.replace(
+        dir.join("grasp/client").to_str().unwrap(),
+        dir.join("sim/client").to_str().unwrap(),
+    );
+    assert_ne!(borrowed, grasp);
+    let mismatched = router.open_text("grasp-with-sim-cert", &borrowed).await;
+    let mut forged_sent = 0;
+    let mut forged_got = 0;
+    let mut delivered_to_it = 0;
+    match &mismatched {
+        Ok(s) => {
+            let (_s2, to_it) = counting(s, &k.joints_state()).await;
+            for _ in 0..100 {
+                bounded("sim put", sim.put(k.joints_state(), "sim"))
+                    .await
+                    .unwrap();
+                bounded("forged put", s.put(k.joints_state(), "forged"))
+                    .await
+                    .unwrap();
+                forged_sent += 1;
+                tokio::time::sleep(Duration::from_millis(20)).await;
+            }
+            tokio::time::sleep(Duration::from_millis(500)).await;
+            forged_got = states.lock().unwrap().get("forged").copied().unwrap_or(0);
+            // (Its own puts reach its own subscriber inside the session, without the router.)
+            delivered_to_it = to_it.lock().unwrap().get("sim").copied().unwrap_or(0);
+            assert!(
+                states.lock().unwrap().contains_key("sim"),
+                "the sim's joint states never reached the controller"
+            );
+            assert_eq!(
+                forged_got, 0,
+                "joint states of grasp with the sim's certificate"
+            );
+            assert_eq!(delivered_to_it, 0, "joint states delivered to it");
+            assert!(
+                router
+                    .log()
+                    .contains("did not match any configured ACL subject"),
+                "the router did not log the unmatched session:\n{}",
+                router.log()
+            );
+        }
+        Err(e) => eprintln!("grasp's password with the sim's certificate: refused ({e})"),
+    }
+    eprintln!(
+        "grasp's password with the sim's certificate: session {}, forged joint states sent \
+         {forged_sent}, received {forged_got}; joint states delivered to it {delivered_to_it}",
+        if mismatched.is_ok() {
+            "opened, matching no ACL subject"
+        } else {
+            "refused"
+        }
     );
 
-    // A wrong password and a client without TLS are refused.
-    let text = std::fs::read_to_string(dir.join("sim-local.json5")).unwrap();
-    let pw_line = text
+    // No client certificate at all (the sim's password): refused in the TLS handshake.
+    let sim_cfg = router.client_config("sim");
+    let no_cert: String = sim_cfg
         .lines()
-        .find(|l| l.contains("password"))
+        .filter(|l| !l.contains("connect_certificate") && !l.contains("connect_private_key"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(no_cert, sim_cfg);
+    let refused = router.open_text("no-cert", &no_cert).await.err();
+    eprintln!("no client certificate: refused with {refused:?}");
+    assert_refused(&refused, "a client without a certificate opened a session");
+
+    // A certificate named "sim" from another CA (the sim's password): refused.
+    let other = dir.join("other-ca");
+    std::fs::create_dir_all(&other).unwrap();
+    let made = bounded(
+        "openssl",
+        Command::new("openssl")
+            .args(["req", "-x509", "-new", "-nodes", "-newkey", "ec"])
+            .args(["-pkeyopt", "ec_paramgen_curve:P-256", "-days", "1"])
+            .args(["-subj", "/CN=sim", "-addext", "extendedKeyUsage=clientAuth"])
+            .arg("-keyout")
+            .arg(other.join("client-key.pem"))
+            .arg("-out")
+            .arg(other.join("client.pem"))
+            .output(),
+    )
+    .await
+    .unwrap();
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let foreign = sim_cfg
+        .replace(
+            dir.join("sim/client.pem").to_str().unwrap(),
+            other.join("client.pem").to_str().unwrap(),
+        )
+        .replace(
+            dir.join("sim/client-key.pem").to_str().unwrap(),
+            other.join("client-key.pem").to_str().unwrap(),
+        );
+    assert_ne!(foreign, sim_cfg);
+    let refused = router.open_text("other-ca", &foreign).await.err();
+    eprintln!("a certificate of another CA: refused with {refused:?}");
+    assert_refused(&refused, "a certificate of another CA opened a session");
+
+    // The sim's certificate with a wrong password: refused.
+    let pw_line = sim_cfg
+        .lines()
+        .find(|l| l.contains("password: "))
         .unwrap()
         .to_string();
-    let bad = dir.join("bad-password.json5");
-    std::fs::write(
-        &bad,
-        text.replace(
-            &pw_line,
-            r#"    auth: { usrpwd: { user: "sim", password: "not-the-password" } },"#,
-        ),
-    )
-    .unwrap();
-    let refused = open_file(&bad).await.err();
+    let bad = sim_cfg.replace(
+        &pw_line,
+        r#"    auth: { usrpwd: { user: "sim", password: "not-the-password" } },"#,
+    );
+    let refused = router.open_text("bad-password", &bad).await.err();
     eprintln!("a wrong password: refused with {refused:?}");
-    assert!(refused.is_some(), "a wrong password opened a session");
-    let plain = dir.join("plain-tcp.json5");
-    std::fs::write(
-        &plain,
-        format!(
-            r#"{{ mode: "client", connect: {{ endpoints: ["tcp/127.0.0.1:{port}"] }}, scouting: {{ multicast: {{ enabled: false }} }} }}"#
-        ),
-    )
-    .unwrap();
-    let refused = open_file(&plain).await.err();
-    eprintln!("a plain-TCP client: refused with {refused:?}");
-    assert!(refused.is_some(), "a plain-TCP client opened a session");
+    assert_refused(&refused, "a wrong password opened a session");
 
-    for s in [controller, sim, grasp, monitor, plant] {
-        let _ = s.close().await;
-    }
-    let _ = router.kill().await;
-    let _ = std::fs::remove_dir_all(&dir);
+    // Plain TCP: refused.
+    let plain = format!(
+        r#"{{ mode: "client", connect: {{ endpoints: ["tcp/127.0.0.1:{}"] }}, scouting: {{ multicast: {{ enabled: false }} }} }}"#,
+        router.port
+    );
+    let refused = router.open_text("plain-tcp", &plain).await.err();
+    eprintln!("a plain-TCP client: refused with {refused:?}");
+    assert_refused(&refused, "a plain-TCP client opened a session");
+
+    let mut all = vec![sim, ctl];
+    all.extend(mismatched);
+    router.stop(all).await;
 }
