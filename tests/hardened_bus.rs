@@ -826,3 +826,106 @@ async fn borrowed_or_missing_certificates_are_refused() {
     all.extend(mismatched);
     router.stop(all).await;
 }
+
+/// A payload whose bytes all follow from its sequence number: `seq` then `len - 8` bytes of
+/// `seq * 31 + i`.
+fn patterned(seq: u64, len: usize) -> Vec<u8> {
+    let mut v = seq.to_le_bytes().to_vec();
+    v.extend((0..len - 8).map(|i| (seq.wrapping_mul(31).wrapping_add(i as u64)) as u8));
+    v
+}
+
+fn is_patterned(b: &[u8]) -> bool {
+    b.len() >= 8 && {
+        let seq = u64::from_le_bytes(b[..8].try_into().unwrap());
+        b == patterned(seq, b.len()).as_slice()
+    }
+}
+
+/// (received, not intact) of the payloads on `key` at `session`.
+type Tally = Arc<Mutex<(u64, u64)>>;
+
+async fn tally(session: &zenoh::Session, key: String) -> (zenoh::pubsub::Subscriber<()>, Tally) {
+    let t: Tally = Default::default();
+    let c = t.clone();
+    let sub = bounded(
+        "declare a subscriber",
+        session.declare_subscriber(key).callback(move |m| {
+            let b = m.payload().to_bytes();
+            let mut c = c.lock().unwrap();
+            c.0 += 1;
+            // Corrupted, or another key's payload.
+            if !is_patterned(&b) {
+                c.1 += 1;
+            }
+        }),
+    )
+    .await
+    .unwrap();
+    (sub, t)
+}
+
+/// Both directions of two TLS links busy at once, as the 1 kHz joint states and torque
+/// commands (and the tactile frames and plans beside them) keep them: two sessions each put
+/// 10 payloads (3000 and 1200 bytes) per millisecond on one key and receive the other's;
+/// every payload must arrive intact on its own key. Ignored by default:
+/// with zenoh 1.10.2 the TLS link reads and writes one rustls stream from two tasks at once
+/// (an `UnsafeCell`, eclipse-zenoh/zenoh#2557), and under this load payloads arrive corrupted
+/// or on the wrong subscriber and processes abort (docs/reliability.md); this test's process
+/// died of SIGSEGV after 8–38 s in 3 of 3 runs, and passed 60 s twice over plain TCP. Run with
+/// `cargo test --test hardened_bus duplex -- --ignored --nocapture` (HANDSYNC_DUPLEX_SECS,
+/// default 30).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "fails with zenoh 1.10.2's TLS link (eclipse-zenoh/zenoh#2557)"]
+async fn tls_links_carry_duplex_load_intact() {
+    let Some(router) = Router::start("duplex").await else {
+        return;
+    };
+    let secs: u64 = std::env::var("HANDSYNC_DUPLEX_SECS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(30);
+    let k = Keys::new("left").unwrap();
+    let sim = router.open("sim").await.expect("sim session");
+    let ctl = router.open("controller").await.expect("controller session");
+    let (_sub1, at_ctl) = tally(&ctl, k.joints_state()).await;
+    let (_sub2, at_sim) = tally(&sim, k.joints_command()).await;
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let run = |s: zenoh::Session, key: String, len: usize| {
+        tokio::spawn(async move {
+            let p = bounded("publisher", s.declare_publisher(key))
+                .await
+                .unwrap();
+            let t0 = std::time::Instant::now();
+            let mut seq = 0u64;
+            while t0.elapsed() < Duration::from_secs(secs) {
+                for _ in 0..10 {
+                    bounded("put", p.put(patterned(seq, len))).await.unwrap();
+                    seq += 1;
+                }
+                tokio::time::sleep(Duration::from_millis(1)).await;
+            }
+            (s, seq)
+        })
+    };
+    let a = run(sim, k.joints_state(), 3000);
+    let b = run(ctl, k.joints_command(), 1200);
+    let (sim, sent_states) = within(Duration::from_secs(secs + 30), a)
+        .await
+        .unwrap()
+        .unwrap();
+    let (ctl, sent_commands) = within(Duration::from_secs(secs + 30), b)
+        .await
+        .unwrap()
+        .unwrap();
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let (got_states, bad_states) = *at_ctl.lock().unwrap();
+    let (got_commands, bad_commands) = *at_sim.lock().unwrap();
+    eprintln!(
+        "{secs} s over TLS: joint states sent {sent_states}, received {got_states}, corrupted \
+         {bad_states}; commands sent {sent_commands}, received {got_commands}, corrupted \
+         {bad_commands}"
+    );
+    assert_eq!(bad_states + bad_commands, 0, "corrupted payloads");
+    router.stop([sim, ctl]).await;
+}
