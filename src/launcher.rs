@@ -456,6 +456,8 @@ pub async fn run_one(name: &str, bus_layer: &BusLayer, args: &[String]) -> Resul
     let bin = service_binary(name)?.ok_or_else(|| {
         anyhow!("service {name:?} is not built: no handsync-{name} in {} (build it with cargo build --workspace --bins)", bin_dir().map(|d| d.display().to_string()).unwrap_or_default())
     })?;
+    // Installed before the spawn: a SIGTERM from then on reaches the child.
+    let shutdown = handsync_bus::cli::shutdown_signal();
     let mut child = Command::new(&bin)
         .args(BusArgs::to_child_args(bus_layer))
         .args(args)
@@ -464,7 +466,7 @@ pub async fn run_one(name: &str, bus_layer: &BusLayer, args: &[String]) -> Resul
         .with_context(|| format!("starting {}", bin.display()))?;
     let status = tokio::select! {
         s = child.wait() => s?,
-        _ = handsync_bus::cli::shutdown_signal() => {
+        _ = shutdown => {
             if let Some(pid) = child.id() {
                 // SAFETY: plain syscall on a pid we own.
                 unsafe { libc::kill(pid as i32, libc::SIGTERM); }

@@ -35,6 +35,8 @@ struct Cli {
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
     init_logging();
+    // Installed first: a SIGTERM during start-up still gets the clean stop.
+    let shutdown = shutdown_signal();
     let cli = Cli::parse();
     let settings = settings::Settings::from_args(&cli.grasp)?;
     let config = cli.bus.resolve()?;
@@ -94,7 +96,7 @@ async fn main() -> anyhow::Result<()> {
     let source = node.source();
     let solve_key = keys.grasp_solve();
     let result = tokio::select! {
-        _ = shutdown_signal() => Ok(()),
+        _ = shutdown => Ok(()),
         r = stream::run(&node, &shared, settings) => r,
         r = query::serve(node.session(), &solve_key, &settings, &source) => r,
     };

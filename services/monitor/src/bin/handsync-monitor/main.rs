@@ -49,6 +49,8 @@ struct Cli {
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() -> anyhow::Result<()> {
     init_logging();
+    // Installed first: a SIGTERM during start-up still gets the clean stop.
+    let shutdown = shutdown_signal();
     let cli = Cli::parse();
     if !(1.0..=60.0).contains(&cli.rate_hz) {
         anyhow::bail!("--rate-hz {} is outside [1, 60]", cli.rate_hz);
@@ -117,8 +119,7 @@ async fn main() -> anyhow::Result<()> {
             "read-only"
         }
     );
-    let server =
-        axum::serve(listener, web::router(state)).with_graceful_shutdown(shutdown_signal());
+    let server = axum::serve(listener, web::router(state)).with_graceful_shutdown(shutdown);
     let result = server.await.context("serving the dashboard");
     ticker.abort();
     publish.abort();

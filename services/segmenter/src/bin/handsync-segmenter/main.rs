@@ -83,7 +83,11 @@ async fn main() -> anyhow::Result<()> {
             let _ = session.close().await;
             r
         }
-        None | Some(Command::Serve) => serve(&cli.bus, &cli.serve).await,
+        None | Some(Command::Serve) => {
+            // Installed before start-up: a SIGTERM while the node starts still stops cleanly.
+            let shutdown = shutdown_signal();
+            serve(&cli.bus, &cli.serve, shutdown).await
+        }
     }
 }
 
@@ -94,7 +98,11 @@ async fn open(bus: &BusArgs) -> anyhow::Result<zenoh::Session> {
         .map_err(|e| anyhow::anyhow!("opening the zenoh session: {e}"))
 }
 
-async fn serve(bus: &BusArgs, args: &ServeArgs) -> anyhow::Result<()> {
+async fn serve(
+    bus: &BusArgs,
+    args: &ServeArgs,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> anyhow::Result<()> {
     let config = bus.resolve()?;
     let instance = args
         .instance
@@ -123,7 +131,7 @@ async fn serve(bus: &BusArgs, args: &ServeArgs) -> anyhow::Result<()> {
         .await
         .map_err(|e| anyhow::anyhow!("declaring the worker token: {e}"))?;
     tracing::info!(%instance, threads, "segmenter serving");
-    shutdown_signal().await;
+    shutdown.await;
     tracing::info!("stopping");
     // Running trials stop at their next sweep (their coordinators re-run them elsewhere).
     cancels.cancel_all();
