@@ -63,6 +63,17 @@ async fn bounded<T>(what: &str, fut: impl IntoFuture<Output = T>) -> T {
     }
 }
 
+/// Runs `cmd` to completion within [`STEP`]; panics with its stderr unless it succeeded.
+async fn command_ok(what: &str, cmd: &mut Command) -> std::process::Output {
+    let out = bounded(what, cmd.output()).await.unwrap();
+    assert!(
+        out.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// A zenohd with the hardened router.json5 and fresh secrets, on a port of its own.
 struct Router {
     dir: PathBuf,
@@ -94,21 +105,14 @@ impl Router {
             std::env::temp_dir().join(format!("handsync-hardened-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        let secrets = bounded(
+        command_ok(
             "gen-secrets.sh",
             Command::new("bash")
                 .arg(repo().join("deploy/zenoh/hardened/gen-secrets.sh"))
                 .arg(&dir)
-                .arg(dir.join("%u"))
-                .output(),
+                .arg(dir.join("%u")),
         )
-        .await
-        .unwrap();
-        assert!(
-            secrets.status.success(),
-            "gen-secrets.sh: {}",
-            String::from_utf8_lossy(&secrets.stderr)
-        );
+        .await;
 
         let port = free_port().unwrap();
         let cfg = std::fs::read_to_string(repo().join("deploy/zenoh/hardened/router.json5"))
@@ -766,7 +770,7 @@ async fn borrowed_or_missing_certificates_are_refused() {
     // A certificate named "sim" from another CA (the sim's password): refused.
     let other = dir.join("other-ca");
     std::fs::create_dir_all(&other).unwrap();
-    let made = bounded(
+    command_ok(
         "openssl",
         Command::new("openssl")
             .args(["req", "-x509", "-new", "-nodes", "-newkey", "ec"])
@@ -775,16 +779,9 @@ async fn borrowed_or_missing_certificates_are_refused() {
             .arg("-keyout")
             .arg(other.join("client-key.pem"))
             .arg("-out")
-            .arg(other.join("client.pem"))
-            .output(),
+            .arg(other.join("client.pem")),
     )
-    .await
-    .unwrap();
-    assert!(
-        made.status.success(),
-        "{}",
-        String::from_utf8_lossy(&made.stderr)
-    );
+    .await;
     let foreign = sim_cfg
         .replace(
             dir.join("sim/client.pem").to_str().unwrap(),

@@ -165,15 +165,20 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_plan_a_metre_away_is_refused_with_the_finger_and_point() {
+    /// The default boxes and the fingertips of every finger at one in-limit pose.
+    fn workspace_and_fingertips() -> (HandWorkspace, [[f64; 3]; FINGERS]) {
         let fingers = hand();
-        let ws = HandWorkspace::of(&fingers, WORKSPACE_MARGIN);
         let q = JointVector::new(0.0, 0.4, 0.4, 0.3);
-        let tips: [[f64; 3]; FINGERS] = std::array::from_fn(|i| {
+        let tips = std::array::from_fn(|i| {
             let x = fingers[i].position(&q);
             [x[0], x[1], x[2]]
         });
+        (HandWorkspace::of(&fingers, WORKSPACE_MARGIN), tips)
+    }
+
+    #[test]
+    fn a_plan_a_metre_away_is_refused_with_the_finger_and_point() {
+        let (ws, tips) = workspace_and_fingertips();
         let mut good =
             PlanInput::new(1, &[tips, tips], [FingerRole::Coupled; FINGERS], 0.0).unwrap();
         let before = good;
@@ -198,13 +203,7 @@ mod tests {
 
     #[test]
     fn an_eq17_lead_past_the_box_is_projected_onto_it() {
-        let fingers = hand();
-        let ws = HandWorkspace::of(&fingers, WORKSPACE_MARGIN);
-        let q = JointVector::new(0.0, 0.4, 0.4, 0.3);
-        let tips: [[f64; 3]; FINGERS] = std::array::from_fn(|i| {
-            let x = fingers[i].position(&q);
-            [x[0], x[1], x[2]]
-        });
+        let (ws, tips) = workspace_and_fingertips();
         // Every attractor 12 cm along the palm's y (the lab's 20 mm translation, k δ = 6).
         let lead: [[f64; 3]; FINGERS] = tips.map(|x| [x[0], x[1] + 0.12, x[2]]);
         let mut plan =
