@@ -11,6 +11,7 @@ mod args;
 mod convert;
 mod cycles;
 mod gains;
+mod plan_fit;
 mod publisher;
 mod repeat_log;
 mod telemetry;
@@ -32,6 +33,7 @@ use handsync_proto::v1 as pb;
 use args::{Args, ControllerArg, IkArg};
 use cycles::{Running, start_cycles};
 use gains::{gains_path, load_initial_gains, save_final_gains};
+use plan_fit::PlanFit;
 
 type Loop = ControlLoop<HandFinger, AnyFingerController, NoGravity>;
 
@@ -161,10 +163,11 @@ async fn main() -> anyhow::Result<()> {
         "--workspace-clamp must be ≥ 0"
     );
     // Plans whose attractors no finger can reach are refused on the bus thread; those just
-    // beyond reach are projected onto it (counted in `projected`).
-    let workspace = HandWorkspace::of(&HandFinger::all(model.clone()), args.workspace_margin);
-    let clamp = args.workspace_clamp;
-    let projected = Arc::new(AtomicU64::new(0));
+    // beyond reach are projected onto it.
+    let fit = PlanFit::new(
+        HandWorkspace::of(&HandFinger::all(model.clone()), args.workspace_margin),
+        args.workspace_clamp,
+    );
     let (mut control, limits) = build_loop(&args, model)?;
     let gains_file = gains_path(&args, &bus.hand);
     if args.controller == ControllerArg::Adaptive {
@@ -233,20 +236,12 @@ async fn main() -> anyhow::Result<()> {
         .await?;
     let plan_w = Arc::new(Mutex::new(plan_w));
     let generation = Arc::new(AtomicU64::new(0));
-    let fit = {
-        let projected = projected.clone();
-        move |p: &mut handsync_controller::PlanInput| {
-            let n = workspace.fit(p, clamp)?;
-            projected.fetch_add(n as u64, Ordering::Relaxed);
-            Ok::<(), String>(())
-        }
-    };
     let (pw, gen_, fit_plan) = (plan_w.clone(), generation.clone(), fit.clone());
     let plan_log = repeat_log::RepeatLog::new("grasp plan");
     let _grasp_sub = node
         .subscribe::<pb::GraspPlan, _>(&keys.grasp_plan(), move |m, _| {
             let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
-            match convert::grasp_plan(&m, g).and_then(|mut p| fit_plan(&mut p).map(|()| p)) {
+            match convert::grasp_plan(&m, g).and_then(|p| fit_plan.apply(p)) {
                 Ok(p) => {
                     if let Ok(mut w) = pw.lock() {
                         w.write(p);
@@ -259,12 +254,12 @@ async fn main() -> anyhow::Result<()> {
             }
         })
         .await?;
-    let (pw, gen_) = (plan_w.clone(), generation.clone());
+    let (pw, gen_, fit_goal) = (plan_w.clone(), generation.clone(), fit.clone());
     let goal_log = repeat_log::RepeatLog::new("task goal");
     let _goal_sub = node
         .subscribe::<pb::TaskGoal, _>(&keys.task_goal(), move |m, _| {
             let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
-            match convert::task_goal(&m, g).and_then(|mut p| fit(&mut p).map(|()| p)) {
+            match convert::task_goal(&m, g).and_then(|p| fit_goal.apply(p)) {
                 Ok(p) => {
                     if let Ok(mut w) = pw.lock() {
                         w.write(p);
@@ -315,10 +310,7 @@ async fn main() -> anyhow::Result<()> {
             Some((state, detail)) = health_rx.recv() => node.set_state(state, &detail),
         }
     }
-    tracing::info!(
-        attractors_projected = projected.load(Ordering::Relaxed),
-        "stopping (attractors projected onto the fingers' workspace boxes)"
-    );
+    tracing::info!(attractors_projected = fit.projected(), "stopping");
     telemetry_task.abort();
     stop.store(true, Ordering::Release);
     let rejected_states = rejected_states.load(Ordering::Relaxed);
