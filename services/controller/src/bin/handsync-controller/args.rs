@@ -128,6 +128,10 @@ pub struct Args {
     /// Adaptation rate Λ_ζ = Λ_r (Eq. 14, every joint); default: `AdaptationParams::default()`.
     #[arg(long, env = "HANDSYNC_ADAPTATION_RATE")]
     pub adaptation_rate: Option<f64>,
+    /// Passive-DS damping λ₁ along the desired velocity (N·s/m; λ₂ = λ₃ = λ₁ / 2); default:
+    /// `PassiveDsParams::default()`.
+    #[arg(long, env = "HANDSYNC_PDS_DAMPING")]
+    pub pds_damping: Option<f64>,
     /// Save the adaptive gains to the gains file on stop.
     #[arg(long)]
     pub save_gains: bool,

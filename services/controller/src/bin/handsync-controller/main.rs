@@ -81,7 +81,13 @@ fn build_loop(args: &Args, model: Arc<HandModel>) -> anyhow::Result<(Loop, [f64;
                 AnyFingerController::Adaptive(AdaptiveFinger::new(law, ik))
             }
             ControllerArg::PassiveDs => {
-                AnyFingerController::PassiveDs(PassiveDsFinger::new(PassiveDsParams::default())?)
+                let mut params = PassiveDsParams::default();
+                if let Some(l1) = args.pds_damping {
+                    params.lambda1 = l1;
+                    params.lambda_perp = [l1 / 2.0; 2];
+                }
+                let finger = PassiveDsFinger::new(params).context("--pds-damping")?;
+                AnyFingerController::PassiveDs(finger)
             }
         });
     }
