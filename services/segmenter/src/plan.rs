@@ -8,7 +8,8 @@
 //! * the order of segments, from the transitions between consecutive runs.
 //!
 //! Steps in states below the occupancy threshold (short-lived states the sampler opens for a
-//! few outlying steps) are first merged into the preceding segment of their sequence.
+//! few outlying steps) are first merged into the preceding segment of their sequence, and so
+//! are runs shorter than `min_run_s` (the sampler's transition states between two actions).
 
 use std::path::Path;
 
@@ -39,6 +40,12 @@ pub struct PlanSettings {
     pub delta: f64,
     /// States covering less than this fraction of all steps are not segments.
     pub min_state_fraction: f64,
+    /// Runs shorter than this (s) are not segments: they join the run before them
+    /// ([`merge_short_runs`]). Below the shortest action of the sim's teacher (≈ 0.36 s), above
+    /// the sampler's transition states between two actions (0.05–0.2 s in its
+    /// demonstrations). 0 keeps every run.
+    #[serde(default = "default_min_run_s")]
+    pub min_run_s: f64,
     /// Attractor rule.
     pub attractor: AttractorRule,
 }
@@ -49,9 +56,14 @@ impl Default for PlanSettings {
             epsilon: 1e-4,
             delta: 2.5e-5,
             min_state_fraction: 0.01,
+            min_run_s: default_min_run_s(),
             attractor: AttractorRule::RunEnd,
         }
     }
+}
+
+fn default_min_run_s() -> f64 {
+    0.25
 }
 
 /// ℓ_i(s).
@@ -80,12 +92,65 @@ pub struct PlanSegment {
     pub mean_squared_velocity: [f64; 4],
     /// x_i⁽²⁾ (object frame, m) for detached fingers; `None` for contributing ones.
     pub attractors: [Option<[f64; 3]>; 4],
+    /// x_i⁽²⁾ by the same rule about the object's centre in the capture frame's axes (the
+    /// palm's), for detached fingers.
+    #[serde(default)]
+    pub capture_attractors: [Option<[f64; 3]>; 4],
+    /// For each detached finger, the frame in which its run ends agree best (the smaller RMS
+    /// spread about x⁽²⁾): where the demonstrations put the finger consistently. A finger
+    /// that goes back to the same place in the hand while the object turns on by a step each
+    /// task ends its runs at one palm point and at a new object point each time.
+    #[serde(default)]
+    pub attractor_frames: [Option<AttractorFrame>; 4],
+    /// RMS spread of the run ends about their mean, [object frame, capture axes] (m).
+    #[serde(default)]
+    pub attractor_spread: [Option<[f64; 2]>; 4],
     /// Mean object-frame fingertip positions over the segment (m).
     pub mean_positions: [[f64; 3]; 4],
+    /// Mean fingertip positions about the object's centre in capture axes over the segment
+    /// (m).
+    #[serde(default)]
+    pub capture_mean_positions: [[f64; 3]; 4],
     /// Mean pressures.
     pub mean_pressures: [f64; 4],
     /// ζ̇_o^d: mean object twist in the world frame [v (m/s); ω (rad/s)].
     pub object_velocity: [f64; 6],
+}
+
+/// The frame an attractor x_i⁽²⁾ is given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum AttractorFrame {
+    /// The object's frame (the paper's: x⁽²⁾ from Ψ_o).
+    Object,
+    /// The capture frame's axes (the hand's palm) about the object's centre: the finger
+    /// returns to the same place beside the object while the object turns.
+    Capture,
+}
+
+/// The mean of `points`; `None` without any.
+fn mean_point(points: &[[f64; 3]]) -> Option<[f64; 3]> {
+    let n = points.len();
+    (n > 0).then(|| {
+        let mut m = [0.0; 3];
+        for p in points {
+            for c in 0..3 {
+                m[c] += p[c] / n as f64;
+            }
+        }
+        m
+    })
+}
+
+/// Root-mean-square distance of `points` from their mean (m; 0 without any).
+fn rms_spread(points: &[[f64; 3]]) -> f64 {
+    let Some(m) = mean_point(points) else {
+        return 0.0;
+    };
+    let sum: f64 = points
+        .iter()
+        .map(|p| (0..3).map(|c| (p[c] - m[c]).powi(2)).sum::<f64>())
+        .sum();
+    (sum / points.len() as f64).sqrt()
 }
 
 /// One run of a segment in a demonstration.
@@ -177,6 +242,60 @@ pub fn merge_minor_states(
     (cleaned, kept)
 }
 
+/// Relabels every run of a state shorter than `min_steps[d]` steps in sequence d with the
+/// state of the run before it (of the first run long enough, at the start of a sequence).
+/// Sequences without such a run are left as they are.
+pub fn merge_short_runs(states: &[Vec<usize>], min_steps: &[usize]) -> Vec<Vec<usize>> {
+    states
+        .iter()
+        .zip(min_steps.iter().copied().chain(std::iter::repeat(0)))
+        .map(|(seq, min)| {
+            let mut runs: Vec<(usize, usize, usize)> = Vec::new(); // (start, len, state)
+            for (t, &k) in seq.iter().enumerate() {
+                match runs.last_mut() {
+                    Some(r) if r.2 == k => r.1 += 1,
+                    _ => runs.push((t, 1, k)),
+                }
+            }
+            let Some(first_long) = runs.iter().find(|r| r.1 >= min).map(|r| r.2) else {
+                return seq.clone();
+            };
+            let mut out = seq.clone();
+            let mut prev = first_long;
+            for &(start, len, k) in &runs {
+                let label = if len >= min { k } else { prev };
+                out[start..start + len].fill(label);
+                prev = label;
+            }
+            out
+        })
+        .collect()
+}
+
+/// The state sequences as segments: [`merge_minor_states`], then [`merge_short_runs`] with
+/// `settings.min_run_s` at each sequence's rate (`rates_hz`; `None`: no run merging). Returns
+/// the cleaned sequences and the states left in them.
+pub fn segment_sequences(
+    states: &[Vec<usize>],
+    rates_hz: Option<&[f64]>,
+    settings: &PlanSettings,
+) -> (Vec<Vec<usize>>, Vec<usize>) {
+    let (cleaned, kept) = merge_minor_states(states, settings.min_state_fraction);
+    let Some(rates) = rates_hz else {
+        return (cleaned, kept);
+    };
+    let min_steps: Vec<usize> = rates
+        .iter()
+        .map(|r| (settings.min_run_s * r).ceil().max(0.0) as usize)
+        .collect();
+    let merged = merge_short_runs(&cleaned, &min_steps);
+    let kept = kept
+        .into_iter()
+        .filter(|k| merged.iter().flatten().any(|s| s == k))
+        .collect();
+    (merged, kept)
+}
+
 /// Builds the plan from processed demonstrations and their state sequences.
 pub fn build_plan(
     demos: &[ProcessedDemonstration],
@@ -189,12 +308,16 @@ pub fn build_plan(
     if !(0.0..1.0).contains(&settings.min_state_fraction) {
         return Err(invalid("plan.min_state_fraction", "must be in [0, 1)"));
     }
+    if !(settings.min_run_s.is_finite() && settings.min_run_s >= 0.0) {
+        return Err(invalid("plan.min_run_s", "must be finite and ≥ 0"));
+    }
     if demos.len() != states.len() || demos.iter().zip(states).any(|(d, s)| d.len() != s.len()) {
         return Err(SegmenterError::InvalidObservations(
             "state sequences do not match the demonstrations".into(),
         ));
     }
-    let (cleaned, _) = merge_minor_states(states, settings.min_state_fraction);
+    let rates: Vec<f64> = demos.iter().map(|d| d.rate_hz).collect();
+    let (cleaned, _) = segment_sequences(states, Some(&rates), settings);
     // Segment numbering by first appearance.
     let mut seg_of_state: Vec<Option<usize>> = Vec::new();
     let mut seg_states = Vec::new();
@@ -211,12 +334,13 @@ pub fn build_plan(
     let seg = |k: usize| seg_of_state[k].unwrap_or(0);
     let mut steps = vec![0usize; nseg];
     let mut sq = vec![[0.0; 4]; nseg];
-    let mut pos = vec![[[0.0; 3]; 4]; nseg];
+    // Per segment, per frame (object, capture), per finger.
+    let mut pos = vec![[[[0.0; 3]; 4]; 2]; nseg];
     let mut pressure = vec![[0.0; 4]; nseg];
     let mut twist = vec![[0.0; 6]; nseg];
-    let mut rest_sum = vec![[[0.0; 3]; 4]; nseg];
+    let mut rest_sum = vec![[[[0.0; 3]; 4]; 2]; nseg];
     let mut rest_n = vec![[0usize; 4]; nseg];
-    let mut end_sum = vec![[[0.0; 3]; 4]; nseg];
+    let mut ends: Vec<[[Vec<[f64; 3]>; 4]; 2]> = vec![Default::default(); nseg];
     let mut runs_n = vec![0usize; nseg];
     let mut duration = vec![0.0; nseg];
     let mut all_runs = Vec::with_capacity(demos.len());
@@ -227,19 +351,25 @@ pub fn build_plan(
         for (t, &k) in seq.iter().enumerate() {
             let s = seg(k);
             steps[s] += 1;
+            let at = [
+                demo.positions[t],
+                demo.capture_positions.get(t).copied().unwrap_or(demo.positions[t]),
+            ];
             for f in 0..4 {
                 let v = demo.velocities[t][f];
                 let v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
                 sq[s][f] += v2;
-                for c in 0..3 {
-                    pos[s][f][c] += demo.positions[t][f][c];
-                }
                 pressure[s][f] += demo.pressures[t][f];
+                for (frame, x) in at.iter().enumerate() {
+                    for c in 0..3 {
+                        pos[s][frame][f][c] += x[f][c];
+                        if v2 < settings.delta {
+                            rest_sum[s][frame][f][c] += x[f][c];
+                        }
+                    }
+                }
                 if v2 < settings.delta {
                     rest_n[s][f] += 1;
-                    for c in 0..3 {
-                        rest_sum[s][f][c] += demo.positions[t][f][c];
-                    }
                 }
             }
             for c in 0..6 {
@@ -259,9 +389,9 @@ pub fn build_plan(
                     duration[s] += run.end_s - run.start_s;
                 }
                 runs_n[s] += 1;
-                for f in 0..4 {
-                    for c in 0..3 {
-                        end_sum[s][f][c] += demo.positions[t][f][c];
+                for (frame, x) in at.iter().enumerate() {
+                    for f in 0..4 {
+                        ends[s][frame][f].push(x[f]);
                     }
                 }
             }
@@ -282,19 +412,32 @@ pub fn build_plan(
                 FingerRole::Detached
             }
         });
-        let mut attractors = [None; 4];
+        // x⁽²⁾ by the rule in both frames, and how far the run ends scatter about it.
+        let mut found = [[None; 4]; 2];
+        let mut spread = [None; 4];
         for f in 0..4 {
-            if roles[f] == FingerRole::Detached {
-                attractors[f] = match settings.attractor {
-                    AttractorRule::RunEnd => {
-                        Some(end_sum[s][f].map(|v| v / runs_n[s].max(1) as f64))
-                    }
-                    AttractorRule::RestMean => {
-                        (rest_n[s][f] > 0).then(|| rest_sum[s][f].map(|v| v / rest_n[s][f] as f64))
-                    }
+            if roles[f] != FingerRole::Detached {
+                continue;
+            }
+            for (frame, out) in found.iter_mut().enumerate() {
+                out[f] = match settings.attractor {
+                    AttractorRule::RunEnd => mean_point(&ends[s][frame][f]),
+                    AttractorRule::RestMean => (rest_n[s][f] > 0)
+                        .then(|| rest_sum[s][frame][f].map(|v| v / rest_n[s][f] as f64)),
                 };
             }
+            spread[f] = Some([0, 1].map(|frame| rms_spread(&ends[s][frame][f])));
         }
+        let [attractors, capture_attractors] = found;
+        let attractor_frames = spread.map(|sp| {
+            sp.map(|[object, capture]| {
+                if capture < object {
+                    AttractorFrame::Capture
+                } else {
+                    AttractorFrame::Object
+                }
+            })
+        });
         segments.push(PlanSegment {
             state: seg_states[s],
             steps: steps[s],
@@ -303,7 +446,11 @@ pub fn build_plan(
             roles,
             mean_squared_velocity: mean_sq,
             attractors,
-            mean_positions: pos[s].map(|p| p.map(|v| v / n)),
+            capture_attractors,
+            attractor_frames,
+            attractor_spread: spread,
+            mean_positions: pos[s][0].map(|p| p.map(|v| v / n)),
+            capture_mean_positions: pos[s][1].map(|p| p.map(|v| v / n)),
             mean_pressures: pressure[s].map(|v| v / n),
             object_velocity: twist[s].map(|v| v / n),
         });

@@ -12,7 +12,7 @@ use crate::hamming::{hamming_error, match_labels};
 use crate::hmm::observations::Observations;
 use crate::hmm::protocol::{Progress, ProtocolSettings, run_protocol};
 use crate::hmm::settings::{EmissionPrior, SamplerSettings};
-use crate::plan::{FingerRole, PlanSettings, TaskPlan, build_plan, merge_minor_states};
+use crate::plan::{FingerRole, PlanSettings, TaskPlan, build_plan, segment_sequences};
 
 /// Everything `segment` needs.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -67,7 +67,8 @@ pub struct SegmentRoles {
 /// Result of [`segment`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SegmentationOutcome {
-    /// Segments found: states covering at least `plan.min_state_fraction` of the steps.
+    /// Segments found: states covering at least `plan.min_state_fraction` of the steps, in a
+    /// run at least `plan.min_run_s` long.
     pub num_states: usize,
     /// Distinct states in the best sample, including short-lived ones.
     pub states_used: usize,
@@ -134,8 +135,8 @@ pub fn segment_processed(
         cancel,
     )?;
     let best = outcome.best;
-    let (merged, kept) =
-        merge_minor_states(&best.state_sequences, settings.plan.min_state_fraction);
+    let rates: Vec<f64> = processed.iter().map(|d| d.rate_hz).collect();
+    let (merged, kept) = segment_sequences(&best.state_sequences, Some(&rates), &settings.plan);
     let plan = build_plan(processed, &best.state_sequences, &settings.plan)?;
     let truth: Option<Vec<Vec<usize>>> = processed.iter().map(|d| d.labels.clone()).collect();
     let (hamming, hamming_merged, matching) = match &truth {

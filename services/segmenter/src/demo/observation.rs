@@ -43,6 +43,10 @@ pub struct ProcessedDemonstration {
     pub times: Vec<f64>,
     /// ᵒx_i: fingertip positions in the object frame (m).
     pub positions: Vec<[[f64; 3]; 4]>,
+    /// Fingertip positions relative to the object's centre in the capture frame's axes (the
+    /// hand's palm in the sim's demonstrations; m): where a finger is with respect to the
+    /// object, however the object has turned.
+    pub capture_positions: Vec<[[f64; 3]; 4]>,
     /// ᵒẋ_i: fingertip velocities relative to the object, in the object frame (m/s).
     pub velocities: Vec<[[f64; 3]; 4]>,
     /// ω_i = ᵒx_i × ᵒẋ_i / ‖ᵒx_i‖²: angular velocity of fingertip i about the object centre,
@@ -154,6 +158,7 @@ pub fn process_demonstration(
     let labelled = demo.has_labels();
     let mut times = Vec::with_capacity(n);
     let mut positions = Vec::with_capacity(n);
+    let mut capture_positions = Vec::with_capacity(n);
     let mut pressures = Vec::with_capacity(n);
     let mut object_pos = Vec::with_capacity(n);
     let mut object_q: Vec<[f64; 4]> = Vec::with_capacity(n);
@@ -182,10 +187,12 @@ pub fn process_demonstration(
         let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
         let c = Vector3::from_fn(|k, _| lerp(a.object_position[k], b.object_position[k], w));
         let mut tips = [[0.0; 3]; 4];
+        let mut captured = [[0.0; 3]; 4];
         for f in 0..4 {
             let p = Vector3::from_fn(|k, _| lerp(a.fingertips[f][k], b.fingertips[f][k], w));
             let local = rot.inverse_transform_vector(&(p - c));
             tips[f] = [local.x, local.y, local.z];
+            captured[f] = [p.x - c.x, p.y - c.y, p.z - c.z];
         }
         let (j, wp) = bracket(&pt, &mut pc, t);
         let mut pr = [0.0; 4];
@@ -203,6 +210,7 @@ pub fn process_demonstration(
         }
         times.push(t);
         positions.push(tips);
+        capture_positions.push(captured);
         pressures.push(pr);
         object_pos.push([c.x, c.y, c.z]);
         object_q.push(q);
@@ -268,6 +276,7 @@ pub fn process_demonstration(
         rate_hz: settings.rate_hz,
         times,
         positions,
+        capture_positions,
         velocities,
         angular_velocities,
         pressures,

@@ -4,7 +4,7 @@
 use handsync_proto::v1 as pb;
 use handsync_segmenter::{
     FINGERS, FingerRole, JobOutcome, TaskPlan, TrialResult, build_plan, hamming_error,
-    merge_minor_states,
+    segment_sequences,
 };
 
 use crate::wire::JobInput;
@@ -31,9 +31,14 @@ pub fn outcome(
     best: TrialResult,
     trials: Vec<(u32, f64, usize)>,
 ) -> Result<JobOutcome, String> {
-    let (_, kept) = merge_minor_states(
+    let rates: Option<Vec<f64>> = input
+        .processed
+        .as_ref()
+        .map(|p| p.iter().map(|d| d.rate_hz).collect());
+    let (_, kept) = segment_sequences(
         &best.state_sequences,
-        input.settings.plan.min_state_fraction,
+        rates.as_deref(),
+        &input.settings.plan,
     );
     let plan = match &input.processed {
         Some(p) => Some(

@@ -13,8 +13,9 @@ use handsync_segmenter::{
     EmissionPrior, Observations, PSI_DIM, ProcessedDemonstration, SegmentSettings,
 };
 
-/// Values per kinematics row.
-pub const KINEMATICS_DIM: usize = 30;
+/// Values per kinematics row: object-frame positions (12), velocities (12), the object twist
+/// (6), positions about the object's centre in capture axes (12).
+pub const KINEMATICS_DIM: usize = 42;
 
 /// A validated job, ready to run.
 pub struct JobInput {
@@ -207,6 +208,7 @@ fn processed_of(
         rate_hz: demo.rate_hz,
         times: (0..n).map(|t| t as f64 / demo.rate_hz).collect(),
         positions: Vec::with_capacity(n),
+        capture_positions: Vec::with_capacity(n),
         velocities: Vec::with_capacity(n),
         angular_velocities: Vec::with_capacity(n),
         pressures: Vec::with_capacity(n),
@@ -224,6 +226,8 @@ fn processed_of(
         p.velocities
             .push(std::array::from_fn(|f| triple(&k[12 + 3 * f..])));
         p.object_twist.push(std::array::from_fn(|c| k[24 + c]));
+        p.capture_positions
+            .push(std::array::from_fn(|f| triple(&k[30 + 3 * f..])));
     }
     p
 }
@@ -235,6 +239,7 @@ pub fn demonstration_to(d: &ProcessedDemonstration) -> pb::Demonstration {
         kin.extend(d.positions[t].iter().flatten());
         kin.extend(d.velocities[t].iter().flatten());
         kin.extend(d.object_twist[t]);
+        kin.extend(d.capture_positions[t].iter().flatten());
     }
     pb::Demonstration {
         header: None,
