@@ -114,6 +114,14 @@ pub enum DesiredObjectVelocity {
     Virtual(ObjectTwist),
 }
 
+/// ω̂ of a hand-frame desired twist that turns the object; `None` for no rotation.
+fn rotation_axis(velocity: &DesiredObjectVelocity) -> Option<Vector3<f64>> {
+    match velocity {
+        DesiredObjectVelocity::Hand { angular, .. } => angular.try_normalize(1e-9),
+        _ => None,
+    }
+}
+
 /// Per-contact result, in input order.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactPlan {
@@ -248,10 +256,13 @@ impl GraspPlanner {
             (MotionModel::Planar, Some(normal)) => Some(normal),
             (MotionModel::Planar, None) => {
                 let vf = VirtualFrame::from_contacts(&self.positions)?;
-                if !vf.has_plane() {
-                    return Err(GraspError::PlaneUndetermined);
+                if vf.has_plane() {
+                    Some(vf.plane_normal())
+                } else {
+                    // Two contacts (or collinear ones) fix no plane; a rotation does: the
+                    // object turns in the plane normal to ω̂ (a pinch rolling it about ω̂).
+                    Some(rotation_axis(velocity).ok_or(GraspError::PlaneUndetermined)?)
                 }
-                Some(vf.plane_normal())
             }
             (MotionModel::Spatial, _) => None,
         };
@@ -451,6 +462,43 @@ mod tests {
         match planar.plan(&side_by_side(), &com, &DesiredObjectVelocity::Hold) {
             Err(GraspError::NormalOutOfPlane { degrees, .. }) => assert!(degrees > 30.0),
             other => panic!("expected NormalOutOfPlane, got {other:?}"),
+        }
+    }
+
+    /// A thumb–index pinch: two opposed contacts on the z axis.
+    fn pinch() -> Vec<ContactObservation> {
+        [1.0, -1.0]
+            .map(|s| ContactObservation {
+                position: Vector3::new(0.0, 0.0, s * 0.025),
+                normal: Vector3::new(0.0, 0.0, -s),
+                tangents: None,
+            })
+            .to_vec()
+    }
+
+    #[test]
+    fn a_pinch_is_planned_in_the_plane_its_rotation_turns_it_in() {
+        let mut p = planner();
+        let com = Vector3::zeros();
+        assert_eq!(
+            p.plan(&pinch(), &com, &DesiredObjectVelocity::Hold)
+                .unwrap_err(),
+            GraspError::PlaneUndetermined,
+            "holding fixes no plane"
+        );
+        let roll = DesiredObjectVelocity::Hand {
+            linear: Vector3::zeros(),
+            angular: Vector3::new(0.0, -0.3, 0.0),
+        };
+        let delta = p.config.delta;
+        let out = p.plan(&pinch(), &com, &roll).unwrap();
+        assert_eq!(out.motion, MotionModel::Planar);
+        assert!(out.outcome.is_force_closure(), "{:?}", out.outcome);
+        // Eq. 17: each attractor leads its contact by (ω × r) δ, in the x–z plane.
+        for c in &out.contacts {
+            let lead = Vector3::new(0.0, -0.3, 0.0).cross(&c.x1) * delta;
+            let moved = c.x2 - c.x1 - c.contact.normal() * (c.x2 - c.x1).dot(&c.contact.normal());
+            assert!((moved - lead).norm() < 1e-6, "{moved:?} vs {lead:?}");
         }
     }
 
