@@ -191,6 +191,7 @@ async fn finger_gaiting(a: &LabArgs, bus: &BusConfig) -> Result<()> {
             .unwrap_or_else(|| PathBuf::from("out/lab/finger-gaiting")),
         hand: bus.hand.clone(),
         listen: bus.layer.listen.as_ref().and_then(|l| l.first().cloned()),
+        record: a.record,
     };
     let plan = match &a.plan {
         Some(path) => {

@@ -37,6 +37,7 @@ async fn demonstrations_from_the_teacher_segment_into_the_papers_three_phases() 
         out: out.clone(),
         hand: "left".into(),
         listen: None,
+        record: false,
     };
     let learned = within(Duration::from_secs(300), learn(&opts))
         .await

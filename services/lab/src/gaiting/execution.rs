@@ -1,27 +1,37 @@
 //! Executing a plan learned from demonstration (Section VII-D2): the segments in the order
 //! the demonstrations showed, each as task goals for the grasp service and the controller.
 //!
+//! * **Placement**, once before the first task: a finger further than `place_tolerance_m`
+//!   from where the plan's first rolling segment has it (its mean position about the object's
+//!   centre, in the palm's axes) is re-positioned there, one finger at a time, the thumb last.
+//!   The controller's built-in approach closes the fingers on the object wherever they meet
+//!   it; the demonstrations rolled it from a particular placement.
 //! * A segment in which the object turned (its mean rotation ‖ω‖·T, from its mean object
 //!   twist and mean duration, at least [`MIN_ROLL_RAD`]) rolls the object: the goal's target
 //!   orientation is that rotation about ω̂ from where the object is when the segment starts;
-//!   the grasp service turns it into Eq. 17 attractors. Every finger in contact is coupled
-//!   in the grasp: a finger the plan marks detached here slid along the object in the
-//!   demonstrations (it moved relative to it, ℓ = 0, while supporting it), and a planar grasp
-//!   of the two that stayed put would be undetermined. It ends when the object has turned by
-//!   `angle_done_fraction` of that, or after `timeout_factor` × T.
-//! * A segment with detached fingers (ℓ_i = 0) re-positions them: each moves, exempt from
-//!   the coupling, to its attractor x_i⁽²⁾ (object frame, mapped to the hand frame through the
-//!   object's pose now) in three moves — lift off the surface (away from the object's long
-//!   axis), travel above the attractor,
-//!   place it pressed in — while the contributing fingers hold, pressing towards the object
-//!   (the goal names every finger with its role and attractor pair, which the controller
-//!   runs directly; the grasp service leaves the detached fingers out of the grasp). A move
-//!   ends when the fingertip is within `reach_m` of its target, or after `move_timeout_s`;
-//!   the placing move also waits for the contact.
+//!   the grasp service turns it into Eq. 17 attractors for the contributing fingers (ℓ = 1;
+//!   a thumb–index pinch is planned in the plane normal to ω̂). A finger with ℓ = 0 here slid
+//!   along the object in the demonstrations: it stays where it is in the hand, on the face as
+//!   the face turns under it (its goal follows the face every [`SLIDE_UPDATE_S`]). It ends
+//!   when the object has turned by `angle_done_fraction` of ‖ω‖·T, or after
+//!   `timeout_factor` × T.
+//! * A segment with detached fingers (ℓ_i = 0) re-positions them one at a time, the thumb
+//!   last (the others hold the object meanwhile), each to its attractor x_i⁽²⁾ in the frame
+//!   the plan chose for it ([`AttractorFrame`]: the object's, or the palm's axes about the
+//!   object's centre): lift off the face under the fingertip, travel above the face point
+//!   nearest x⁽²⁾, place (a guarded move into the face that ends on contact); a finger already
+//!   within the tolerance of its x⁽²⁾ stays. The contributing fingers hold, pressing
+//!   `press_m` into their faces (the goal names every finger with its role and attractor
+//!   pair, which the controller runs directly; the grasp service leaves the detached fingers
+//!   out of the grasp). A move ends when the fingertip is within `reach_m` of its target, or
+//!   after `move_timeout_s`.
 //!
-//! The plan's segments and attractors are the segmenter's; nothing here knows the teacher.
+//! The faces come from the object's known shape (`shape`, as the paper's contact frames did
+//! here, Section VII-D3). The plan's segments and attractors are the segmenter's; nothing here
+//! knows the teacher.
 
-use handsync_segmenter::{FingerRole, TaskPlan};
+use handsync_grasp::ObjectShape;
+use handsync_segmenter::{AttractorFrame, FingerRole, TaskPlan};
 use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
 
 use crate::error::LabError;
@@ -51,6 +61,14 @@ pub struct ExecutionSettings {
     pub timeout_factor: f64,
     /// A rolling segment is done once the object has turned this fraction of ‖ω‖·T.
     pub angle_done_fraction: f64,
+    /// Before the first task, a finger further than this from where the plan's first rolling
+    /// segment has it (its mean object-frame position) is placed there (m).
+    pub place_tolerance_m: f64,
+    /// The object's shape (its frame): the faces fingers lift off and are placed on
+    /// (Section VII-D3: the object's shape is known).
+    pub shape: ObjectShape,
+    /// The fingertips' radius about their sites (m).
+    pub tip_radius_m: f64,
 }
 
 impl Default for ExecutionSettings {
@@ -58,11 +76,16 @@ impl Default for ExecutionSettings {
         Self {
             tasks: 4,
             lift_m: 0.012,
-            press_m: 0.003,
+            press_m: 0.0015,
             reach_m: 0.004,
             move_timeout_s: 1.0,
             timeout_factor: 3.0,
             angle_done_fraction: 0.9,
+            place_tolerance_m: 0.004,
+            shape: ObjectShape::Box {
+                half: Vector3::new(0.025, 0.025, 0.045),
+            },
+            tip_radius_m: 0.012,
         }
     }
 }
@@ -116,6 +139,37 @@ pub struct SegmentLog {
     pub completed: bool,
 }
 
+/// Where a re-positioned finger goes: a point in the object's frame, or about the object's
+/// centre in the hand's axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Target {
+    Object(Vector3<f64>),
+    Centred(Vector3<f64>),
+}
+
+impl Target {
+    /// The point in the hand frame, with the object at `object`.
+    fn in_hand(&self, object: &Isometry3<f64>) -> Vector3<f64> {
+        match self {
+            Target::Object(p) => object.transform_point(&Point3::from(*p)).coords,
+            Target::Centred(p) => object.translation.vector + p,
+        }
+    }
+}
+
+/// A finger on its way to a new contact: lift, travel, place.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Reposition {
+    finger: usize,
+    /// Its target.
+    target: Target,
+    mv: Move,
+    /// When the move began (s).
+    since: f64,
+    /// The move's fingertip target, hand frame.
+    aim: Vector3<f64>,
+}
+
 /// The state machine that runs a plan.
 pub struct PlanExecutor {
     plan: TaskPlan,
@@ -125,7 +179,18 @@ pub struct PlanExecutor {
     task: usize,
     seg_start: Option<(f64, Isometry3<f64>)>,
     task_start: Option<Isometry3<f64>>,
-    moving: Option<(Move, f64, [Vector3<f64>; 4])>,
+    /// Fingers still to re-position in the current stage (finger, target), in order; the
+    /// first one is moving.
+    queue: Vec<(usize, Target)>,
+    moving: Option<Reposition>,
+    /// Whether every finger of the current re-positioning segment touched at its place.
+    log_completed: bool,
+    /// The rolling segment's goal: its target orientation and when it was last sent (s).
+    rolling_goal: Option<(UnitQuaternion<f64>, f64)>,
+    /// Whether the placement before the first task has been planned.
+    placement_planned: bool,
+    /// Fingers the placement moved.
+    pub placed: Vec<usize>,
     /// Roll of each finished task about the plan's roll axis (rad).
     pub task_rolls: Vec<f64>,
     /// Every segment executed, in order.
@@ -149,7 +214,12 @@ impl PlanExecutor {
             task: 0,
             seg_start: None,
             task_start: None,
+            queue: Vec::new(),
             moving: None,
+            log_completed: true,
+            rolling_goal: None,
+            placement_planned: false,
+            placed: Vec::new(),
             task_rolls: Vec::new(),
             log: Vec::new(),
             done: false,
@@ -167,8 +237,8 @@ impl PlanExecutor {
         self.done
     }
 
-    /// The plan's roll per task: Σ over the order's all-contributing segments of ‖ω‖·T (rad),
-    /// and the axis of the first one.
+    /// The plan's roll per task: Σ over the order's rolling segments of ‖ω‖·T (rad), and the
+    /// axis of the first one.
     pub fn planned_roll(&self) -> (f64, Unit<Vector3<f64>>) {
         let mut total = 0.0;
         let mut axis = None;
@@ -194,6 +264,7 @@ impl PlanExecutor {
         (angle >= MIN_ROLL_RAD).then_some((axis, angle))
     }
 
+    /// ℓ of each finger (model order) in segment k.
     fn contributing(&self, k: usize) -> [bool; 4] {
         let mut c = [true; 4];
         for (s, r) in self.plan.segments[k].roles.iter().enumerate() {
@@ -202,19 +273,10 @@ impl PlanExecutor {
         c
     }
 
-    /// The detached fingers' attractors x⁽²⁾ in the hand frame at the object pose `object`.
-    fn attractors(&self, k: usize, object: &Isometry3<f64>) -> [Option<Vector3<f64>>; 4] {
-        let mut out = [None; 4];
-        for (s, a) in self.plan.segments[k].attractors.iter().enumerate() {
-            if let Some(p) = a {
-                out[SEGMENTER_TO_MODEL[s]] = Some(
-                    object
-                        .transform_point(&Point3::from(Vector3::from(*p)))
-                        .coords,
-                );
-            }
-        }
-        out
+    /// Segment k's per-finger object-frame points (model order) from `points` (segmenter
+    /// order).
+    fn model_order<T: Copy>(points: &[T; 4]) -> [T; 4] {
+        std::array::from_fn(|i| points[SEGMENTER_TO_MODEL.iter().position(|&m| m == i).unwrap_or(i)])
     }
 
     /// Roll of `now` relative to `from` about `axis` (rad).
@@ -234,6 +296,7 @@ impl PlanExecutor {
             completed,
         });
         self.moving = None;
+        self.queue.clear();
         self.pos += 1;
         if self.pos == self.plan.order.len() {
             let (_, axis) = self.planned_roll();
@@ -247,10 +310,36 @@ impl PlanExecutor {
         }
     }
 
+    /// The fingers of `targets` (model order; `None`: stays) further than the tolerance from
+    /// their target, the thumb last (the others hold the object while it is away).
+    fn queue_of(&self, targets: [Option<Target>; 4], o: &Observation) -> Vec<(usize, Target)> {
+        (0..4)
+            .filter_map(|i| Some((i, targets[i]?)))
+            .filter(|(i, t)| {
+                (t.in_hand(&o.object) - o.fingertips[*i]).norm() > self.s.place_tolerance_m
+            })
+            .collect()
+    }
+
     /// Advances on an observation; returns the goal to publish when it changes.
     pub fn step(&mut self, o: &Observation) -> Option<GoalCommand> {
         if self.done {
             return None;
+        }
+        // Before the first task: every finger to where the first rolling segment has it.
+        if !self.placement_planned {
+            self.placement_planned = true;
+            let first = self.plan.order.iter().copied().find(|&k| self.rolling(k).is_some());
+            if let Some(k) = first {
+                // Where every roll of the demonstrations had the fingers beside the object
+                // (their mean positions about its centre in the palm's axes).
+                let mean = Self::model_order(&self.plan.segments[k].capture_mean_positions);
+                self.queue = self.queue_of(mean.map(|p| Some(Target::Centred(Vector3::from(p)))), o);
+                self.placed = self.queue.iter().map(|(f, _)| *f).collect();
+            }
+        }
+        if self.seg_start.is_none() && !self.queue.is_empty() {
+            return self.step_queue("placement".into(), o).unwrap_or(None);
         }
         let k = self.plan.order[self.pos];
         self.task_start.get_or_insert(o.object);
@@ -258,7 +347,7 @@ impl PlanExecutor {
             Some(s) => s,
             None => {
                 self.seg_start = Some((o.t, o.object));
-                return Some(self.begin(k, o));
+                return self.begin(k, o);
             }
         };
         let seg = &self.plan.segments[k];
@@ -267,85 +356,167 @@ impl PlanExecutor {
             let turned = Self::roll(&pose0, &o.object, &axis);
             let reached = turned >= self.s.angle_done_fraction * angle;
             if reached || o.t - t0 > timeout {
+                self.rolling_goal = None;
                 self.end_segment(o.t, reached, o);
                 return self.step(o);
             }
-            return None;
+            // The sliding fingers follow the turning face.
+            let (target, sent) = self.rolling_goal?;
+            if o.t - sent < SLIDE_UPDATE_S {
+                return None;
+            }
+            return Some(self.rolling_command(k, target, o));
         }
-        // Re-positioning (a segment with nobody to re-position ends at once).
-        let contributing = self.contributing(k);
-        if contributing.iter().all(|c| *c) {
-            self.end_segment(o.t, true, o);
-            return self.step(o);
-        }
-        let (mv, since, targets) = self.moving?;
-        let reached = (0..4)
-            .filter(|&i| !contributing[i])
-            .all(|i| (o.fingertips[i] - targets[i]).norm() <= self.s.reach_m);
-        let touching = (0..4)
-            .filter(|&i| !contributing[i])
-            .all(|i| o.in_contact[i]);
-        let timed_out = o.t - since > self.s.move_timeout_s;
-        let next = match mv {
-            Move::Lift if reached || timed_out => Some(Move::Travel),
-            Move::Travel if reached || timed_out => Some(Move::Place),
-            Move::Place if (touching && o.t - since > 0.1) || timed_out => None,
-            _ => return None,
-        };
-        match next {
-            Some(m) => Some(self.move_command(k, m, o)),
+        let name = format!("task {} segment {k} re-positioning", self.task + 1);
+        match self.step_queue(name, o) {
+            Some(goal) => goal,
             None => {
-                self.end_segment(o.t, touching, o);
+                let completed = self.log_completed;
+                self.end_segment(o.t, completed, o);
                 self.step(o)
             }
         }
     }
 
-    fn begin(&mut self, k: usize, o: &Observation) -> GoalCommand {
+    /// The start of segment k: a rolling goal, or the first re-positioning move (`None`, and
+    /// the segment ends at the next step, when nobody needs to move).
+    fn begin(&mut self, k: usize, o: &Observation) -> Option<GoalCommand> {
+        self.moving = None;
+        self.log_completed = true;
         if let Some((axis, angle)) = self.rolling(k) {
-            self.moving = None;
-            return GoalCommand {
-                name: format!("task {} segment {k} rolling", self.task + 1),
-                contributing: [true; 4],
-                attractors: None,
-                target_orientation: Some(
-                    UnitQuaternion::from_axis_angle(&axis, angle) * o.object.rotation,
-                ),
-            };
+            let target = UnitQuaternion::from_axis_angle(&axis, angle) * o.object.rotation;
+            return Some(self.rolling_command(k, target, o));
         }
-        self.move_command(k, Move::Lift, o)
-    }
-
-    fn move_command(&mut self, k: usize, mv: Move, o: &Observation) -> GoalCommand {
+        // Re-positioning: the detached fingers one at a time, each to its x⁽²⁾ in the frame in
+        // which the demonstrations agreed on it.
         let contributing = self.contributing(k);
-        let centre = o.object.translation.vector;
-        // Away from the object: perpendicular to its long axis (its z), through its centre.
-        let long = o.object.rotation * Vector3::z();
-        let outward = |p: Vector3<f64>| {
-            let d = p - centre;
-            (d - long * d.dot(&long))
-                .try_normalize(1e-9)
-                .unwrap_or_else(Vector3::x)
-        };
-        let attract = self.attractors(k, &o.object);
-        let targets: [Vector3<f64>; 4] = std::array::from_fn(|i| {
-            let tip = o.fingertips[i];
+        let seg = &self.plan.segments[k];
+        let object = Self::model_order(&seg.attractors);
+        let hand = Self::model_order(&seg.capture_attractors);
+        let frames = Self::model_order(&seg.attractor_frames);
+        let targets = std::array::from_fn(|i| {
             if contributing[i] {
-                return tip - outward(tip) * self.s.press_m;
+                return None;
             }
-            let goal = attract[i].unwrap_or(tip);
-            match mv {
-                Move::Lift => tip + outward(tip) * self.s.lift_m,
-                Move::Travel => goal + outward(goal) * self.s.lift_m,
-                Move::Place => goal - outward(goal) * self.s.press_m,
+            match frames[i] {
+                Some(AttractorFrame::Capture) => hand[i].map(|p| Target::Centred(Vector3::from(p))),
+                _ => object[i].map(|p| Target::Object(Vector3::from(p))),
             }
         });
-        let pairs = std::array::from_fn(|i| (o.fingertips[i], targets[i]));
-        self.moving = Some((mv, o.t, targets));
+        self.queue = self.queue_of(targets, o);
+        let name = format!("task {} segment {k} re-positioning", self.task + 1);
+        self.step_queue(name, o).unwrap_or(None)
+    }
+
+    /// Segment k's rolling goal towards `target`. ℓ = 0 while rolling: the finger moved
+    /// relative to the object in the demonstrations (it slid on it): it stays where it is in
+    /// the hand, on the face as the face turns under it, pressing. With fewer than two
+    /// contributing fingers every finger rolls the object.
+    fn rolling_command(&mut self, k: usize, target: UnitQuaternion<f64>, o: &Observation) -> GoalCommand {
+        let mut contributing = self.contributing(k);
+        if contributing.iter().filter(|c| **c).count() < 2 {
+            contributing = [true; 4];
+        }
+        let hold = self.holding_targets(o);
+        let r = self.s.tip_radius_m - self.s.press_m;
+        let targets: [Vector3<f64>; 4] = std::array::from_fn(|i| {
+            if contributing[i] {
+                return hold[i];
+            }
+            let (surface, n) = self.nearest_face(o, o.fingertips[i]);
+            surface + n * r
+        });
+        self.rolling_goal = Some((target, o.t));
+        GoalCommand {
+            name: format!("task {} segment {k} rolling", self.task + 1),
+            contributing,
+            attractors: Some(std::array::from_fn(|i| (o.fingertips[i], targets[i]))),
+            target_orientation: Some(target),
+        }
+    }
+
+    /// One step of the queue's first finger: `Some(goal)` while a finger moves (`goal` when
+    /// it changes), `None` once the queue is empty.
+    fn step_queue(&mut self, name: String, o: &Observation) -> Option<Option<GoalCommand>> {
+        let &(finger, target) = self.queue.first()?;
+        let Some(r) = self.moving.filter(|r| r.finger == finger) else {
+            return Some(Some(self.move_command(&name, finger, target, Move::Lift, o)));
+        };
+        let reached = (o.fingertips[finger] - r.aim).norm() <= self.s.reach_m;
+        let touching = o.in_contact[finger];
+        let timed_out = o.t - r.since > self.s.move_timeout_s;
+        let next = match r.mv {
+            Move::Lift if reached || timed_out => Some(Move::Travel),
+            Move::Travel if reached || timed_out => Some(Move::Place),
+            Move::Place if (touching && o.t - r.since > 0.1) || timed_out => None,
+            _ => return Some(None),
+        };
+        match next {
+            Some(m) => Some(Some(self.move_command(&name, finger, target, m, o))),
+            None => {
+                self.log_completed &= touching;
+                self.moving = None;
+                self.queue.remove(0);
+                self.step_queue(name, o)
+            }
+        }
+    }
+
+    /// Each fingertip pressed [`ExecutionSettings::press_m`] into the face nearest it.
+    fn holding_targets(&self, o: &Observation) -> [Vector3<f64>; 4] {
+        std::array::from_fn(|i| {
+            let (_, n) = self.nearest_face(o, o.fingertips[i]);
+            o.fingertips[i] - n * self.s.press_m
+        })
+    }
+
+    /// The surface point of the object nearest `p` and the face's outward normal, hand frame.
+    fn nearest_face(&self, o: &Observation, p: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let local = o.object.inverse_transform_point(&Point3::from(p)).coords;
+        let (q, n) = self.s.shape.nearest_surface(&local);
+        (
+            o.object.transform_point(&Point3::from(q)).coords,
+            o.object.rotation * n,
+        )
+    }
+
+    /// Lift, travel or place of `finger` towards `target` while the others
+    /// hold, pressing: lift off the face under the fingertip by
+    /// [`ExecutionSettings::lift_m`], travel to that height above the face point nearest the
+    /// target, place: a guarded move into the face that ends on contact (the target is where
+    /// the demonstrations had the fingertip on average, not a point of the surface).
+    fn move_command(
+        &mut self,
+        name: &str,
+        finger: usize,
+        target: Target,
+        mv: Move,
+        o: &Observation,
+    ) -> GoalCommand {
+        let goal = target.in_hand(&o.object);
+        let (surface, n) = self.nearest_face(o, goal);
+        let tip = o.fingertips[finger];
+        let r = self.s.tip_radius_m;
+        let aim = match mv {
+            Move::Lift => tip + self.nearest_face(o, tip).1 * self.s.lift_m,
+            Move::Travel => surface + n * (r + self.s.lift_m),
+            Move::Place => surface + n * (r - self.s.press_m - 0.5 * self.s.lift_m),
+        };
+        let mut targets = self.holding_targets(o);
+        targets[finger] = aim;
+        let mut contributing = [true; 4];
+        contributing[finger] = false;
+        self.moving = Some(Reposition {
+            finger,
+            target,
+            mv,
+            since: o.t,
+            aim,
+        });
         GoalCommand {
             name: format!(
-                "task {} segment {k} re-positioning: {}",
-                self.task + 1,
+                "{name}: {} {}",
+                FINGER_NAMES[finger],
                 match mv {
                     Move::Lift => "lift",
                     Move::Travel => "travel",
@@ -353,18 +524,42 @@ impl PlanExecutor {
                 }
             ),
             contributing,
-            attractors: Some(pairs),
+            attractors: Some(std::array::from_fn(|i| (o.fingertips[i], targets[i]))),
             target_orientation: None,
         }
     }
 }
+
+/// While rolling, the sliding fingers' goal follows the face this often (s).
+const SLIDE_UPDATE_S: f64 = 0.05;
+
+/// Finger names in model order.
+const FINGER_NAMES: [&str; 4] = ["index", "middle", "ring", "thumb"];
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use handsync_segmenter::{PlanSegment, PlanSettings};
 
+    const CENTRE: [f64; 3] = [0.055, 0.0, 0.035];
+    /// Fingertips (model order) at the start of every test.
+    const TIPS: [[f64; 3]; 4] = [
+        [0.065, -0.03, 0.072],
+        [0.045, 0.0, 0.072],
+        [0.065, 0.03, 0.072],
+        [0.065, -0.02, -0.002],
+    ];
+
+    /// `TIPS` about the object's centre, segmenter order (thumb, index, middle, ring).
+    fn centred_tips() -> [[f64; 3]; 4] {
+        [3, 0, 1, 2].map(|m| std::array::from_fn(|c| TIPS[m][c] - CENTRE[c]))
+    }
+
+    /// A segment with roles in segmenter order; detached fingers go 1 cm towards the palm
+    /// (−x) of where they are, in the palm's axes about the object's centre.
     fn segment(state: usize, roles: [FingerRole; 4], w: f64) -> PlanSegment {
+        let tips = centred_tips();
+        let detached = |f: usize| roles[f] == FingerRole::Detached;
         PlanSegment {
             state,
             steps: 10,
@@ -372,82 +567,99 @@ mod tests {
             mean_duration_s: 1.0,
             roles,
             mean_squared_velocity: [0.0; 4],
-            attractors: roles.map(|r| (r == FingerRole::Detached).then_some([0.0, -0.037, 0.0])),
+            attractors: [None; 4],
+            capture_attractors: std::array::from_fn(|f| {
+                detached(f).then_some([tips[f][0] - 0.01, tips[f][1], tips[f][2]])
+            }),
+            attractor_frames: std::array::from_fn(|f| {
+                detached(f).then_some(AttractorFrame::Capture)
+            }),
+            attractor_spread: [None; 4],
             mean_positions: [[0.0; 3]; 4],
+            capture_mean_positions: tips,
             mean_pressures: [0.0; 4],
             object_velocity: [0.0, 0.0, 0.0, 0.0, w, 0.0],
         }
     }
 
-    fn plan() -> TaskPlan {
-        use FingerRole::{Contributing as C, Detached as D};
+    fn plan(segments: Vec<PlanSegment>) -> TaskPlan {
         TaskPlan {
             format_version: 1,
             fingers: ["thumb", "index", "middle", "ring"].map(String::from),
-            segments: vec![segment(0, [C, C, C, C], 0.3), segment(1, [D, C, C, C], 0.0)],
-            order: vec![0, 1],
+            order: (0..segments.len()).collect(),
+            segments,
             runs: vec![],
             demonstrations: vec![],
             settings: PlanSettings::default(),
         }
     }
 
-    fn at(t: f64, roll: f64, thumb: Vector3<f64>, touching: bool) -> Observation {
+    fn executor(p: TaskPlan) -> PlanExecutor {
+        PlanExecutor::new(
+            p,
+            ExecutionSettings {
+                tasks: 1,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    }
+
+    fn at(t: f64, roll: f64, tips: [Vector3<f64>; 4], touching: [bool; 4]) -> Observation {
         Observation {
             t,
             object: Isometry3::from_parts(
-                Vector3::new(0.055, 0.0, 0.035).into(),
+                Vector3::from(CENTRE).into(),
                 UnitQuaternion::from_axis_angle(&Vector3::y_axis(), roll)
                     * UnitQuaternion::from_axis_angle(
                         &Vector3::x_axis(),
                         std::f64::consts::FRAC_PI_2,
                     ),
             ),
-            fingertips: [
-                Vector3::new(0.065, -0.03, 0.072),
-                Vector3::new(0.065, 0.0, 0.072),
-                Vector3::new(0.065, 0.03, 0.072),
-                thumb,
-            ],
-            in_contact: [true, true, true, touching],
+            fingertips: tips,
+            in_contact: touching,
         }
     }
 
+    fn tips() -> [Vector3<f64>; 4] {
+        TIPS.map(Vector3::from)
+    }
+
+    fn with(finger: usize, p: Vector3<f64>) -> [Vector3<f64>; 4] {
+        let mut t = tips();
+        t[finger] = p;
+        t
+    }
+
+    use FingerRole::{Contributing as C, Detached as D};
+
     #[test]
     fn rolls_then_repositions_the_thumb_through_lift_travel_place() {
-        let mut e = PlanExecutor::new(
-            plan(),
-            ExecutionSettings {
-                tasks: 1,
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let thumb = Vector3::new(0.065, -0.02, -0.002);
-        let start = at(0.0, 0.0, thumb, true);
-        let g = e.step(&start).expect("rolling goal");
-        assert!(g.attractors.is_none());
+        let mut e = executor(plan(vec![
+            segment(0, [C, C, C, C], 0.3),
+            segment(1, [D, C, C, C], 0.0),
+        ]));
+        let all = [true; 4];
+        let start = at(0.0, 0.0, tips(), all);
+        let g = e.step(&start).expect("rolling goal (no placement: every finger in place)");
         let target = g.target_orientation.expect("a target orientation");
         let turn = target * start.object.rotation.inverse();
         assert!((turn.angle() - 0.3).abs() < 1e-9, "‖ω‖·T = 0.3 rad");
-        assert!(
-            e.step(&at(0.5, 0.1, thumb, true)).is_none(),
-            "still rolling"
-        );
-        let lift = e.step(&at(1.0, 0.28, thumb, true)).expect("thumb lifts");
+        assert_eq!(g.contributing, [true; 4]);
+        let again = e.step(&at(0.5, 0.1, tips(), all)).expect("re-sent while rolling");
+        assert_eq!(again.target_orientation, Some(target), "the same target");
+        let thumb = tips()[3];
+        let lift = e.step(&at(1.0, 0.28, tips(), all)).expect("thumb lifts");
         assert_eq!(lift.contributing, [true, true, true, false]);
         let (from, to) = lift.attractors.unwrap()[3];
         assert!((from - thumb).norm() < 1e-12);
         assert!((to - thumb).norm() > 0.011, "lifted by lift_m");
-        let travel = e.step(&at(1.2, 0.28, to, false)).expect("travel");
-        let above = travel.attractors.unwrap()[3].1;
-        let place = e.step(&at(1.5, 0.28, above, false)).expect("place");
-        let down = place.attractors.unwrap()[3].1;
-        assert!(
-            e.step(&at(1.55, 0.28, down, true)).is_none(),
-            "waits 0.1 s in contact"
-        );
-        assert!(e.step(&at(1.7, 0.28, down, true)).is_none());
+        let travel = e.step(&at(1.2, 0.28, with(3, to), [true, true, true, false]));
+        let above = travel.expect("travel").attractors.unwrap()[3].1;
+        let place = e.step(&at(1.5, 0.28, with(3, above), [true, true, true, false]));
+        let down = place.expect("place").attractors.unwrap()[3].1;
+        assert!(e.step(&at(1.55, 0.28, with(3, down), all)).is_none(), "waits 0.1 s in contact");
+        assert!(e.step(&at(1.7, 0.28, with(3, down), all)).is_none());
         assert!(e.finished());
         assert_eq!(e.log.len(), 2);
         assert!(e.log.iter().all(|l| l.completed));
@@ -455,9 +667,87 @@ mod tests {
     }
 
     #[test]
+    fn fingers_away_from_where_the_rolls_start_are_placed_first_the_thumb_last() {
+        let mut roll = segment(0, [C, C, C, C], 0.3);
+        roll.capture_mean_positions[0][0] += 0.01; // thumb
+        roll.capture_mean_positions[2][0] -= 0.01; // middle
+        let mut e = executor(plan(vec![roll]));
+        let mut names = Vec::new();
+        let mut now = tips();
+        for i in 0..12 {
+            let touching = [true; 4];
+            if let Some(g) = e.step(&at(0.2 * i as f64, 0.0, now, touching)) {
+                if let Some(pairs) = g.attractors {
+                    let moving = (0..4).filter(|f| !g.contributing[*f]).collect::<Vec<_>>();
+                    assert!(moving.len() <= 1, "{}: one finger at a time", g.name);
+                    for f in moving {
+                        now[f] = pairs[f].1;
+                    }
+                }
+                names.push(g.name);
+            }
+        }
+        assert_eq!(
+            &names[..7],
+            &[
+                "placement: middle lift",
+                "placement: middle travel",
+                "placement: middle place",
+                "placement: thumb lift",
+                "placement: thumb travel",
+                "placement: thumb place",
+                "task 1 segment 0 rolling",
+            ],
+            "{names:?}"
+        );
+        assert_eq!(e.placed, vec![1, 3]);
+    }
+
+    #[test]
+    fn sliding_fingers_stay_on_the_turning_face_while_the_others_roll_it() {
+        let mut e = executor(plan(vec![segment(0, [C, C, D, D], 0.3)]));
+        let g = e.step(&at(0.0, 0.0, tips(), [true; 4])).expect("rolling goal");
+        assert_eq!(g.contributing, [true, false, false, true], "middle and ring slide");
+        let later = at(0.5, 0.2, tips(), [true; 4]);
+        let g = e.step(&later).expect("the goal follows the face");
+        let s = ExecutionSettings::default();
+        for f in [1, 2] {
+            let x2 = g.attractors.unwrap()[f].1;
+            let local = later.object.inverse_transform_point(&Point3::from(x2)).coords;
+            let (q, n) = s.shape.nearest_surface(&local);
+            let height = (local - q).dot(&n);
+            assert!(
+                (height - (s.tip_radius_m - s.press_m)).abs() < 1e-9,
+                "finger {f}: {height} above the face"
+            );
+        }
+    }
+
+    #[test]
+    fn a_palm_frame_attractor_moves_with_the_object_but_not_with_its_turn() {
+        let mut e = executor(plan(vec![
+            segment(0, [C, C, C, C], 0.3),
+            segment(1, [C, D, C, C], 0.0),
+        ]));
+        e.step(&at(0.0, 0.0, tips(), [true; 4]));
+        let lift = e.step(&at(1.0, 0.28, tips(), [true; 4])).expect("index lifts");
+        assert_eq!(lift.contributing, [false, true, true, true]);
+        let up = lift.attractors.unwrap()[0].1;
+        let mut o = at(1.2, 0.28, with(0, up), [false, true, true, true]);
+        o.object.translation.vector.x += 0.004;
+        let travel = e.step(&o).expect("travel");
+        let above = travel.attractors.unwrap()[0].1;
+        // x⁽²⁾ = centre + (index − centre) − 1 cm x, in the palm's axes; above it on the face.
+        let x2 = o.object.translation.vector + (tips()[0] - Vector3::from(CENTRE))
+            - Vector3::new(0.01, 0.0, 0.0);
+        let (surface, n) = e.nearest_face(&o, x2);
+        let s = ExecutionSettings::default();
+        assert!((above - (surface + n * (s.tip_radius_m + s.lift_m))).norm() < 1e-9);
+    }
+
+    #[test]
     fn a_plan_that_rolls_nothing_is_refused() {
-        let mut p = plan();
-        p.order = vec![1];
+        let p = plan(vec![segment(1, [D, C, C, C], 0.0)]);
         assert!(PlanExecutor::new(p, ExecutionSettings::default()).is_err());
     }
 }

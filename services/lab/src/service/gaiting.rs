@@ -40,6 +40,8 @@ pub struct GaitingOptions {
     pub hand: String,
     /// The rendezvous the runner listens on (None: a free loopback port).
     pub listen: Option<String>,
+    /// An MCAP recording of every execution replicate (`OUT/mcap/gaiting-<r>.mcap`).
+    pub record: bool,
 }
 
 /// What the learning stage produced.
@@ -365,6 +367,9 @@ pub async fn execute(
             r + 1,
             seed,
             &logs,
+            opts.record
+                .then(|| opts.out.join("mcap").join(format!("gaiting-{}.mcap", r + 1)))
+                .as_deref(),
         )
         .await;
         match t {

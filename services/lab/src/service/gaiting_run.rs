@@ -18,9 +18,9 @@ use super::binaries::Binaries;
 use super::error::RunError;
 use super::gaiting::wait_alive;
 use super::observe::{Observer, sim_seconds};
-use super::stack::{controller_args, spawn, stop_children};
+use super::stack::{controller_args, spawn, start_recorder, stop_children};
 use crate::gaiting::{ExecutionSettings, GoalCommand, Observation, PlanExecutor, SegmentLog};
-use crate::{Controller, LabError};
+use crate::{Controller, LabError, Protocol};
 
 /// The hand-over: the sim releases the cuboid this long after the controller's first ACTIVE
 /// command (once every fingertip touches it, within the grip wait), and the executor starts
@@ -111,9 +111,15 @@ pub async fn run_replicate(
     replicate: u32,
     seed: u64,
     logs: &Path,
+    record: Option<&Path>,
 ) -> Result<GaitingTrial, RunError> {
     let started = Instant::now();
     let keys = node.keys().clone();
+    let hand = HandModel::allegro_left();
+    let settings = ExecutionSettings {
+        tip_radius_m: hand.fingertip_capsule(handsync_hand::Finger::Index).radius,
+        ..settings
+    };
     let mut executor = PlanExecutor::new(plan.clone(), settings)?;
     let (planned_roll, axis) = executor.planned_roll();
     let goal_pub = node
@@ -132,6 +138,13 @@ pub async fn run_replicate(
         .subscribe_channel::<pb::ControllerTelemetry>(&keys.controller_telemetry(), 4096)
         .await?;
     let log = |s: &str| logs.join(format!("gaiting-{replicate}-{s}.log"));
+    let mut recorder = Vec::new();
+    if let (Some(out), Some(bin)) = (record, &bins.handsync) {
+        if let Some(dir) = out.parent() {
+            std::fs::create_dir_all(dir).map_err(LabError::io(dir))?;
+        }
+        recorder.push(("recorder", start_recorder(bin, rendezvous, out)?));
+    }
     let sim_args: Vec<String> = vec![
         "--scene".into(),
         "cuboid".into(),
@@ -148,7 +161,18 @@ pub async fn run_replicate(
         "--duration".into(),
         (RELEASE_AFTER_S + GRIP_WAIT_S + SETTLE_S + 30.0 * settings.tasks as f64).to_string(),
     ];
-    let grasp_args: Vec<String> = ["--shape-contacts", "cuboid"].map(String::from).to_vec();
+    // Eq. 17's δ and the object DS's gain as in the in-hand experiments (Table II): with the
+    // service's default δ (one tactile period) the attractors lead the contacts by a fraction
+    // of a millimetre and the cuboid does not turn.
+    let protocol = Protocol::full();
+    let grasp_args: Vec<String> = vec![
+        "--shape-contacts".into(),
+        "cuboid".into(),
+        "--object-gain".into(),
+        protocol.object_gain.to_string(),
+        "--delta".into(),
+        protocol.delta_s.to_string(),
+    ];
     let mut children = vec![
         (
             "grasp",
@@ -163,6 +187,7 @@ pub async fn run_replicate(
         let i = children.iter().position(|(n, _)| *n == name).unwrap_or(0);
         if let Err(e) = wait_alive(node, &mut children[i].1, name, Duration::from_secs(60)).await {
             stop_children(&mut children, Duration::from_secs(3)).await;
+            stop_children(&mut recorder, Duration::from_secs(5)).await;
             return Err(e);
         }
     }
@@ -178,7 +203,6 @@ pub async fn run_replicate(
         )?,
     ));
 
-    let hand = HandModel::allegro_left();
     let mut observer = Observer::default();
     let mut contact: [Option<(bool, f64)>; 4] = [None; 4];
     let mut joints_q: Option<SVector<f64, 16>> = None;
@@ -275,6 +299,7 @@ pub async fn run_replicate(
         }
     };
     stop_children(&mut children, Duration::from_secs(3)).await;
+    stop_children(&mut recorder, Duration::from_secs(5)).await;
     let task_rolls = executor.task_rolls.clone();
     let task_success = task_rolls
         .iter()
