@@ -29,8 +29,8 @@ use crate::objects::ObjectKind;
 /// Where the teacher puts each fingertip site at the start, palm frame (m; model order index,
 /// middle, ring, thumb): index, middle and ring on the cuboid's face towards the fingertips,
 /// the thumb on the face towards the wrist, opposing the index. The three fingers' contacts
-/// are not in a line: index and ring 10 mm beyond the cuboid's centre (x 0.055), the middle
-/// 10 mm on the palm's side, so that with the thumb away the cuboid (fingers down, gravity
+/// are not in a line: index and ring 15 mm beyond the cuboid's centre (x 0.055), the middle
+/// 12 mm on the palm's side, so that with the thumb away the cuboid (fingers down, gravity
 /// along the palm's z) rests on a triangle around its centre of mass. The middle and ring slide
 /// on the face as it turns, the index turns with it (by ≈ 9 mm towards the palm over 20°), so
 /// the triangle still holds the centre when the thumb lets go after a roll. Every point is
