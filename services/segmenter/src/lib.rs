@@ -50,8 +50,8 @@ pub use hmm::trial::{TrialResult, TrialRunner, run_trial};
 pub use outcome::JobOutcome;
 pub use persist::write_atomically;
 pub use plan::{
-    AttractorFrame, AttractorRule, FingerRole, PlanSegment, PlanSettings, SegmentRun, TaskPlan, build_plan,
-    merge_minor_states, merge_short_runs, segment_sequences,
+    AttractorFrame, AttractorRule, FingerRole, PlanSegment, PlanSettings, SegmentRun, TaskPlan,
+    build_plan, merge_minor_states, merge_short_runs, segment_sequences,
 };
 pub use segment::{
     SegmentRoles, SegmentSettings, SegmentationOutcome, observations_of, segment, segment_processed,

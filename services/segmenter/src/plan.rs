@@ -353,7 +353,10 @@ pub fn build_plan(
             steps[s] += 1;
             let at = [
                 demo.positions[t],
-                demo.capture_positions.get(t).copied().unwrap_or(demo.positions[t]),
+                demo.capture_positions
+                    .get(t)
+                    .copied()
+                    .unwrap_or(demo.positions[t]),
             ];
             for f in 0..4 {
                 let v = demo.velocities[t][f];

@@ -273,10 +273,12 @@ impl PlanExecutor {
         c
     }
 
-    /// Segment k's per-finger object-frame points (model order) from `points` (segmenter
-    /// order).
+    /// Per-finger values in the segmenter's order (thumb, index, middle, ring) in the model's
+    /// (index, middle, ring, thumb).
     fn model_order<T: Copy>(points: &[T; 4]) -> [T; 4] {
-        std::array::from_fn(|i| points[SEGMENTER_TO_MODEL.iter().position(|&m| m == i).unwrap_or(i)])
+        std::array::from_fn(|i| {
+            points[SEGMENTER_TO_MODEL.iter().position(|&m| m == i).unwrap_or(i)]
+        })
     }
 
     /// Roll of `now` relative to `from` about `axis` (rad).
@@ -329,12 +331,18 @@ impl PlanExecutor {
         // Before the first task: every finger to where the first rolling segment has it.
         if !self.placement_planned {
             self.placement_planned = true;
-            let first = self.plan.order.iter().copied().find(|&k| self.rolling(k).is_some());
+            let first = self
+                .plan
+                .order
+                .iter()
+                .copied()
+                .find(|&k| self.rolling(k).is_some());
             if let Some(k) = first {
                 // Where every roll of the demonstrations had the fingers beside the object
                 // (their mean positions about its centre in the palm's axes).
                 let mean = Self::model_order(&self.plan.segments[k].capture_mean_positions);
-                self.queue = self.queue_of(mean.map(|p| Some(Target::Centred(Vector3::from(p)))), o);
+                self.queue =
+                    self.queue_of(mean.map(|p| Some(Target::Centred(Vector3::from(p)))), o);
                 self.placed = self.queue.iter().map(|(f, _)| *f).collect();
             }
         }
@@ -412,7 +420,12 @@ impl PlanExecutor {
     /// relative to the object in the demonstrations (it slid on it): it stays where it is in
     /// the hand, on the face as the face turns under it, pressing. With fewer than two
     /// contributing fingers every finger rolls the object.
-    fn rolling_command(&mut self, k: usize, target: UnitQuaternion<f64>, o: &Observation) -> GoalCommand {
+    fn rolling_command(
+        &mut self,
+        k: usize,
+        target: UnitQuaternion<f64>,
+        o: &Observation,
+    ) -> GoalCommand {
         let mut contributing = self.contributing(k);
         if contributing.iter().filter(|c| **c).count() < 2 {
             contributing = [true; 4];
@@ -440,7 +453,13 @@ impl PlanExecutor {
     fn step_queue(&mut self, name: String, o: &Observation) -> Option<Option<GoalCommand>> {
         let &(finger, target) = self.queue.first()?;
         let Some(r) = self.moving.filter(|r| r.finger == finger) else {
-            return Some(Some(self.move_command(&name, finger, target, Move::Lift, o)));
+            return Some(Some(self.move_command(
+                &name,
+                finger,
+                target,
+                Move::Lift,
+                o,
+            )));
         };
         let reached = (o.fingertips[finger] - r.aim).norm() <= self.s.reach_m;
         let touching = o.in_contact[finger];
@@ -641,12 +660,16 @@ mod tests {
         ]));
         let all = [true; 4];
         let start = at(0.0, 0.0, tips(), all);
-        let g = e.step(&start).expect("rolling goal (no placement: every finger in place)");
+        let g = e
+            .step(&start)
+            .expect("rolling goal (no placement: every finger in place)");
         let target = g.target_orientation.expect("a target orientation");
         let turn = target * start.object.rotation.inverse();
         assert!((turn.angle() - 0.3).abs() < 1e-9, "‖ω‖·T = 0.3 rad");
         assert_eq!(g.contributing, [true; 4]);
-        let again = e.step(&at(0.5, 0.1, tips(), all)).expect("re-sent while rolling");
+        let again = e
+            .step(&at(0.5, 0.1, tips(), all))
+            .expect("re-sent while rolling");
         assert_eq!(again.target_orientation, Some(target), "the same target");
         let thumb = tips()[3];
         let lift = e.step(&at(1.0, 0.28, tips(), all)).expect("thumb lifts");
@@ -658,7 +681,10 @@ mod tests {
         let above = travel.expect("travel").attractors.unwrap()[3].1;
         let place = e.step(&at(1.5, 0.28, with(3, above), [true, true, true, false]));
         let down = place.expect("place").attractors.unwrap()[3].1;
-        assert!(e.step(&at(1.55, 0.28, with(3, down), all)).is_none(), "waits 0.1 s in contact");
+        assert!(
+            e.step(&at(1.55, 0.28, with(3, down), all)).is_none(),
+            "waits 0.1 s in contact"
+        );
         assert!(e.step(&at(1.7, 0.28, with(3, down), all)).is_none());
         assert!(e.finished());
         assert_eq!(e.log.len(), 2);
@@ -706,14 +732,23 @@ mod tests {
     #[test]
     fn sliding_fingers_stay_on_the_turning_face_while_the_others_roll_it() {
         let mut e = executor(plan(vec![segment(0, [C, C, D, D], 0.3)]));
-        let g = e.step(&at(0.0, 0.0, tips(), [true; 4])).expect("rolling goal");
-        assert_eq!(g.contributing, [true, false, false, true], "middle and ring slide");
+        let g = e
+            .step(&at(0.0, 0.0, tips(), [true; 4]))
+            .expect("rolling goal");
+        assert_eq!(
+            g.contributing,
+            [true, false, false, true],
+            "middle and ring slide"
+        );
         let later = at(0.5, 0.2, tips(), [true; 4]);
         let g = e.step(&later).expect("the goal follows the face");
         let s = ExecutionSettings::default();
         for f in [1, 2] {
             let x2 = g.attractors.unwrap()[f].1;
-            let local = later.object.inverse_transform_point(&Point3::from(x2)).coords;
+            let local = later
+                .object
+                .inverse_transform_point(&Point3::from(x2))
+                .coords;
             let (q, n) = s.shape.nearest_surface(&local);
             let height = (local - q).dot(&n);
             assert!(
@@ -730,7 +765,9 @@ mod tests {
             segment(1, [C, D, C, C], 0.0),
         ]));
         e.step(&at(0.0, 0.0, tips(), [true; 4]));
-        let lift = e.step(&at(1.0, 0.28, tips(), [true; 4])).expect("index lifts");
+        let lift = e
+            .step(&at(1.0, 0.28, tips(), [true; 4]))
+            .expect("index lifts");
         assert_eq!(lift.contributing, [false, true, true, true]);
         let up = lift.attractors.unwrap()[0].1;
         let mut o = at(1.2, 0.28, with(0, up), [false, true, true, true]);

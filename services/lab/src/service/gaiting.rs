@@ -368,7 +368,11 @@ pub async fn execute(
             seed,
             &logs,
             opts.record
-                .then(|| opts.out.join("mcap").join(format!("gaiting-{}.mcap", r + 1)))
+                .then(|| {
+                    opts.out
+                        .join("mcap")
+                        .join(format!("gaiting-{}.mcap", r + 1))
+                })
                 .as_deref(),
         )
         .await;
