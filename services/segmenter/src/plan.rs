@@ -46,6 +46,11 @@ pub struct PlanSettings {
     /// demonstrations). 0 keeps every run.
     #[serde(default = "default_min_run_s")]
     pub min_run_s: f64,
+    /// x̄̇_i(s) leaves out this much (s) at both ends of each run: the velocity estimate there
+    /// (a line fitted over the processing's 60 ms window) mixes the two segments, and a
+    /// finger's motion in the next segment would make it look detached in this one.
+    #[serde(default = "default_boundary_trim_s")]
+    pub boundary_trim_s: f64,
     /// Attractor rule.
     pub attractor: AttractorRule,
 }
@@ -57,6 +62,7 @@ impl Default for PlanSettings {
             delta: 2.5e-5,
             min_state_fraction: 0.01,
             min_run_s: default_min_run_s(),
+            boundary_trim_s: default_boundary_trim_s(),
             attractor: AttractorRule::RunEnd,
         }
     }
@@ -64,6 +70,10 @@ impl Default for PlanSettings {
 
 fn default_min_run_s() -> f64 {
     0.25
+}
+
+fn default_boundary_trim_s() -> f64 {
+    0.03
 }
 
 /// ℓ_i(s).
@@ -125,6 +135,26 @@ pub enum AttractorFrame {
     /// The capture frame's axes (the hand's palm) about the object's centre: the finger
     /// returns to the same place beside the object while the object turns.
     Capture,
+}
+
+/// Per step of `seq`, whether it lies more than `trim` steps inside its run (every step of a
+/// run too short to trim on both sides counts).
+fn run_interiors(seq: &[usize], trim: usize) -> Vec<bool> {
+    let mut out = vec![true; seq.len()];
+    let mut start = 0;
+    while start < seq.len() {
+        let mut end = start;
+        while end + 1 < seq.len() && seq[end + 1] == seq[start] {
+            end += 1;
+        }
+        if end - start + 1 > 2 * trim {
+            for (t, flag) in out.iter_mut().enumerate().take(end + 1).skip(start) {
+                *flag = t >= start + trim && t + trim <= end;
+            }
+        }
+        start = end + 1;
+    }
+    out
 }
 
 /// The mean of `points`; `None` without any.
@@ -311,6 +341,9 @@ pub fn build_plan(
     if !(settings.min_run_s.is_finite() && settings.min_run_s >= 0.0) {
         return Err(invalid("plan.min_run_s", "must be finite and ≥ 0"));
     }
+    if !(settings.boundary_trim_s.is_finite() && settings.boundary_trim_s >= 0.0) {
+        return Err(invalid("plan.boundary_trim_s", "must be finite and ≥ 0"));
+    }
     if demos.len() != states.len() || demos.iter().zip(states).any(|(d, s)| d.len() != s.len()) {
         return Err(SegmenterError::InvalidObservations(
             "state sequences do not match the demonstrations".into(),
@@ -345,8 +378,11 @@ pub fn build_plan(
     let mut duration = vec![0.0; nseg];
     let mut all_runs = Vec::with_capacity(demos.len());
     let mut successors = vec![vec![0usize; nseg]; nseg];
+    let mut sq_n = vec![0usize; nseg];
     for (demo, seq) in demos.iter().zip(&cleaned) {
         let dt = 1.0 / demo.rate_hz;
+        let trim = (settings.boundary_trim_s * demo.rate_hz).round() as usize;
+        let interior = run_interiors(seq, trim);
         let mut runs: Vec<SegmentRun> = Vec::new();
         for (t, &k) in seq.iter().enumerate() {
             let s = seg(k);
@@ -361,7 +397,9 @@ pub fn build_plan(
             for f in 0..4 {
                 let v = demo.velocities[t][f];
                 let v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-                sq[s][f] += v2;
+                if interior[t] {
+                    sq[s][f] += v2;
+                }
                 pressure[s][f] += demo.pressures[t][f];
                 for (frame, x) in at.iter().enumerate() {
                     for c in 0..3 {
@@ -377,6 +415,9 @@ pub fn build_plan(
             }
             for c in 0..6 {
                 twist[s][c] += demo.object_twist[t][c];
+            }
+            if interior[t] {
+                sq_n[s] += 1;
             }
             let last = t + 1 == seq.len() || seg(seq[t + 1]) != s;
             if t == 0 || seg(seq[t - 1]) != s {
@@ -407,7 +448,7 @@ pub fn build_plan(
     let mut segments = Vec::with_capacity(nseg);
     for s in 0..nseg {
         let n = steps[s].max(1) as f64;
-        let mean_sq = sq[s].map(|v| v / n);
+        let mean_sq = sq[s].map(|v| v / sq_n[s].max(1) as f64);
         let roles = mean_sq.map(|v| {
             if v < settings.epsilon {
                 FingerRole::Contributing
@@ -485,4 +526,22 @@ pub fn build_plan(
         demonstrations: demos.iter().map(|d| d.name.clone()).collect(),
         settings: settings.clone(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::run_interiors;
+
+    #[test]
+    fn run_interiors_leave_out_the_ends_of_runs_long_enough_to_trim() {
+        let seq = [0, 0, 0, 0, 0, 0, 1, 1, 2, 2, 2, 2, 2];
+        let inside = run_interiors(&seq, 2);
+        let expected = [
+            false, false, true, true, false, false, // six steps: two kept
+            true, true, // two steps: too short to trim, all kept
+            false, false, true, false, false, // five steps: the middle one
+        ];
+        assert_eq!(inside, expected);
+        assert!(run_interiors(&seq, 0).iter().all(|k| *k));
+    }
 }
