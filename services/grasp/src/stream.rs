@@ -177,8 +177,13 @@ pub struct Replan<'a> {
 pub struct PlanStream {
     planner: GraspPlanner,
     anchors: Anchors,
+    /// The commanded object motion the anchors were set under (the goal's targets).
+    motion: Option<ObjectTargets>,
     config: StreamConfig,
 }
+
+/// A goal's target pose of the object.
+type ObjectTargets = (Option<Vector3<f64>>, Option<UnitQuaternion<f64>>);
 
 impl PlanStream {
     /// A stream around `planner`.
@@ -186,13 +191,25 @@ impl PlanStream {
         Self {
             planner,
             anchors: Anchors::default(),
+            motion: None,
             config,
         }
     }
 
-    /// One re-solve from the latest `inputs` at time `now`.
+    /// One re-solve from the latest `inputs` at time `now`. The x⁽¹⁾ anchors start afresh
+    /// when the goal's target pose changes: a finger that moved with the object under the last
+    /// motion (e.g. by less than [`crate::ANCHOR_SLIP`] over a roll) would otherwise be pulled
+    /// back to where that motion began, and the object with it.
     #[doc(alias = "Eq. 15")]
     pub fn replan(&mut self, inputs: &StreamInputs, now: Instant) -> Replan<'_> {
+        let motion = inputs
+            .goal
+            .as_ref()
+            .map(|g| (g.target_position, g.target_orientation));
+        if motion != self.motion {
+            self.anchors = Anchors::default();
+            self.motion = motion;
+        }
         let fresh = |t: Instant| now.duration_since(t) <= self.config.stale_after;
         let tips = inputs.fingertips.filter(|(_, t)| fresh(*t)).map(|(p, _)| p);
         let goal = inputs.goal.as_ref();
@@ -480,6 +497,15 @@ mod tests {
             panic!("expected a plan");
         };
         assert_eq!(fingertips, [Some(t[0]), Some(t[1]), Some(t[3])]);
+        // A new target pose: the anchors start again where the fingertips are.
+        if let Some(g) = inputs.goal.as_mut() {
+            g.target_orientation = Some(UnitQuaternion::from_euler_angles(0.0, 0.2, 0.0));
+        }
+        let StreamPlan::Solved { fingertips, .. } = s.replan(&inputs, now).plan else {
+            panic!("expected a plan");
+        };
+        let moved = tips(0.002);
+        assert_eq!(fingertips, [Some(moved[0]), Some(moved[1]), Some(moved[3])]);
     }
 
     #[test]
