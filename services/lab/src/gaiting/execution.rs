@@ -3,7 +3,8 @@
 //!
 //! * **Placement**, once before the first task: a finger further than `place_tolerance_m`
 //!   from where the plan's first rolling segment has it (its mean position about the object's
-//!   centre, in the palm's axes) is re-positioned there, one finger at a time, the thumb last.
+//!   centre, in the palm's axes) is re-positioned there, one finger at a time (not the thumb,
+//!   by default; the thumb last where it is allowed).
 //!   The controller's built-in approach closes the fingers on the object wherever they meet
 //!   it; the demonstrations rolled it from a particular placement.
 //! * A segment in which the object turned (its mean rotation ‖ω‖·T, from its mean object
@@ -64,6 +65,10 @@ pub struct ExecutionSettings {
     /// Before the first task, a finger further than this from where the plan's first rolling
     /// segment has it (its mean object-frame position) is placed there (m).
     pub place_tolerance_m: f64,
+    /// Which fingers (model order) the placement may move. Default: not the thumb, the one
+    /// finger opposing the others: lifting it before the first roll left the cuboid on three
+    /// fingertips it tipped on.
+    pub placement_fingers: [bool; 4],
     /// The object's shape (its frame): the faces fingers lift off and are placed on
     /// (Section VII-D3: the object's shape is known).
     pub shape: ObjectShape,
@@ -82,6 +87,7 @@ impl Default for ExecutionSettings {
             timeout_factor: 3.0,
             angle_done_fraction: 0.9,
             place_tolerance_m: 0.004,
+            placement_fingers: [true, true, true, false],
             shape: ObjectShape::Box {
                 half: Vector3::new(0.025, 0.025, 0.045),
             },
@@ -341,8 +347,10 @@ impl PlanExecutor {
                 // Where every roll of the demonstrations had the fingers beside the object
                 // (their mean positions about its centre in the palm's axes).
                 let mean = Self::model_order(&self.plan.segments[k].capture_mean_positions);
-                self.queue =
-                    self.queue_of(mean.map(|p| Some(Target::Centred(Vector3::from(p)))), o);
+                let targets = std::array::from_fn(|i| {
+                    self.s.placement_fingers[i].then(|| Target::Centred(Vector3::from(mean[i])))
+                });
+                self.queue = self.queue_of(targets, o);
                 self.placed = self.queue.iter().map(|(f, _)| *f).collect();
             }
         }
@@ -697,7 +705,15 @@ mod tests {
         let mut roll = segment(0, [C, C, C, C], 0.3);
         roll.capture_mean_positions[0][0] += 0.01; // thumb
         roll.capture_mean_positions[2][0] -= 0.01; // middle
-        let mut e = executor(plan(vec![roll]));
+        let mut e = PlanExecutor::new(
+            plan(vec![roll]),
+            ExecutionSettings {
+                tasks: 1,
+                placement_fingers: [true; 4],
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let mut names = Vec::new();
         let mut now = tips();
         for i in 0..12 {
