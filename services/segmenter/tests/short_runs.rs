@@ -26,12 +26,12 @@ fn the_minimum_duration_is_applied_at_each_demonstrations_rate() {
     };
     // A 3-step run of state 2: 0.06 s at 50 Hz (merged), 0.3 s at 10 Hz (kept).
     let seq = vec![0, 0, 0, 0, 0, 0, 2, 2, 2, 1, 1, 1, 1, 1, 1];
-    let (fast, kept_fast) = segment_sequences(&[seq.clone()], Some(&[50.0]), &settings);
+    let (fast, kept_fast) = segment_sequences(std::slice::from_ref(&seq), Some(&[50.0]), &settings);
     assert!(!fast[0].contains(&2));
     assert_eq!(kept_fast, vec![0, 1]);
-    let (slow, kept_slow) = segment_sequences(&[seq.clone()], Some(&[10.0]), &settings);
+    let (slow, kept_slow) = segment_sequences(std::slice::from_ref(&seq), Some(&[10.0]), &settings);
     assert_eq!(slow[0], seq);
     assert_eq!(kept_slow, vec![0, 1, 2]);
-    let (none, _) = segment_sequences(&[seq.clone()], None, &settings);
+    let (none, _) = segment_sequences(std::slice::from_ref(&seq), None, &settings);
     assert_eq!(none[0], seq, "without rates no run is merged");
 }
