@@ -167,8 +167,6 @@ impl Target {
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Reposition {
     finger: usize,
-    /// Its target.
-    target: Target,
     mv: Move,
     /// When the move began (s).
     since: f64,
@@ -535,7 +533,6 @@ impl PlanExecutor {
         contributing[finger] = false;
         self.moving = Some(Reposition {
             finger,
-            target,
             mv,
             since: o.t,
             aim,
