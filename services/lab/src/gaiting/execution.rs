@@ -20,7 +20,8 @@
 //!   last (the others hold the object meanwhile), each to its attractor x_i⁽²⁾ in the frame
 //!   the plan chose for it ([`AttractorFrame`]: the object's, or the palm's axes about the
 //!   object's centre): lift off the face under the fingertip, travel above the face point
-//!   nearest x⁽²⁾, place (a guarded move into the face that ends on contact); a finger already
+//!   nearest x⁽²⁾, place (a guarded move into the face that ends on contact; without contact,
+//!   once more straight into the face under the fingertip); a finger already
 //!   within the tolerance of its x⁽²⁾ stays. The contributing fingers hold, pressing
 //!   `press_m` into their faces (the goal names every finger with its role and attractor
 //!   pair, which the controller runs directly; the grasp service leaves the detached fingers
@@ -128,6 +129,8 @@ enum Move {
     Lift,
     Travel,
     Place,
+    /// A place that ended without contact, again: straight into the face under the fingertip.
+    PlaceHere,
 }
 
 /// One segment as executed.
@@ -473,7 +476,8 @@ impl PlanExecutor {
         let next = match r.mv {
             Move::Lift if reached || timed_out => Some(Move::Travel),
             Move::Travel if reached || timed_out => Some(Move::Place),
-            Move::Place if (touching && o.t - r.since > 0.1) || timed_out => None,
+            Move::Place if timed_out && !touching => Some(Move::PlaceHere),
+            Move::Place | Move::PlaceHere if (touching && o.t - r.since > 0.1) || timed_out => None,
             _ => return Some(None),
         };
         match next {
@@ -526,6 +530,10 @@ impl PlanExecutor {
             Move::Lift => tip + self.nearest_face(o, tip).1 * self.s.lift_m,
             Move::Travel => surface + n * (r + self.s.lift_m),
             Move::Place => surface + n * (r - self.s.press_m - 0.5 * self.s.lift_m),
+            Move::PlaceHere => {
+                let (under, n) = self.nearest_face(o, tip);
+                under + n * (r - self.s.press_m - 0.5 * self.s.lift_m)
+            }
         };
         let mut targets = self.holding_targets(o);
         targets[finger] = aim;
@@ -545,6 +553,7 @@ impl PlanExecutor {
                     Move::Lift => "lift",
                     Move::Travel => "travel",
                     Move::Place => "place",
+                    Move::PlaceHere => "place again, under the fingertip",
                 }
             ),
             contributing,
@@ -793,6 +802,46 @@ mod tests {
         let (surface, n) = e.nearest_face(&o, x2);
         let s = ExecutionSettings::default();
         assert!((above - (surface + n * (s.tip_radius_m + s.lift_m))).norm() < 1e-9);
+    }
+
+    #[test]
+    fn a_place_without_contact_goes_once_more_into_the_face_under_the_fingertip() {
+        let mut e = executor(plan(vec![
+            segment(0, [C, C, C, C], 0.3),
+            segment(1, [D, C, C, C], 0.0),
+        ]));
+        let all = [true; 4];
+        let off = [true, true, true, false];
+        e.step(&at(0.0, 0.0, tips(), all));
+        let lift = e.step(&at(1.0, 0.28, tips(), all)).expect("thumb lifts");
+        let up = lift.attractors.unwrap()[3].1;
+        let above = e
+            .step(&at(1.2, 0.28, with(3, up), off))
+            .unwrap()
+            .attractors
+            .unwrap()[3]
+            .1;
+        e.step(&at(1.5, 0.28, with(3, above), off)).expect("place");
+        let stuck = at(2.6, 0.28, with(3, above), off);
+        let again = e.step(&stuck).expect("placed again after the timeout");
+        assert!(
+            again
+                .name
+                .ends_with("thumb place again, under the fingertip"),
+            "{}",
+            again.name
+        );
+        let aim = again.attractors.unwrap()[3].1;
+        let (under, n) = e.nearest_face(&stuck, above);
+        let s = ExecutionSettings::default();
+        let depth = s.tip_radius_m - s.press_m - 0.5 * s.lift_m;
+        assert!((aim - (under + n * depth)).norm() < 1e-9);
+        assert!(e.step(&at(3.7, 0.28, with(3, above), off)).is_none());
+        assert!(e.finished(), "a second timeout ends the move");
+        assert!(
+            !e.log[1].completed,
+            "the segment ended without the thumb's contact"
+        );
     }
 
     #[test]
