@@ -666,12 +666,17 @@ mod tests {
 
     use FingerRole::{Contributing as C, Detached as D};
 
-    #[test]
-    fn rolls_then_repositions_the_thumb_through_lift_travel_place() {
-        let mut e = executor(plan(vec![
+    /// One task: a roll of 0.3 rad, then the thumb re-positions.
+    fn roll_then_thumb() -> PlanExecutor {
+        executor(plan(vec![
             segment(0, [C, C, C, C], 0.3),
             segment(1, [D, C, C, C], 0.0),
-        ]));
+        ]))
+    }
+
+    #[test]
+    fn rolls_then_repositions_the_thumb_through_lift_travel_place() {
+        let mut e = roll_then_thumb();
         let all = [true; 4];
         let start = at(0.0, 0.0, tips(), all);
         let g = e
@@ -806,10 +811,7 @@ mod tests {
 
     #[test]
     fn a_place_without_contact_goes_once_more_into_the_face_under_the_fingertip() {
-        let mut e = executor(plan(vec![
-            segment(0, [C, C, C, C], 0.3),
-            segment(1, [D, C, C, C], 0.0),
-        ]));
+        let mut e = roll_then_thumb();
         let all = [true; 4];
         let off = [true, true, true, false];
         e.step(&at(0.0, 0.0, tips(), all));
