@@ -37,13 +37,10 @@ use handsync_segmenter::{AttractorFrame, FingerRole, TaskPlan};
 use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
 
 use crate::error::LabError;
+use crate::gaiting::SEGMENTER_FINGERS;
 
 /// A segment whose mean rotation ‖ω‖·T is at least this rolls the object (rad; 2°).
 pub const MIN_ROLL_RAD: f64 = 0.035;
-
-/// Model order (index, middle, ring, thumb) of the segmenter's fingers (thumb, index, middle,
-/// ring): `SEGMENTER_TO_MODEL[s]` is the model index of segmenter finger s.
-const SEGMENTER_TO_MODEL: [usize; 4] = [3, 0, 1, 2];
 
 /// Settings of the executor.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -273,19 +270,17 @@ impl PlanExecutor {
 
     /// ℓ of each finger (model order) in segment k.
     fn contributing(&self, k: usize) -> [bool; 4] {
-        let mut c = [true; 4];
-        for (s, r) in self.plan.segments[k].roles.iter().enumerate() {
-            c[SEGMENTER_TO_MODEL[s]] = *r == FingerRole::Contributing;
-        }
-        c
+        Self::model_order(&self.plan.segments[k].roles).map(|r| r == FingerRole::Contributing)
     }
 
     /// Per-finger values in the segmenter's order (thumb, index, middle, ring) in the model's
     /// (index, middle, ring, thumb).
     fn model_order<T: Copy>(points: &[T; 4]) -> [T; 4] {
-        std::array::from_fn(|i| {
-            points[SEGMENTER_TO_MODEL.iter().position(|&m| m == i).unwrap_or(i)]
-        })
+        let mut out = *points;
+        for (s, f) in SEGMENTER_FINGERS.iter().enumerate() {
+            out[f.index()] = points[s];
+        }
+        out
     }
 
     /// Roll of `now` relative to `from` about `axis` (rad).
