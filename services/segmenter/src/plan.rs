@@ -141,20 +141,26 @@ pub enum AttractorFrame {
 /// run too short to trim on both sides counts).
 fn run_interiors(seq: &[usize], trim: usize) -> Vec<bool> {
     let mut out = vec![true; seq.len()];
-    let mut start = 0;
-    while start < seq.len() {
-        let mut end = start;
-        while end + 1 < seq.len() && seq[end + 1] == seq[start] {
-            end += 1;
-        }
-        if end - start + 1 > 2 * trim {
-            for (t, flag) in out.iter_mut().enumerate().take(end + 1).skip(start) {
-                *flag = t >= start + trim && t + trim <= end;
+    for (start, len, _) in runs_of(seq) {
+        if len > 2 * trim {
+            for (i, flag) in out[start..start + len].iter_mut().enumerate() {
+                *flag = i >= trim && i + trim < len;
             }
         }
-        start = end + 1;
     }
     out
+}
+
+/// The runs of `seq`: (first step, length, state).
+fn runs_of(seq: &[usize]) -> Vec<(usize, usize, usize)> {
+    let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+    for (t, &k) in seq.iter().enumerate() {
+        match runs.last_mut() {
+            Some(r) if r.2 == k => r.1 += 1,
+            _ => runs.push((t, 1, k)),
+        }
+    }
+    runs
 }
 
 /// The mean of `points`; `None` without any.
@@ -280,13 +286,7 @@ pub fn merge_short_runs(states: &[Vec<usize>], min_steps: &[usize]) -> Vec<Vec<u
         .iter()
         .zip(min_steps.iter().copied().chain(std::iter::repeat(0)))
         .map(|(seq, min)| {
-            let mut runs: Vec<(usize, usize, usize)> = Vec::new(); // (start, len, state)
-            for (t, &k) in seq.iter().enumerate() {
-                match runs.last_mut() {
-                    Some(r) if r.2 == k => r.1 += 1,
-                    _ => runs.push((t, 1, k)),
-                }
-            }
+            let runs = runs_of(seq);
             let Some(first_long) = runs.iter().find(|r| r.1 >= min).map(|r| r.2) else {
                 return seq.clone();
             };
