@@ -351,7 +351,7 @@ impl PlanExecutor {
             }
         }
         if self.seg_start.is_none() && !self.queue.is_empty() {
-            return self.step_queue("placement".into(), o).unwrap_or(None);
+            return self.step_queue(o).unwrap_or(None);
         }
         let k = self.plan.order[self.pos];
         self.task_start.get_or_insert(o.object);
@@ -379,8 +379,7 @@ impl PlanExecutor {
             }
             return Some(self.rolling_command(k, target, o));
         }
-        let name = format!("task {} segment {k} re-positioning", self.task + 1);
-        match self.step_queue(name, o) {
+        match self.step_queue(o) {
             Some(goal) => goal,
             None => {
                 let completed = self.log_completed;
@@ -416,8 +415,7 @@ impl PlanExecutor {
             }
         });
         self.queue = self.queue_of(targets, o);
-        let name = format!("task {} segment {k} re-positioning", self.task + 1);
-        self.step_queue(name, o).unwrap_or(None)
+        self.step_queue(o).unwrap_or(None)
     }
 
     /// Segment k's rolling goal towards `target`. ℓ = 0 while rolling: the finger moved
@@ -454,16 +452,10 @@ impl PlanExecutor {
 
     /// One step of the queue's first finger: `Some(goal)` while a finger moves (`goal` when
     /// it changes), `None` once the queue is empty.
-    fn step_queue(&mut self, name: String, o: &Observation) -> Option<Option<GoalCommand>> {
+    fn step_queue(&mut self, o: &Observation) -> Option<Option<GoalCommand>> {
         let &(finger, target) = self.queue.first()?;
         let Some(r) = self.moving.filter(|r| r.finger == finger) else {
-            return Some(Some(self.move_command(
-                &name,
-                finger,
-                target,
-                Move::Lift,
-                o,
-            )));
+            return Some(Some(self.move_command(finger, target, Move::Lift, o)));
         };
         let reached = (o.fingertips[finger] - r.aim).norm() <= self.s.reach_m;
         let touching = o.in_contact[finger];
@@ -476,13 +468,26 @@ impl PlanExecutor {
             _ => return Some(None),
         };
         match next {
-            Some(m) => Some(Some(self.move_command(&name, finger, target, m, o))),
+            Some(m) => Some(Some(self.move_command(finger, target, m, o))),
             None => {
                 self.log_completed &= touching;
                 self.moving = None;
                 self.queue.remove(0);
-                self.step_queue(name, o)
+                self.step_queue(o)
             }
+        }
+    }
+
+    /// What the moves of now are for: the placement before the first task, or a segment's
+    /// re-positioning.
+    fn stage_name(&self) -> String {
+        match self.seg_start {
+            None => "placement".into(),
+            Some(_) => format!(
+                "task {} segment {} re-positioning",
+                self.task + 1,
+                self.plan.order[self.pos]
+            ),
         }
     }
 
@@ -511,7 +516,6 @@ impl PlanExecutor {
     /// the demonstrations had the fingertip on average, not a point of the surface).
     fn move_command(
         &mut self,
-        name: &str,
         finger: usize,
         target: Target,
         mv: Move,
@@ -542,7 +546,8 @@ impl PlanExecutor {
         });
         GoalCommand {
             name: format!(
-                "{name}: {} {}",
+                "{}: {} {}",
+                self.stage_name(),
                 FINGER_NAMES[finger],
                 match mv {
                     Move::Lift => "lift",
