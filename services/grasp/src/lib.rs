@@ -53,6 +53,7 @@ pub use shape_contact::{ObjectShape, ShapeContact};
 pub use solver::{ForceClosureSolver, SolverOptions, SolverReuse, solve_force_closure};
 pub use stream::{
     ContactReading, ContactSample, DetachedPlan, FingerRole, GoalSample, MissingPoint,
-    ObjectSample, PlanStream, Replan, StreamConfig, StreamInputs, StreamPlan, desired_velocity,
+    ObjectSample, PlanStream, Replan, StreamConfig, StreamInputs, StreamPlan, StreamTime,
+    desired_velocity,
 };
 pub use virtual_frame::VirtualFrame;

@@ -11,7 +11,7 @@
 //! No bus here: the service maps messages to these types and the [`StreamPlan`] back.
 
 use std::fmt;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use handsync_hand::Finger;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -62,13 +62,18 @@ impl ContactReading {
     }
 }
 
+/// A time on the plan stream's clock: the inputs' own stamps (the simulation's clock, so that
+/// a lockstep simulation re-plans at its own pace whatever the machine's load) or the
+/// service's wall clock since it started. Only differences are used.
+pub type StreamTime = Duration;
+
 /// The latest contact report of one finger.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactSample {
     /// The contact, or `None` when the finger reports no contact.
     pub contact: Option<ContactReading>,
-    /// When it arrived.
-    pub received: Instant,
+    /// When it was measured (or arrived), on the stream's clock.
+    pub received: StreamTime,
 }
 
 /// The latest object state (hand frame).
@@ -78,8 +83,8 @@ pub struct ObjectSample {
     pub position: Vector3<f64>,
     /// Orientation, when known (needed for a rotation toward the target).
     pub orientation: Option<UnitQuaternion<f64>>,
-    /// When it arrived.
-    pub received: Instant,
+    /// When it was measured (or arrived), on the stream's clock.
+    pub received: StreamTime,
 }
 
 /// The latest task goal (hand frame).
@@ -101,7 +106,7 @@ pub struct StreamInputs {
     /// Per finger, model order.
     pub contacts: [Option<ContactSample>; 4],
     /// The four fingertip positions (FK of the latest joint state) and when they arrived.
-    pub fingertips: Option<([Vector3<f64>; 4], Instant)>,
+    pub fingertips: Option<([Vector3<f64>; 4], StreamTime)>,
     /// The object.
     pub object: Option<ObjectSample>,
     /// The task.
@@ -201,7 +206,7 @@ impl PlanStream {
     /// motion (e.g. by less than [`crate::ANCHOR_SLIP`] over a roll) would otherwise be pulled
     /// back to where that motion began, and the object with it.
     #[doc(alias = "Eq. 15")]
-    pub fn replan(&mut self, inputs: &StreamInputs, now: Instant) -> Replan<'_> {
+    pub fn replan(&mut self, inputs: &StreamInputs, now: StreamTime) -> Replan<'_> {
         let motion = inputs
             .goal
             .as_ref()
@@ -210,7 +215,7 @@ impl PlanStream {
             self.anchors = Anchors::default();
             self.motion = motion;
         }
-        let fresh = |t: Instant| now.duration_since(t) <= self.config.stale_after;
+        let fresh = |t: StreamTime| now.saturating_sub(t) <= self.config.stale_after;
         let tips = inputs.fingertips.filter(|(_, t)| fresh(*t)).map(|(p, _)| p);
         let goal = inputs.goal.as_ref();
         let mut fingers = Vec::with_capacity(4);
@@ -399,7 +404,7 @@ mod tests {
 
     /// Index, middle and thumb on a ring of radius 3 cm about the origin, normals inward;
     /// the ring finger reports no contact.
-    fn ring_grasp(now: Instant) -> StreamInputs {
+    fn ring_grasp(now: StreamTime) -> StreamInputs {
         let mut inputs = StreamInputs::default();
         for (f, angle) in [
             (Finger::Index, 0.0),
@@ -430,7 +435,7 @@ mod tests {
 
     #[test]
     fn fresh_in_contact_fingers_form_a_force_closure_grasp() {
-        let now = Instant::now();
+        let now = Duration::from_secs(10);
         let mut s = stream();
         let mut inputs = ring_grasp(now);
         inputs.object = Some(ObjectSample {
@@ -463,7 +468,7 @@ mod tests {
 
     #[test]
     fn x1_is_the_anchored_fingertip_and_detached_fingers_get_their_own_plan() {
-        let now = Instant::now();
+        let now = Duration::from_secs(10);
         let mut s = stream();
         let mut inputs = ring_grasp(now);
         inputs.fingertips = Some((tips(0.0), now));
@@ -510,7 +515,7 @@ mod tests {
 
     #[test]
     fn stale_exempt_and_pointless_contacts_leave_too_few_fingers() {
-        let now = Instant::now();
+        let now = Duration::from_secs(10);
         let mut s = stream();
         let mut inputs = ring_grasp(now);
         // the middle's contact is old, the task idles the index, the thumb gives no point
@@ -548,7 +553,7 @@ mod tests {
         let object = ObjectSample {
             position: Vector3::zeros(),
             orientation: Some(UnitQuaternion::identity()),
-            received: Instant::now(),
+            received: Duration::from_secs(10),
         };
         let goal = GoalSample {
             target_position: Some(Vector3::new(0.01, 0.0, 0.0)),

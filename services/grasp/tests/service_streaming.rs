@@ -9,9 +9,9 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use handsync_bus::testing::within;
-use handsync_hand::{Finger, HandModel};
+use handsync_hand::Finger;
 use handsync_proto::v1 as pb;
-use nalgebra::{SVector, Vector3};
+use nalgebra::Vector3;
 use prost::Message;
 use service_support::*;
 
@@ -27,39 +27,6 @@ const USED: [(Finger, pb::Finger); 3] = [
     (Finger::Index, pb::Finger::Index),
     (Finger::Middle, pb::Finger::Middle),
 ];
-
-fn joint_positions() -> [f64; 16] {
-    let mut q = [0.0; 16];
-    // a mild closing pose (rad), synthetic
-    for f in 0..3 {
-        q[4 * f + 1] = 0.5;
-        q[4 * f + 2] = 0.4;
-    }
-    q[12] = 1.0;
-    q[13] = 0.3;
-    q
-}
-
-fn fingertips() -> [Vector3<f64>; 4] {
-    let hand = HandModel::allegro_left();
-    let q = SVector::<f64, 16>::from(joint_positions());
-    Finger::ALL.map(|f| hand.fingertip_position(f, &HandModel::finger_joints(&q, f)))
-}
-
-fn contact(
-    finger: pb::Finger,
-    point: Option<Vector3<f64>>,
-    normal: Vector3<f64>,
-) -> pb::ContactFrame {
-    pb::ContactFrame {
-        finger: finger as i32,
-        status: pb::ContactStatus::InContact as i32,
-        point: point.as_ref().map(vec3),
-        normal: Some(vec3(&normal)),
-        frame: "palm".into(),
-        ..Default::default()
-    }
-}
 
 async fn next_plan(
     rx: &mut tokio::sync::mpsc::UnboundedReceiver<pb::GraspPlan>,

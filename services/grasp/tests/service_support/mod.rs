@@ -8,8 +8,9 @@ use std::time::Duration;
 use handsync_bus::testing::{DEFAULT_WAIT, ServiceProcess, listening_peer, within};
 use handsync_bus::zenoh;
 use handsync_grasp::ContactFrame;
+use handsync_hand::{Finger, HandModel};
 use handsync_proto::v1 as pb;
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, SVector, Vector3};
 use prost::Message;
 
 /// Constraint tolerance (clarabel's tolerances are 1e-8).
@@ -76,6 +77,42 @@ pub async fn query(session: &zenoh::Session, payload: Vec<u8>) -> pb::GraspPlan 
 
 pub fn query_problem(p: &pb::GraspProblem) -> Vec<u8> {
     p.encode_to_vec()
+}
+
+/// A mild closing pose of the hand (rad, synthetic).
+pub fn joint_positions() -> [f64; 16] {
+    let mut q = [0.0; 16];
+    // a mild closing pose (rad), synthetic
+    for f in 0..3 {
+        q[4 * f + 1] = 0.5;
+        q[4 * f + 2] = 0.4;
+    }
+    q[12] = 1.0;
+    q[13] = 0.3;
+    q
+}
+
+/// The fingertips of [`joint_positions`] by FK.
+pub fn fingertips() -> [Vector3<f64>; 4] {
+    let hand = HandModel::allegro_left();
+    let q = SVector::<f64, 16>::from(joint_positions());
+    Finger::ALL.map(|f| hand.fingertip_position(f, &HandModel::finger_joints(&q, f)))
+}
+
+/// A contact message of `finger` (a point only when given).
+pub fn contact(
+    finger: pb::Finger,
+    point: Option<Vector3<f64>>,
+    normal: Vector3<f64>,
+) -> pb::ContactFrame {
+    pb::ContactFrame {
+        finger: finger as i32,
+        status: pb::ContactStatus::InContact as i32,
+        point: point.as_ref().map(vec3),
+        normal: Some(vec3(&normal)),
+        frame: "palm".into(),
+        ..Default::default()
+    }
 }
 
 pub fn vec3(v: &Vector3<f64>) -> pb::Vec3 {

@@ -98,7 +98,11 @@ impl Stack {
             "tactile",
             spawn(&bins.tactile, rendezvous, &[], &log("tactile"), None)?,
         ));
+        // Re-solves once per period of simulated time (the inputs' stamps): how often Eq. 17's
+        // attractors are renewed per simulated second does not depend on the machine's load.
         let grasp_args = vec![
+            "--clock".to_string(),
+            "sim".to_string(),
             "--object-gain".to_string(),
             spec.protocol.object_gain.to_string(),
             "--delta".to_string(),

@@ -9,12 +9,14 @@ use std::time::Instant;
 use handsync_bus::parse_finger;
 use handsync_grasp::{
     ContactReading, ContactSample, FingerRole, GoalSample, ObjectSample, ObjectShape, StreamInputs,
+    StreamTime,
 };
 use handsync_hand::HandModel;
 use handsync_proto::v1 as pb;
 use nalgebra::SVector;
 use tokio::sync::Notify;
 
+use crate::clock::StreamClock;
 use crate::rejects::Rejects;
 use crate::wire::{self, InputError};
 
@@ -36,6 +38,10 @@ fn check_frame(frame: &str) -> Result<(), InputError> {
 pub struct Inputs {
     /// The latest per-finger inputs of the plan stream.
     pub latest: StreamInputs,
+    /// The newest input's time on the stream's clock (now, on the sim clock).
+    pub newest: StreamTime,
+    /// When the last contact message (or, with shape contacts, object state) arrived, on this
+    /// machine's clock whatever the stream's: what tells that the inputs stopped.
     pub last_contact_message: Option<Instant>,
     /// Set by every accepted contact message, cleared by the loop when it re-solves.
     pub new_contacts: bool,
@@ -46,6 +52,7 @@ pub struct Shared {
     pub inputs: Mutex<Inputs>,
     pub wake: Notify,
     pub rejects: Rejects,
+    pub clock: StreamClock,
     hand: HandModel,
     /// `--shape-contacts`: contacts from the object's shape, pose and FK.
     shape: Option<ShapeSource>,
@@ -56,22 +63,24 @@ pub struct Shared {
 pub struct ShapeSource {
     pub shape: ObjectShape,
     pub tolerance: f64,
-    /// A fingertip position older than this is not used.
+    /// A fingertip position older than the object state by more than this is not used.
     pub fresh: std::time::Duration,
 }
 
 impl Shared {
     #[cfg(test)]
-    pub fn new() -> Arc<Shared> {
-        Self::with_shape(None)
+    pub fn wall() -> Arc<Shared> {
+        Self::new(StreamClock::named("wall").expect("wall clock"), None)
     }
 
-    /// With contacts from the object's shape instead of contact messages.
-    pub fn with_shape(shape: Option<ShapeSource>) -> Arc<Shared> {
+    /// Inputs timed on `clock`; with `shape`, contacts from the object's shape instead of
+    /// contact messages.
+    pub fn new(clock: StreamClock, shape: Option<ShapeSource>) -> Arc<Shared> {
         Arc::new(Shared {
             inputs: Mutex::new(Inputs::default()),
             wake: Notify::new(),
             rejects: Rejects::default(),
+            clock,
             hand: HandModel::allegro_left(),
             shape,
         })
@@ -85,10 +94,11 @@ impl Shared {
 
     /// A contact frame from `key` (`.../contact/<finger>` or `.../debug/contact/<finger>`).
     pub fn on_contact(&self, m: pb::ContactFrame, key: &str) {
-        match contact_sample(&m, key) {
+        match contact_sample(&m, key, &self.clock) {
             Ok((index, sample)) => {
                 self.update(|i| {
-                    i.last_contact_message = Some(sample.received);
+                    i.last_contact_message = Some(Instant::now());
+                    i.newest = i.newest.max(sample.received);
                     i.latest.contacts[index] = Some(sample);
                     i.new_contacts = true;
                 });
@@ -105,19 +115,28 @@ impl Shared {
                 .reject("joint state", &"position does not have 16 values");
             return;
         };
+        let at = match self.clock.time_of(m.header.as_ref()) {
+            Ok(t) => t,
+            Err(e) => return self.rejects.reject("joint state", &e),
+        };
         let q = SVector::<f64, 16>::from(q);
         let tips = handsync_hand::Finger::ALL.map(|f| {
             self.hand
                 .fingertip_position(f, &HandModel::finger_joints(&q, f))
         });
-        let now = Instant::now();
-        self.update(|i| i.latest.fingertips = Some((tips, now)));
+        self.update(|i| {
+            i.newest = i.newest.max(at);
+            i.latest.fingertips = Some((tips, at));
+        });
     }
 
     pub fn on_object_state(&self, m: pb::ObjectState) {
-        match object_sample(&m) {
+        match object_sample(&m, &self.clock) {
             Ok(s) => {
-                self.update(|i| i.latest.object = Some(s));
+                self.update(|i| {
+                    i.newest = i.newest.max(s.received);
+                    i.latest.object = Some(s);
+                });
                 if self.shape.is_some() {
                     self.shape_contacts(&s);
                 }
@@ -137,7 +156,8 @@ impl Shared {
             Ok(i) => i.latest.fingertips,
             Err(_) => return,
         };
-        let Some((tips, at)) = tips.filter(|(_, t)| t.elapsed() <= src.fresh) else {
+        let fresh = |t: StreamTime| object.received.saturating_sub(t) <= src.fresh;
+        let Some((tips, at)) = tips.filter(|(_, t)| fresh(*t)) else {
             return;
         };
         let samples = handsync_hand::Finger::ALL.map(|f| {
@@ -158,7 +178,7 @@ impl Shared {
             for (slot, s) in i.latest.contacts.iter_mut().zip(samples) {
                 *slot = Some(s);
             }
-            i.last_contact_message = Some(object.received);
+            i.last_contact_message = Some(Instant::now());
             i.new_contacts = true;
         });
         self.wake.notify_one();
@@ -172,7 +192,11 @@ impl Shared {
     }
 }
 
-fn contact_sample(m: &pb::ContactFrame, key: &str) -> Result<(usize, ContactSample), InputError> {
+fn contact_sample(
+    m: &pb::ContactFrame,
+    key: &str,
+    clock: &StreamClock,
+) -> Result<(usize, ContactSample), InputError> {
     let finger = pb::Finger::named(m.finger)
         .ok_or_else(|| InputError::Invalid(format!("finger {} is not a finger", m.finger)))?;
     let from_key = key.rsplit('/').next().and_then(parse_finger);
@@ -183,27 +207,22 @@ fn contact_sample(m: &pb::ContactFrame, key: &str) -> Result<(usize, ContactSamp
         )));
     }
     check_frame(&m.frame)?;
+    let received = clock.time_of(m.header.as_ref())?;
     // validated now; a missing point comes from FK at the re-solve
     let contact = match wire::in_contact(m)? {
         true => Some(wire::contact_reading(m, "contact")?),
         false => None,
     };
     let index = finger.hand().map(|f| f.index()).unwrap_or(0);
-    Ok((
-        index,
-        ContactSample {
-            contact,
-            received: Instant::now(),
-        },
-    ))
+    Ok((index, ContactSample { contact, received }))
 }
 
-fn object_sample(m: &pb::ObjectState) -> Result<ObjectSample, InputError> {
+fn object_sample(m: &pb::ObjectState, clock: &StreamClock) -> Result<ObjectSample, InputError> {
     check_frame(&m.frame)?;
     Ok(ObjectSample {
         position: wire::vector(&m.position, "object position")?,
         orientation: wire::rotation(&m.orientation, "object orientation")?,
-        received: Instant::now(),
+        received: clock.time_of(m.header.as_ref())?,
     })
 }
 
@@ -266,7 +285,7 @@ mod tests {
 
     #[test]
     fn contacts_are_checked_against_key_and_frame() {
-        let s = Shared::new();
+        let s = Shared::wall();
         s.on_contact(contact(pb::Finger::Thumb), "handsync/left/contact/thumb");
         assert!(s.inputs.lock().unwrap().latest.contacts[3].is_some());
         s.on_contact(contact(pb::Finger::Thumb), "handsync/left/contact/index");
@@ -282,7 +301,7 @@ mod tests {
 
     #[test]
     fn joint_state_gives_fingertips_and_goal_roles_map() {
-        let s = Shared::new();
+        let s = Shared::wall();
         s.on_joint_state(pb::JointState {
             position: vec![0.0; 16],
             velocity: vec![0.0; 16],
@@ -316,11 +335,14 @@ mod tests {
     #[test]
     fn shape_contacts_come_from_the_cuboid_pose_and_the_fingertips() {
         let shape = crate::settings::known_shape("cuboid").expect("cuboid");
-        let s = Shared::with_shape(Some(ShapeSource {
-            shape,
-            tolerance: 0.002,
-            fresh: std::time::Duration::from_secs(1),
-        }));
+        let s = Shared::new(
+            StreamClock::named("wall").expect("wall clock"),
+            Some(ShapeSource {
+                shape,
+                tolerance: 0.002,
+                fresh: std::time::Duration::from_secs(1),
+            }),
+        );
         let hand = HandModel::allegro_left();
         // A hand posture, and the cuboid placed so that the index's fingertip touches its
         // face: the site 12 mm (the fingertip radius) above the face centre.

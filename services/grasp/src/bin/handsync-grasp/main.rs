@@ -6,6 +6,7 @@
 //! the GraspPlan on `grasp/plan`; answers GraspProblem queries on `grasp/solve`.
 //! See services/grasp/README.md.
 
+mod clock;
 mod inputs;
 mod query;
 mod rejects;
@@ -53,7 +54,7 @@ async fn main() -> anyhow::Result<()> {
         }),
         None => None,
     };
-    let shared = inputs::Shared::with_shape(shape);
+    let shared = inputs::Shared::new(clock::StreamClock::named(&cli.grasp.clock)?, shape);
 
     let contact_key = if shape.is_some() {
         format!(

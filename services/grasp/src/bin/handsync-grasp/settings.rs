@@ -67,6 +67,11 @@ pub struct GraspArgs {
     /// Most re-solves per second (the tactile rate).
     #[arg(long, default_value_t = 60.0)]
     pub rate_hz: f64,
+    /// The clock the re-solve rate and the inputs' freshness run on: `wall` (arrival times on
+    /// this machine) or `sim` (the inputs' simulation-clock stamps, for a lockstep sim: the
+    /// same plans per simulated second whatever the machine's load).
+    #[arg(long, default_value = "wall", value_parser = ["wall", "sim"])]
+    pub clock: String,
     /// Inputs count as stopped after this many periods without a contact message; a contact,
     /// fingertip or object state older than that is not used.
     #[arg(long, default_value_t = 5)]

@@ -1,11 +1,12 @@
-//! The re-solve loop: on each new contact set (at most once per period, the tactile rate) run
-//! the library's [`PlanStream`] re-solve and publish the plan; when contact messages stop for
-//! longer than `stale_after`, republish the last plan with `stale = true` once per period.
+//! The re-solve loop: on each new contact set (at most once per period, the tactile rate, of
+//! the stream's clock: [`crate::clock`]) run the library's [`PlanStream`] re-solve and publish
+//! the plan; when contact messages stop for longer than `stale_after` (wall clock), republish
+//! the last plan with `stale = true` once per period.
 
 use std::time::Instant;
 
 use handsync_bus::{Node, Qos};
-use handsync_grasp::{GraspPlanner, PlanStream};
+use handsync_grasp::{GraspPlanner, PlanStream, StreamTime};
 use handsync_proto::v1 as pb;
 
 use crate::inputs::Shared;
@@ -20,6 +21,8 @@ pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Re
     let mut stream = PlanStream::new(planner, settings.stream);
     let mut last_plan: Option<pb::GraspPlan> = None;
     let mut last_publish: Option<Instant> = None;
+    let mut last_replan: Option<StreamTime> = None;
+    let clock = shared.clock;
     let mut stale = false;
     let mut detail = String::new();
     loop {
@@ -27,7 +30,9 @@ pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Re
             _ = shared.wake.notified() => {}
             _ = tokio::time::sleep(settings.period) => {}
         }
-        if let Some(t) = last_publish {
+        if clock.waits_on_wall()
+            && let Some(t) = last_publish
+        {
             let since = t.elapsed();
             if since < settings.period {
                 tokio::time::sleep(settings.period - since).await;
@@ -36,21 +41,29 @@ pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Re
         let now = Instant::now();
         let snapshot = match shared.inputs.lock() {
             Ok(mut i) => {
+                let due = last_replan
+                    .is_none_or(|t| clock.now(i.newest).saturating_sub(t) >= settings.period);
                 let s = i.clone();
-                i.new_contacts = false;
-                s
+                if due {
+                    i.new_contacts = false;
+                }
+                (s, due)
             }
             Err(_) => anyhow::bail!("input state poisoned"),
         };
+        let (snapshot, due) = snapshot;
         let inputs_stopped = snapshot
             .last_contact_message
             .is_none_or(|t| now.duration_since(t) > settings.stream.stale_after);
-        if snapshot.new_contacts {
-            let replan = stream.replan(&snapshot.latest, now);
+        if snapshot.new_contacts && due {
+            let at = clock.now(snapshot.newest);
+            let replan = stream.replan(&snapshot.latest, at);
+            last_replan = Some(at);
             for e in &replan.unusable {
                 shared.rejects.reject("contact frame", e);
             }
-            let plan = wire::stream_plan_message(&replan.plan);
+            let mut plan = wire::stream_plan_message(&replan.plan);
+            plan.header = clock.plan_header(at);
             publisher.put(plan.clone()).await?;
             last_plan = Some(plan);
             last_publish = Some(now);
@@ -60,7 +73,7 @@ pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Re
             }
         } else if inputs_stopped && let Some(plan) = &last_plan {
             let mut p = plan.clone();
-            p.header = None;
+            p.header = clock.plan_header(clock.now(snapshot.newest));
             p.stale = true;
             publisher.put(p).await?;
             last_publish = Some(now);
