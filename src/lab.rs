@@ -3,7 +3,7 @@
 
 use anyhow::{Result, bail};
 use handsync_bus::BusConfig;
-use handsync_lab::gaiting::{ExecutionSettings, plan_summary, table_iii};
+use handsync_lab::gaiting::{ExecutionSettings, Perturbation, plan_summary, table_iii};
 use handsync_lab::service::gaiting::{GaitingOptions, execute, learn};
 use handsync_lab::service::{LabOptions, Stepping, run};
 use handsync_lab::{Controller, Experiment, InHandTask, LabObject, Protocol};
@@ -88,6 +88,10 @@ pub struct LabArgs {
     /// Finger gaiting: only learn the plan; do not run it.
     #[arg(long)]
     pub learn_only: bool,
+    /// Finger gaiting: the perturbations of Fig. 18, each its own run of the replicates
+    /// (none, thumb, pendulum, object-ring, or all).
+    #[arg(long, value_delimiter = ',', default_value = "none")]
+    pub perturbations: Vec<String>,
 }
 
 /// `--gains`: a file, `zero`, or the trained gains the controller would load by default.
@@ -219,6 +223,7 @@ async fn finger_gaiting(a: &LabArgs, bus: &BusConfig) -> Result<()> {
                 .ok_or_else(|| anyhow::anyhow!("the segmentation produced no plan"))?
         }
     };
+    let perturbations = perturbations(&a.perturbations)?;
     if a.learn_only {
         return Ok(());
     }
@@ -226,15 +231,35 @@ async fn finger_gaiting(a: &LabArgs, bus: &BusConfig) -> Result<()> {
         tasks: a.rolling_tasks,
         ..Default::default()
     };
-    let t0 = std::time::Instant::now();
-    let trials = execute(&opts, &plan, a.replicates, settings).await?;
-    let success: Vec<Vec<bool>> = trials.iter().map(|t| t.task_success.clone()).collect();
-    println!("\n{}", table_iii("unperturbed", &success, a.rolling_tasks));
-    println!(
-        "wall time: execution {:.1} min",
-        t0.elapsed().as_secs_f64() / 60.0
-    );
+    let mut report = String::from("# Table III: successful rolling tasks\n\n");
+    for p in perturbations {
+        let t0 = std::time::Instant::now();
+        let trials = execute(&opts, &plan, a.replicates, settings, p).await?;
+        let success: Vec<Vec<bool>> = trials.iter().map(|t| t.task_success.clone()).collect();
+        let table = table_iii(p.condition(), &success, a.rolling_tasks);
+        let wall = format!(
+            "wall time ({}): execution {:.1} min",
+            p.condition(),
+            t0.elapsed().as_secs_f64() / 60.0
+        );
+        println!("\n{table}\n{wall}");
+        report.push_str(&format!("{table}\n{wall}\n\n"));
+    }
+    let path = opts.out.join("table-iii.md");
+    std::fs::write(&path, report)?;
+    println!("Table III: {}", path.display());
     Ok(())
+}
+
+/// `--perturbations`: names, or `all`.
+fn perturbations(names: &[String]) -> Result<Vec<Perturbation>> {
+    if names.iter().any(|n| n == "all") {
+        return Ok(Perturbation::ALL.to_vec());
+    }
+    Ok(names
+        .iter()
+        .map(|n| Perturbation::named(n))
+        .collect::<Result<Vec<_>, _>>()?)
 }
 
 /// Runs the experiment, prints its table and where the report is.

@@ -157,6 +157,7 @@ fn message(kind: Kind, rng: &mut Rng, seq: u64, source: &str, poison: Poison) ->
             duration_s: 0.01,
             vector: v3(bad(0.1), 0.0, 0.0),
             mass_fraction: 0.0,
+            frame: String::new(),
         }
         .encode_to_vec(),
         Kind::WristProfile => pb::WristProfile {

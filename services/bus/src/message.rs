@@ -133,6 +133,9 @@ bus_message!(ControllerTelemetry, "handsync.v1.ControllerTelemetry");
 bus_message!(Health, "handsync.v1.Health");
 bus_message!(Disturbance, "handsync.v1.Disturbance", |m| {
     finite_vec3("vector", &m.vector)?;
+    if !matches!(m.frame.as_str(), "" | "world" | "palm") {
+        return Err(format!("frame {:?}: expected world or palm", m.frame));
+    }
     finite("scalars", &[m.duration_s, m.mass_fraction])
 });
 bus_message!(WristProfile, "handsync.v1.WristProfile", |m| finite(
@@ -188,6 +191,17 @@ mod tests {
         assert!(g.validate().is_err());
         g.z_desired = 0.3;
         assert!(g.validate().is_ok());
+    }
+
+    #[test]
+    fn disturbance_frames_are_world_or_palm() {
+        let mut d = Disturbance {
+            frame: "palm".into(),
+            ..Default::default()
+        };
+        assert!(d.validate().is_ok());
+        d.frame = "object".into();
+        assert!(d.validate().is_err());
     }
 
     #[test]

@@ -130,6 +130,7 @@ async fn main() -> Result<()> {
                                 duration_s: block_for,
                                 vector: None,
                                 mass_fraction: 0.0,
+                                frame: String::new(),
                             })
                             .await
                             .map_err(std::io::Error::other)?;

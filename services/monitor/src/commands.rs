@@ -188,6 +188,7 @@ pub fn parse_disturbance(body: &[u8]) -> MonitorResult<Command> {
         duration_s: r.duration_s,
         vector: Some(vec3(vector)),
         mass_fraction: r.mass_fraction,
+        frame: String::new(),
     };
     d.validate().map_err(bad)?;
     Ok(Command::Disturbance(d))

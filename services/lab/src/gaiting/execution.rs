@@ -236,6 +236,16 @@ impl PlanExecutor {
         Ok(e)
     }
 
+    /// The rolling segment running now: its task (from 0) and when it started (s).
+    pub fn rolling_segment(&self) -> Option<(usize, f64)> {
+        let (t0, _) = self.seg_start?;
+        if self.done {
+            return None;
+        }
+        let k = *self.plan.order.get(self.pos)?;
+        self.rolling(k).map(|_| (self.task, t0))
+    }
+
     /// Whether every rolling task has run.
     pub fn finished(&self) -> bool {
         self.done

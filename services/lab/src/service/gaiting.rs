@@ -344,13 +344,16 @@ pub async fn learn(opts: &GaitingOptions) -> Result<LearnedPlan, RunError> {
     })
 }
 
-/// The execution stage: `replicates` runs of `plan` (Table III), each on a fresh stack.
+/// The execution stage: `replicates` runs of `plan` (Table III) with `perturbation`, each on
+/// a fresh stack. Files of a perturbed run are named `gaiting-<perturbation>-<r>.*`.
 pub async fn execute(
     opts: &GaitingOptions,
     plan: &handsync_segmenter::TaskPlan,
     replicates: u32,
     settings: crate::gaiting::ExecutionSettings,
+    perturbation: crate::gaiting::Perturbation,
 ) -> Result<Vec<super::gaiting_run::GaitingTrial>, RunError> {
+    let stem = perturbation.file_stem();
     let bins = Binaries::locate()?;
     let logs = opts.out.join("logs");
     std::fs::create_dir_all(&logs).map_err(LabError::io(&logs))?;
@@ -364,21 +367,18 @@ pub async fn execute(
             &bins,
             plan,
             settings,
+            perturbation,
             r + 1,
             seed,
             &logs,
             opts.record
-                .then(|| {
-                    opts.out
-                        .join("mcap")
-                        .join(format!("gaiting-{}.mcap", r + 1))
-                })
+                .then(|| opts.out.join("mcap").join(format!("{stem}-{}.mcap", r + 1)))
                 .as_deref(),
         )
         .await;
         match t {
             Ok(t) => {
-                let csv = opts.out.join(format!("gaiting-{}.csv", t.replicate));
+                let csv = opts.out.join(format!("{stem}-{}.csv", t.replicate));
                 let mut text = String::from("t,roll_deg,fingers_in_contact,segment\n");
                 for (time, roll, touching) in &t.series {
                     let seg = t
@@ -393,7 +393,8 @@ pub async fn execute(
                 }
                 std::fs::write(&csv, text).map_err(LabError::io(&csv))?;
                 println!(
-                    "replicate {}: rolls {} (plan {:.1}°){}{} ({:.0} s)",
+                    "{} replicate {}: rolls {} (plan {:.1}°){}{} ({:.0} s)",
+                    perturbation.condition(),
                     t.replicate,
                     t.task_rolls
                         .iter()

@@ -19,7 +19,10 @@ use super::error::RunError;
 use super::gaiting::wait_alive;
 use super::observe::{Observer, sim_seconds};
 use super::stack::{controller_args, spawn, start_recorder, stop_children};
-use crate::gaiting::{ExecutionSettings, GoalCommand, Observation, PlanExecutor, SegmentLog};
+use crate::gaiting::{
+    Disturb, ExecutionSettings, GoalCommand, Observation, Perturbation, PerturbationSchedule,
+    PlanExecutor, SegmentLog,
+};
 use crate::{Controller, LabError, Protocol};
 
 /// The hand-over: the sim releases the cuboid this long after the controller's first ACTIVE
@@ -100,7 +103,39 @@ pub fn task_goal(g: &GoalCommand) -> pb::TaskGoal {
     }
 }
 
-/// Runs replicate `replicate` of the plan on `node`'s bus.
+/// A perturbation's disturbance as the sim's message (forces in the palm frame).
+pub fn disturbance(d: &Disturb) -> pb::Disturbance {
+    let base = pb::Disturbance {
+        frame: "palm".into(),
+        ..Default::default()
+    };
+    match *d {
+        Disturb::PullFinger {
+            finger,
+            force,
+            duration_s,
+        } => pb::Disturbance {
+            kind: pb::DisturbanceKind::PullFinger as i32,
+            finger: WIRE_FINGERS[finger] as i32,
+            vector: Some(pb::Vec3::from(&force)),
+            duration_s,
+            ..base
+        },
+        Disturb::PushObject { force, duration_s } => pb::Disturbance {
+            kind: pb::DisturbanceKind::PushObject as i32,
+            vector: Some(pb::Vec3::from(&force)),
+            duration_s,
+            ..base
+        },
+        Disturb::HangPendulum { mass_fraction } => pb::Disturbance {
+            kind: pb::DisturbanceKind::HangPendulum as i32,
+            mass_fraction,
+            ..base
+        },
+    }
+}
+
+/// Runs replicate `replicate` of the plan on `node`'s bus, with `perturbation`.
 #[allow(clippy::too_many_arguments)] // the run's shared parts and this replicate's
 pub async fn run_replicate(
     node: &Node,
@@ -108,6 +143,7 @@ pub async fn run_replicate(
     bins: &Binaries,
     plan: &TaskPlan,
     settings: ExecutionSettings,
+    perturbation: Perturbation,
     replicate: u32,
     seed: u64,
     logs: &Path,
@@ -125,6 +161,10 @@ pub async fn run_replicate(
     let goal_pub = node
         .publisher::<pb::TaskGoal>(&keys.task_goal(), Qos::Reliable)
         .await?;
+    let disturbance_pub = node
+        .publisher::<pb::Disturbance>(&keys.sim_disturbance(), Qos::Reliable)
+        .await?;
+    let mut schedule = PerturbationSchedule::new(perturbation);
     let (_o, mut objects) = node
         .subscribe_channel::<pb::ObjectState>(&keys.object_state(), 65536)
         .await?;
@@ -137,7 +177,8 @@ pub async fn run_replicate(
     let (_t, mut telemetry) = node
         .subscribe_channel::<pb::ControllerTelemetry>(&keys.controller_telemetry(), 4096)
         .await?;
-    let log = |s: &str| logs.join(format!("gaiting-{replicate}-{s}.log"));
+    let stem = perturbation.file_stem();
+    let log = |s: &str| logs.join(format!("{stem}-{replicate}-{s}.log"));
     let mut recorder = Vec::new();
     if let (Some(out), Some(bin)) = (record, &bins.handsync) {
         if let Some(dir) = out.parent() {
@@ -163,9 +204,12 @@ pub async fn run_replicate(
     ];
     // Eq. 17's δ and the object DS's gain as in the in-hand experiments (Table II): with the
     // service's default δ (one tactile period) the attractors lead the contacts by a fraction
-    // of a millimetre and the cuboid does not turn.
+    // of a millimetre and the cuboid does not turn. Re-solves on the sim clock, as in the
+    // other experiments.
     let protocol = Protocol::full();
     let grasp_args: Vec<String> = vec![
+        "--clock".into(),
+        "sim".into(),
         "--shape-contacts".into(),
         "cuboid".into(),
         "--object-gain".into(),
@@ -262,6 +306,9 @@ pub async fn run_replicate(
                 let obs = Observation { t: s.t, object: pose, fingertips, in_contact };
                 if let Some(goal) = executor.step(&obs) {
                     goal_pub.put(task_goal(&goal)).await?;
+                }
+                for d in schedule.step(&obs, executor.rolling_segment()) {
+                    disturbance_pub.put(disturbance(&d)).await?;
                 }
                 if executor.finished() {
                     break None;

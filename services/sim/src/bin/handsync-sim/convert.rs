@@ -3,7 +3,7 @@
 use handsync_hand::Finger as HandFinger;
 use handsync_proto::v1 as pb;
 use handsync_sim::{Disturbance, FingertipContact, PENDULUM_MASS_FRACTION};
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 /// Name of the frame every vector the sim publishes is expressed in.
 pub const PALM_FRAME: &str = "palm";
@@ -27,11 +27,24 @@ pub enum DisturbanceRequest {
 }
 
 /// Maps a Disturbance message to the library's disturbance API. Forces and displacements:
-/// forces in the sim's world frame (z up), displacements in the object frame, as the library
-/// takes them. `mass_fraction` 0 (unset) means the paper's 20 %.
-pub fn disturbance(m: &pb::Disturbance) -> Result<DisturbanceRequest, String> {
+/// forces in the sim's world frame (z up; a message in the `palm` frame is turned by
+/// `palm_to_world`), displacements in the object frame, as the library takes them.
+/// `mass_fraction` 0 (unset) means the paper's 20 %.
+pub fn disturbance(
+    m: &pb::Disturbance,
+    palm_to_world: &UnitQuaternion<f64>,
+) -> Result<DisturbanceRequest, String> {
     use pb::DisturbanceKind as K;
     let kind = K::try_from(m.kind).map_err(|_| format!("unknown disturbance kind {}", m.kind))?;
+    let force = match m.frame.as_str() {
+        "" | "world" => to_vector(&m.vector),
+        "palm" => palm_to_world * to_vector(&m.vector),
+        other => {
+            return Err(format!(
+                "disturbance frame {other:?}: expected world or palm"
+            ));
+        }
+    };
     let v = to_vector(&m.vector);
     let d = match kind {
         K::Unspecified => return Err("disturbance kind is unspecified".into()),
@@ -41,12 +54,12 @@ pub fn disturbance(m: &pb::Disturbance) -> Result<DisturbanceRequest, String> {
             duration_s: m.duration_s,
         },
         K::PushObject => Disturbance::PushObject {
-            force: v,
+            force,
             duration_s: m.duration_s,
         },
         K::PullFinger => Disturbance::PullFinger {
             finger: model_finger(m.finger)?,
-            force: v,
+            force,
             duration_s: m.duration_s,
         },
         K::HangPendulum => Disturbance::HangPendulum {
@@ -133,7 +146,7 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(
-            disturbance(&m),
+            disturbance(&m, &UnitQuaternion::identity()),
             Ok(DisturbanceRequest::Apply(Disturbance::BlockFinger {
                 finger: HandFinger::Ring,
                 duration_s: 2.0
@@ -144,7 +157,7 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(
-            disturbance(&m),
+            disturbance(&m, &UnitQuaternion::identity()),
             Ok(DisturbanceRequest::Apply(Disturbance::HangPendulum {
                 mass_fraction: 0.2
             }))
@@ -160,14 +173,42 @@ mod tests {
             ..Default::default()
         };
         assert!(matches!(
-            disturbance(&m),
+            disturbance(&m, &UnitQuaternion::identity()),
             Ok(DisturbanceRequest::Apply(Disturbance::PushObject { .. }))
         ));
         let clear = pb::Disturbance {
             kind: pb::DisturbanceKind::Clear as i32,
             ..Default::default()
         };
-        assert_eq!(disturbance(&clear), Ok(DisturbanceRequest::Clear));
+        assert_eq!(
+            disturbance(&clear, &UnitQuaternion::identity()),
+            Ok(DisturbanceRequest::Clear)
+        );
+    }
+
+    #[test]
+    fn a_palm_frame_force_is_turned_into_the_world_frame() {
+        let mut m = pb::Disturbance {
+            kind: pb::DisturbanceKind::PullFinger as i32,
+            finger: pb::Finger::Thumb as i32,
+            vector: Some(pb::Vec3 {
+                x: 1.0,
+                y: 0.0,
+                z: 0.0,
+            }),
+            duration_s: 0.2,
+            frame: "palm".into(),
+            ..Default::default()
+        };
+        let palm = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        let Ok(DisturbanceRequest::Apply(Disturbance::PullFinger { force, .. })) =
+            disturbance(&m, &palm)
+        else {
+            panic!("a pull");
+        };
+        assert!((force - Vector3::y()).norm() < 1e-12, "{force:?}");
+        m.frame = "object".into();
+        assert!(disturbance(&m, &palm).is_err());
     }
 
     #[test]
@@ -177,19 +218,22 @@ mod tests {
             duration_s: 1.0,
             ..Default::default()
         };
-        assert!(disturbance(&no_finger).is_err());
+        assert!(disturbance(&no_finger, &UnitQuaternion::identity()).is_err());
         let no_duration = pb::Disturbance {
             kind: pb::DisturbanceKind::BlockFinger as i32,
             finger: pb::Finger::Index as i32,
             ..Default::default()
         };
-        assert!(disturbance(&no_duration).is_err());
+        assert!(disturbance(&no_duration, &UnitQuaternion::identity()).is_err());
         for kind in [0, 99] {
             let m = pb::Disturbance {
                 kind,
                 ..Default::default()
             };
-            assert!(disturbance(&m).is_err(), "kind {kind}");
+            assert!(
+                disturbance(&m, &UnitQuaternion::identity()).is_err(),
+                "kind {kind}"
+            );
         }
     }
 

@@ -343,7 +343,8 @@ impl SimLoop {
     /// Disturbances and wrist profiles that arrived since the last period.
     fn apply_requests(&mut self) {
         while let Ok((_, m)) = self.inputs.disturbances.try_recv() {
-            let result = disturbance(&m).and_then(|r| {
+            let palm = self.plant.palm_pose().rotation;
+            let result = disturbance(&m, &palm).and_then(|r| {
                 match r {
                     DisturbanceRequest::Apply(d) => self.plant.disturb(d),
                     DisturbanceRequest::Clear => self.plant.clear_disturbances(),
