@@ -10,17 +10,9 @@ mod service_support;
 use std::time::Duration;
 
 use handsync_bus::testing::within;
-use handsync_hand::Finger;
 use handsync_proto::v1 as pb;
-use nalgebra::Vector3;
 use prost::Message;
 use service_support::*;
-
-const USED: [(Finger, pb::Finger); 3] = [
-    (Finger::Thumb, pb::Finger::Thumb),
-    (Finger::Index, pb::Finger::Index),
-    (Finger::Middle, pb::Finger::Middle),
-];
 
 /// Simulated time per published input set (ns), one set every [`WALL_STEP`].
 const SIM_STEP_NS: u64 = 1_000_000;
@@ -39,22 +31,8 @@ async fn plans_come_once_per_period_of_simulated_time() {
     let mut svc = start(&["--clock", "sim"]).await;
     let keys = keys();
     let tips = fingertips();
-    let centroid = USED
-        .iter()
-        .map(|(f, _)| tips[f.index()])
-        .sum::<Vector3<f64>>()
-        / 3.0;
-    let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
-    let _plans = svc
-        .session
-        .declare_subscriber(keys.grasp_plan())
-        .callback(move |s| {
-            if let Ok(p) = handsync_bus::decode::<pb::GraspPlan>(&s.payload().to_bytes()) {
-                let _ = tx.send(p);
-            }
-        })
-        .await
-        .unwrap();
+    let centroid = centroid();
+    let (_plans, mut rx) = plan_channel(&svc.session).await;
 
     let session = svc.session.clone();
     let publisher = tokio::spawn(async move {

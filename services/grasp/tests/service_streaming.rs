@@ -22,12 +22,6 @@ enum Phase {
     OneFinger,
 }
 
-const USED: [(Finger, pb::Finger); 3] = [
-    (Finger::Thumb, pb::Finger::Thumb),
-    (Finger::Index, pb::Finger::Index),
-    (Finger::Middle, pb::Finger::Middle),
-];
-
 async fn next_plan(
     rx: &mut tokio::sync::mpsc::UnboundedReceiver<pb::GraspPlan>,
     limit: Duration,
@@ -51,23 +45,8 @@ async fn plans_stream_then_go_stale_when_contacts_stop() {
     let mut svc = start(&[]).await;
     let keys = keys();
     let tips = fingertips();
-    let centroid = USED
-        .iter()
-        .map(|(f, _)| tips[f.index()])
-        .sum::<Vector3<f64>>()
-        / 3.0;
-
-    let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
-    let _plans = svc
-        .session
-        .declare_subscriber(keys.grasp_plan())
-        .callback(move |s| {
-            if let Ok(p) = handsync_bus::decode::<pb::GraspPlan>(&s.payload().to_bytes()) {
-                let _ = tx.send(p);
-            }
-        })
-        .await
-        .unwrap();
+    let centroid = centroid();
+    let (_plans, mut rx) = plan_channel(&svc.session).await;
 
     // the sensors: 60 Hz joint state, object state and contacts, as the phase says
     let phase = Arc::new(Mutex::new(Phase::Grasp));

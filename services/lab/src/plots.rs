@@ -10,7 +10,7 @@ use crate::protocol::{Controller, InHandTask};
 use crate::stats::box_stats;
 use crate::trial::{TrialResult, objects_in};
 
-const COLOURS: [RGBColor; 5] = [
+pub(crate) const COLOURS: [RGBColor; 5] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -18,7 +18,7 @@ const COLOURS: [RGBColor; 5] = [
     RGBColor(148, 103, 189),
 ];
 
-fn plot_err(path: &Path) -> impl Fn(String) -> LabError + '_ {
+pub(crate) fn plot_err(path: &Path) -> impl Fn(String) -> LabError + '_ {
     move |why| LabError::Plot {
         path: path.to_path_buf(),
         why,

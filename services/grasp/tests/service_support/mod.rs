@@ -79,6 +79,42 @@ pub fn query_problem(p: &pb::GraspProblem) -> Vec<u8> {
     p.encode_to_vec()
 }
 
+/// The fingers of the streaming tests' three-finger grasp.
+pub const USED: [(Finger, pb::Finger); 3] = [
+    (Finger::Thumb, pb::Finger::Thumb),
+    (Finger::Index, pb::Finger::Index),
+    (Finger::Middle, pb::Finger::Middle),
+];
+
+/// The centroid of the [`USED`] fingertips of [`joint_positions`].
+pub fn centroid() -> Vector3<f64> {
+    let tips = fingertips();
+    USED.iter()
+        .map(|(f, _)| tips[f.index()])
+        .sum::<Vector3<f64>>()
+        / USED.len() as f64
+}
+
+/// Every grasp plan the service publishes, decoded, on a channel (while the subscriber lives).
+pub async fn plan_channel(
+    session: &zenoh::Session,
+) -> (
+    zenoh::pubsub::Subscriber<()>,
+    tokio::sync::mpsc::UnboundedReceiver<pb::GraspPlan>,
+) {
+    let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
+    let sub = session
+        .declare_subscriber(keys().grasp_plan())
+        .callback(move |s| {
+            if let Ok(p) = handsync_bus::decode::<pb::GraspPlan>(&s.payload().to_bytes()) {
+                let _ = tx.send(p);
+            }
+        })
+        .await
+        .expect("plan subscriber");
+    (sub, rx)
+}
+
 /// A mild closing pose of the hand (rad, synthetic).
 pub fn joint_positions() -> [f64; 16] {
     let mut q = [0.0; 16];

@@ -5,12 +5,14 @@
 
 pub mod demonstration;
 pub mod execution;
+pub mod figure;
 pub mod perturbation;
 pub mod summary;
 pub mod table;
 
 pub use demonstration::{AssemblyStats, DemoRecording, SEGMENTER_FINGERS};
 pub use execution::{ExecutionSettings, GoalCommand, Observation, PlanExecutor, SegmentLog};
+pub use figure::roll_and_roles;
 pub use perturbation::{Disturb, Perturbation, PerturbationSchedule};
 pub use summary::plan_summary;
 pub use table::{PAPER_TABLE_III, table_iii};

@@ -392,6 +392,15 @@ pub async fn execute(
                     ));
                 }
                 std::fs::write(&csv, text).map_err(LabError::io(&csv))?;
+                let png = opts.out.join(format!("{stem}-{}.png", t.replicate));
+                let title = format!(
+                    "{}, replicate {}: roll about the plan's axis and each finger's role",
+                    perturbation.condition(),
+                    t.replicate
+                );
+                if let Err(e) = crate::gaiting::roll_and_roles(&t.series, &t.roles, &title, &png) {
+                    eprintln!("replicate {}: no figure: {e}", t.replicate);
+                }
                 println!(
                     "{} replicate {}: rolls {} (plan {:.1}°){}{} ({:.0} s)",
                     perturbation.condition(),

@@ -57,6 +57,8 @@ pub struct GaitingTrial {
     /// (t, roll about the plan's axis since the start of the execution (rad), fingers in
     /// contact), every 4th object pose.
     pub series: Vec<(f64, f64, u8)>,
+    /// (t, contributing per finger, model order) each time a goal changed the roles.
+    pub roles: Vec<(f64, [bool; 4])>,
     /// Wall-clock seconds of the trial, start-up to stop.
     pub wall_s: f64,
 }
@@ -254,6 +256,7 @@ pub async fn run_replicate(
     let mut latest_t = 0.0;
     let mut exec_start: Option<Isometry3<f64>> = None;
     let mut series = Vec::new();
+    let mut roles: Vec<(f64, [bool; 4])> = Vec::new();
     let mut n = 0usize;
     let mut dropped = false;
     let mut loose_since: Option<f64> = None;
@@ -305,6 +308,9 @@ pub async fn run_replicate(
                     .map(|f| hand.fingertip_position(f, &HandModel::finger_joints(&q, f)));
                 let obs = Observation { t: s.t, object: pose, fingertips, in_contact };
                 if let Some(goal) = executor.step(&obs) {
+                    if roles.last().is_none_or(|(_, r)| *r != goal.contributing) {
+                        roles.push((obs.t, goal.contributing));
+                    }
                     goal_pub.put(task_goal(&goal)).await?;
                 }
                 for d in schedule.step(&obs, executor.rolling_segment()) {
@@ -367,6 +373,7 @@ pub async fn run_replicate(
         aborted,
         segments: executor.log.clone(),
         series,
+        roles,
         wall_s: started.elapsed().as_secs_f64(),
     })
 }

@@ -16,6 +16,9 @@ use handsync_proto::v1 as pb;
 
 use crate::wire::InputError;
 
+/// An input this much older than the newest one means the clock started again.
+pub const CLOCK_RESET: Duration = Duration::from_secs(1);
+
 /// Which clock the stream runs on.
 #[derive(Debug, Clone, Copy)]
 pub enum StreamClock {
@@ -48,6 +51,16 @@ impl StreamClock {
                     "--clock sim: the message is not stamped on the simulation's clock".into(),
                 )),
             },
+        }
+    }
+
+    /// The newest input time after an input at `t`: the later of the two, or `t` when it is
+    /// more than [`CLOCK_RESET`] older (a restarted simulation begins again at 0).
+    pub fn advance(newest: StreamTime, t: StreamTime) -> StreamTime {
+        if t + CLOCK_RESET < newest {
+            t
+        } else {
+            newest.max(t)
         }
     }
 
@@ -108,6 +121,18 @@ mod tests {
             (p.stamp_ns, p.clock),
             (1_500_000_000, pb::Clock::Sim as i32)
         );
+    }
+
+    #[test]
+    fn time_moves_forward_except_when_the_simulation_starts_again() {
+        let s = Duration::from_secs;
+        assert_eq!(StreamClock::advance(s(5), s(6)), s(6));
+        assert_eq!(
+            StreamClock::advance(s(5), Duration::from_millis(4500)),
+            s(5),
+            "a late input"
+        );
+        assert_eq!(StreamClock::advance(s(30), s(0)), s(0), "a restarted sim");
     }
 
     #[test]

@@ -98,7 +98,7 @@ impl Shared {
             Ok((index, sample)) => {
                 self.update(|i| {
                     i.last_contact_message = Some(Instant::now());
-                    i.newest = i.newest.max(sample.received);
+                    i.newest = StreamClock::advance(i.newest, sample.received);
                     i.latest.contacts[index] = Some(sample);
                     i.new_contacts = true;
                 });
@@ -125,7 +125,7 @@ impl Shared {
                 .fingertip_position(f, &HandModel::finger_joints(&q, f))
         });
         self.update(|i| {
-            i.newest = i.newest.max(at);
+            i.newest = StreamClock::advance(i.newest, at);
             i.latest.fingertips = Some((tips, at));
         });
     }
@@ -134,7 +134,7 @@ impl Shared {
         match object_sample(&m, &self.clock) {
             Ok(s) => {
                 self.update(|i| {
-                    i.newest = i.newest.max(s.received);
+                    i.newest = StreamClock::advance(i.newest, s.received);
                     i.latest.object = Some(s);
                 });
                 if self.shape.is_some() {

@@ -41,8 +41,9 @@ pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Re
         let now = Instant::now();
         let snapshot = match shared.inputs.lock() {
             Ok(mut i) => {
-                let due = last_replan
-                    .is_none_or(|t| clock.now(i.newest).saturating_sub(t) >= settings.period);
+                // (a clock that went back, a restarted sim, is due at once)
+                let at = clock.now(i.newest);
+                let due = last_replan.is_none_or(|t| at < t || at - t >= settings.period);
                 let s = i.clone();
                 if due {
                     i.new_contacts = false;
