@@ -6,10 +6,10 @@
 //! commanded: positive short of the target, negative past it. The steady-state error is the
 //! mean over the last `steady_window_s` of the manipulation.
 
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::protocol::Motion;
-use crate::trial::PoseSample;
+use crate::trial::{PoseSample, unit_quaternion};
 
 /// The target pose (position, orientation w x y z) that `motion` commands from the reference.
 pub fn target_pose(
@@ -28,7 +28,7 @@ pub fn target_pose(
         ),
         Motion::Rotation { axis, angle } => {
             let turn = UnitQuaternion::from_scaled_axis(Vector3::from(axis) * angle);
-            let q = turn * unit(orientation);
+            let q = turn * unit_quaternion(orientation);
             (position, [q.w, q.i, q.j, q.k])
         }
     }
@@ -44,7 +44,7 @@ pub fn error_pct(motion: Motion, reference: &PoseSample, sample: &PoseSample) ->
             100.0 * (distance - d) / distance
         }
         Motion::Rotation { axis, angle } => {
-            let rel = unit(sample.orientation) * unit(reference.orientation).inverse();
+            let rel = sample.rotation() * reference.rotation().inverse();
             let achieved = rel.scaled_axis().dot(&Vector3::from(axis));
             100.0 * (angle - achieved) / angle
         }
@@ -68,10 +68,6 @@ pub fn steady_state_error_pct(
     } else {
         errs.iter().sum::<f64>() / errs.len() as f64
     }
-}
-
-fn unit(q: [f64; 4]) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))
 }
 
 #[cfg(test)]

@@ -1,5 +1,7 @@
 //! What one trial records from the bus and what it comes to.
 
+use nalgebra::{Isometry3, Quaternion, UnitQuaternion, Vector3};
+
 use crate::criteria::Verdict;
 use crate::protocol::{Controller, Experiment, InHandTask, LabObject};
 use crate::variation::Variation;
@@ -16,6 +18,23 @@ pub struct PoseSample {
     pub orientation: [f64; 4],
     /// Fingertips in contact with the object.
     pub contacts: u8,
+}
+
+impl PoseSample {
+    /// The orientation as a unit quaternion.
+    pub fn rotation(&self) -> UnitQuaternion<f64> {
+        unit_quaternion(self.orientation)
+    }
+
+    /// The pose (palm frame).
+    pub fn pose(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(Vector3::from(self.position).into(), self.rotation())
+    }
+}
+
+/// (w, x, y, z) as a unit quaternion (normalised).
+pub fn unit_quaternion(q: [f64; 4]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))
 }
 
 /// One trial: what was run, what it measured, and the verdict.

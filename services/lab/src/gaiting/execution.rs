@@ -42,6 +42,14 @@ use crate::gaiting::SEGMENTER_FINGERS;
 /// A segment whose mean rotation ‖ω‖·T is at least this rolls the object (rad; 2°).
 pub const MIN_ROLL_RAD: f64 = 0.035;
 
+/// Roll of `now` relative to `from` about `axis` (rad): the rotation vector of
+/// q_now q_from⁻¹ projected on the axis.
+pub fn roll_about(from: &Isometry3<f64>, now: &Isometry3<f64>, axis: &Unit<Vector3<f64>>) -> f64 {
+    (now.rotation * from.rotation.inverse())
+        .scaled_axis()
+        .dot(axis)
+}
+
 /// Settings of the executor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExecutionSettings {
@@ -293,13 +301,6 @@ impl PlanExecutor {
         out
     }
 
-    /// Roll of `now` relative to `from` about `axis` (rad).
-    fn roll(from: &Isometry3<f64>, now: &Isometry3<f64>, axis: &Unit<Vector3<f64>>) -> f64 {
-        (now.rotation * from.rotation.inverse())
-            .scaled_axis()
-            .dot(axis)
-    }
-
     fn end_segment(&mut self, t: f64, completed: bool, o: &Observation) {
         let (start_t, _) = self.seg_start.take().unwrap_or((t, o.object));
         self.log.push(SegmentLog {
@@ -315,7 +316,7 @@ impl PlanExecutor {
         if self.pos == self.plan.order.len() {
             let (_, axis) = self.planned_roll();
             let start = self.task_start.take().unwrap_or(o.object);
-            self.task_rolls.push(Self::roll(&start, &o.object, &axis));
+            self.task_rolls.push(roll_about(&start, &o.object, &axis));
             self.pos = 0;
             self.task += 1;
             if self.task >= self.s.tasks {
@@ -375,7 +376,7 @@ impl PlanExecutor {
         let seg = &self.plan.segments[k];
         let timeout = self.s.timeout_factor * seg.mean_duration_s + 1.0;
         if let Some((axis, angle)) = self.rolling(k) {
-            let turned = Self::roll(&pose0, &o.object, &axis);
+            let turned = roll_about(&pose0, &o.object, &axis);
             let reached = turned >= self.s.angle_done_fraction * angle;
             if reached || o.t - t0 > timeout {
                 self.rolling_goal = None;
@@ -558,7 +559,7 @@ impl PlanExecutor {
             name: format!(
                 "{}: {} {}",
                 self.stage_name(),
-                FINGER_NAMES[finger],
+                handsync_hand::Finger::ALL[finger].name(),
                 match mv {
                     Move::Lift => "lift",
                     Move::Travel => "travel",
@@ -575,9 +576,6 @@ impl PlanExecutor {
 
 /// While rolling, the sliding fingers' goal follows the face this often (s).
 const SLIDE_UPDATE_S: f64 = 0.05;
-
-/// Finger names in model order.
-const FINGER_NAMES: [&str; 4] = ["index", "middle", "ring", "thumb"];
 
 #[cfg(test)]
 mod tests {

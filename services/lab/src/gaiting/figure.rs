@@ -8,9 +8,6 @@ use plotters::prelude::*;
 use crate::error::LabError;
 use crate::plots::{COLOURS, plot_err};
 
-/// Finger names in model order.
-const FINGERS: [&str; 4] = ["index", "middle", "ring", "thumb"];
-
 /// Draws `series` ((t, roll rad, fingertips in contact); NaN rolls are skipped) above the
 /// fingers' roles, `roles` ((t, contributing per finger, model order) each time a goal changed
 /// them; every finger contributes before the first), into a PNG at `path`.
@@ -67,7 +64,7 @@ pub fn roll_and_roles(
         .y_label_formatter(&|y| {
             let i = y.round();
             if (y - i).abs() < 1e-6 && (0.0..4.0).contains(&i) {
-                FINGERS[i as usize].to_string()
+                handsync_hand::Finger::ALL[i as usize].name().to_string()
             } else {
                 String::new()
             }

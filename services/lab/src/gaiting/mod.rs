@@ -11,7 +11,9 @@ pub mod summary;
 pub mod table;
 
 pub use demonstration::{AssemblyStats, DemoRecording, SEGMENTER_FINGERS};
-pub use execution::{ExecutionSettings, GoalCommand, Observation, PlanExecutor, SegmentLog};
+pub use execution::{
+    ExecutionSettings, GoalCommand, Observation, PlanExecutor, SegmentLog, roll_about,
+};
 pub use figure::roll_and_roles;
 pub use perturbation::{Disturb, Perturbation, PerturbationSchedule};
 pub use summary::plan_summary;

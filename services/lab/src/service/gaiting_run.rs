@@ -12,7 +12,7 @@ use handsync_bus::{Node, Qos};
 use handsync_hand::HandModel;
 use handsync_proto::v1 as pb;
 use handsync_segmenter::TaskPlan;
-use nalgebra::{Isometry3, Quaternion, SVector, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, SVector};
 
 use super::binaries::Binaries;
 use super::error::RunError;
@@ -21,7 +21,7 @@ use super::observe::{Observer, sim_seconds};
 use super::stack::{controller_args, spawn, start_recorder, stop_children};
 use crate::gaiting::{
     Disturb, ExecutionSettings, GoalCommand, Observation, Perturbation, PerturbationSchedule,
-    PlanExecutor, SegmentLog,
+    PlanExecutor, SegmentLog, roll_about,
 };
 use crate::{Controller, LabError, Protocol};
 
@@ -63,12 +63,10 @@ pub struct GaitingTrial {
     pub wall_s: f64,
 }
 
-const WIRE_FINGERS: [pb::Finger; 4] = [
-    pb::Finger::Index,
-    pb::Finger::Middle,
-    pb::Finger::Ring,
-    pb::Finger::Thumb,
-];
+/// The wire's name of model-order finger `i`.
+fn wire_finger(i: usize) -> pb::Finger {
+    pb::Finger::from(handsync_hand::Finger::ALL[i])
+}
 
 /// The executor's goal as a TaskGoal: every finger with its role; attractor pairs while
 /// re-positioning (the controller runs them), the target orientation while rolling (the
@@ -76,7 +74,7 @@ const WIRE_FINGERS: [pb::Finger; 4] = [
 pub fn task_goal(g: &GoalCommand) -> pb::TaskGoal {
     let fingers = (0..4)
         .map(|i| pb::FingerAttractors {
-            finger: WIRE_FINGERS[i] as i32,
+            finger: wire_finger(i) as i32,
             role: if g.contributing[i] {
                 pb::FingerRole::Contributing
             } else {
@@ -118,7 +116,7 @@ pub fn disturbance(d: &Disturb) -> pb::Disturbance {
             duration_s,
         } => pb::Disturbance {
             kind: pb::DisturbanceKind::PullFinger as i32,
-            finger: WIRE_FINGERS[finger] as i32,
+            finger: wire_finger(finger) as i32,
             vector: Some(pb::Vec3::from(&force)),
             duration_s,
             ..base
@@ -267,12 +265,7 @@ pub async fn run_replicate(
             m = objects.recv() => {
                 let Some((_, m)) = m else { break Some("object channel closed".into()) };
                 let Some(s) = observer.object(&m) else { continue };
-                let pose = Isometry3::from_parts(
-                    Translation3::new(s.position[0], s.position[1], s.position[2]),
-                    UnitQuaternion::from_quaternion(Quaternion::new(
-                        s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3],
-                    )),
-                );
+                let pose = s.pose();
                 latest_t = s.t;
                 let in_contact = contact.map(|c| c.is_some_and(|(on, at)| on && (s.t - at).abs() < 0.1));
                 let touching = in_contact.iter().filter(|c| **c).count() as u8;
@@ -286,7 +279,7 @@ pub async fn run_replicate(
                 let start = exec_start.unwrap_or(pose);
                 n += 1;
                 if n.is_multiple_of(4) || n == 1 {
-                    let roll = (pose.rotation * start.rotation.inverse()).scaled_axis().dot(&axis);
+                    let roll = roll_about(&start, &pose, &axis);
                     series.push((s.t, roll, touching));
                 }
                 if (pose.translation.vector - start.translation.vector).norm() > DROP_DISTANCE_M {

@@ -39,7 +39,7 @@ pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Re
             }
         }
         let now = Instant::now();
-        let snapshot = match shared.inputs.lock() {
+        let (snapshot, due) = match shared.inputs.lock() {
             Ok(mut i) => {
                 // (a clock that went back, a restarted sim, is due at once)
                 let at = clock.now(i.newest);
@@ -52,7 +52,6 @@ pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Re
             }
             Err(_) => anyhow::bail!("input state poisoned"),
         };
-        let (snapshot, due) = snapshot;
         let inputs_stopped = snapshot
             .last_contact_message
             .is_none_or(|t| now.duration_since(t) > settings.stream.stale_after);
