@@ -96,8 +96,9 @@ pub struct GoalSample {
     pub target_orientation: Option<UnitQuaternion<f64>>,
     /// Per finger, model order ([`Finger::index`]).
     pub roles: [FingerRole; 4],
-    /// Where a detached finger goes (its attractors' last x⁽²⁾), per finger.
-    pub detached_targets: [Option<Vector3<f64>>; 4],
+    /// A detached finger's move, per finger: the goal's attractor pair (its first x⁽¹⁾, its
+    /// last x⁽²⁾).
+    pub detached_pairs: [Option<(Vector3<f64>, Vector3<f64>)>; 4],
 }
 
 /// Everything one re-solve reads.
@@ -137,12 +138,18 @@ impl fmt::Display for MissingPoint {
     }
 }
 
-/// A detached finger's uncoupled plan: from its fingertip now to its attractor.
+/// A detached finger's uncoupled plan: the task goal's own attractor pair.
+///
+/// x⁽¹⁾ is where the goal started the move, not the fingertip now: the plan is re-sent every
+/// re-solve, and a pair re-anchored at the fingertip each time puts the finger back at α = 1
+/// (Eq. 7) on every plan, so Eq. 5 never advances z along the move and the finger closes on
+/// x⁽²⁾ only as a first-order lag (≈ 1 s with β₁ = 1): the lab's re-positioning moves ended
+/// 35–40 % short of their targets.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DetachedPlan {
     /// The finger.
     pub finger: Finger,
-    /// x⁽¹⁾: the fingertip now.
+    /// x⁽¹⁾: the goal's start of the move.
     pub x1: Vector3<f64>,
     /// x⁽²⁾: the goal's attractor.
     pub x2: Vector3<f64>,
@@ -297,7 +304,7 @@ impl PlanStream {
             }
             let in_plan: Vec<usize> = fingers.iter().map(|f| f.index()).collect();
             self.anchors.keep_only(&in_plan);
-            detached = detached_plans(goal, tips);
+            detached = detached_plans(goal);
             if fingertips.iter().any(Option::is_none) {
                 notes.push("x1 at the contact point (no fresh joint state for FK)".into());
             }
@@ -324,20 +331,17 @@ fn append_notes(msg: &mut String, notes: &[String]) {
 }
 
 /// The task's detached fingers (Section VII-D2: exempt from the coupling, moved to their
-/// attractors x⁽²⁾): uncoupled plans from the fingertip now to the goal's attractor.
-fn detached_plans(goal: Option<&GoalSample>, tips: Option<[Vector3<f64>; 4]>) -> Vec<DetachedPlan> {
-    let (Some(goal), Some(tips)) = (goal, tips) else {
+/// attractors x⁽²⁾): uncoupled plans along the goal's attractor pairs.
+fn detached_plans(goal: Option<&GoalSample>) -> Vec<DetachedPlan> {
+    let Some(goal) = goal else {
         return Vec::new();
     };
     Finger::ALL
         .into_iter()
         .filter(|f| goal.roles[f.index()] == FingerRole::Detached)
         .filter_map(|f| {
-            Some(DetachedPlan {
-                finger: f,
-                x1: tips[f.index()],
-                x2: goal.detached_targets[f.index()]?,
-            })
+            let (x1, x2) = goal.detached_pairs[f.index()]?;
+            Some(DetachedPlan { finger: f, x1, x2 })
         })
         .collect()
 }
@@ -474,7 +478,8 @@ mod tests {
         inputs.fingertips = Some((tips(0.0), now));
         let mut goal = GoalSample::default();
         goal.roles[Finger::Ring.index()] = FingerRole::Detached;
-        goal.detached_targets[Finger::Ring.index()] = Some(Vector3::new(0.0, 0.0, 0.1));
+        let start = Vector3::new(0.0, 0.02, 0.08);
+        goal.detached_pairs[Finger::Ring.index()] = Some((start, Vector3::new(0.0, 0.0, 0.1)));
         inputs.goal = Some(goal);
         let StreamPlan::Solved {
             fingertips,
@@ -491,17 +496,24 @@ mod tests {
             detached,
             [DetachedPlan {
                 finger: Finger::Ring,
-                x1: t[2],
+                x1: start,
                 x2: Vector3::new(0.0, 0.0, 0.1),
             }]
         );
         assert_eq!(notes, ["COM: contact centroid (no fresh object state)"]);
-        // 2 mm later the fingertips have moved: x⁽¹⁾ stays at the anchor
+        // 2 mm later the fingertips have moved: x⁽¹⁾ stays at the anchor, and the detached
+        // finger's pair stays the goal's (its move is not restarted from where it is now).
         inputs.fingertips = Some((tips(0.002), now));
-        let StreamPlan::Solved { fingertips, .. } = s.replan(&inputs, now).plan else {
+        let StreamPlan::Solved {
+            fingertips,
+            detached,
+            ..
+        } = s.replan(&inputs, now).plan
+        else {
             panic!("expected a plan");
         };
         assert_eq!(fingertips, [Some(t[0]), Some(t[1]), Some(t[3])]);
+        assert_eq!(detached[0].x1, start);
         // A new target pose: the anchors start again where the fingertips are.
         if let Some(g) = inputs.goal.as_mut() {
             g.target_orientation = Some(UnitQuaternion::from_euler_angles(0.0, 0.2, 0.0));

@@ -235,7 +235,7 @@ fn goal_sample(m: &pb::TaskGoal) -> Result<GoalSample, InputError> {
         )?),
     };
     let mut roles = [FingerRole::Contributing; 4];
-    let mut detached_targets = [None; 4];
+    let mut detached_pairs = [None; 4];
     for a in &m.fingers {
         let f = pb::Finger::named(a.finger)
             .and_then(pb::Finger::hand)
@@ -246,11 +246,13 @@ fn goal_sample(m: &pb::TaskGoal) -> Result<GoalSample, InputError> {
             _ => FingerRole::Contributing,
         };
         roles[f.index()] = role;
-        if role == FingerRole::Detached {
-            detached_targets[f.index()] = match a.x2.last() {
-                Some(x) => Some(wire::vector(&Some(*x), "detached finger's attractor")?),
-                None => None,
-            };
+        if role == FingerRole::Detached
+            && let (Some(x1), Some(x2)) = (a.x1.first(), a.x2.last())
+        {
+            detached_pairs[f.index()] = Some((
+                wire::vector(&Some(*x1), "detached finger's x1")?,
+                wire::vector(&Some(*x2), "detached finger's attractor")?,
+            ));
         }
     }
     Ok(GoalSample {
@@ -260,7 +262,7 @@ fn goal_sample(m: &pb::TaskGoal) -> Result<GoalSample, InputError> {
             "object target orientation",
         )?,
         roles,
-        detached_targets,
+        detached_pairs,
     })
 }
 
@@ -314,16 +316,31 @@ mod tests {
             tips[3],
             hand.fingertip_position(handsync_hand::Finger::Thumb, &q0)
         );
+        let point = |z: f64| pb::Vec3 { x: 0.0, y: 0.0, z };
         s.on_task_goal(pb::TaskGoal {
-            fingers: vec![pb::FingerAttractors {
-                finger: pb::Finger::Ring as i32,
-                role: pb::FingerRole::Detached as i32,
-                ..Default::default()
-            }],
+            fingers: vec![
+                pb::FingerAttractors {
+                    finger: pb::Finger::Ring as i32,
+                    role: pb::FingerRole::Detached as i32,
+                    ..Default::default()
+                },
+                pb::FingerAttractors {
+                    finger: pb::Finger::Index as i32,
+                    role: pb::FingerRole::Detached as i32,
+                    x1: vec![point(0.01)],
+                    x2: vec![point(0.02), point(0.03)],
+                },
+            ],
             ..Default::default()
         });
         let g = s.inputs.lock().unwrap().latest.goal.unwrap();
         assert_eq!(g.roles[2], FingerRole::Detached);
+        assert_eq!(g.detached_pairs[2], None, "no attractors: nowhere to go");
+        assert_eq!(
+            g.detached_pairs[0],
+            Some((Vector3::new(0.0, 0.0, 0.01), Vector3::new(0.0, 0.0, 0.03))),
+            "the goal's first x1 and last x2"
+        );
         s.on_object_state(pb::ObjectState {
             position: Some(pb::Vec3::default()),
             orientation: Some(pb::Quat::default()),
