@@ -5,7 +5,7 @@
 //! - [`Keys`]: every key expression (`handsync/<hand>/<area>/<item>`) and
 //!   [`message_type_of`] to map a key back to its protobuf type.
 //! - [`Node`]: one service instance: liveliness token, periodic [`Health`](handsync_proto::v1::Health)
-//!   with per-key counters, typed publishers and subscribers.
+//!   with per-key counters and a [`ServiceState`], typed publishers and subscribers.
 //! - [`TypedSubscriber`]: a payload that fails to decode or validate is counted, logged once per
 //!   burst and dropped; never a panic.
 //! - [`latest_slot`]: the wait-free latest-value hand-over to a real-time loop.
@@ -37,6 +37,8 @@ pub mod metrics;
 mod node;
 #[cfg(feature = "session")]
 mod publisher;
+#[cfg(feature = "wire")]
+mod service_state;
 mod slot;
 #[cfg(feature = "session")]
 mod stats;
@@ -60,6 +62,7 @@ mod wire {
         parse_finger, segmenter,
     };
     pub use crate::message::BusMessage;
+    pub use crate::service_state::ServiceState;
 }
 
 #[cfg(feature = "session")]

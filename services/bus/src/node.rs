@@ -11,6 +11,7 @@ use crate::keys::Keys;
 use crate::message::BusMessage;
 use crate::metrics::{MetricsRegistry, MetricsServer, MetricsSource, serve_metrics};
 use crate::publisher::{Qos, TypedPublisher, wall_clock_ns};
+use crate::service_state::ServiceState;
 use crate::slot::SlotReader;
 use crate::stats::StatsRegistry;
 use crate::subscriber::{TypedSubscriber, latest_value_handler};
@@ -36,7 +37,7 @@ impl Default for NodeOptions {
 
 #[derive(Debug, Clone)]
 struct HealthState {
-    state: String,
+    state: ServiceState,
     detail: String,
 }
 
@@ -95,7 +96,7 @@ impl Node {
             stats: StatsRegistry::default(),
             metrics: MetricsRegistry::default(),
             state: Arc::new(Mutex::new(HealthState {
-                state: "running".into(),
+                state: ServiceState::Running,
                 detail: String::new(),
             })),
             token: Some(token),
@@ -172,11 +173,11 @@ impl Node {
         serve_metrics(addr, self.metrics_source()).await
     }
 
-    /// Sets the state and detail reported in health ("running", "degraded", ...).
-    pub fn set_state(&self, state: &str, detail: &str) {
+    /// Sets the state and detail reported in health.
+    pub fn set_state(&self, state: ServiceState, detail: &str) {
         if let Ok(mut s) = self.state.lock() {
-            s.state = state.to_string();
-            s.detail = detail.to_string();
+            s.state = state;
+            detail.clone_into(&mut s.detail);
         }
     }
 
@@ -249,7 +250,7 @@ impl Node {
             t.abort();
         }
         if let Ok(mut s) = self.state.lock() {
-            s.state = "stopping".into(); // the detail (counters a service keeps there) stays
+            s.state = ServiceState::Stopping; // the detail (counters a service keeps there) stays
         }
         let msg = health_message(
             &self.service,
@@ -288,10 +289,11 @@ fn health_message(
     stats: &StatsRegistry,
     state: &Mutex<HealthState>,
 ) -> Health {
-    let s = state.lock().map(|s| s.clone()).unwrap_or(HealthState {
-        state: "unknown".into(),
-        detail: String::new(),
-    });
+    // A poisoned lock (a thread panicked while setting it): "unknown", no ServiceState.
+    let (state, detail) = state.lock().map_or_else(
+        |_| ("unknown".to_string(), String::new()),
+        |s| (s.state.as_str().to_string(), s.detail.clone()),
+    );
     Health {
         header: Some(Header {
             stamp_ns: wall_clock_ns(),
@@ -303,8 +305,8 @@ fn health_message(
         instance: instance.to_string(),
         uptime_ms: started.elapsed().as_millis() as u64,
         counters: stats.snapshot(),
-        state: s.state,
-        detail: s.detail,
+        state,
+        detail,
     }
 }
 

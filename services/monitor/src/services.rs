@@ -6,6 +6,7 @@
 //! [`STALE_AFTER`] → `stale`; no token seen and health stale → `down`.
 
 use crate::frame::ServiceView;
+use handsync_bus::ServiceState;
 use handsync_proto::v1::Health;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -73,10 +74,11 @@ impl ServiceTable {
                     .as_ref()
                     .map(|(h, _)| h.state.clone())
                     .unwrap_or_default();
+                let reported = ServiceState::parse(&state);
                 let status = match e.alive {
                     Some(false) => "down",
-                    _ if state == "stopping" => "down",
-                    Some(true) if fresh && state == "degraded" => "degraded",
+                    _ if reported == Some(ServiceState::Stopping) => "down",
+                    Some(true) if fresh && reported == Some(ServiceState::Degraded) => "degraded",
                     Some(true) if fresh => "up",
                     Some(true) => "stale",
                     None if fresh => "up",

@@ -3,7 +3,7 @@
 
 use std::time::Duration;
 
-use handsync_bus::{SlotReader, TypedPublisher};
+use handsync_bus::{ServiceState, SlotReader, TypedPublisher};
 use handsync_controller::{LoopMode, LoopTelemetry};
 use handsync_proto::v1 as pb;
 
@@ -25,7 +25,7 @@ pub async fn run(
     publisher: TypedPublisher<pb::ControllerTelemetry>,
     mut slot: SlotReader<LoopTelemetry>,
     settings: Settings,
-    health: tokio::sync::mpsc::Sender<(&'static str, String)>,
+    health: tokio::sync::mpsc::Sender<(ServiceState, String)>,
 ) {
     let rate = if settings.rate_hz.is_finite() && settings.rate_hz > 0.0 {
         settings.rate_hz
@@ -44,9 +44,15 @@ pub async fn run(
         if last_mode != Some(t.mode) {
             last_mode = Some(t.mode);
             let report = match t.mode {
-                LoopMode::Active => ("running", String::new()),
-                LoopMode::Idle => ("running", "idle: no joint state or no plan yet".into()),
-                LoopMode::SafeStop => ("degraded", "safe stop: joint state stale".into()),
+                LoopMode::Active => (ServiceState::Running, String::new()),
+                LoopMode::Idle => (
+                    ServiceState::Running,
+                    "idle: no joint state or no plan yet".into(),
+                ),
+                LoopMode::SafeStop => (
+                    ServiceState::Degraded,
+                    "safe stop: joint state stale".into(),
+                ),
             };
             tracing::info!(mode = ?t.mode, "controller mode");
             let _ = health.try_send(report);

@@ -5,7 +5,7 @@
 
 use std::time::Instant;
 
-use handsync_bus::{Node, Qos};
+use handsync_bus::{Node, Qos, ServiceState};
 use handsync_grasp::{GraspPlanner, PlanStream, StreamTime};
 use handsync_proto::v1 as pb;
 
@@ -90,7 +90,14 @@ pub async fn run(node: &Node, shared: &Shared, settings: Settings) -> anyhow::Re
             d = format!("contact inputs stopped; last plan republished as stale. {d}");
         }
         if d != detail {
-            node.set_state(if stale { "degraded" } else { "running" }, &d);
+            node.set_state(
+                if stale {
+                    ServiceState::Degraded
+                } else {
+                    ServiceState::Running
+                },
+                &d,
+            );
             detail = d;
         }
     }

@@ -13,7 +13,7 @@ mod sim_loop;
 use anyhow::{Context, Result, anyhow};
 use clap::Parser;
 use counters::{BurstLog, CommandDrops, Counters};
-use handsync_bus::{Node, latest_value_handler};
+use handsync_bus::{Node, ServiceState, latest_value_handler};
 use handsync_proto::v1 as pb;
 use handsync_sim::teacher::RollingTeacher;
 use handsync_sim::{Plant, PlantOptions};
@@ -72,7 +72,7 @@ async fn main() -> Result<()> {
     .with_context(|| format!("building scene {}", cfg.scene_name))?;
 
     let node = Node::start(&bus, "sim", &bus.hand).await?;
-    node.set_state("starting", "");
+    node.set_state(ServiceState::Starting, "");
     let _metrics = args.metrics.serve(&node).await?;
     let keys = node.keys().clone();
     let outputs = outputs::Outputs::declare(&node, &cfg.scene_name, teacher.is_some()).await?;
@@ -161,7 +161,7 @@ async fn main() -> Result<()> {
     tokio::pin!(shutdown);
     let signalled = loop {
         tokio::select! {
-            _ = tick.tick() => node.set_state("running", &counters.detail(drops(&command_sub))),
+            _ = tick.tick() => node.set_state(ServiceState::Running, &counters.detail(drops(&command_sub))),
             _ = &mut done_rx => break false,
             _ = &mut shutdown => break true,
         }

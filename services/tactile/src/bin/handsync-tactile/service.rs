@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use handsync_bus::{Keys, Node, Qos, TypedPublisher};
+use handsync_bus::{Keys, Node, Qos, ServiceState, TypedPublisher};
 use handsync_hand::HandModel;
 use handsync_proto::v1::{ContactFrame, ContactStatus, Finger, JointState, TactileFrame, Vec3};
 use handsync_tactile::{
@@ -137,7 +137,7 @@ pub async fn run(bus: handsync_bus::cli::BusArgs, args: ServiceArgs) -> anyhow::
         .iter()
         .map(|&f| keys.tactile_raw(f))
         .collect();
-    node.set_state("running", "");
+    node.set_state(ServiceState::Running, "");
     tracing::info!("tactile service up on {}", keys.tactile_raw_all());
 
     let mut rejected = Rejected::default();
@@ -162,14 +162,14 @@ pub async fn run(bus: handsync_bus::cli::BusArgs, args: ServiceArgs) -> anyhow::
         if frame.finger != Finger::Unspecified as i32 && frame.finger != finger as i32 {
             rejected.finger_mismatch += 1;
             rejected.note(&format!("frame on {key} says finger {}", frame.finger));
-            node.set_state("running", &rejected.detail());
+            node.set_state(ServiceState::Running, &rejected.detail());
             continue;
         }
         joints.read_into(&mut q);
         if joints.writes() == 0 {
             rejected.no_joint_state += 1;
             rejected.note("no joint state yet (forward kinematics needs it)");
-            node.set_state("running", &rejected.detail());
+            node.set_state(ServiceState::Running, &rejected.detail());
             continue;
         }
         let Some(hf) = finger.hand() else {
@@ -203,7 +203,7 @@ pub async fn run(bus: handsync_bus::cli::BusArgs, args: ServiceArgs) -> anyhow::
                     _ => rejected.other += 1,
                 }
                 rejected.note(&format!("{key}: {why}"));
-                node.set_state("running", &rejected.detail());
+                node.set_state(ServiceState::Running, &rejected.detail());
                 continue;
             }
         }
