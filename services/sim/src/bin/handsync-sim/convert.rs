@@ -164,11 +164,7 @@ mod tests {
         );
         let m = pb::Disturbance {
             kind: pb::DisturbanceKind::PushObject as i32,
-            vector: Some(pb::Vec3 {
-                x: 1.0,
-                y: 0.0,
-                z: 0.0,
-            }),
+            vector: Some([1.0, 0.0, 0.0].into()),
             duration_s: 0.1,
             ..Default::default()
         };
@@ -191,11 +187,7 @@ mod tests {
         let mut m = pb::Disturbance {
             kind: pb::DisturbanceKind::PullFinger as i32,
             finger: pb::Finger::Thumb as i32,
-            vector: Some(pb::Vec3 {
-                x: 1.0,
-                y: 0.0,
-                z: 0.0,
-            }),
+            vector: Some([1.0, 0.0, 0.0].into()),
             duration_s: 0.2,
             frame: "palm".into(),
             ..Default::default()
