@@ -173,7 +173,7 @@ fn in_process_callback_path(count: usize) -> Percentiles {
     use handsync_controller::{
         AdaptiveFinger, AdaptiveGains, AdaptiveLaw, AnyFingerController, CallbackLoop, ControlLoop,
         CoupledDs, HandConfig, HandController, HandFinger, IkPath, LoopConfig, NoGravity,
-        ObjectSample, ReferenceModel, StateSample, Trigger, loop_slots, now_ns,
+        ObjectSample, PlanFeed, ReferenceModel, StateSample, Trigger, loop_slots, now_ns,
     };
     let model = std::sync::Arc::new(HandModel::allegro_left());
     let fingers = std::array::from_fn(|_| {
@@ -189,7 +189,7 @@ fn in_process_callback_path(count: usize) -> Percentiles {
         ))
     });
     let hand = HandController::new(
-        HandFinger::all(model),
+        HandFinger::all(model.clone()),
         fingers,
         CoupledDs::default(),
         NoGravity,
@@ -202,16 +202,21 @@ fn in_process_callback_path(count: usize) -> Percentiles {
             period_ns: 1_000_000,
             stale_periods: 1_000,
             trigger: Trigger::Callback,
-            approach_depth: handsync_controller::DEFAULT_APPROACH_DEPTH,
         },
     )
     .expect("loop");
     let (mut bus, io) = loop_slots();
     let q = pose();
-    bus.object.write(ObjectSample {
+    let mut feed = PlanFeed::new(
+        HandFinger::all(model),
+        handsync_controller::DEFAULT_APPROACH_DEPTH,
+    )
+    .expect("feed");
+    feed.on_object(&ObjectSample {
         position: centre(&q),
         valid: true,
-    });
+    })
+    .expect("object");
     let cb = CallbackLoop::new(control, io, bus.command);
     let mut times = Vec::with_capacity(count);
     for seq in 1..=(count + 1000) as u64 {
@@ -221,6 +226,9 @@ fn in_process_callback_path(count: usize) -> Percentiles {
         let h = m.header.as_ref().expect("header");
         let sample = StateSample::new(&m.position, &m.velocity, h.sequence, h.stamp_ns, now_ns())
             .expect("sample");
+        if let Some(plan) = feed.on_state(&sample).expect("approach") {
+            bus.plan.write(plan);
+        }
         bus.state.write(sample);
         let c = cb.on_state(now_ns()).expect("a command");
         let out = pb::TorqueCommand {

@@ -13,7 +13,8 @@
 //! * e = ζ − ζ_r in Eq. 14, S with the joint error in its exponent, ι, κ readout:
 //!   [`AdaptiveLaw`].
 //! * The service's real-time cycle over plain `Copy` inputs/outputs (no bus): [`ControlLoop`];
-//!   the built-in grasp approach when no plan arrived: [`approach_plan`].
+//!   the plans it is handed, from the bus or the built-in grasp approach when no plan arrived:
+//!   [`PlanFeed`], [`approach_plan`].
 //! * The real-time thread, the hand-off-free callback path, their slot I/O: [`RtThread`],
 //!   [`CallbackLoop`], [`SlotIo`] (the binary wires them to zenoh).
 //! * Passive-DS basis completion and f ≈ 0: [`PassiveDs`], [`damping_basis`].
@@ -35,6 +36,7 @@ pub use control_loop::approach::{
     DEFAULT_APPROACH_DEPTH, SPREAD_KEPT, THUMB_STANDOFF, approach_plan,
 };
 pub use control_loop::cycle::{ControlLoop, LoopConfig, LoopIo, Trigger};
+pub use control_loop::plan_feed::PlanFeed;
 pub use control_loop::samples::{
     CommandOut, LoopMode, LoopTelemetry, MAX_WAYPOINTS, ObjectSample, PlanInput, PlanSource,
     StateSample,

@@ -1,5 +1,6 @@
 //! The service's cycle with no bus: modes (IDLE → ACTIVE → SAFE_STOP → ACTIVE), the answered
-//! sequence, plans applied in place, the built-in approach's geometry, deadline accounting.
+//! sequence, plans applied in place, the plan feed (the built-in approach, fingers absent from
+//! a grasp plan) and the approach's geometry, deadline accounting.
 
 mod common;
 
@@ -7,27 +8,58 @@ use common::chain::SpatialChain;
 use handsync_controller::{
     AdaptiveFinger, CommandOut, ControlLoop, CoupledDs, CycleTiming, FingerKinematics, FingerRole,
     HandConfig, HandController, IkPath, JointVector, LoopConfig, LoopIo, LoopMode, LoopTelemetry,
-    NoGravity, ObjectSample, PlanInput, PlanSource, SPREAD_KEPT, StateSample, THUMB_STANDOFF,
-    TaskVector, Trigger, Watchdog, approach_plan,
+    NoGravity, ObjectSample, PlanFeed, PlanInput, PlanSource, SPREAD_KEPT, StateSample,
+    THUMB_STANDOFF, TaskVector, Trigger, Watchdog, approach_plan,
 };
 
-#[derive(Default)]
+/// The loop's slots, with the plan slot written through a [`PlanFeed`] as the service does.
 struct FakeIo {
+    feed: PlanFeed<SpatialChain>,
     state: Option<StateSample>,
     fresh: bool,
-    object: ObjectSample,
     plan: Option<PlanInput>,
     commands: Vec<CommandOut>,
     telemetry: Option<LoopTelemetry>,
+}
+
+impl Default for FakeIo {
+    fn default() -> Self {
+        FakeIo {
+            feed: PlanFeed::new(SpatialChain::hand(), 0.01).unwrap(),
+            state: None,
+            fresh: false,
+            plan: None,
+            commands: Vec::new(),
+            telemetry: None,
+        }
+    }
+}
+
+impl FakeIo {
+    /// A joint state arrives: the feed sees it first (the service's state callback).
+    fn deliver(&mut self, s: StateSample) {
+        if let Some(p) = self.feed.on_state(&s).unwrap() {
+            self.plan = Some(p);
+        }
+        self.state = Some(s);
+        self.fresh = true;
+    }
+    /// An object position arrives.
+    fn object(&mut self, o: ObjectSample) {
+        if let Some(p) = self.feed.on_object(&o).unwrap() {
+            self.plan = Some(p);
+        }
+    }
+    /// A plan arrives from the bus.
+    fn send(&mut self, p: PlanInput) {
+        self.plan = Some(self.feed.on_plan(&p));
+    }
 }
 
 impl LoopIo for FakeIo {
     fn read_state(&mut self) -> (StateSample, bool) {
         let f = std::mem::take(&mut self.fresh);
         (self.state.unwrap_or(StateSample::NONE), f)
-    }
-    fn read_object(&mut self) -> ObjectSample {
-        self.object
     }
     fn read_plan(&mut self) -> PlanInput {
         self.plan.unwrap_or(PlanInput::NONE)
@@ -60,7 +92,6 @@ fn make_loop(trigger: Trigger) -> ControlLoop<SpatialChain, AdaptiveFinger, NoGr
             period_ns: PERIOD,
             stale_periods: 5,
             trigger,
-            approach_depth: 0.01,
         },
     )
     .unwrap()
@@ -89,8 +120,7 @@ fn modes_follow_state_freshness() {
     assert_eq!((c.mode, c.state_sequence), (LoopMode::Idle, 0));
     assert!(c.torque.iter().all(|t| *t == 0.0));
     // State but no plan and no object: still IDLE, answering the state.
-    io.state = Some(sample(1, PERIOD, 0.0));
-    io.fresh = true;
+    io.deliver(sample(1, PERIOD, 0.0));
     l.cycle(PERIOD, &clock_at(PERIOD), &mut io);
     assert_eq!(io.commands.last().unwrap().mode, LoopMode::Idle);
     assert_eq!(io.commands.last().unwrap().state_sequence, 1);
@@ -100,13 +130,12 @@ fn modes_follow_state_freshness() {
     for (i, ch) in chains.iter().enumerate() {
         centre += ch.position(&JointVector::from_column_slice(&q0()[i * 4..i * 4 + 4])) / 4.0;
     }
-    io.object = ObjectSample {
+    io.object(ObjectSample {
         position: [centre[0], centre[1], centre[2]],
         valid: true,
-    };
+    });
     for k in 2..50u64 {
-        io.state = Some(sample(k, k * PERIOD, 0.0));
-        io.fresh = true;
+        io.deliver(sample(k, k * PERIOD, 0.0));
         l.cycle(k * PERIOD, &clock_at(k * PERIOD), &mut io);
         let c = io.commands.last().unwrap();
         assert_eq!((c.mode, c.state_sequence), (LoopMode::Active, k));
@@ -128,8 +157,7 @@ fn modes_follow_state_freshness() {
     assert!(io.telemetry.unwrap().hand.safe_stop);
     assert_eq!(io.telemetry.unwrap().stale_events, 1);
     // Fresh again: ACTIVE.
-    io.state = Some(sample(60, 60 * PERIOD, 0.0));
-    io.fresh = true;
+    io.deliver(sample(60, 60 * PERIOD, 0.0));
     l.cycle(60 * PERIOD, &clock_at(60 * PERIOD), &mut io);
     assert_eq!(io.commands.last().unwrap().mode, LoopMode::Active);
     assert_eq!(io.telemetry.unwrap().stale_events, 1);
@@ -305,25 +333,21 @@ fn fingers_absent_from_a_grasp_plan_approach_the_object_again() {
     roles[3] = FingerRole::Inactive;
     for keep in [true, false] {
         let mut l = make_loop(Trigger::Timer);
-        let mut io = FakeIo {
-            object,
-            ..Default::default()
-        };
-        io.state = Some(sample(1, PERIOD, 0.0));
-        io.fresh = true;
+        let mut io = FakeIo::default();
+        io.object(object);
+        io.deliver(sample(1, PERIOD, 0.0));
         l.cycle(PERIOD, &|| PERIOD, &mut io);
         assert_eq!(
             io.telemetry.unwrap().plan_source,
             PlanSource::BuiltInApproach
         );
         let plan = PlanInput::new(7, &w, roles, 0.0).unwrap();
-        io.plan = Some(if keep {
+        io.send(if keep {
             plan.keeping_absent_fingers()
         } else {
             plan
         });
-        io.state = Some(sample(2, 2 * PERIOD, 0.0));
-        io.fresh = true;
+        io.deliver(sample(2, 2 * PERIOD, 0.0));
         l.cycle(2 * PERIOD, &|| 2 * PERIOD, &mut io);
         let t = io.telemetry.unwrap();
         assert_eq!(t.plan_source, PlanSource::Bus);
@@ -343,4 +367,52 @@ fn fingers_absent_from_a_grasp_plan_approach_the_object_again() {
         }
         assert_eq!(&t.roles[..3], &[FingerRole::Coupled; 3]);
     }
+}
+
+/// The feed hands the loop the built-in approach once, when both a joint state and the
+/// object are known and no plan came before; a bus plan replaces it and is never replaced by
+/// it.
+#[test]
+fn the_feed_hands_the_approach_once_and_only_before_any_plan() {
+    let object = ObjectSample {
+        position: [0.05, 0.0, 0.05],
+        valid: true,
+    };
+    let mut feed = PlanFeed::new(SpatialChain::hand(), 0.01).unwrap();
+    assert!(
+        feed.on_state(&sample(1, PERIOD, 0.0)).unwrap().is_none(),
+        "no object yet"
+    );
+    let approach = feed
+        .on_object(&object)
+        .unwrap()
+        .expect("state and object known");
+    assert_eq!(approach.source, PlanSource::BuiltInApproach);
+    assert!(
+        feed.on_state(&sample(2, 2 * PERIOD, 0.0))
+            .unwrap()
+            .is_none(),
+        "once"
+    );
+    let w = [[[0.1, 0.0, 0.0]; 4], [[0.1, 0.0, 0.05]; 4]];
+    let bus = PlanInput::new(3, &w, [FingerRole::Coupled; 4], 0.0).unwrap();
+    assert_eq!(feed.on_plan(&bus).source, PlanSource::Bus);
+    assert_eq!(feed.last().unwrap().generation, 3);
+
+    // A plan first: no approach after it.
+    let mut feed = PlanFeed::new(SpatialChain::hand(), 0.01).unwrap();
+    feed.on_plan(&bus);
+    assert!(feed.on_state(&sample(1, PERIOD, 0.0)).unwrap().is_none());
+    assert!(feed.on_object(&object).unwrap().is_none());
+
+    // An approach that cannot be built is an error, and no plan.
+    let mut feed = PlanFeed::new(SpatialChain::hand(), 0.01).unwrap();
+    feed.on_state(&sample(1, PERIOD, 0.0)).unwrap();
+    let bad = ObjectSample {
+        position: [f64::NAN, 0.0, 0.0],
+        valid: true,
+    };
+    assert!(feed.on_object(&bad).is_err());
+    assert!(feed.last().is_none());
+    assert!(PlanFeed::new(SpatialChain::hand(), 0.0).is_err());
 }

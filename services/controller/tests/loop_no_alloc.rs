@@ -2,7 +2,7 @@
 //! (what the binary's loop thread runs: wait for the state → slot reads → watchdog →
 //! controller step → command slot write + unpark of the publisher → deadline accounting →
 //! telemetry slot write) and its `CallbackLoop` (the `--trigger callback` path the zenoh
-//! thread runs), N times after warm-up, on the real Allegro model through handsync-bus's
+//! thread runs), each state handed first to the `PlanFeed` as the service's state callback does, N times after warm-up, on the real Allegro model through handsync-bus's
 //! wait-free slots, counted by a per-thread counting global allocator. The pinv IK path; the QP
 //! path allocates once per clarabel solve inside clarabel (pinned in tests/no_alloc.rs), which
 //! this test also pins for the loop so that the figure cannot drift unnoticed.
@@ -14,8 +14,8 @@ use std::sync::Arc;
 use handsync_controller::{
     AdaptiveFinger, AnyFingerController, CallbackLoop, ControlLoop, CoupledDs, HandConfig,
     HandController, HandFinger, IkPath, JointVector, LoopConfig, LoopMode, LoopTelemetry,
-    NoGravity, ObjectSample, PassiveDsFinger, PassiveDsParams, QpWeights, RtThread, StateSample,
-    Trigger, loop_slots, now_ns,
+    NoGravity, ObjectSample, PassiveDsFinger, PassiveDsParams, PlanFeed, QpWeights, RtThread,
+    StateSample, Trigger, loop_slots, now_ns,
 };
 use handsync_hand::{Finger, HandModel};
 
@@ -73,7 +73,6 @@ fn control_loop(fingers: [AnyFingerController; 4], trigger: Trigger) -> Loop {
             period_ns: 1_000_000,
             stale_periods: 5,
             trigger,
-            approach_depth: 0.01,
         },
     )
     .unwrap()
@@ -122,10 +121,14 @@ fn count(
             c[k] += x[k] / 4.0;
         }
     }
-    bus.object.write(ObjectSample {
-        position: c,
-        valid: true,
-    });
+    let mut feed = PlanFeed::new(HandFinger::all(model.clone()), 0.01).unwrap();
+    let none = feed
+        .on_object(&ObjectSample {
+            position: c,
+            valid: true,
+        })
+        .unwrap();
+    assert!(none.is_none(), "no approach before a joint state");
     enum Runner {
         Thread(
             RtThread<HandFinger, AnyFingerController, NoGravity>,
@@ -143,13 +146,17 @@ fn count(
         for _ in 0..n {
             seq += 1;
             let now = now_ns();
-            bus.state.write(StateSample {
+            let state = StateSample {
                 q: *q,
                 qd: *qd,
                 sequence: seq,
                 stamp_ns: seq * 1_000_000,
                 arrival_ns: now,
-            });
+            };
+            if let Some(plan) = feed.on_state(&state).unwrap() {
+                bus.plan.write(plan);
+            }
+            bus.state.write(state);
             let cmd = match &mut runner {
                 Runner::Thread(rt, commands) => {
                     me.unpark();

@@ -1,5 +1,5 @@
-//! The built-in grasp approach, used when no grasp plan or task goal has arrived, so that the
-//! demo works from the simulated plant alone.
+//! The built-in grasp approach, the plan [`crate::PlanFeed`] hands the loop when no grasp plan
+//! or task goal has arrived, so that the demo works from the simulated plant alone.
 //!
 //! At start, for each finger i:
 //! * x⁽¹⁾ᵢ = the fingertip position measured at start (so αᵢ = 1 at t = 0, Eq. 7), for the
@@ -30,7 +30,7 @@ use crate::coordination::coupled_ds::FingerRole;
 use crate::error::{ControllerError, ensure_finite, ensure_positive};
 use crate::types::{FINGERS, TaskVector};
 
-use super::samples::PlanInput;
+use super::samples::{PlanInput, PlanSource};
 
 /// Default depth of x⁽²⁾ inside the object, m (the cuboid scene's half-extents exceed it).
 pub const DEFAULT_APPROACH_DEPTH: f64 = 0.01;
@@ -84,10 +84,12 @@ pub fn approach_plan(
         let x1 = x2 - toward * (THUMB_STANDOFF / toward.norm());
         start[thumb] = [x1[0], x1[1], x1[2]];
     }
-    PlanInput::new(
+    let mut plan = PlanInput::new(
         generation,
         &[start, end],
         [FingerRole::Coupled; FINGERS],
         0.0,
-    )
+    )?;
+    plan.source = PlanSource::BuiltInApproach;
+    Ok(plan)
 }

@@ -1,19 +1,18 @@
-//! One real-time cycle: slot reads → watchdog → Algorithm 1 step → output check → slot writes
-//! → deadline accounting → telemetry write. Allocation-free once built (the QP IK path aside:
+//! One real-time cycle: slot reads (a new plan applied in place) → watchdog → Algorithm 1 step
+//! → output check → slot writes → deadline accounting → telemetry write. The cycle only reads
+//! plans: where they come from (the bus, the built-in approach) is [`crate::PlanFeed`]'s
+//! business. Allocation-free once built (the QP IK path aside:
 //! clarabel allocates once per solve, see tests/no_alloc.rs).
 
-use crate::coordination::coupled_ds::FingerRole;
 use crate::coordination::sequence::AttractorSequence;
 use crate::error::ControllerError;
 use crate::finger::FingerController;
 use crate::hand::{GravityCompensation, HandController};
 use crate::kinematics::FingerKinematics;
-use crate::types::{FINGERS, HAND_JOINTS, JOINTS_PER_FINGER as NJ, JointVector, TaskVector};
+use crate::types::{FINGERS, HAND_JOINTS, TaskVector};
 
-use super::approach::approach_plan;
 use super::samples::{
-    CommandOut, LoopMode, LoopTelemetry, MAX_WAYPOINTS, ObjectSample, PlanInput, PlanSource,
-    StateSample,
+    CommandOut, LoopMode, LoopTelemetry, MAX_WAYPOINTS, PlanInput, PlanSource, StateSample,
 };
 use super::timing::{CycleTiming, Watchdog};
 
@@ -22,9 +21,7 @@ use super::timing::{CycleTiming, Watchdog};
 pub trait LoopIo {
     /// The latest joint state and whether it is new since the last read.
     fn read_state(&mut self) -> (StateSample, bool);
-    /// The latest object position.
-    fn read_object(&mut self) -> ObjectSample;
-    /// The latest plan from the bus ([`PlanInput::NONE`] when none).
+    /// The latest plan ([`PlanInput::NONE`] when none).
     fn read_plan(&mut self) -> PlanInput;
     /// Hands a command to the publisher.
     fn write_command(&mut self, command: &CommandOut);
@@ -53,8 +50,6 @@ pub struct LoopConfig {
     pub stale_periods: u32,
     /// What releases a cycle.
     pub trigger: Trigger,
-    /// Depth of the built-in approach's x⁽²⁾ inside the object, m.
-    pub approach_depth: f64,
 }
 
 /// The service's control loop around a [`HandController`].
@@ -85,7 +80,6 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
                 reason: "must be > 0",
             });
         }
-        crate::error::ensure_positive(config.approach_depth, "approach depth")?;
         // A placeholder plan whose buffer holds the largest plan: later plans are assigned in
         // place without allocating. The loop stays IDLE until a real plan is applied.
         let placeholder: [[TaskVector; FINGERS]; MAX_WAYPOINTS] =
@@ -143,12 +137,7 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
         let (state, fresh) = io.read_state();
         let plan = io.read_plan();
         if plan.is_some() && plan.generation != self.plan_generation {
-            let object = if plan.keep_absent {
-                io.read_object()
-            } else {
-                ObjectSample::default()
-            };
-            self.apply_plan(&plan, PlanSource::Bus, &state, &object);
+            self.apply_plan(&plan);
         }
         let previous = self.mode;
         let mut write = fresh || self.config.trigger == Trigger::Timer;
@@ -164,21 +153,16 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
             // The last q̇ is as stale as the state: no torque can be justified from it.
             self.hand.safe_stop_zero(&mut self.command.torque);
             LoopMode::SafeStop
+        } else if self.plan_source == PlanSource::None {
+            self.command.torque = [0.0; HAND_JOINTS];
+            LoopMode::Idle
         } else {
-            if self.plan_source == PlanSource::None {
-                self.try_built_in_approach(&state, &io.read_object());
-            }
-            if self.plan_source == PlanSource::None {
-                self.command.torque = [0.0; HAND_JOINTS];
-                LoopMode::Idle
+            let restart = previous != LoopMode::Active || !self.hand.is_running();
+            if restart || write {
+                write = true;
+                self.step(&state, restart)
             } else {
-                let restart = previous != LoopMode::Active || !self.hand.is_running();
-                if restart || write {
-                    write = true;
-                    self.step(&state, restart)
-                } else {
-                    previous
-                }
+                previous
             }
         };
         self.mode = mode;
@@ -261,81 +245,13 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
         clamps
     }
 
-    fn try_built_in_approach(&mut self, state: &StateSample, object: &ObjectSample) {
-        if !object.valid {
-            return;
-        }
-        match approach_plan(
-            u64::MAX,
-            &self.fingertips(state),
-            &object.position,
-            self.config.approach_depth,
-        ) {
-            Ok(plan) => self.apply_plan(&plan, PlanSource::BuiltInApproach, state, object),
-            Err(_) => self.telemetry.rejected_plans += 1,
-        }
-    }
-
-    /// Fingertip positions (palm frame) of a joint state, by the hand's FK.
-    fn fingertips(&self, state: &StateSample) -> [TaskVector; FINGERS] {
-        let mut tips = [TaskVector::zeros(); FINGERS];
-        for (i, tip) in tips.iter_mut().enumerate() {
-            let q = JointVector::from_column_slice(&state.q[i * NJ..(i + 1) * NJ]);
-            *tip = self.hand.kinematics()[i].position(&q);
-        }
-        tips
-    }
-
-    /// Applies `plan` in place. With [`PlanInput::keep_absent`], a finger the plan leaves out
-    /// (not in contact when the grasp was solved) approaches the object again, uncoupled: its
-    /// pair is the built-in approach's from where it is now (needs the joint state and the
-    /// object's position; without them it keeps the pair it had).
-    fn apply_plan(
-        &mut self,
-        plan: &PlanInput,
-        source: PlanSource,
-        state: &StateSample,
-        object: &ObjectSample,
-    ) {
+    /// Applies `plan` in place (the plan buffer was sized once, in `new`).
+    fn apply_plan(&mut self, plan: &PlanInput) {
         self.plan_generation = plan.generation;
         let n = plan.count.min(MAX_WAYPOINTS);
         for k in 0..n {
             for i in 0..FINGERS {
-                let w = plan.waypoints[k][i];
-                self.waypoints[k][i] = TaskVector::new(w[0], w[1], w[2]);
-            }
-        }
-        let mut roles = plan.roles;
-        if plan.keep_absent && self.plan_source != PlanSource::None {
-            let approach = if object.valid && state.is_some() {
-                approach_plan(
-                    u64::MAX,
-                    &self.fingertips(state),
-                    &object.position,
-                    self.config.approach_depth,
-                )
-                .ok()
-            } else {
-                None
-            };
-            let previous = self.hand.plan().map(|p| *p.pairs());
-            for i in 0..FINGERS {
-                if roles[i] != FingerRole::Inactive {
-                    continue;
-                }
-                let (x1, x2) = match (&approach, &previous) {
-                    (Some(a), _) => (
-                        TaskVector::from(a.waypoints[0][i]),
-                        TaskVector::from(a.waypoints[1][i]),
-                    ),
-                    (None, Some(p)) => (*p[i].start(), *p[i].end()),
-                    (None, None) => continue,
-                };
-                self.waypoints[0][i] = x1;
-                for k in 1..n {
-                    self.waypoints[k][i] = x2;
-                }
-                roles[i] = FingerRole::Independent;
+                self.waypoints[k][i] = TaskVector::from(plan.waypoints[k][i]);
             }
         }
         let Some(seq) = self.hand.plan_mut() else {
@@ -346,8 +262,8 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
             self.telemetry.rejected_plans += 1;
             return;
         }
-        self.hand.set_roles(roles);
-        self.telemetry.roles = roles;
-        self.plan_source = source;
+        self.hand.set_roles(plan.roles);
+        self.telemetry.roles = plan.roles;
+        self.plan_source = plan.source;
     }
 }

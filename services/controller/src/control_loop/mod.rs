@@ -4,5 +4,6 @@
 
 pub mod approach;
 pub mod cycle;
+pub mod plan_feed;
 pub mod samples;
 pub mod timing;

@@ -73,7 +73,7 @@ impl StateSample {
     }
 }
 
-/// The object's position in the palm frame (for the built-in approach).
+/// The object's position in the palm frame (for the built-in approach, [`crate::PlanFeed`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ObjectSample {
     /// Position, m, palm frame.
@@ -100,6 +100,8 @@ pub struct PlanInput {
     /// grasp plan lists only the fingers in contact, and a finger still approaching (or one
     /// that lost its contact) must go back to the object.
     pub keep_absent: bool,
+    /// Where it came from (the loop reports it in [`LoopTelemetry::plan_source`]).
+    pub source: PlanSource,
 }
 
 impl PlanInput {
@@ -111,6 +113,7 @@ impl PlanInput {
         roles: [FingerRole::Coupled; FINGERS],
         z_desired: 0.0,
         keep_absent: false,
+        source: PlanSource::None,
     };
 
     /// A validated plan: 2 ..= MAX_WAYPOINTS finite waypoints, z^d ∈ [0, 1], generation ≥ 1.
@@ -144,6 +147,7 @@ impl PlanInput {
         p.roles = roles;
         p.z_desired = z_desired;
         p.generation = generation;
+        p.source = PlanSource::Bus;
         Ok(p)
     }
 

@@ -1,5 +1,5 @@
-//! The loop's [`LoopIo`] over handsync-bus's wait-free slots: the bus side writes joint state,
-//! object and plan and reads commands and telemetry; the loop side ([`SlotIo`]) does the
+//! The loop's [`LoopIo`] over handsync-bus's wait-free slots: the bus side writes joint state
+//! and plan (from [`crate::PlanFeed`]) and reads commands and telemetry; the loop side ([`SlotIo`]) does the
 //! opposite. Neither side ever waits for the other, and nothing here allocates after
 //! [`loop_slots`].
 
@@ -8,17 +8,13 @@ use std::thread::Thread;
 use handsync_bus::{SlotReader, SlotWriter, latest_slot};
 
 use crate::control_loop::cycle::LoopIo;
-use crate::control_loop::samples::{
-    CommandOut, LoopTelemetry, ObjectSample, PlanInput, StateSample,
-};
+use crate::control_loop::samples::{CommandOut, LoopTelemetry, PlanInput, StateSample};
 
 /// The bus side's ends of the loop's slots.
 pub struct BusEnds {
     /// Joint states in (a zenoh callback writes them).
     pub state: SlotWriter<StateSample>,
-    /// Object positions in.
-    pub object: SlotWriter<ObjectSample>,
-    /// Plans in (grasp plans and task goals).
+    /// Plans in (grasp plans, task goals and the built-in approach, from the plan feed).
     pub plan: SlotWriter<PlanInput>,
     /// Commands out (the command publisher reads them).
     pub command: SlotReader<CommandOut>,
@@ -29,32 +25,28 @@ pub struct BusEnds {
 /// The loop side's ends of the slots: the service's [`LoopIo`].
 pub struct SlotIo {
     state: SlotReader<StateSample>,
-    object: SlotReader<ObjectSample>,
     plan: SlotReader<PlanInput>,
     command: SlotWriter<CommandOut>,
     telemetry: SlotWriter<LoopTelemetry>,
     publisher: Option<Thread>,
 }
 
-/// Creates the five slots (nothing in them yet: [`StateSample::NONE`], [`PlanInput::NONE`],
+/// Creates the four slots (nothing in them yet: [`StateSample::NONE`], [`PlanInput::NONE`],
 /// [`CommandOut::IDLE`]).
 pub fn loop_slots() -> (BusEnds, SlotIo) {
     let (state_w, state_r) = latest_slot(StateSample::NONE);
-    let (object_w, object_r) = latest_slot(ObjectSample::default());
     let (plan_w, plan_r) = latest_slot(PlanInput::NONE);
     let (command_w, command_r) = latest_slot(CommandOut::IDLE);
     let (telemetry_w, telemetry_r) = latest_slot(LoopTelemetry::default());
     (
         BusEnds {
             state: state_w,
-            object: object_w,
             plan: plan_w,
             command: command_r,
             telemetry: telemetry_r,
         },
         SlotIo {
             state: state_r,
-            object: object_r,
             plan: plan_r,
             command: command_w,
             telemetry: telemetry_w,
@@ -78,9 +70,6 @@ impl SlotIo {
 impl LoopIo for SlotIo {
     fn read_state(&mut self) -> (StateSample, bool) {
         self.state.read()
-    }
-    fn read_object(&mut self) -> ObjectSample {
-        self.object.read().0
     }
     fn read_plan(&mut self) -> PlanInput {
         self.plan.read().0

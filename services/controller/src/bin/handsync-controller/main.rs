@@ -12,6 +12,7 @@ mod convert;
 mod cycles;
 mod gains;
 mod plan_fit;
+mod plans;
 mod publisher;
 mod repeat_log;
 mod telemetry;
@@ -25,7 +26,8 @@ use handsync_bus::{Node, Qos};
 use handsync_controller::{
     AdaptationParams, AdaptiveFinger, AdaptiveGains, AdaptiveLaw, AnyFingerController, BusEnds,
     ControlLoop, CoupledDs, HAND_JOINTS, HandConfig, HandController, HandFinger, HandWorkspace,
-    IkPath, LoopConfig, NoGravity, PassiveDsFinger, PassiveDsParams, QpWeights, ReferenceModel,
+    IkPath, LoopConfig, NoGravity, PassiveDsFinger, PassiveDsParams, PlanFeed, QpWeights,
+    ReferenceModel,
 };
 use handsync_hand::{Finger, HandModel};
 use handsync_proto::v1 as pb;
@@ -34,6 +36,7 @@ use args::{Args, ControllerArg, IkArg};
 use cycles::{Running, start_cycles};
 use gains::{gains_path, load_initial_gains, save_final_gains};
 use plan_fit::PlanFit;
+use plans::Plans;
 
 type Loop = ControlLoop<HandFinger, AnyFingerController, NoGravity>;
 
@@ -108,7 +111,6 @@ fn build_loop(args: &Args, model: Arc<HandModel>) -> anyhow::Result<(Loop, [f64;
             period_ns,
             stale_periods: args.stale_periods,
             trigger,
-            approach_depth: args.approach_depth,
         },
     )?;
     Ok((control, torque_limit))
@@ -174,6 +176,8 @@ async fn main() -> anyhow::Result<()> {
         HandWorkspace::of(&HandFinger::all(model.clone()), args.workspace_margin),
         args.workspace_clamp,
     );
+    let feed = PlanFeed::new(HandFinger::all(model.clone()), args.approach_depth)
+        .context("--approach-depth")?;
     let (mut control, limits) = build_loop(&args, model)?;
     let gains_file = gains_path(&args, &bus.hand);
     if args.controller == ControllerArg::Adaptive {
@@ -195,7 +199,6 @@ async fn main() -> anyhow::Result<()> {
     let (bus_ends, io) = handsync_controller::loop_slots();
     let BusEnds {
         state: state_w,
-        object: object_w,
         plan: plan_w,
         command: cmd_r,
         telemetry: tel_r,
@@ -207,15 +210,17 @@ async fn main() -> anyhow::Result<()> {
     let (running, after_state) =
         start_cycles(&args, control, io, cmd_r, cmd_pub, limits, stop.clone())?;
 
-    // Inputs: zenoh callbacks write the slots (writer behind a mutex the loop never touches).
+    // Inputs: zenoh callbacks write the slots (writers behind mutexes the loop never touches).
+    let plans = Arc::new(Plans::new(feed, plan_w, fit));
     let state_w = Mutex::new(state_w);
     let rejected_states = Arc::new(AtomicU64::new(0));
-    let rejected = rejected_states.clone();
+    let (rejected, p) = (rejected_states.clone(), plans.clone());
     let state_sub = node
         .subscribe::<pb::JointState, _>(&keys.joints_state(), move |m, _| {
             let arrival = handsync_controller::now_ns();
             match convert::state_sample(&m, arrival) {
                 Some(s) => {
+                    p.on_state(&s);
                     if let Ok(mut w) = state_w.lock() {
                         w.write(s);
                     }
@@ -232,51 +237,17 @@ async fn main() -> anyhow::Result<()> {
             }
         })
         .await?;
-    let object_w = Mutex::new(object_w);
+    let p = plans.clone();
     let _object_sub = node
-        .subscribe::<pb::ObjectState, _>(&keys.object_state(), move |m, _| {
-            if let (Some(o), Ok(mut w)) = (convert::object_sample(&m), object_w.lock()) {
-                w.write(o);
-            }
-        })
+        .subscribe::<pb::ObjectState, _>(&keys.object_state(), move |m, _| p.on_object(&m))
         .await?;
-    let plan_w = Arc::new(Mutex::new(plan_w));
-    let generation = Arc::new(AtomicU64::new(0));
-    let (pw, gen_, fit_plan) = (plan_w.clone(), generation.clone(), fit.clone());
-    let plan_log = repeat_log::RepeatLog::new("grasp plan");
+    let p = plans.clone();
     let _grasp_sub = node
-        .subscribe::<pb::GraspPlan, _>(&keys.grasp_plan(), move |m, _| {
-            let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
-            match convert::grasp_plan(&m, g).and_then(|p| fit_plan.apply(p)) {
-                Ok(p) => {
-                    if let Ok(mut w) = pw.lock() {
-                        w.write(p);
-                    }
-                    tracing::debug!(generation = g, "grasp plan applied");
-                }
-                Err(why) => {
-                    plan_log.record(&why);
-                }
-            }
-        })
+        .subscribe::<pb::GraspPlan, _>(&keys.grasp_plan(), move |m, _| p.on_grasp_plan(&m))
         .await?;
-    let (pw, gen_, fit_goal) = (plan_w.clone(), generation.clone(), fit.clone());
-    let goal_log = repeat_log::RepeatLog::new("task goal");
+    let p = plans.clone();
     let _goal_sub = node
-        .subscribe::<pb::TaskGoal, _>(&keys.task_goal(), move |m, _| {
-            let g = gen_.fetch_add(1, Ordering::Relaxed) + 1;
-            match convert::task_goal(&m, g).and_then(|p| fit_goal.apply(p)) {
-                Ok(p) => {
-                    if let Ok(mut w) = pw.lock() {
-                        w.write(p);
-                    }
-                    tracing::info!(generation = g, name = %m.name, "task goal applied");
-                }
-                Err(why) => {
-                    goal_log.record(&why);
-                }
-            }
-        })
+        .subscribe::<pb::TaskGoal, _>(&keys.task_goal(), move |m, _| p.on_task_goal(&m))
         .await?;
 
     // Telemetry and status (non-real-time, tokio).
@@ -316,7 +287,7 @@ async fn main() -> anyhow::Result<()> {
             Some((state, detail)) = health_rx.recv() => node.set_state(state, &detail),
         }
     }
-    tracing::info!(attractors_projected = fit.projected(), "stopping");
+    tracing::info!(attractors_projected = plans.projected(), "stopping");
     telemetry_task.abort();
     stop.store(true, Ordering::Release);
     let rejected_states = rejected_states.load(Ordering::Relaxed);

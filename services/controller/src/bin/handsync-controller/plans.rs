@@ -1,0 +1,116 @@
+//! The bus side of the loop's plan slot: grasp plans and task goals converted, fitted to the
+//! workspace and completed by the library's `PlanFeed` (which also hands the loop the built-in
+//! approach until a plan arrives). Runs on zenoh's callback threads; the lock here is never
+//! taken by the loop.
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use handsync_bus::SlotWriter;
+use handsync_controller::{HandFinger, PlanFeed, PlanInput, StateSample};
+use handsync_proto::v1 as pb;
+
+use crate::convert;
+use crate::plan_fit::PlanFit;
+use crate::repeat_log::RepeatLog;
+
+/// Everything that writes the loop's plan slot.
+pub struct Plans {
+    feed: Mutex<(PlanFeed<HandFinger>, SlotWriter<PlanInput>)>,
+    generation: AtomicU64,
+    fit: PlanFit,
+    grasp_log: RepeatLog,
+    goal_log: RepeatLog,
+    approach_log: RepeatLog,
+}
+
+impl Plans {
+    pub fn new(feed: PlanFeed<HandFinger>, slot: SlotWriter<PlanInput>, fit: PlanFit) -> Plans {
+        Plans {
+            feed: Mutex::new((feed, slot)),
+            generation: AtomicU64::new(0),
+            fit,
+            grasp_log: RepeatLog::new("grasp plan"),
+            goal_log: RepeatLog::new("task goal"),
+            approach_log: RepeatLog::new("built-in approach"),
+        }
+    }
+
+    /// A joint state (before the loop sees it, so that the built-in approach starts from it).
+    /// On the state's own path, which may run the cycle: the feed is skipped, never waited
+    /// for, while a plan is being written.
+    pub fn on_state(&self, state: &StateSample) {
+        if let Ok(mut g) = self.feed.try_lock() {
+            let (feed, slot) = &mut *g;
+            match feed.on_state(state) {
+                Ok(Some(plan)) => slot.write(plan),
+                Ok(None) => {}
+                Err(why) => {
+                    self.approach_log.record(&why.to_string());
+                }
+            }
+        }
+    }
+
+    /// An object state.
+    pub fn on_object(&self, m: &pb::ObjectState) {
+        let Some(object) = convert::object_sample(m) else {
+            return;
+        };
+        if let Ok(mut g) = self.feed.lock() {
+            let (feed, slot) = &mut *g;
+            match feed.on_object(&object) {
+                Ok(Some(plan)) => slot.write(plan),
+                Ok(None) => {}
+                Err(why) => {
+                    self.approach_log.record(&why.to_string());
+                }
+            }
+        }
+    }
+
+    /// A grasp plan from the grasp service.
+    pub fn on_grasp_plan(&self, m: &pb::GraspPlan) {
+        let g = self.next_generation();
+        match convert::grasp_plan(m, g).and_then(|p| self.fit.apply(p)) {
+            Ok(p) => {
+                self.write(&p);
+                tracing::debug!(generation = g, "grasp plan applied");
+            }
+            Err(why) => {
+                self.grasp_log.record(&why);
+            }
+        }
+    }
+
+    /// A task goal.
+    pub fn on_task_goal(&self, m: &pb::TaskGoal) {
+        let g = self.next_generation();
+        match convert::task_goal(m, g).and_then(|p| self.fit.apply(p)) {
+            Ok(p) => {
+                self.write(&p);
+                tracing::info!(generation = g, name = %m.name, "task goal applied");
+            }
+            Err(why) => {
+                self.goal_log.record(&why);
+            }
+        }
+    }
+
+    /// Attractors projected onto the workspace so far.
+    pub fn projected(&self) -> u64 {
+        self.fit.projected()
+    }
+
+    fn next_generation(&self) -> u64 {
+        self.generation.fetch_add(1, Ordering::Relaxed) + 1
+    }
+
+    fn write(&self, plan: &PlanInput) {
+        if let Ok(mut g) = self.feed.lock() {
+            let (feed, slot) = &mut *g;
+            let plan = feed.on_plan(plan);
+            slot.write(plan);
+        }
+    }
+}
