@@ -69,6 +69,11 @@ pub struct LabArgs {
     /// Also start the dashboard on the run's bus.
     #[arg(long)]
     pub monitor_http: Option<std::net::SocketAddr>,
+    /// Finger gaiting: before a lift that leaves the object resting on its lower face's
+    /// contacts alone, move one of them so that its centre lies this far inside their support
+    /// polygon (mm; 0, the default: no stance check). See services/lab/README.md.
+    #[arg(long, default_value_t = 0.0)]
+    pub stance_margin: f64,
     /// Finger gaiting: demonstrations the sim's teacher makes (one seed each).
     #[arg(long, default_value_t = 5)]
     pub demos: u32,
@@ -227,8 +232,12 @@ async fn finger_gaiting(a: &LabArgs, bus: &BusConfig) -> Result<()> {
     if a.learn_only {
         return Ok(());
     }
+    if !(a.stance_margin.is_finite() && a.stance_margin >= 0.0) {
+        bail!("--stance-margin must be ≥ 0 mm");
+    }
     let settings = ExecutionSettings {
         tasks: a.rolling_tasks,
+        stance_margin_m: a.stance_margin * 1e-3,
         ..Default::default()
     };
     let mut report = String::from("# Table III: successful rolling tasks\n\n");

@@ -27,6 +27,12 @@
 //!   pair, which the controller runs directly; the grasp service leaves the detached fingers
 //!   out of the grasp). A move ends when the fingertip is within `reach_m` of its target, or
 //!   after `move_timeout_s`.
+//! * **Stance**: when a finger's lift would leave the object resting on contacts of its lower
+//!   faces alone (gravity pressing it onto them, no finger opposing them: the thumb's, in the
+//!   cuboid's rolling), and its centre, seen along `gravity`, lies less than `stance_margin_m`
+//!   inside their support polygon ([`stance_margin`]), one of those fingers is first moved
+//!   on its face, by as little as will do, to where the margin holds (its lateral place in
+//!   the hand kept within [`STANCE_LATERAL_M`]).
 //!
 //! The faces come from the object's known shape (`shape`, as the paper's contact frames did
 //! here, Section VII-D3). The plan's segments and attractors are the segmenter's; nothing here
@@ -38,9 +44,23 @@ use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
 
 use crate::error::LabError;
 use crate::gaiting::SEGMENTER_FINGERS;
+use crate::gaiting::stance::stance_margin;
 
 /// A segment whose mean rotation ‖ω‖·T is at least this rolls the object (rad; 2°).
 pub const MIN_ROLL_RAD: f64 = 0.035;
+
+/// A finger moved for the stance keeps its place across the hand (the palm's y, along which
+/// the fingers sit side by side) within this (m).
+pub const STANCE_LATERAL_M: f64 = 0.005;
+
+/// A finger moved for the stance is placed at least this far inside its face's edges (m).
+const STANCE_EDGE_M: f64 = 0.008;
+
+/// The grid on which stance places are searched (m).
+const STANCE_GRID_M: f64 = 0.001;
+
+/// Margin sought beyond [`ExecutionSettings::stance_margin_m`] where the face allows (m).
+const STANCE_SLACK_M: f64 = 0.003;
 
 /// Roll of `now` relative to `from` about `axis` (rad): the rotation vector of
 /// q_now q_from⁻¹ projected on the axis.
@@ -80,6 +100,14 @@ pub struct ExecutionSettings {
     pub shape: ObjectShape,
     /// The fingertips' radius about their sites (m).
     pub tip_radius_m: f64,
+    /// Gravity's direction in the hand frame (the cuboid scene: along the palm's +z, the
+    /// fingers pointing down).
+    pub gravity: Unit<Vector3<f64>>,
+    /// Margin (m) by which the object's centre, seen along gravity, must lie inside the
+    /// support polygon of the contacts it is left resting on when a finger lifts; `0` (the
+    /// default) turns the stance check off: over Table III's four conditions it measured no
+    /// better than without it (docs/notes/2026-12-18-rolling-stance.md).
+    pub stance_margin_m: f64,
 }
 
 impl Default for ExecutionSettings {
@@ -98,6 +126,8 @@ impl Default for ExecutionSettings {
                 half: Vector3::new(0.025, 0.025, 0.045),
             },
             tip_radius_m: 0.012,
+            gravity: Vector3::z_axis(),
+            stance_margin_m: 0.0,
         }
     }
 }
@@ -171,6 +201,14 @@ impl Target {
     }
 }
 
+/// A fingertip's contact with the object (hand frame): the point and the face's outward normal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Contact {
+    finger: usize,
+    point: Vector3<f64>,
+    normal: Vector3<f64>,
+}
+
 /// A finger on its way to a new contact: lift, travel, place.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Reposition {
@@ -203,6 +241,10 @@ pub struct PlanExecutor {
     placement_planned: bool,
     /// Fingers the placement moved.
     pub placed: Vec<usize>,
+    /// The finger being moved for the stance, while it is in the queue.
+    stance_finger: Option<usize>,
+    /// Fingers moved for the stance, in order (model order indices).
+    pub stance_moves: Vec<usize>,
     /// Roll of each finished task about the plan's roll axis (rad).
     pub task_rolls: Vec<f64>,
     /// Every segment executed, in order.
@@ -232,6 +274,8 @@ impl PlanExecutor {
             rolling_goal: None,
             placement_planned: false,
             placed: Vec::new(),
+            stance_finger: None,
+            stance_moves: Vec::new(),
             task_rolls: Vec::new(),
             log: Vec::new(),
             done: false,
@@ -426,7 +470,125 @@ impl PlanExecutor {
             }
         });
         self.queue = self.queue_of(targets, o);
+        self.secure_stance(o);
         self.step_queue(o).unwrap_or(None)
+    }
+
+    /// The contacts (finger, point, outward normal) the object rests on while `away` is off
+    /// it, the fingers of `before` at their targets: the other fingers in contact, when there
+    /// are at least three and all are on lower faces (gravity pressing the object onto them,
+    /// no finger opposing them); empty otherwise.
+    fn resting_on(&self, o: &Observation, away: usize, before: &[(usize, Target)]) -> Vec<Contact> {
+        let mut support = Vec::new();
+        for i in (0..4).filter(|&i| i != away) {
+            let (p, n) = match before.iter().find(|(f, _)| *f == i) {
+                Some((_, t)) => self.nearest_face(o, t.in_hand(&o.object)),
+                None if o.in_contact[i] => self.nearest_face(o, o.fingertips[i]),
+                None => continue,
+            };
+            support.push(Contact {
+                finger: i,
+                point: p,
+                normal: n,
+            });
+        }
+        let g = self.s.gravity;
+        if support.len() < 3 || support.iter().any(|c| c.normal.dot(&g) <= 0.5) {
+            support.clear();
+        }
+        support
+    }
+
+    /// Before the first queued lift that would leave the object resting on its lower faces'
+    /// contacts alone with less than the stance margin, queues a move of one of those
+    /// fingers to where the margin holds (see the module docs). One such move per stage.
+    fn secure_stance(&mut self, o: &Observation) {
+        self.stance_finger = None;
+        if self.s.stance_margin_m <= 0.0 {
+            return;
+        }
+        let g = self.s.gravity;
+        let centre = o.object.translation.vector;
+        for j in 0..self.queue.len() {
+            let lifting = self.queue[j].0;
+            // Where each other finger in contact will be when `lifting` goes: at its target
+            // if it moves before, where it is otherwise.
+            let support = self.resting_on(o, lifting, &self.queue[..j]);
+            if support.is_empty() {
+                continue;
+            }
+            let points: Vec<Vector3<f64>> = support.iter().map(|c| c.point).collect();
+            if stance_margin(&centre, &points, &g) >= self.s.stance_margin_m {
+                return;
+            }
+            let Some(place) = self.stance_place(o, &support, &centre) else {
+                return;
+            };
+            let finger = place.finger;
+            let tip = place.point + place.normal * self.s.tip_radius_m;
+            let tip = o.object.inverse_transform_point(&Point3::from(tip));
+            self.queue.retain(|(f, _)| *f != finger);
+            let at = self
+                .queue
+                .iter()
+                .position(|(f, _)| *f == lifting)
+                .unwrap_or(0);
+            self.queue.insert(at, (finger, Target::Object(tip.coords)));
+            self.stance_finger = Some(finger);
+            self.stance_moves.push(finger);
+            return;
+        }
+    }
+
+    /// The place (contact point, face normal) of a supporting finger on its own face, its
+    /// lateral place in the hand kept, at which the stance margin holds: of those, the ones
+    /// with the most margin up to [`STANCE_SLACK_M`] beyond it (a placed fingertip ends where
+    /// it touches, not exactly at its target), and of those the nearest.
+    fn stance_place(
+        &self,
+        o: &Observation,
+        support: &[Contact],
+        centre: &Vector3<f64>,
+    ) -> Option<Contact> {
+        let on_face = |p: &Vector3<f64>, n: &Vector3<f64>| {
+            let (q, m) = self.nearest_face(o, *p);
+            (q - p).norm() < 1e-6 && m.dot(n) > 0.999
+        };
+        let wanted = self.s.stance_margin_m + STANCE_SLACK_M;
+        // (margin up to `wanted`, in grid steps; distance moved; the place)
+        let mut best: Option<(i64, f64, Contact)> = None;
+        for (k, c) in support.iter().enumerate() {
+            let (p0, n) = (&c.point, &c.normal);
+            let lateral = (Vector3::y() - n * n.y).normalize();
+            let across = n.cross(&lateral);
+            let steps = |half: f64| (half / STANCE_GRID_M).round() as i32;
+            for a in -steps(STANCE_LATERAL_M)..=steps(STANCE_LATERAL_M) {
+                for b in -steps(0.05)..=steps(0.05) {
+                    let p = p0
+                        + lateral * (a as f64 * STANCE_GRID_M)
+                        + across * (b as f64 * STANCE_GRID_M);
+                    let cost = (p - p0).norm();
+                    let inside = [lateral, -lateral, across, -across]
+                        .iter()
+                        .all(|d| on_face(&(p + d * STANCE_EDGE_M), n));
+                    if !on_face(&p, n) || !inside {
+                        continue;
+                    }
+                    let mut points: Vec<Vector3<f64>> = support.iter().map(|c| c.point).collect();
+                    points[k] = p;
+                    let margin = stance_margin(centre, &points, &self.s.gravity);
+                    let m = (margin.min(wanted) / STANCE_GRID_M).floor() as i64;
+                    let better = best
+                        .as_ref()
+                        .is_none_or(|(bm, bc, _)| m > *bm || (m == *bm && cost < *bc));
+                    if margin >= self.s.stance_margin_m && better {
+                        let place = Contact { point: p, ..*c };
+                        best = Some((m, cost, place));
+                    }
+                }
+            }
+        }
+        best.map(|(_, _, place)| place)
     }
 
     /// Segment k's rolling goal towards `target`. ℓ = 0 while rolling: the finger moved
@@ -484,6 +646,9 @@ impl PlanExecutor {
                 self.log_completed &= touching;
                 self.moving = None;
                 self.queue.remove(0);
+                if self.stance_finger == Some(finger) {
+                    self.stance_finger = None;
+                }
                 self.step_queue(o)
             }
         }
@@ -557,9 +722,14 @@ impl PlanExecutor {
         });
         GoalCommand {
             name: format!(
-                "{}: {} {}",
+                "{}: {}{} {}",
                 self.stage_name(),
                 handsync_hand::Finger::ALL[finger].name(),
+                if self.stance_finger == Some(finger) {
+                    " (stance)"
+                } else {
+                    ""
+                },
                 match mv {
                     Move::Lift => "lift",
                     Move::Travel => "travel",
@@ -676,10 +846,22 @@ mod tests {
 
     /// One task: a roll of 0.3 rad, then the thumb re-positions.
     fn roll_then_thumb() -> PlanExecutor {
-        executor(plan(vec![
-            segment(0, [C, C, C, C], 0.3),
-            segment(1, [D, C, C, C], 0.0),
-        ]))
+        roll_then_thumb_with(ExecutionSettings::default())
+    }
+
+    /// The same task with settings `s` (one task).
+    fn roll_then_thumb_with(s: ExecutionSettings) -> PlanExecutor {
+        let segments = vec![segment(0, [C, C, C, C], 0.3), segment(1, [D, C, C, C], 0.0)];
+        PlanExecutor::new(plan(segments), ExecutionSettings { tasks: 1, ..s }).unwrap()
+    }
+
+    /// The same task with the stance check at 5 mm, the placement moving `placement`.
+    fn stance_checked(placement: [bool; 4]) -> PlanExecutor {
+        roll_then_thumb_with(ExecutionSettings {
+            placement_fingers: placement,
+            stance_margin_m: 0.005,
+            ..Default::default()
+        })
     }
 
     #[test]
@@ -717,6 +899,66 @@ mod tests {
         assert_eq!(e.log.len(), 2);
         assert!(e.log.iter().all(|l| l.completed));
         assert!((e.task_rolls[0] - 0.28).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_finger_moves_for_the_stance_before_the_thumb_lifts_off_an_object_it_would_tip() {
+        // The index and ring 5 mm, the middle 10 mm on the palm side of the centre: with the
+        // thumb away the cuboid would tip over the index–ring line.
+        let mut t = tips();
+        t[0].x = 0.050;
+        t[1].x = 0.045;
+        t[2].x = 0.050;
+        let moved = |finger: usize, p: Vector3<f64>| {
+            let mut m = t;
+            m[finger] = p;
+            m
+        };
+        let mut e = stance_checked([false; 4]);
+        let all = [true; 4];
+        let roll = e.step(&at(0.0, 0.0, t, all)).expect("rolling goal");
+        assert!(roll.target_orientation.is_some(), "{}", roll.name);
+        let lift = e.step(&at(1.0, 0.28, t, all)).expect("a lift");
+        assert!(lift.name.contains("(stance)"), "{}", lift.name);
+        let finger = (0..3)
+            .find(|&i| !lift.contributing[i])
+            .expect("a finger other than the thumb moves first");
+        assert!(lift.contributing[3], "the thumb holds meanwhile");
+        assert_eq!(e.stance_moves, vec![finger]);
+        let mut away = all;
+        away[finger] = false;
+        let up = lift.attractors.unwrap()[finger].1;
+        let travel = e.step(&at(1.2, 0.28, moved(finger, up), away));
+        let above = travel.expect("travel").attractors.unwrap()[finger].1;
+        assert!(
+            above.x > CENTRE[0],
+            "placed beyond the centre, away from the palm: {above:?}"
+        );
+        assert!(
+            (above.y - t[finger].y).abs() <= STANCE_LATERAL_M + 0.004,
+            "its lateral place kept"
+        );
+        let place = e.step(&at(1.5, 0.28, moved(finger, above), away));
+        let down = place.expect("place").attractors.unwrap()[finger].1;
+        let settled = moved(finger, down);
+        assert!(e.step(&at(1.55, 0.28, settled, all)).is_none());
+        let thumb = e
+            .step(&at(1.7, 0.28, settled, all))
+            .expect("then the thumb lifts");
+        assert_eq!(thumb.contributing, [true, true, true, false]);
+        assert!(!thumb.name.contains("(stance)"), "{}", thumb.name);
+    }
+
+    #[test]
+    fn a_stance_that_holds_moves_nobody() {
+        let mut e = stance_checked(ExecutionSettings::default().placement_fingers);
+        let all = [true; 4];
+        e.step(&at(0.0, 0.0, tips(), all)).expect("rolling goal");
+        let lift = e
+            .step(&at(1.0, 0.28, tips(), all))
+            .expect("the thumb lifts");
+        assert_eq!(lift.contributing, [true, true, true, false]);
+        assert!(e.stance_moves.is_empty());
     }
 
     #[test]

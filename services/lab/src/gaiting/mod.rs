@@ -7,6 +7,7 @@ pub mod demonstration;
 pub mod execution;
 pub mod figure;
 pub mod perturbation;
+pub mod stance;
 pub mod summary;
 pub mod table;
 
@@ -16,5 +17,6 @@ pub use execution::{
 };
 pub use figure::roll_and_roles;
 pub use perturbation::{Disturb, Perturbation, PerturbationSchedule};
+pub use stance::stance_margin;
 pub use summary::plan_summary;
 pub use table::{PAPER_TABLE_III, table_iii};

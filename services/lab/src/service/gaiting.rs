@@ -402,7 +402,7 @@ pub async fn execute(
                     eprintln!("replicate {}: no figure: {e}", t.replicate);
                 }
                 println!(
-                    "{} replicate {}: rolls {} (plan {:.1}°){}{} ({:.0} s)",
+                    "{} replicate {}: rolls {} (plan {:.1}°){}{}{} ({:.0} s)",
                     perturbation.condition(),
                     t.replicate,
                     t.task_rolls
@@ -412,6 +412,18 @@ pub async fn execute(
                         .join(", "),
                     t.planned_roll.to_degrees(),
                     if t.dropped { ", dropped" } else { "" },
+                    if t.stance_moves.is_empty() {
+                        String::new()
+                    } else {
+                        format!(
+                            ", stance moves: {}",
+                            t.stance_moves
+                                .iter()
+                                .map(|&i| handsync_hand::Finger::ALL[i].name())
+                                .collect::<Vec<_>>()
+                                .join(" ")
+                        )
+                    },
                     t.aborted
                         .as_ref()
                         .map_or(String::new(), |a| format!(", aborted: {a}")),

@@ -59,6 +59,8 @@ pub struct GaitingTrial {
     pub series: Vec<(f64, f64, u8)>,
     /// (t, contributing per finger, model order) each time a goal changed the roles.
     pub roles: Vec<(f64, [bool; 4])>,
+    /// Fingers (model order) the executor moved for the object's stance, in order.
+    pub stance_moves: Vec<usize>,
     /// Wall-clock seconds of the trial, start-up to stop.
     pub wall_s: f64,
 }
@@ -367,6 +369,7 @@ pub async fn run_replicate(
         segments: executor.log.clone(),
         series,
         roles,
+        stance_moves: executor.stance_moves.clone(),
         wall_s: started.elapsed().as_secs_f64(),
     })
 }
