@@ -271,8 +271,18 @@ fn perturbations(names: &[String]) -> Result<Vec<Perturbation>> {
         .collect::<Result<Vec<_>, _>>()?)
 }
 
-/// Runs the experiment, prints its table and where the report is.
+/// Runs the experiment, prints its table and where the report is. SIGINT or SIGTERM stops it:
+/// the run is dropped, and with it every service it started (they are killed on drop), instead
+/// of the process dying and leaving them running.
 pub async fn lab(a: &LabArgs, bus: &BusConfig) -> Result<()> {
+    let shutdown = handsync_bus::cli::shutdown_signal();
+    tokio::select! {
+        r = run_lab(a, bus) => r,
+        _ = shutdown => bail!("interrupted: the experiment's services were stopped"),
+    }
+}
+
+async fn run_lab(a: &LabArgs, bus: &BusConfig) -> Result<()> {
     if a.experiment == "finger-gaiting" {
         return finger_gaiting(a, bus).await;
     }
