@@ -323,7 +323,7 @@ async fn supervise(
 
 async fn stop_all(running: &mut [Running], grace: Duration, report: &mut LaunchReport) {
     for r in running.iter_mut().rev() {
-        handsync_lab::service::sigterm(&r.child);
+        handsync_bus::sigterm(&r.child);
     }
     for r in running.iter_mut().rev() {
         match tokio::time::timeout(grace, r.child.wait()).await {
@@ -467,10 +467,7 @@ pub async fn run_one(name: &str, bus_layer: &BusLayer, args: &[String]) -> Resul
     let status = tokio::select! {
         s = child.wait() => s?,
         _ = shutdown => {
-            if let Some(pid) = child.id() {
-                // SAFETY: plain syscall on a pid we own.
-                unsafe { libc::kill(pid as i32, libc::SIGTERM); }
-            }
+            handsync_bus::sigterm(&child);
             match tokio::time::timeout(Duration::from_secs(5), child.wait()).await {
                 Ok(s) => s?,
                 Err(_) => { child.kill().await?; child.wait().await? }

@@ -10,6 +10,7 @@
 //!   burst and dropped; never a panic.
 //! - [`latest_slot`]: the wait-free latest-value hand-over to a real-time loop.
 //! - [`metrics`]: the node's counters and a service's own gauges in Prometheus text format.
+//! - [`sigterm`]: the clean stop of a child service process.
 //! - [`testing`]: isolated loopback sessions for tests, every wait bounded, and
 //!   [`testing::ServiceProcess`], a service binary under test on such a bus.
 //!
@@ -35,6 +36,8 @@ mod message;
 pub mod metrics;
 #[cfg(feature = "session")]
 mod node;
+#[cfg(feature = "session")]
+mod process;
 #[cfg(feature = "session")]
 mod publisher;
 #[cfg(feature = "wire")]
@@ -76,6 +79,7 @@ mod session {
         DEFAULT_RENDEZVOUS, MIN_MAX_MESSAGE_SIZE, Mode,
     };
     pub use crate::node::{Node, NodeOptions, alive_services, decode_health};
+    pub use crate::process::{sigterm, sigterm_pid};
     pub use crate::publisher::{Qos, TypedPublisher, wall_clock_ns};
     pub use crate::stats::{KeyStats, StatsRegistry};
     pub use crate::subscriber::{TypedSubscriber, decode, latest_value_handler};

@@ -10,21 +10,7 @@ use std::future::Future;
 use std::process::{ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-/// Sends SIGTERM (the clean stop every service handles) to `child`. `false` when it was
-/// already reaped or the signal could not be sent.
-pub fn sigterm(child: &tokio::process::Child) -> bool {
-    child.id().is_some_and(sigterm_pid)
-}
-
-/// Sends SIGTERM to the child process `pid` (a `std::process::Child`'s id, for a test or bench
-/// without an async runtime). `false` when the signal could not be sent.
-pub fn sigterm_pid(pid: u32) -> bool {
-    let Ok(pid) = libc::pid_t::try_from(pid) else {
-        return false;
-    };
-    // SAFETY: kill(2) on a child's pid with a valid signal number.
-    unsafe { libc::kill(pid, libc::SIGTERM) == 0 }
-}
+pub use crate::process::{sigterm, sigterm_pid};
 
 /// SIGTERM, then `child`'s exit status within `limit`: a service under test stops cleanly or
 /// the test learns it did not.

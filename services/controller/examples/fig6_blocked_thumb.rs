@@ -143,8 +143,7 @@ async fn main() -> Result<()> {
     let ok = within(Duration::from_secs(600), run)
         .await
         .map_err(anyhow::Error::msg)??;
-    // SAFETY: signalling our own child by its pid.
-    unsafe { libc::kill(ctrl.id().unwrap_or(0) as i32, libc::SIGTERM) };
+    handsync_bus::sigterm(&ctrl);
     let _ = within(Duration::from_secs(5), ctrl.wait()).await;
     let _ = std::fs::remove_dir_all(&models);
     if !ok {

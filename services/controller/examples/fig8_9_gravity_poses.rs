@@ -395,8 +395,7 @@ async fn run_one(
     let result = within(Duration::from_secs(900), run)
         .await
         .map_err(anyhow::Error::msg);
-    // SAFETY: signalling our own child by its pid.
-    unsafe { libc::kill(ctrl.id().unwrap_or(0) as i32, libc::SIGTERM) };
+    handsync_bus::sigterm(&ctrl);
     let _ = within(Duration::from_secs(5), ctrl.wait()).await;
     let _ = sim_child.start_kill();
     let _ = sim_child.wait().await;

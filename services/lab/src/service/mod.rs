@@ -19,5 +19,5 @@ pub use binaries::Binaries;
 pub use error::RunError;
 pub use observe::Observer;
 pub use runner::{LabOptions, RunOutcome, run};
-pub use stack::{Stepping, alive_names, sigterm};
+pub use stack::{Stepping, alive_names};
 pub use trial_run::TrialSpec;

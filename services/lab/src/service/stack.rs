@@ -221,20 +221,10 @@ pub async fn alive_names(
         .collect())
 }
 
-/// Asks a child we started to stop (SIGTERM); nothing when it has exited already.
-pub fn sigterm(child: &Child) {
-    if let Some(pid) = child.id() {
-        // SAFETY: a plain syscall on a child we own.
-        unsafe {
-            libc::kill(pid as i32, libc::SIGTERM);
-        }
-    }
-}
-
 /// SIGTERM, then SIGKILL after `grace`.
 pub async fn stop_children(children: &mut [(&'static str, Child)], grace: Duration) {
     for (_, c) in children.iter().rev() {
-        sigterm(c);
+        handsync_bus::sigterm(c);
     }
     for (_, c) in children.iter_mut().rev() {
         if tokio::time::timeout(grace, c.wait()).await.is_err() {
