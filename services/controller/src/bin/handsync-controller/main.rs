@@ -8,6 +8,7 @@
 //! `CallbackLoop`) and a watchdog thread replaces the loop thread. See the crate README.
 
 mod args;
+mod control;
 mod convert;
 mod cycles;
 mod gains;
@@ -23,135 +24,16 @@ use std::sync::{Arc, Mutex};
 use anyhow::Context;
 use clap::Parser;
 use handsync_bus::{Node, Qos};
-use handsync_controller::{
-    AdaptationParams, AdaptiveFinger, AdaptiveGains, AdaptiveLaw, AnyFingerController, BusEnds,
-    ControlLoop, CoupledDs, HAND_JOINTS, HandConfig, HandController, HandFinger, HandWorkspace,
-    IkPath, LoopConfig, NoGravity, PassiveDsFinger, PassiveDsParams, PlanFeed, QpWeights,
-    ReferenceModel,
-};
-use handsync_hand::{Finger, HandModel};
+use handsync_controller::{AdaptationParams, BusEnds, HandFinger, HandWorkspace, PlanFeed};
+use handsync_hand::HandModel;
 use handsync_proto::v1 as pb;
 
-use args::{Args, ControllerArg, IkArg};
+use args::{Args, ControllerArg};
+use control::{Loop, build_loop, finish};
 use cycles::{Running, start_cycles};
-use gains::{gains_path, load_initial_gains, save_final_gains};
+use gains::{gains_path, load_initial_gains};
 use plan_fit::PlanFit;
 use plans::Plans;
-
-type Loop = ControlLoop<HandFinger, AnyFingerController, NoGravity>;
-
-fn build_loop(args: &Args, model: Arc<HandModel>) -> anyhow::Result<(Loop, [f64; HAND_JOINTS])> {
-    anyhow::ensure!(
-        args.rate_hz.is_finite() && args.rate_hz > 0.0,
-        "--rate-hz must be > 0"
-    );
-    let period_ns = (1e9 / args.rate_hz).round() as u64;
-    let dt = period_ns as f64 * 1e-9;
-    let mut torque_limit = [0.0; HAND_JOINTS];
-    for f in Finger::ALL {
-        let l = model.torque_limit(f);
-        torque_limit[f.index() * 4..f.index() * 4 + 4].copy_from_slice(&l);
-    }
-    let config = HandConfig {
-        torque_limit,
-        ..HandConfig::default()
-    };
-    let mut fingers = Vec::with_capacity(4);
-    for _ in 0..4 {
-        fingers.push(match args.controller {
-            ControllerArg::Adaptive => {
-                let ik = match args.ik {
-                    IkArg::Pinv => IkPath::PseudoInverse(Default::default()),
-                    IkArg::Qp => IkPath::condensed_qp(QpWeights::default(), dt)?,
-                };
-                let mut params = AdaptationParams {
-                    form: args.adaptation.form(),
-                    ..AdaptationParams::default()
-                };
-                if let Some(clip) = args.error_clip {
-                    params.error_clip = clip;
-                }
-                if let Some(dz) = args.dead_zone {
-                    params.dead_zone = dz;
-                }
-                if let Some(rate) = args.adaptation_rate {
-                    params.lambda_zeta = [rate; 4];
-                    params.lambda_r = [rate; 4];
-                }
-                let law =
-                    AdaptiveLaw::new(ReferenceModel::default(), params, AdaptiveGains::default())
-                        .context("--adaptation-rate / --error-clip / --dead-zone")?;
-                AnyFingerController::Adaptive(AdaptiveFinger::new(law, ik))
-            }
-            ControllerArg::PassiveDs => {
-                let mut params = PassiveDsParams::default();
-                if let Some(l1) = args.pds_damping {
-                    params.lambda1 = l1;
-                    params.lambda_perp = [l1 / 2.0; 2];
-                }
-                let finger = PassiveDsFinger::new(params).context("--pds-damping")?;
-                AnyFingerController::PassiveDs(finger)
-            }
-        });
-    }
-    let fingers: [AnyFingerController; 4] = fingers
-        .try_into()
-        .map_err(|_| anyhow::anyhow!("four fingers"))?;
-    let hand = HandController::new(
-        HandFinger::all(model),
-        fingers,
-        CoupledDs::default(),
-        NoGravity,
-        config,
-    )?;
-    let trigger = args.trigger.trigger();
-    let control = ControlLoop::new(
-        hand,
-        LoopConfig {
-            period_ns,
-            stale_periods: args.stale_periods,
-            trigger,
-        },
-    )?;
-    Ok((control, torque_limit))
-}
-
-/// After the stop: saves the gains (if asked) and prints the loop's counters and jitter.
-fn finish(
-    args: &Args,
-    control: &Loop,
-    gains_file: &std::path::Path,
-    rejected_states: u64,
-    skipped: u64,
-) {
-    if args.save_gains && args.controller == ControllerArg::Adaptive {
-        save_final_gains(control, gains_file);
-    }
-    let t = control.telemetry();
-    tracing::info!(
-        cycles = t.cycles,
-        deadline_misses = t.deadline_misses,
-        stale_events = t.stale_events,
-        rejected_states,
-        callback_skips = skipped,
-        "loop stopped"
-    );
-    let h = control.timing().jitter_histogram();
-    // One machine-readable line on stdout (the jitter bench parses it).
-    println!(
-        "jitter: cycles {} p50_us {} p99_us {} p999_us {} max_us {:.1} deadline_misses {} trigger {:?} rate_hz {}",
-        h.total(),
-        h.quantile_us(0.5).unwrap_or(0),
-        h.quantile_us(0.99).unwrap_or(0),
-        h.quantile_us(0.999).unwrap_or(0),
-        h.max_ns() as f64 * 1e-3,
-        t.deadline_misses,
-        args.trigger,
-        args.rate_hz
-    );
-    let hist: Vec<String> = h.buckets().map(|(us, n)| format!("{us}:{n}")).collect();
-    println!("jitter_hist_us: {}", hist.join(" "));
-}
 
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
