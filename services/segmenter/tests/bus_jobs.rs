@@ -78,8 +78,10 @@ async fn killed_worker_mid_job_still_gives_the_single_worker_result() {
     } else {
         "wb"
     };
-    // Mid-job: at least one trial finished, more to run.
-    let _ = read_until(&mut lines, "1/8 trials").await;
+    // Mid-job: at least one trial finished, more to run. Progress may skip a count (two
+    // trials ending between two progress messages), so any of 1/8 … 7/8 will do.
+    let mid_job = |l: &str| (1..8).any(|k| l.contains(&format!("[RUNNING] {k}/8 trials")));
+    let _ = read_until_line(&mut lines, "1/8 … 7/8 trials", mid_job).await;
     let victim = if coordinator == "wa" { &mut b } else { &mut a };
     victim.child().start_kill().expect("kill");
     let _ = victim.child().wait().await;

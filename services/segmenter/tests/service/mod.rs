@@ -79,12 +79,22 @@ pub fn submit(connect: &[&str], extra: &[String]) -> (Child, Lines<BufReader<Chi
 
 /// Reads lines until one contains `needle` (bounded), returning every line read.
 pub async fn read_until(lines: &mut Lines<BufReader<ChildStdout>>, needle: &str) -> Vec<String> {
+    read_until_line(lines, needle, |l| l.contains(needle)).await
+}
+
+/// Reads lines until one satisfies `hit` (bounded; `what` names it in the failure), returning
+/// every line read.
+pub async fn read_until_line(
+    lines: &mut Lines<BufReader<ChildStdout>>,
+    what: &str,
+    hit: impl Fn(&str) -> bool,
+) -> Vec<String> {
     let mut seen = Vec::new();
     let found = tokio::time::timeout(WAIT, async {
         while let Ok(Some(l)) = lines.next_line().await {
-            let hit = l.contains(needle);
+            let done = hit(&l);
             seen.push(l);
-            if hit {
+            if done {
                 return true;
             }
         }
@@ -93,7 +103,7 @@ pub async fn read_until(lines: &mut Lines<BufReader<ChildStdout>>, needle: &str)
     .await;
     assert!(
         matches!(found, Ok(true)),
-        "no line with {needle:?}; output so far: {seen:#?}"
+        "no line with {what}; output so far: {seen:#?}"
     );
     seen
 }
