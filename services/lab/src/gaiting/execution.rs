@@ -31,8 +31,9 @@
 //!   faces alone (gravity pressing it onto them, no finger opposing them: the thumb's, in the
 //!   cuboid's rolling), and its centre, seen along `gravity`, lies less than `stance_margin_m`
 //!   inside their support polygon ([`stance_margin`]), one of those fingers is first moved
-//!   on its face, by as little as will do, to where the margin holds (its lateral place in
-//!   the hand kept within [`STANCE_LATERAL_M`]).
+//!   on its face to where the margin holds, with up to 3 mm more where the face allows, by as
+//!   little as will do (its lateral place in the hand kept within [`STANCE_LATERAL_M`]). Off
+//!   by default (`stance_margin_m` 0).
 //!
 //! The faces come from the object's known shape (`shape`, as the paper's contact frames did
 //! here, Section VII-D3). The plan's segments and attractors are the segmenter's; nothing here
