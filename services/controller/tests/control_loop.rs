@@ -399,6 +399,24 @@ fn the_feed_hands_the_approach_once_and_only_before_any_plan() {
     assert_eq!(feed.on_plan(&bus).source, PlanSource::Bus);
     assert_eq!(feed.last().unwrap().generation, 3);
 
+    // A finger the grasp plan leaves out starts from where the newest recorded state has it
+    // (an older state arriving late is ignored).
+    let mut bent = q0();
+    bent[0..4].copy_from_slice(&[0.2, 0.6, 0.6, 0.6]);
+    let late = StateSample::new(&bent, &[0.0; 16], 2, 2 * PERIOD, 2 * PERIOD).unwrap();
+    feed.set_state(&sample(3, 3 * PERIOD, 0.0));
+    feed.set_state(&late);
+    let mut roles = [FingerRole::Coupled; 4];
+    roles[0] = FingerRole::Inactive;
+    let grasp = PlanInput::new(4, &w, roles, 0.0)
+        .unwrap()
+        .keeping_absent_fingers();
+    let sent = feed.on_plan(&grasp);
+    let chains = SpatialChain::hand();
+    let index_now = chains[0].position(&JointVector::from_column_slice(&q0()[0..4]));
+    assert_eq!(sent.roles[0], FingerRole::Independent);
+    assert!((TaskVector::from(sent.waypoints[0][0]) - index_now).norm() < 1e-12);
+
     // A plan first: no approach after it.
     let mut feed = PlanFeed::new(SpatialChain::hand(), 0.01).unwrap();
     feed.on_plan(&bus);

@@ -38,8 +38,16 @@ impl<K: FingerKinematics> PlanFeed<K> {
     /// A new joint state: the built-in approach plan when it is due (no plan yet, the object
     /// known), an error when it cannot be built from this state.
     pub fn on_state(&mut self, state: &StateSample) -> Result<Option<PlanInput>, ControllerError> {
-        self.state = *state;
+        self.set_state(state);
         self.approach_if_due()
+    }
+
+    /// Records the latest joint state only (where the fingers are now, for
+    /// [`PlanFeed::on_plan`]); ignored when it is older than the one recorded.
+    pub fn set_state(&mut self, state: &StateSample) {
+        if state.is_some() && state.sequence >= self.state.sequence {
+            self.state = *state;
+        }
     }
 
     /// A new object position: as [`PlanFeed::on_state`].

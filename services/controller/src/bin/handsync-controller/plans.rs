@@ -1,12 +1,14 @@
 //! The bus side of the loop's plan slot: grasp plans and task goals converted, fitted to the
 //! workspace and completed by the library's `PlanFeed` (which also hands the loop the built-in
 //! approach until a plan arrives). Runs on zenoh's callback threads; the lock here is never
-//! taken by the loop.
+//! taken by the loop. The joint state reaches the feed through a wait-free slot of its own:
+//! the state's path (which may run the cycle) only ever *tries* the feed's lock, and a state
+//! it could not hand over directly is still the one the next plan is completed from.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use handsync_bus::SlotWriter;
+use handsync_bus::{SlotReader, SlotWriter, latest_slot};
 use handsync_controller::{HandFinger, PlanFeed, PlanInput, StateSample};
 use handsync_proto::v1 as pb;
 
@@ -16,7 +18,9 @@ use crate::repeat_log::RepeatLog;
 
 /// Everything that writes the loop's plan slot.
 pub struct Plans {
-    feed: Mutex<(PlanFeed<HandFinger>, SlotWriter<PlanInput>)>,
+    feed: Mutex<Feed>,
+    /// The latest joint state, for the feed (only the joint-state callback locks it).
+    state_in: Mutex<SlotWriter<StateSample>>,
     generation: AtomicU64,
     fit: PlanFit,
     grasp_log: RepeatLog,
@@ -24,10 +28,28 @@ pub struct Plans {
     approach_log: RepeatLog,
 }
 
+/// The feed, the plan slot it writes and the latest joint state it reads.
+struct Feed {
+    feed: PlanFeed<HandFinger>,
+    slot: SlotWriter<PlanInput>,
+    state: SlotReader<StateSample>,
+}
+
+impl Feed {
+    /// The feed brought up to the latest joint state.
+    fn current(&mut self) -> &mut PlanFeed<HandFinger> {
+        let (state, _) = self.state.read();
+        self.feed.set_state(&state);
+        &mut self.feed
+    }
+}
+
 impl Plans {
     pub fn new(feed: PlanFeed<HandFinger>, slot: SlotWriter<PlanInput>, fit: PlanFit) -> Plans {
+        let (state_w, state) = latest_slot(StateSample::NONE);
         Plans {
-            feed: Mutex::new((feed, slot)),
+            feed: Mutex::new(Feed { feed, slot, state }),
+            state_in: Mutex::new(state_w),
             generation: AtomicU64::new(0),
             fit,
             grasp_log: RepeatLog::new("grasp plan"),
@@ -40,10 +62,13 @@ impl Plans {
     /// On the state's own path, which may run the cycle: the feed is skipped, never waited
     /// for, while a plan is being written.
     pub fn on_state(&self, state: &StateSample) {
+        if let Ok(mut w) = self.state_in.lock() {
+            w.write(*state);
+        }
         if let Ok(mut g) = self.feed.try_lock() {
-            let (feed, slot) = &mut *g;
-            match feed.on_state(state) {
-                Ok(Some(plan)) => slot.write(plan),
+            let f = &mut *g;
+            match f.feed.on_state(state) {
+                Ok(Some(plan)) => f.slot.write(plan),
                 Ok(None) => {}
                 Err(why) => {
                     self.approach_log.record(&why.to_string());
@@ -58,9 +83,9 @@ impl Plans {
             return;
         };
         if let Ok(mut g) = self.feed.lock() {
-            let (feed, slot) = &mut *g;
-            match feed.on_object(&object) {
-                Ok(Some(plan)) => slot.write(plan),
+            let f = &mut *g;
+            match f.current().on_object(&object) {
+                Ok(Some(plan)) => f.slot.write(plan),
                 Ok(None) => {}
                 Err(why) => {
                     self.approach_log.record(&why.to_string());
@@ -108,9 +133,9 @@ impl Plans {
 
     fn write(&self, plan: &PlanInput) {
         if let Ok(mut g) = self.feed.lock() {
-            let (feed, slot) = &mut *g;
-            let plan = feed.on_plan(plan);
-            slot.write(plan);
+            let f = &mut *g;
+            let plan = f.current().on_plan(plan);
+            f.slot.write(plan);
         }
     }
 }
