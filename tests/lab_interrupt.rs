@@ -7,32 +7,28 @@ use std::time::{Duration, Instant};
 
 use handsync_bus::testing::sigterm_pid;
 
+/// A process's state letter and parent pid, from /proc/<pid>/stat (`None`: gone).
+fn stat(pid: u32) -> Option<(String, u32)> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // pid (comm) state ppid …: comm may hold spaces, so read after the last ')'.
+    let mut fields = stat.rsplit_once(')')?.1.split_whitespace();
+    let state = fields.next()?.to_string();
+    Some((state, fields.next()?.parse().ok()?))
+}
+
+/// Whether `pid` still runs (a zombie has stopped).
+fn alive(pid: u32) -> bool {
+    stat(pid).is_some_and(|(state, _)| state != "Z")
+}
+
 /// Live (not zombie) processes whose parent is `parent`.
 fn children_of(parent: u32) -> Vec<u32> {
     let Ok(dir) = std::fs::read_dir("/proc") else {
         return Vec::new();
     };
     dir.filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
-        .filter(|pid| {
-            let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
-                return false;
-            };
-            // pid (comm) state ppid …: comm may hold spaces, so read after the last ')'.
-            let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
-            let mut fields = rest.split_whitespace();
-            let state = fields.next();
-            let ppid = fields.next().and_then(|p| p.parse::<u32>().ok());
-            ppid == Some(parent) && state != Some("Z")
-        })
+        .filter(|&pid| stat(pid).is_some_and(|(state, ppid)| ppid == parent && state != "Z"))
         .collect()
-}
-
-/// Whether `pid` still runs (a zombie has stopped).
-fn alive(pid: u32) -> bool {
-    std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
-        let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
-        rest.split_whitespace().next() != Some("Z")
-    })
 }
 
 #[test]

@@ -141,10 +141,8 @@ impl fmt::Display for MissingPoint {
 /// A detached finger's uncoupled plan: the task goal's own attractor pair.
 ///
 /// x⁽¹⁾ is where the goal started the move, not the fingertip now: the plan is re-sent every
-/// re-solve, and a pair re-anchored at the fingertip each time puts the finger back at α = 1
-/// (Eq. 7) on every plan, so Eq. 5 never advances z along the move and the finger closes on
-/// x⁽²⁾ only as a first-order lag (≈ 1 s with β₁ = 1): the lab's re-positioning moves ended
-/// 35–40 % short of their targets.
+/// re-solve, and a pair re-anchored at the fingertip would restart the move at α = 1 (Eq. 7)
+/// each time, so that Eq. 5 never advanced z along it (docs/notes/2026-12-18-rolling-ii-detached-moves.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DetachedPlan {
     /// The finger.

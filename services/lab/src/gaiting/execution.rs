@@ -558,6 +558,7 @@ impl PlanExecutor {
         let wanted = self.s.stance_margin_m + STANCE_SLACK_M;
         // (margin up to `wanted`, in grid steps; distance moved; the place)
         let mut best: Option<(i64, f64, Contact)> = None;
+        let mut points: Vec<Vector3<f64>> = support.iter().map(|c| c.point).collect();
         for (k, c) in support.iter().enumerate() {
             let (p0, n) = (&c.point, &c.normal);
             let lateral = (Vector3::y() - n * n.y).normalize();
@@ -575,7 +576,6 @@ impl PlanExecutor {
                     if !on_face(&p, n) || !inside {
                         continue;
                     }
-                    let mut points: Vec<Vector3<f64>> = support.iter().map(|c| c.point).collect();
                     points[k] = p;
                     let margin = stance_margin(centre, &points, &self.s.gravity);
                     let m = (margin.min(wanted) / STANCE_GRID_M).floor() as i64;
@@ -588,6 +588,7 @@ impl PlanExecutor {
                     }
                 }
             }
+            points[k] = *p0;
         }
         best.map(|(_, _, place)| place)
     }

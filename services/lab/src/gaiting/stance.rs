@@ -28,27 +28,23 @@ fn convex_hull(mut p: Vec<Vector2<f64>>) -> Vec<Vector2<f64>> {
     if p.len() < 3 {
         return p;
     }
-    let cross = |o: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>| {
-        (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
-    };
-    let mut hull: Vec<Vector2<f64>> = Vec::with_capacity(2 * p.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let points: Box<dyn Iterator<Item = &Vector2<f64>>> = if pass == 0 {
-            Box::new(p.iter())
-        } else {
-            Box::new(p.iter().rev())
-        };
+    // Each half-chain keeps only left turns; the last point of each is the other's first.
+    let chain = |points: &mut dyn Iterator<Item = &Vector2<f64>>| {
+        let mut c: Vec<Vector2<f64>> = Vec::new();
         for q in points {
-            while hull.len() >= start + 2
-                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 1e-15
-            {
-                hull.pop();
+            while let [.., o, a] = c[..] {
+                if (a.x - o.x) * (q.y - o.y) - (a.y - o.y) * (q.x - o.x) > 1e-15 {
+                    break;
+                }
+                c.pop();
             }
-            hull.push(*q);
+            c.push(*q);
         }
-        hull.pop();
-    }
+        c.pop();
+        c
+    };
+    let mut hull = chain(&mut p.iter());
+    hull.extend(chain(&mut p.iter().rev()));
     hull
 }
 

@@ -6,10 +6,10 @@
 //! it could not hand over directly is still the one the next plan is completed from.
 
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use handsync_bus::{SlotReader, SlotWriter, latest_slot};
-use handsync_controller::{HandFinger, PlanFeed, PlanInput, StateSample};
+use handsync_controller::{ControllerError, HandFinger, PlanFeed, PlanInput, StateSample};
 use handsync_proto::v1 as pb;
 
 use crate::convert;
@@ -21,6 +21,9 @@ pub struct Plans {
     feed: Mutex<Feed>,
     /// The latest joint state, for the feed (only the joint-state callback locks it).
     state_in: Mutex<SlotWriter<StateSample>>,
+    /// A plan is in the slot: from then on the feed has nothing to hand over on a joint
+    /// state, and the state's path no longer tries its lock.
+    planned: AtomicBool,
     generation: AtomicU64,
     fit: PlanFit,
     grasp_log: RepeatLog,
@@ -50,6 +53,7 @@ impl Plans {
         Plans {
             feed: Mutex::new(Feed { feed, slot, state }),
             state_in: Mutex::new(state_w),
+            planned: AtomicBool::new(false),
             generation: AtomicU64::new(0),
             fit,
             grasp_log: RepeatLog::new("grasp plan"),
@@ -65,15 +69,12 @@ impl Plans {
         if let Ok(mut w) = self.state_in.lock() {
             w.write(*state);
         }
+        if self.planned.load(Ordering::Acquire) {
+            return;
+        }
         if let Ok(mut g) = self.feed.try_lock() {
-            let f = &mut *g;
-            match f.feed.on_state(state) {
-                Ok(Some(plan)) => f.slot.write(plan),
-                Ok(None) => {}
-                Err(why) => {
-                    self.approach_log.record(&why.to_string());
-                }
-            }
+            let approach = g.feed.on_state(state);
+            self.hand_over(&mut g, approach);
         }
     }
 
@@ -83,14 +84,8 @@ impl Plans {
             return;
         };
         if let Ok(mut g) = self.feed.lock() {
-            let f = &mut *g;
-            match f.current().on_object(&object) {
-                Ok(Some(plan)) => f.slot.write(plan),
-                Ok(None) => {}
-                Err(why) => {
-                    self.approach_log.record(&why.to_string());
-                }
-            }
+            let approach = g.current().on_object(&object);
+            self.hand_over(&mut g, approach);
         }
     }
 
@@ -133,9 +128,22 @@ impl Plans {
 
     fn write(&self, plan: &PlanInput) {
         if let Ok(mut g) = self.feed.lock() {
-            let f = &mut *g;
-            let plan = f.current().on_plan(plan);
-            f.slot.write(plan);
+            let plan = g.current().on_plan(plan);
+            self.hand_over(&mut g, Ok(Some(plan)));
+        }
+    }
+
+    /// Writes the feed's plan, if it has one, into the loop's slot; logs why it has none.
+    fn hand_over(&self, f: &mut Feed, plan: Result<Option<PlanInput>, ControllerError>) {
+        match plan {
+            Ok(Some(plan)) => {
+                f.slot.write(plan);
+                self.planned.store(true, Ordering::Release);
+            }
+            Ok(None) => {}
+            Err(why) => {
+                self.approach_log.record(&why.to_string());
+            }
         }
     }
 }
