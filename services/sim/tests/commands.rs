@@ -141,3 +141,36 @@ mod invariants {
         }
     }
 }
+
+#[test]
+fn a_held_hand_stays_at_its_start_while_a_free_one_falls() {
+    let q_start = |p: &Plant| p.joint_state().q;
+    let mut held = hand();
+    held.start().expect("start");
+    let q0 = q_start(&held);
+    let mut free = hand();
+    free.start().expect("start");
+    for _ in 0..500 {
+        held.hold_hand_at_start().expect("running");
+        held.step().expect("step");
+        free.step().expect("step");
+    }
+    let drift = |p: &Plant| {
+        q_start(p)
+            .iter()
+            .zip(&q0)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(drift(&held) < 1e-3, "held hand moved {} rad", drift(&held));
+    assert!(
+        drift(&free) > 0.05,
+        "free hand fell only {} rad",
+        drift(&free)
+    );
+    let mut stopped = hand();
+    assert!(matches!(
+        stopped.hold_hand_at_start(),
+        Err(SimError::Lifecycle { .. })
+    ));
+}

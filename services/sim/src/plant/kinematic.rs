@@ -1,5 +1,5 @@
 //! Kinematic frames: the plant posed, not integrated (the demonstration teacher,
-//! [`crate::teacher`]).
+//! [`crate::teacher`]), and the hand held at its start.
 
 use nalgebra::{Isometry3, Quaternion, UnitQuaternion, Vector3};
 
@@ -7,6 +7,24 @@ use super::{Lifecycle, Plant};
 use crate::error::SimError;
 
 impl Plant {
+    /// Puts the hand's joints back at the scene's start configuration with zero velocity
+    /// (before a step: `handsync-sim --hold-hand` until the first ACTIVE command). The object
+    /// and the wrist are left as they are.
+    pub fn hold_hand_at_start(&mut self) -> Result<(), SimError> {
+        self.require_running()?;
+        let q0 = self.scene.config.initial_hand_q;
+        let ids = &self.ids;
+        let qpos = self.data.qpos_mut();
+        for (&a, &q) in ids.hand_qpos.iter().zip(&q0) {
+            qpos[a] = q;
+        }
+        let qvel = self.data.qvel_mut();
+        for &d in &ids.hand_dof {
+            qvel[d] = 0.0;
+        }
+        Ok(())
+    }
+
     /// One demonstration frame: sets the 16 hand joints (model order) and the object's pose
     /// in the palm frame directly, advances the clock by one physics step and recomputes
     /// positions, contacts and contact forces (MuJoCo's `mj_forward`; nothing is

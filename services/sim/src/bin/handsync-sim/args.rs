@@ -118,6 +118,12 @@ pub struct Args {
     /// Never release the object.
     #[arg(long)]
     pub hold_object: bool,
+    /// Hold the hand in its start configuration, at rest, until the first ACTIVE command (as
+    /// a hand's own position servo holds it until the torque controller takes over), instead
+    /// of letting it fall under gravity while no controller drives it: every trial then starts
+    /// from the same configuration however long the controller took to get its first plan.
+    #[arg(long)]
+    pub hold_hand: bool,
     /// Seed of the synthetic BioTac noise (and of the teacher's variation).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -150,6 +156,8 @@ pub struct LoopConfig {
     pub contact_rate_hz: f64,
     pub release_after: Option<f64>,
     pub grip_wait: f64,
+    /// Hold the hand at its start until the first ACTIVE command.
+    pub hold_hand: bool,
     pub seed: u64,
     /// Demonstration mode: the teacher's script settings.
     pub teacher: Option<handsync_sim::teacher::ScriptSettings>,
@@ -290,6 +298,7 @@ impl Args {
             contact_rate_hz: positive("contact-rate-hz", self.contact_rate_hz)?,
             release_after: (!self.hold_object).then_some(release_after),
             grip_wait: self.grip_wait,
+            hold_hand: self.hold_hand,
             seed: self.seed,
             teacher,
         })

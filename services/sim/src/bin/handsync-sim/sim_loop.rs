@@ -395,7 +395,12 @@ impl SimLoop {
                         .pose_kinematically(&frame.hand_q, &frame.object_in_palm)?;
                     self.teacher_frame = Some(frame);
                 }
-                None => self.plant.step()?,
+                None => {
+                    if self.cfg.hold_hand && !self.commanded {
+                        self.plant.hold_hand_at_start()?;
+                    }
+                    self.plant.step()?
+                }
             }
             self.publish_sensors();
         }
