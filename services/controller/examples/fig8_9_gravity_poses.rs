@@ -32,7 +32,9 @@
 //! Writes under `--out` (default `out/fig8_9/`): `fig9_rmse.csv` (one row per pose ×
 //! controller × replicate, mm, with κ at the end of the ready phase and the counters),
 //! `fig8_trace.csv` (per telemetry sample: mean fingertip error, index-finger κ),
-//! `fig9_rmse.png`, `fig8_kappa.png` (index κ over time, κ* dashed), `fig8_error.png`.
+//! `fig9_rmse.png`, `fig8_kappa.png` (index κ over time, κ* dashed), `fig8_error.png`;
+//! with `--joints-trace` also `fig8_joints.csv` (every joint state of the index finger: q, q̇
+//! and the applied τ, to see a finger chatter).
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -122,6 +124,8 @@ struct Opts {
     warm_start: bool,
     /// Output folder.
     out: PathBuf,
+    /// Also write every joint state of the index finger (`fig8_joints.csv`).
+    joints_trace: bool,
     /// More handsync-controller flags for the adaptive controllers (`--adaptive-args "…"`).
     adaptive_args: Vec<String>,
 }
@@ -178,11 +182,35 @@ struct Sample {
     kappa_index: [f64; 4],
 }
 
+/// The index finger's joints as the sim reports them (`--joints-trace`), every state.
+struct JointSample {
+    t: f64,
+    segment: usize,
+    q: [f64; 4],
+    qd: [f64; 4],
+    /// τ the sim applied.
+    tau: [f64; 4],
+}
+
+impl JointSample {
+    fn of(t: f64, segment: usize, st: &pb::JointState) -> Self {
+        let first4 = |v: &[f64]| std::array::from_fn(|j| v.get(j).copied().unwrap_or(f64::NAN));
+        Self {
+            t,
+            segment,
+            q: first4(&st.position),
+            qd: first4(&st.velocity),
+            tau: first4(&st.measured_torque),
+        }
+    }
+}
+
 struct Run {
     pose: &'static str,
     controller: &'static str,
     replicate: usize,
     samples: Vec<Sample>,
+    joints: Vec<JointSample>,
     /// Steady-state RMSE per axis (mm).
     rmse_mm: [f64; 3],
     /// Index-finger κ at the end of the ready phase.
@@ -271,6 +299,9 @@ async fn run_one(
             "hand",
             "--gravity",
             pose,
+            // Every replicate starts from rest: the hand does not fall while the controller
+            // waits for the first goal (a wait of varying length, so a varying start).
+            "--hold-hand",
         ])
         // Strict lockstep even on a loaded machine: wait for the answering command.
         .args(["--lockstep-timeout-ms", "1000"])
@@ -326,6 +357,7 @@ async fn run_one(
         .await?;
 
     let mut samples = Vec::new();
+    let mut joints_trace = opts.joints_trace.then(Vec::new);
     let mut counters = (0u64, 0u64);
     let mut sim_t = 0.0;
     // (segment index, its start in simulated time)
@@ -345,8 +377,12 @@ async fn run_one(
                     bail!("handsync-sim exited early ({s})");
                 }
                 m = states.recv() => {
-                    if let Some(h) = m.and_then(|(_, st)| st.header) {
+                    let Some((_, st)) = m else { continue };
+                    if let Some(h) = &st.header {
                         sim_t = h.stamp_ns as f64 * 1e-9;
+                    }
+                    if let (Some(w), Some((seg, t0))) = (joints_trace.as_mut(), current) {
+                        w.push(JointSample::of(sim_t - t0, seg, &st));
                     }
                 }
                 m = telemetry.recv() => {
@@ -446,6 +482,7 @@ async fn run_one(
         controller,
         replicate,
         samples,
+        joints: joints_trace.unwrap_or_default(),
         rmse_mm,
         kappa_ready,
         box_projections: counters.0,
@@ -467,6 +504,7 @@ async fn main() -> Result<()> {
         poses: list_flag(&args, "--poses", &POSES)?,
         controllers: list_flag(&args, "--controllers", &CONTROLLERS)?,
         warm_start: !args.iter().any(|a| a == "--cold-start"),
+        joints_trace: args.iter().any(|a| a == "--joints-trace"),
         adaptive_args: text_flag(&args, "--adaptive-args")?
             .map(|a| a.split_whitespace().map(String::from).collect())
             .unwrap_or_default(),
@@ -570,6 +608,32 @@ async fn main() -> Result<()> {
         }
     }
     w.flush()?;
+    if opts.joints_trace {
+        let mut w = csv::Writer::from_path(dir.join("fig8_joints.csv"))?;
+        let head = ["pose", "controller", "replicate", "t_s", "segment"].map(String::from);
+        let per_joint = ["q", "qd", "tau"]
+            .iter()
+            .flat_map(|n| (0..4).map(move |j| format!("{n}{j}")));
+        w.write_record(head.into_iter().chain(per_joint))?;
+        for r in &runs {
+            for s in &r.joints {
+                let fixed = [
+                    r.pose.to_string(),
+                    r.controller.to_string(),
+                    r.replicate.to_string(),
+                    format!("{:.4}", s.t),
+                    s.segment.to_string(),
+                ];
+                let values =
+                    s.q.iter()
+                        .chain(&s.qd)
+                        .chain(&s.tau)
+                        .map(|v| format!("{v:.5}"));
+                w.write_record(fixed.into_iter().chain(values))?;
+            }
+        }
+        w.flush()?;
+    }
 
     // Summary: mean ± sd over replicates.
     let mut summary = Vec::new();
