@@ -1,0 +1,82 @@
+//! handsync live in Foxglove: what the `handsync-foxglove` service serves over the Foxglove
+//! WebSocket protocol, as pure functions from handsync's protobuf messages to Foxglove's.
+//!
+//! Two kinds of channels ([`channels`]):
+//! - **pass-through**: handsync's own messages (joint state, controller telemetry, grasp plan,
+//!   object state, contacts, tactile frames), byte-compatible protobuf with the compiled
+//!   `FileDescriptorSet` as schema and the zenoh key as topic: the same topics and schemas an
+//!   MCAP file from `handsync record` holds, so one layout serves both.
+//! - **derived**: Foxglove's well-known schemas the 3-D panel renders: `/tf`
+//!   ([`foxglove::messages::FrameTransforms`]: palm → object, palm → each fingertip, built in
+//!   [`frames`]) and `/scene` ([`foxglove::messages::SceneUpdate`]: fingertip spheres, contact
+//!   normals as arrows, the object, the plan's attractors, built in [`scene`]).
+//!
+//! No zenoh, tokio or command line here: those are the binary's (feature `service`). A message
+//! the mapping refuses (a NaN, a missing field, an unknown finger) is a [`MapError`]; the
+//! service counts it and drops it.
+
+#![warn(missing_docs)]
+
+pub mod channels;
+mod error;
+pub mod frames;
+pub mod scene;
+mod throttle;
+
+pub use error::{MapError, MapResult};
+pub use throttle::Throttle;
+
+use handsync_proto::v1 as pb;
+
+/// The frame every handsync vector is expressed in unless a message names another: the palm.
+pub const PALM_FRAME: &str = "palm";
+/// The object's frame (child of the frame its [`pb::ObjectState`] names).
+pub const OBJECT_FRAME: &str = "object";
+
+/// The frame of one fingertip: `fingertip_index`, `fingertip_middle`, `fingertip_ring`,
+/// `fingertip_thumb`.
+pub fn fingertip_frame(finger: pb::Finger) -> String {
+    format!("fingertip_{}", handsync_bus::finger_chunk(finger))
+}
+
+/// A header stamp (nanoseconds, wall or sim clock) as a Foxglove timestamp; `None` when the
+/// header or its stamp is absent (Foxglove then uses the receive time).
+pub fn stamp(header: Option<&pb::Header>) -> Option<foxglove::messages::Timestamp> {
+    let ns = header?.stamp_ns;
+    if ns == 0 {
+        return None;
+    }
+    // u64 nanoseconds reach 2554 in seconds; a u32 second count ends in 2106.
+    let sec = u32::try_from(ns / 1_000_000_000).ok()?;
+    Some(foxglove::messages::Timestamp::new(
+        sec,
+        (ns % 1_000_000_000) as u32,
+    ))
+}
+
+/// The finger a wire value names, or [`MapError::UnknownFinger`].
+pub(crate) fn finger_of(value: i32, what: impl FnOnce() -> String) -> MapResult<pb::Finger> {
+    match pb::Finger::named(value) {
+        Some(f) if f != pb::Finger::Unspecified => Ok(f),
+        _ => Err(MapError::UnknownFinger {
+            what: what(),
+            value,
+        }),
+    }
+}
+
+/// A present, finite vector, or the error naming `what`.
+pub(crate) fn vec3(v: Option<&pb::Vec3>, what: impl Fn() -> String) -> MapResult<[f64; 3]> {
+    let v = v.ok_or_else(|| MapError::Missing { what: what() })?;
+    v.finite()
+        .ok_or_else(|| MapError::NonFinite { what: what() })
+}
+
+/// `frame`, or the palm when it is empty.
+pub(crate) fn frame_or_palm(frame: &str) -> String {
+    if frame.is_empty() {
+        PALM_FRAME.to_string()
+    } else {
+        frame.to_string()
+    }
+}
