@@ -11,6 +11,9 @@
 //!   [`frames`]) and `/scene` ([`foxglove::messages::SceneUpdate`]: fingertip spheres, contact
 //!   normals as arrows, the object, the plan's attractors, built in [`scene`]).
 //!
+//! [`mcap3d`] adds the derived channels to a recording from `handsync record`, so the layout's
+//! 3-D panel works on a file as it does live.
+//!
 //! No zenoh, tokio or command line here: those are the binary's (feature `service`). A message
 //! the mapping refuses (a NaN, a missing field, an unknown finger) is a [`MapError`]; the
 //! service counts it and drops it.
@@ -20,6 +23,7 @@
 pub mod channels;
 mod error;
 pub mod frames;
+pub mod mcap3d;
 pub mod scene;
 mod throttle;
 

@@ -10,7 +10,9 @@ use anyhow::Context as _;
 use clap::Parser;
 use handsync_bus::Node;
 use handsync_bus::cli::{BusArgs, MetricsArgs, init_logging, shutdown_signal};
+use std::io::BufWriter;
 use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -34,6 +36,43 @@ struct Cli {
     /// Instance name on the bus (default: fox-<pid>, so several can run at once).
     #[arg(long)]
     instance: Option<String>,
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Command {
+    /// Copies an MCAP file from `handsync record` with `/tf` and `/scene` added (no bus), so
+    /// the layout's 3-D panel works on the file too.
+    Mcap {
+        /// The recording.
+        input: PathBuf,
+        /// The copy with the 3-D scene (must not exist).
+        output: PathBuf,
+    },
+}
+
+/// `handsync-foxglove mcap IN OUT`.
+fn add_scene(input: &Path, output: &Path) -> anyhow::Result<()> {
+    let bytes = std::fs::read(input).with_context(|| format!("reading {}", input.display()))?;
+    let file = std::fs::File::create_new(output)
+        .with_context(|| format!("creating {} (it must not exist)", output.display()))?;
+    let (stats, out) = handsync_foxglove::mcap3d::add_scene(&bytes, BufWriter::new(file))
+        .with_context(|| format!("converting {}", input.display()))?;
+    let file = out
+        .into_inner()
+        .map_err(|e| anyhow::anyhow!("flushing {}: {}", output.display(), e.error()))?;
+    file.sync_all()?;
+    println!(
+        "{}: {} messages copied, {} /tf and {} /scene added ({} undecodable, {} refused by the mapping)",
+        output.display(),
+        stats.copied,
+        stats.tf,
+        stats.scene,
+        stats.undecodable,
+        stats.refused
+    );
+    Ok(())
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
@@ -42,6 +81,9 @@ async fn main() -> anyhow::Result<()> {
     // Installed first: a SIGTERM during start-up still gets the clean stop.
     let shutdown = shutdown_signal();
     let cli = Cli::parse();
+    if let Some(Command::Mcap { input, output }) = &cli.command {
+        return add_scene(input, output);
+    }
     if !(0.1..=1000.0).contains(&cli.scene_hz) {
         anyhow::bail!("--scene-hz {} is outside [0.1, 1000]", cli.scene_hz);
     }
