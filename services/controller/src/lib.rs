@@ -72,7 +72,7 @@ pub use realtime::{
     BusEnds, CallbackLoop, RtThread, SlotIo, ThreadSetup, TryExclusive, configure_current_thread,
     instant_ns, loop_slots, now_ns, sleep_until,
 };
-pub use regulation::pinv::DampedLeastSquares;
+pub use regulation::pinv::{DEFAULT_POSTURE_GAIN, DampedLeastSquares};
 pub use regulation::qp::{QpRegulation, QpWeights};
 pub use regulation::qp_condensed::CondensedQpRegulation;
 pub use regulation::{RegulationInput, RegulationOutput, RegulationStatus};

@@ -12,10 +12,10 @@ use std::cell::Cell;
 use std::sync::Arc;
 
 use handsync_controller::{
-    AdaptiveFinger, AnyFingerController, CallbackLoop, ControlLoop, CoupledDs, HandConfig,
-    HandController, HandFinger, IkPath, JointVector, LoopConfig, LoopMode, LoopTelemetry,
-    NoGravity, ObjectSample, PassiveDsFinger, PassiveDsParams, PlanFeed, QpWeights, RtThread,
-    StateSample, Trigger, loop_slots, now_ns,
+    AdaptiveFinger, AnyFingerController, CallbackLoop, ControlLoop, CoupledDs, DampedLeastSquares,
+    HandConfig, HandController, HandFinger, IkPath, JointVector, LoopConfig, LoopMode,
+    LoopTelemetry, NoGravity, ObjectSample, PassiveDsFinger, PassiveDsParams, PlanFeed, QpWeights,
+    RtThread, StateSample, Trigger, loop_slots, now_ns,
 };
 use handsync_hand::{Finger, HandModel};
 
@@ -199,9 +199,14 @@ fn slow_adaptive(ik: IkPath) -> AdaptiveFinger {
     AdaptiveFinger::new(law, ik)
 }
 
+/// The pinv path with its posture term on (`--posture-gain 1`): the term's null-space
+/// arithmetic runs every cycle too.
 fn pinv_fingers() -> [AnyFingerController; 4] {
     std::array::from_fn(|_| {
-        AnyFingerController::Adaptive(slow_adaptive(IkPath::PseudoInverse(Default::default())))
+        let ik = DampedLeastSquares::default()
+            .with_posture_gain(1.0)
+            .unwrap();
+        AnyFingerController::Adaptive(slow_adaptive(IkPath::PseudoInverse(ik)))
     })
 }
 

@@ -196,3 +196,60 @@ fn qp_rejects_bad_weights() {
     }
     assert!(QpRegulation::new(&model, QpWeights::default(), 0.0).is_err());
 }
+
+/// The pinv path's posture term (Eq. 23's w₂ term in J's null space) leaves the task
+/// velocity of damped least squares as it was and draws a hyperextended distal joint back:
+/// the index as Fig. 8's pose x left it, medial 0.86 rad and distal −0.26 rad (past its
+/// −0.227 limit), asked to hold its fingertip still; and, inside the limits, asked to move.
+#[test]
+fn the_posture_term_moves_the_joints_but_not_the_fingertip() {
+    let model = ReferenceModel::default();
+    let chain = SpatialChain::new(TaskVector::zeros());
+    let limits = chain.joint_limits();
+    let solve = |q: &JointVector, xd: &TaskVector, k: f64| {
+        let jac = chain.jacobian(q);
+        let input = RegulationInput {
+            q,
+            jacobian: &jac,
+            x_dot_desired: xd,
+            joint_limits: &limits,
+            dt: DT,
+        };
+        let out = DampedLeastSquares::default()
+            .with_posture_gain(k)
+            .unwrap()
+            .solve(&model, &input);
+        out.zeta_desired.fixed_rows::<4>(4).into_owned()
+    };
+    let hyperextended = JointVector::new(0.03, -0.11, 0.86, -0.26);
+    let inside = JointVector::new(0.03, 0.3, 0.86, 0.1);
+    for (q, xd) in [
+        (hyperextended, TaskVector::zeros()),
+        (inside, TaskVector::new(0.02, -0.01, 0.03)),
+    ] {
+        let jac = chain.jacobian(&q);
+        let (plain, postured) = (solve(&q, &xd, 0.0), solve(&q, &xd, 1.0));
+        let extra = postured - plain;
+        assert!(
+            (jac * extra).norm() < 1e-9,
+            "the fingertip moves by {}",
+            jac * extra
+        );
+        assert!(extra[3] > 0.05, "distal joint drawn up: {extra}");
+        assert!(extra[2] < 0.0, "medial joint gives way: {extra}");
+    }
+    assert_eq!(
+        DampedLeastSquares::default().posture_gain(),
+        handsync_controller::DEFAULT_POSTURE_GAIN
+    );
+    assert!(
+        DampedLeastSquares::default()
+            .with_posture_gain(-1.0)
+            .is_err()
+    );
+    assert!(
+        DampedLeastSquares::default()
+            .with_posture_gain(f64::NAN)
+            .is_err()
+    );
+}

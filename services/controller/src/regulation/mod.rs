@@ -1,6 +1,7 @@
 //! Appendix B-A: the regulation signal r and the desired joint state ζ^d from ẋ^d.
 
 pub mod pinv;
+pub mod posture;
 pub mod qp;
 pub mod qp_condensed;
 

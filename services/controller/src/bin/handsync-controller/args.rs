@@ -96,6 +96,10 @@ pub struct Args {
     /// IK path of the adaptive controller.
     #[arg(long, value_enum, default_value = "pinv")]
     pub ik: IkArg,
+    /// k (1/s) of the pinv IK's posture term in the fingertip Jacobian's null space (Eq. 23's
+    /// w₂ term: joints drawn to the middle of their ranges); 0, the default, turns it off.
+    #[arg(long, env = "HANDSYNC_POSTURE_GAIN", default_value_t = handsync_controller::DEFAULT_POSTURE_GAIN)]
+    pub posture_gain: f64,
     /// What releases a cycle.
     #[arg(long, value_enum, default_value = "state", env = "HANDSYNC_TRIGGER")]
     pub trigger: TriggerArg,

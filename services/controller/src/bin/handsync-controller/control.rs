@@ -6,8 +6,8 @@ use std::sync::Arc;
 use anyhow::Context;
 use handsync_controller::{
     AdaptationParams, AdaptiveFinger, AdaptiveGains, AdaptiveLaw, AnyFingerController, ControlLoop,
-    CoupledDs, HAND_JOINTS, HandConfig, HandController, HandFinger, IkPath, LoopConfig, NoGravity,
-    PassiveDsFinger, PassiveDsParams, QpWeights, ReferenceModel,
+    CoupledDs, DampedLeastSquares, HAND_JOINTS, HandConfig, HandController, HandFinger, IkPath,
+    LoopConfig, NoGravity, PassiveDsFinger, PassiveDsParams, QpWeights, ReferenceModel,
 };
 use handsync_hand::{Finger, HandModel};
 
@@ -41,7 +41,9 @@ pub fn build_loop(
         fingers.push(match args.controller {
             ControllerArg::Adaptive => {
                 let ik = match args.ik {
-                    IkArg::Pinv => IkPath::PseudoInverse(Default::default()),
+                    IkArg::Pinv => IkPath::PseudoInverse(
+                        DampedLeastSquares::default().with_posture_gain(args.posture_gain)?,
+                    ),
                     IkArg::Qp => IkPath::condensed_qp(QpWeights::default(), dt)?,
                 };
                 let mut params = AdaptationParams {
