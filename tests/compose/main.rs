@@ -7,8 +7,10 @@
 //!    and ACTIVE torque commands flow, and the dashboard (monitor container) serves them live;
 //! 3. the grasp container is stopped mid-grasp: its liveliness goes, plans stop, and the
 //!    controller stays ACTIVE on the last plan; started again, it rejoins and plans flow again;
-//! 4. the sim container is stopped: the controller's telemetry and commands go to SAFE_STOP;
-//! 5. everything comes down (also on failure). A failed step prints the logs of the services
+//! 4. faults mid-grasp (`faults.rs`): tactile killed, the planner cut from the network, the
+//!    router restarted; each with what the stack must do and its figures printed;
+//! 5. the sim container is stopped: the controller's telemetry and commands go to SAFE_STOP;
+//! 6. everything comes down (also on failure). A failed step prints the logs of the services
 //!    it concerns and the router's.
 //!
 //! Ignored in `cargo test`: it needs a Docker engine and the images; `make compose-test`
@@ -18,6 +20,7 @@
 //! The quality of the grasp itself (contacts made, object held) is printed, not asserted: the
 //! controller's tuning is tracked separately (services/controller/tests/sim_e2e.rs).
 
+mod faults;
 mod observer;
 mod stack;
 
@@ -231,7 +234,27 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
         obs.summary()
     );
 
-    // 4. The plant stops: the controller goes to SAFE_STOP.
+    // 4. Faults mid-grasp (issue 17, item 8).
+    let r = step(&stack, "kill tactile", &["tactile", "controller"], async {
+        faults::tactile_killed(&stack, &obs).await
+    })
+    .await;
+    eprintln!("compose test: {r}");
+    let r = step(
+        &stack,
+        "cut grasp from the network",
+        &["grasp", "controller"],
+        async { faults::planner_cut_from_the_network(&stack, &obs).await },
+    )
+    .await;
+    eprintln!("compose test: {r}");
+    let r = step(&stack, "restart the router", SERVICES, async {
+        faults::router_restarted(&stack, &obs).await
+    })
+    .await;
+    eprintln!("compose test: {r}");
+
+    // 5. The plant stops: the controller goes to SAFE_STOP.
     let safe_before = obs
         .seen
         .lock()
@@ -328,7 +351,7 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
     }
     eprintln!("compose test: final: {}", obs.summary());
 
-    // 5. Down.
+    // 6. Down.
     obs.close().await;
     let t_down = Instant::now();
     stack.down();

@@ -72,6 +72,11 @@ impl Stack {
         }
     }
 
+    /// The compose project name (its network is `<project>_default`).
+    pub fn project(&self) -> &str {
+        &self.project
+    }
+
     /// The dashboard's address as seen from the host.
     pub fn monitor_addr(&self) -> String {
         format!("127.0.0.1:{}", self.monitor_port)
