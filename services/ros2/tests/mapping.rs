@@ -1,0 +1,204 @@
+//! The joint mapping: the documented table, by name in any order, refusals.
+
+use handsync_proto::v1 as pb;
+use handsync_ros2::msgs::{Float64MultiArray, JointState, Time};
+use handsync_ros2::{FingerOrder, JointMap, MapError, topic_key};
+
+/// handsync joint `i` carries `i + offset` so that a misplaced value is visible.
+fn values(offset: f64) -> Vec<f64> {
+    (0..16).map(|i| i as f64 + offset).collect()
+}
+
+#[test]
+fn thumb_first_table() {
+    let m = JointMap::new("", FingerOrder::ThumbFirst).unwrap();
+    // handsync: index 0–3, middle 4–7, ring 8–11, thumb 12–15.
+    assert_eq!(m.ros_name(0), Some("joint10"));
+    assert_eq!(m.ros_name(3), Some("joint13"));
+    assert_eq!(m.ros_name(4), Some("joint20"));
+    assert_eq!(m.ros_name(8), Some("joint30"));
+    assert_eq!(m.ros_name(11), Some("joint33"));
+    assert_eq!(m.ros_name(12), Some("joint00"));
+    assert_eq!(m.ros_name(15), Some("joint03"));
+    assert_eq!(m.ros_name(16), None);
+    let want: Vec<String> = (0..4)
+        .flat_map(|f| (0..4).map(move |j| format!("joint{f}{j}")))
+        .collect();
+    assert_eq!(m.command_joints(), want);
+}
+
+#[test]
+fn index_first_table_with_prefix() {
+    let m = JointMap::new("ah_", FingerOrder::IndexFirst).unwrap();
+    assert_eq!(m.ros_name(0), Some("ah_joint00"));
+    assert_eq!(m.ros_name(12), Some("ah_joint30"));
+    assert_eq!(m.index_of("ah_joint21"), Some(9));
+    assert_eq!(m.index_of("joint21"), None);
+    assert!(JointMap::new("bad prefix", FingerOrder::ThumbFirst).is_err());
+}
+
+/// A ROS JointState with the joints in `names` order, each value `base + handsync index`.
+fn ros_state(m: &JointMap, order: &[usize]) -> JointState {
+    let name: Vec<String> = order
+        .iter()
+        .map(|&i| m.ros_name(i).unwrap().to_string())
+        .collect();
+    let pick = |off: f64| order.iter().map(|&i| i as f64 + off).collect();
+    JointState {
+        header: Default::default(),
+        name,
+        position: pick(0.0),
+        velocity: pick(100.0),
+        effort: pick(200.0),
+    }
+}
+
+#[test]
+fn joint_state_is_mapped_by_name_in_any_order() {
+    let m = JointMap::new("left_", FingerOrder::ThumbFirst).unwrap();
+    // Sorted by ROS name (thumb first, as joint_state_broadcaster usually lists them), and
+    // reversed, and shuffled.
+    let sorted: Vec<usize> = (12..16).chain(0..12).collect();
+    let reversed: Vec<usize> = (0..16).rev().collect();
+    let shuffled = vec![5, 12, 0, 9, 15, 3, 7, 1, 14, 10, 2, 13, 8, 6, 11, 4];
+    for order in [sorted, reversed, shuffled] {
+        let mut js = ros_state(&m, &order);
+        js.header.stamp = Time { sec: 3, nanosec: 4 };
+        let out = m.joint_state_from_ros(&js).unwrap();
+        assert_eq!(out.position, values(0.0), "order {order:?}");
+        assert_eq!(out.velocity, values(100.0));
+        assert_eq!(out.measured_torque, values(200.0));
+        assert_eq!(out.header.unwrap().stamp_ns, 3_000_000_004);
+    }
+}
+
+#[test]
+fn effort_is_optional_position_and_velocity_are_not() {
+    let m = JointMap::new("", FingerOrder::ThumbFirst).unwrap();
+    let all: Vec<usize> = (0..16).collect();
+    let mut js = ros_state(&m, &all);
+    js.effort.clear();
+    assert!(
+        m.joint_state_from_ros(&js)
+            .unwrap()
+            .measured_torque
+            .is_empty()
+    );
+    js.velocity.clear();
+    assert_eq!(
+        m.joint_state_from_ros(&js),
+        Err(MapError::WrongSize {
+            what: "velocity",
+            got: 0,
+            expected: 16
+        })
+    );
+}
+
+#[test]
+fn bad_joint_states_are_refused() {
+    let m = JointMap::new("", FingerOrder::ThumbFirst).unwrap();
+    let all: Vec<usize> = (0..16).collect();
+    let good = ros_state(&m, &all);
+
+    let mut js = good.clone();
+    js.position[7] = f64::NAN;
+    assert!(matches!(
+        m.joint_state_from_ros(&js),
+        Err(MapError::NonFinite {
+            what: "position",
+            index: 7,
+            ..
+        })
+    ));
+    let mut js = good.clone();
+    js.effort[0] = f64::INFINITY;
+    assert!(matches!(
+        m.joint_state_from_ros(&js),
+        Err(MapError::NonFinite { what: "effort", .. })
+    ));
+    let mut js = good.clone();
+    js.name[3] = "wrist".into();
+    assert!(matches!(
+        m.joint_state_from_ros(&js),
+        Err(MapError::UnknownJoint { .. })
+    ));
+    let mut js = good.clone();
+    js.name[3] = js.name[4].clone();
+    assert!(matches!(
+        m.joint_state_from_ros(&js),
+        Err(MapError::DuplicateJoint(_))
+    ));
+    let mut js = good.clone();
+    js.name.pop();
+    assert!(matches!(
+        m.joint_state_from_ros(&js),
+        Err(MapError::WrongSize { what: "name", .. })
+    ));
+    let mut js = good;
+    js.position.pop();
+    assert!(matches!(
+        m.joint_state_from_ros(&js),
+        Err(MapError::WrongSize {
+            what: "position",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn command_goes_out_in_the_controller_order() {
+    let m = JointMap::new("", FingerOrder::ThumbFirst).unwrap();
+    let cmd = pb::TorqueCommand {
+        torque: values(0.0),
+        ..Default::default()
+    };
+    let out = m.command_to_ros(&cmd).unwrap();
+    // joint00..03 are the thumb (handsync 12..15), then index 0..3, middle, ring.
+    let want: Vec<f64> = (12..16).chain(0..12).map(|i| i as f64).collect();
+    assert_eq!(out.data, want);
+    assert!(out.dim.is_empty());
+    assert_eq!(m.command_from_ros(&out).unwrap(), values(0.0));
+
+    // A controller whose `joints` list another order.
+    let joints: Vec<String> = (0..16)
+        .rev()
+        .map(|i| m.ros_name(i).unwrap().to_string())
+        .collect();
+    let m2 = m.clone().with_command_joints(&joints).unwrap();
+    let out = m2.command_to_ros(&cmd).unwrap();
+    assert_eq!(
+        out.data,
+        (0..16).rev().map(|i| i as f64).collect::<Vec<_>>()
+    );
+    assert!(m.clone().with_command_joints(&joints[..15]).is_err());
+
+    let mut bad = cmd.clone();
+    bad.torque[2] = f64::NAN;
+    assert!(m.command_to_ros(&bad).is_err());
+    bad.torque = vec![0.0; 15];
+    assert!(m.command_to_ros(&bad).is_err());
+    assert!(
+        m.command_from_ros(&Float64MultiArray {
+            data: vec![0.0; 3],
+            ..Default::default()
+        })
+        .is_err()
+    );
+}
+
+#[test]
+fn topic_keys_follow_the_bridge() {
+    assert_eq!(topic_key("/", "/joint_states").unwrap(), "joint_states");
+    assert_eq!(topic_key("", "/joint_states").unwrap(), "joint_states");
+    assert_eq!(
+        topic_key("/bot1", "/allegro_hand_effort_controller/commands").unwrap(),
+        "bot1/allegro_hand_effort_controller/commands"
+    );
+    assert!(topic_key("/", "/joint states").is_err());
+    assert!(topic_key("/", "/a/*").is_err());
+    assert_eq!(
+        handsync_ros2::commands_topic("my_ctrl").unwrap(),
+        "/my_ctrl/commands"
+    );
+}
