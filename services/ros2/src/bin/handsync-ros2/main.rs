@@ -1,0 +1,258 @@
+//! `handsync-ros2`: handsync ↔ a ROS 2 Allegro hand through zenoh-plugin-ros2dds.
+//!
+//! - ROS `/joint_states` (`sensor_msgs/msg/JointState`, CDR, on the zenoh key the bridge
+//!   routes it to) → `handsync/<hand>/joints/state` (`pb::JointState`, joints mapped by name);
+//! - `handsync/<hand>/joints/command` (`pb::TorqueCommand`) → ROS `/<controller>/commands`
+//!   (`std_msgs/msg/Float64MultiArray`, CDR, in the controller's joint order);
+//! - no command for `--command-timeout-ms` → one zero-torque command to the controller (an
+//!   effort controller holds its last command forever; this stops a hand whose controller
+//!   died or whose bus dropped).
+//!
+//! A payload that does not decode or a message the mapping refuses is counted
+//! (`handsync_ros2_refused_total{direction}`), logged at most once a second and dropped. See
+//! services/ros2/README.md.
+
+use anyhow::Context as _;
+use clap::Parser;
+use handsync_bus::cli::{BusArgs, MetricsArgs, init_logging, shutdown_signal};
+use handsync_bus::metrics::Counter;
+use handsync_bus::{Node, Qos};
+use handsync_proto::v1 as pb;
+use handsync_ros2::msgs::{self, RosMessage as _};
+use handsync_ros2::{FingerOrder, JointMap, MapError};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use zenoh::Wait as _;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "handsync-ros2",
+    about = "Maps handsync's joint state and torque commands to an Allegro hand's ROS 2 topics through zenoh-plugin-ros2dds"
+)]
+struct Cli {
+    #[command(flatten)]
+    bus: BusArgs,
+    #[command(flatten)]
+    metrics: MetricsArgs,
+    /// The `effort_controllers/JointGroupEffortController` taking the torques: commands go to
+    /// `/<name>/commands`.
+    #[arg(long, default_value = handsync_ros2::DEFAULT_CONTROLLER)]
+    controller_name: String,
+    /// Prefix of the ROS joint names (`<prefix>joint00` … `<prefix>joint33`), e.g. `ah_` for
+    /// allegro_hand_ros2's V4 description or its `device_prefix`.
+    #[arg(long, default_value = "")]
+    joint_prefix: String,
+    /// Which finger `joint0J` is: `thumb-first` (allegro_hand_ros2: thumb, index, middle,
+    /// ring) or `index-first` (index, middle, ring, thumb).
+    #[arg(long, default_value = "thumb-first")]
+    finger_order: FingerOrder,
+    /// The controller's `joints` parameter, comma-separated, when it does not list them
+    /// sorted (`joint00,joint01,…,joint33`, the default).
+    #[arg(long, value_delimiter = ',')]
+    command_joints: Vec<String>,
+    /// The bridge's ROS namespace (its `namespace` setting; `/` for none): zenoh keys are
+    /// prefixed by it.
+    #[arg(long, default_value = "/")]
+    ros_namespace: String,
+    /// The ROS topic of the joint states.
+    #[arg(long, default_value = handsync_ros2::JOINT_STATES_TOPIC)]
+    joint_states_topic: String,
+    /// Without a handsync command for this long, one zero-torque command goes to the
+    /// controller (0: never).
+    #[arg(long, default_value_t = 100)]
+    command_timeout_ms: u64,
+    /// Instance name on the bus (default: the hand's name).
+    #[arg(long)]
+    instance: Option<String>,
+}
+
+/// Refusals of one direction: counted, logged at most once a second with the count since.
+struct Refusals {
+    direction: &'static str,
+    counter: Counter,
+    last_log: Mutex<(Option<Instant>, u64)>,
+}
+
+impl Refusals {
+    fn new(node: &Node, direction: &'static str) -> anyhow::Result<Self> {
+        let counter = node.metrics().counter_with(
+            "handsync_ros2_refused_total",
+            "Messages handsync-ros2 dropped: undecodable CDR, unknown joints, wrong sizes, NaN",
+            &[("direction", direction)],
+        )?;
+        Ok(Self {
+            direction,
+            counter,
+            last_log: Mutex::new((None, 0)),
+        })
+    }
+
+    fn on(&self, e: &dyn std::fmt::Display) {
+        self.counter.inc();
+        let Ok(mut g) = self.last_log.lock() else {
+            return;
+        };
+        let now = Instant::now();
+        g.1 += 1;
+        if g.0
+            .is_none_or(|t| now.duration_since(t) >= Duration::from_secs(1))
+        {
+            tracing::warn!(
+                direction = self.direction,
+                refused = g.1,
+                "dropped: {e} (and any others since the last warning)"
+            );
+            *g = (Some(now), 0);
+        }
+    }
+}
+
+/// The ROS-side publisher of effort commands and the time of the last handsync command.
+struct CommandOut {
+    publisher: zenoh::pubsub::Publisher<'static>,
+    last: Mutex<Option<Instant>>,
+    zeroed: std::sync::atomic::AtomicBool,
+}
+
+impl CommandOut {
+    fn send(&self, m: &msgs::Float64MultiArray) -> zenoh::Result<()> {
+        self.publisher.put(m.to_cdr()).wait()
+    }
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() -> anyhow::Result<()> {
+    init_logging();
+    let shutdown = shutdown_signal();
+    let cli = Cli::parse();
+    let config = cli.bus.resolve()?;
+    let instance = cli.instance.clone().unwrap_or_else(|| config.hand.clone());
+
+    let mut map = JointMap::new(&cli.joint_prefix, cli.finger_order)?;
+    if !cli.command_joints.is_empty() {
+        map = map
+            .with_command_joints(&cli.command_joints)
+            .context("--command-joints")?;
+    }
+    let map = Arc::new(map);
+    let state_key = handsync_ros2::topic_key(&cli.ros_namespace, &cli.joint_states_topic)?;
+    let command_topic = handsync_ros2::commands_topic(&cli.controller_name)?;
+    let command_key = handsync_ros2::topic_key(&cli.ros_namespace, &command_topic)?;
+
+    let node = Node::start(&config, "ros2", &instance).await?;
+    let _metrics = cli.metrics.serve(&node).await?;
+    let keys = node.keys().clone();
+
+    // ROS → handsync: joint states.
+    let states = Arc::new(
+        node.publisher::<pb::JointState>(&keys.joints_state(), Qos::Control)
+            .await?,
+    );
+    let state_refusals = Refusals::new(&node, "from_ros")?;
+    let m = map.clone();
+    let out = states.clone();
+    let _state_sub = node
+        .session()
+        .declare_subscriber(state_key.clone())
+        .callback(move |sample| {
+            let bytes = sample.payload().to_bytes();
+            let mapped = msgs::JointState::from_cdr(&bytes)
+                .map_err(|source| MapError::Cdr {
+                    ty: msgs::JointState::ROS_TYPE,
+                    source,
+                })
+                .and_then(|js| m.joint_state_from_ros(&js));
+            match mapped {
+                Ok(js) => {
+                    if let Err(e) = out.put_wait(js) {
+                        tracing::warn!("publishing the joint state: {e}");
+                    }
+                }
+                Err(e) => state_refusals.on(&e),
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to {state_key}: {e}"))?;
+
+    // handsync → ROS: torque commands.
+    let publisher = node
+        .session()
+        .declare_publisher(command_key.clone())
+        .encoding(zenoh::bytes::Encoding::APPLICATION_CDR)
+        .congestion_control(zenoh::qos::CongestionControl::Drop)
+        .priority(zenoh::qos::Priority::RealTime)
+        .express(true)
+        .await
+        .map_err(|e| anyhow::anyhow!("declaring the publisher on {command_key}: {e}"))?;
+    let commands = Arc::new(CommandOut {
+        publisher,
+        last: Mutex::new(None),
+        zeroed: std::sync::atomic::AtomicBool::new(false),
+    });
+    let command_refusals = Refusals::new(&node, "to_ros")?;
+    let m = map.clone();
+    let c = commands.clone();
+    let _command_sub = node
+        .subscribe::<pb::TorqueCommand, _>(&keys.joints_command(), move |cmd, _| {
+            match m.command_to_ros(&cmd) {
+                Ok(out) => {
+                    if let Err(e) = c.send(&out) {
+                        tracing::warn!("publishing the effort command: {e}");
+                        return;
+                    }
+                    if let Ok(mut last) = c.last.lock() {
+                        *last = Some(Instant::now());
+                    }
+                    c.zeroed.store(false, std::sync::atomic::Ordering::Relaxed);
+                }
+                Err(e) => command_refusals.on(&e),
+            }
+        })
+        .await?;
+
+    // The command watchdog: a stale command is replaced by zero torque, once.
+    let watchdog = (cli.command_timeout_ms > 0).then(|| {
+        let timeout = Duration::from_millis(cli.command_timeout_ms);
+        let c = commands.clone();
+        tokio::spawn(async move {
+            let mut tick = tokio::time::interval((timeout / 4).max(Duration::from_millis(1)));
+            loop {
+                tick.tick().await;
+                let stale = c
+                    .last
+                    .lock()
+                    .ok()
+                    .and_then(|l| *l)
+                    .is_some_and(|t| t.elapsed() >= timeout);
+                if stale && !c.zeroed.swap(true, std::sync::atomic::Ordering::Relaxed) {
+                    let zero = msgs::Float64MultiArray {
+                        data: vec![0.0; handsync_ros2::mapping::NUM_JOINTS],
+                        ..Default::default()
+                    };
+                    match c.send(&zero) {
+                        Ok(()) => tracing::warn!(
+                            "no torque command for {} ms: zero torque sent to the controller",
+                            timeout.as_millis()
+                        ),
+                        Err(e) => tracing::warn!("sending zero torque: {e}"),
+                    }
+                }
+            }
+        })
+    });
+
+    println!(
+        "handsync ros2: hand {}: ROS {} (zenoh key {state_key}) → {}; {} → ROS {command_topic} (zenoh key {command_key}); joints {}",
+        config.hand,
+        cli.joint_states_topic,
+        keys.joints_state(),
+        keys.joints_command(),
+        map.command_joints().join(",")
+    );
+    shutdown.await;
+    if let Some(w) = watchdog {
+        w.abort();
+    }
+    node.stop().await?;
+    Ok(())
+}
