@@ -95,6 +95,12 @@ pub enum MapError {
         /// The value.
         value: f64,
     },
+    /// A field the mapping needs is absent.
+    #[error("{0} is missing")]
+    Missing(&'static str),
+    /// A finger value outside index, middle, ring, thumb.
+    #[error("finger {0} is not index, middle, ring or thumb")]
+    UnknownFinger(i32),
     /// A configuration value (a joint prefix, a topic name) that cannot be used.
     #[error("{0}")]
     Config(String),

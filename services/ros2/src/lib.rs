@@ -9,6 +9,7 @@
 //! - [`msgs`]: the ROS 2 messages handsync exchanges (`sensor_msgs/msg/JointState`,
 //!   `std_msgs/msg/Float64MultiArray`, `geometry_msgs/msg/WrenchStamped`,
 //!   `tf2_msgs/msg/TFMessage`);
+//! - [`frames`]: handsync's contacts as `WrenchStamped`, its object and fingertips as `/tf`;
 //! - [`mapping`]: Allegro joint names (`joint00` … `joint33`, optional prefix) ↔ handsync's
 //!   joint order, by name.
 //!
@@ -20,6 +21,7 @@
 
 pub mod cdr;
 mod error;
+pub mod frames;
 pub mod mapping;
 pub mod msgs;
 
@@ -66,4 +68,19 @@ pub fn topic_key(namespace: &str, topic: &str) -> Result<String, MapError> {
     }
     check_ros_name(namespace, "namespace")?;
     Ok(format!("{ns}/{topic}"))
+}
+
+/// The ROS topic of the transforms ([`frames`]).
+pub const TF_TOPIC: &str = "/tf";
+
+/// The ROS topic of one finger's contact wrench:
+/// `/handsync_ros2/<hand>/contact/<finger>/wrench`. Not `/handsync/...`: its zenoh key would
+/// fall under handsync's own `handsync/<hand>/**`, where every payload is handsync protobuf.
+pub fn wrench_topic(hand: &str, finger: handsync_proto::v1::Finger) -> Result<String, MapError> {
+    let topic = format!(
+        "/handsync_ros2/{hand}/contact/{}/wrench",
+        handsync_bus::finger_chunk(finger)
+    );
+    check_ros_name(&topic, "topic")?;
+    Ok(topic)
 }

@@ -7,7 +7,9 @@
 use handsync_bus::Keys;
 use handsync_bus::testing::{ServiceProcess, listening_peer, within};
 use handsync_proto::v1 as pb;
-use handsync_ros2::msgs::{Float64MultiArray, Header, JointState, RosMessage as _, Time};
+use handsync_ros2::msgs::{
+    Float64MultiArray, Header, JointState, RosMessage as _, TfMessage, Time, WrenchStamped,
+};
 use handsync_ros2::{FingerOrder, JointMap};
 use prost::Message as _;
 use std::time::Duration;
@@ -43,16 +45,41 @@ fn shuffled_state(map: &JointMap) -> JointState {
     }
 }
 
-async fn run(setup: Setup<'_>, check_watchdog: bool) {
+/// The service for hand `left`, instance `t`, with `args`, alive on a fresh loopback bus.
+async fn start(args: &[&str]) -> (zenoh::Session, Keys, ServiceProcess) {
     let (session, endpoint) = listening_peer().await.unwrap();
     let keys = Keys::new("left").unwrap();
     let mut cmd = ServiceProcess::command(env!("CARGO_BIN_EXE_handsync-ros2"));
     cmd.args(["--connect", &endpoint, "--hand", "left", "--instance", "t"])
-        .args(setup.args);
+        .args(args);
     let mut svc = ServiceProcess::spawn(&mut cmd).unwrap();
     svc.wait_alive(&session, &keys, "ros2", "t", LIMIT)
         .await
         .unwrap();
+    (session, keys, svc)
+}
+
+/// Publishes `payload` on `key` every 100 ms until `sub` receives a sample; its payload.
+async fn put_until_received(
+    session: &zenoh::Session,
+    key: &str,
+    payload: Vec<u8>,
+    sub: &zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+) -> Vec<u8> {
+    within(LIMIT, async {
+        loop {
+            session.put(key, payload.clone()).await.unwrap();
+            if let Ok(Ok(s)) = within(Duration::from_millis(100), sub.recv_async()).await {
+                break s.payload().to_bytes().to_vec();
+            }
+        }
+    })
+    .await
+    .unwrap()
+}
+
+async fn run(setup: Setup<'_>, check_watchdog: bool) {
+    let (session, keys, mut svc) = start(setup.args).await;
 
     // ROS → handsync.
     let states = session
@@ -187,4 +214,82 @@ async fn prefix_namespace_controller_finger_order_and_joint_order_options() {
         false,
     )
     .await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn contacts_object_and_fingertips_go_out_as_wrench_and_tf() {
+    let (session, keys, mut svc) = start(&["--command-timeout-ms", "0"]).await;
+    let wrench = session
+        .declare_subscriber("handsync_ros2/left/contact/index/wrench")
+        .await
+        .unwrap();
+    let tf = session.declare_subscriber("tf").await.unwrap();
+
+    let contact = pb::ContactFrame {
+        finger: pb::Finger::Index as i32,
+        status: pb::ContactStatus::InContact as i32,
+        point: Some([0.01, 0.05, 0.1].into()),
+        normal: Some([0.0, 0.6, 0.8].into()),
+        frame: "palm".into(),
+        force: 2.5,
+        ..Default::default()
+    };
+    let w = put_until_received(
+        &session,
+        &keys.contact(pb::Finger::Index),
+        contact.encode_to_vec(),
+        &wrench,
+    )
+    .await;
+    let w = WrenchStamped::from_cdr(&w).unwrap();
+    assert_eq!(w.header.frame_id, "palm");
+    assert!(
+        (w.force.y - 1.5).abs() < 1e-12 && (w.force.z - 2.0).abs() < 1e-12,
+        "{w:?}"
+    );
+    assert_eq!(w.force.x, 0.0);
+
+    // The object: wait for its transform among the contact ones on /tf.
+    let object = pb::ObjectState {
+        name: "cuboid".into(),
+        position: Some([0.0, 0.06, 0.09].into()),
+        orientation: Some(pb::Quat::IDENTITY),
+        frame: "palm".into(),
+        ..Default::default()
+    }
+    .encode_to_vec();
+    let t = within(LIMIT, async {
+        loop {
+            session
+                .put(keys.object_state(), object.clone())
+                .await
+                .unwrap();
+            if let Ok(Ok(s)) = within(Duration::from_millis(100), tf.recv_async()).await {
+                let m = TfMessage::from_cdr(&s.payload().to_bytes()).unwrap();
+                if let Some(t) = m
+                    .transforms
+                    .into_iter()
+                    .find(|t| t.child_frame_id == "object")
+                {
+                    break t;
+                }
+            }
+        }
+    })
+    .await
+    .unwrap();
+    assert_eq!(t.header.frame_id, "palm");
+    assert_eq!(
+        [t.translation.x, t.translation.y, t.translation.z],
+        [0.0, 0.06, 0.09]
+    );
+    assert_eq!(t.rotation.w, 1.0);
+
+    assert!(svc.exited().unwrap().is_none(), "the service died");
+    assert!(
+        svc.terminate(Duration::from_secs(10))
+            .await
+            .unwrap()
+            .success()
+    );
 }

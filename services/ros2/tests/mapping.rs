@@ -202,3 +202,48 @@ fn topic_keys_follow_the_bridge() {
         "/my_ctrl/commands"
     );
 }
+
+#[test]
+fn frames_refuse_nan_missing_and_unknown_fingers() {
+    use handsync_ros2::frames;
+    let good = pb::ContactFrame {
+        finger: pb::Finger::Thumb as i32,
+        point: Some([0.0, 0.0, 0.1].into()),
+        normal: Some([1.0, 0.0, 0.0].into()),
+        force: 3.0,
+        ..Default::default()
+    };
+    let (f, w) = frames::contact_wrench(&good).unwrap();
+    assert_eq!(f, pb::Finger::Thumb);
+    assert_eq!((w.force.x, w.header.frame_id.as_str()), (3.0, "palm"));
+    assert_eq!(
+        frames::contact_transform(&good).unwrap().child_frame_id,
+        "contact_thumb"
+    );
+    let mut c = good.clone();
+    c.normal = Some([f64::NAN, 0.0, 0.0].into());
+    assert!(matches!(
+        frames::contact_wrench(&c),
+        Err(MapError::NonFinite { .. })
+    ));
+    let mut c = good.clone();
+    c.finger = 0;
+    assert_eq!(frames::contact_wrench(&c), Err(MapError::UnknownFinger(0)));
+    let mut c = good;
+    c.point = None;
+    assert_eq!(
+        frames::contact_transform(&c),
+        Err(MapError::Missing("point"))
+    );
+    let o = pb::ObjectState {
+        position: Some([0.0, 0.0, 0.0].into()),
+        orientation: Some(pb::Quat {
+            w: 0.0,
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        }),
+        ..Default::default()
+    };
+    assert!(frames::object_transform(&o).is_err());
+}

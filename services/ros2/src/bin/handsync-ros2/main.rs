@@ -4,6 +4,9 @@
 //!   routes it to) → `handsync/<hand>/joints/state` (`pb::JointState`, joints mapped by name);
 //! - `handsync/<hand>/joints/command` (`pb::TorqueCommand`) → ROS `/<controller>/commands`
 //!   (`std_msgs/msg/Float64MultiArray`, CDR, in the controller's joint order);
+//! - `contact/*` → `/handsync_ros2/<hand>/contact/<finger>/wrench`
+//!   (`geometry_msgs/msg/WrenchStamped`), and contacts, `object/state` and the controller
+//!   telemetry's fingertips → `/tf` (`tf2_msgs/msg/TFMessage`), unless `--no-frames`;
 //! - no command for `--command-timeout-ms` → one zero-torque command to the controller (an
 //!   effort controller holds its last command forever; this stops a hand whose controller
 //!   died or whose bus dropped).
@@ -61,6 +64,9 @@ struct Cli {
     /// controller (0: never).
     #[arg(long, default_value_t = 100)]
     command_timeout_ms: u64,
+    /// Do not publish the contact wrenches and `/tf`.
+    #[arg(long)]
+    no_frames: bool,
     /// Instance name on the bus (default: the hand's name).
     #[arg(long)]
     instance: Option<String>,
@@ -118,6 +124,105 @@ impl CommandOut {
     fn send(&self, m: &msgs::Float64MultiArray) -> zenoh::Result<()> {
         self.publisher.put(m.to_cdr()).wait()
     }
+}
+
+/// A CDR publisher towards ROS (the bridge routes it when a ROS node subscribes the topic).
+async fn ros_publisher(
+    node: &Node,
+    key: String,
+    priority: zenoh::qos::Priority,
+) -> anyhow::Result<zenoh::pubsub::Publisher<'static>> {
+    node.session()
+        .declare_publisher(key.clone())
+        .encoding(zenoh::bytes::Encoding::APPLICATION_CDR)
+        .congestion_control(zenoh::qos::CongestionControl::Drop)
+        .priority(priority)
+        .await
+        .map_err(|e| anyhow::anyhow!("declaring the publisher on {key}: {e}"))
+}
+
+fn put(publisher: &zenoh::pubsub::Publisher<'static>, payload: Vec<u8>) {
+    if let Err(e) = publisher.put(payload).wait() {
+        tracing::warn!(key = %publisher.key_expr(), "publishing to ROS: {e}");
+    }
+}
+
+/// Contacts → wrenches and `/tf`; object and fingertips → `/tf`. Keep the subscriptions.
+async fn frames(
+    node: &Node,
+    namespace: &str,
+) -> anyhow::Result<Vec<handsync_bus::TypedSubscriber>> {
+    use handsync_ros2::frames;
+    let keys = node.keys().clone();
+    let tf = Arc::new(
+        ros_publisher(
+            node,
+            handsync_ros2::topic_key(namespace, handsync_ros2::TF_TOPIC)?,
+            zenoh::qos::Priority::DataHigh,
+        )
+        .await?,
+    );
+    let mut wrenches = Vec::new();
+    for f in handsync_bus::FINGERS {
+        let topic = handsync_ros2::wrench_topic(keys.hand(), f)?;
+        let key = handsync_ros2::topic_key(namespace, &topic)?;
+        wrenches.push((
+            f,
+            ros_publisher(node, key, zenoh::qos::Priority::DataHigh).await?,
+        ));
+    }
+    let refusals = Arc::new(Refusals::new(node, "frames")?);
+    let mut subs = Vec::new();
+
+    let (t, r) = (tf.clone(), refusals.clone());
+    subs.push(
+        node.subscribe::<pb::ContactFrame, _>(&keys.contact_all(), move |c, _| {
+            match frames::contact_wrench(&c).and_then(|w| Ok((w, frames::contact_transform(&c)?))) {
+                Ok(((finger, wrench), transform)) => {
+                    if let Some((_, p)) = wrenches.iter().find(|(f, _)| *f == finger) {
+                        put(p, wrench.to_cdr());
+                    }
+                    put(
+                        &t,
+                        msgs::TfMessage {
+                            transforms: vec![transform],
+                        }
+                        .to_cdr(),
+                    );
+                }
+                Err(e) => r.on(&e),
+            }
+        })
+        .await?,
+    );
+    let (t, r) = (tf.clone(), refusals.clone());
+    subs.push(
+        node.subscribe::<pb::ObjectState, _>(&keys.object_state(), move |o, _| {
+            match frames::object_transform(&o) {
+                Ok(transform) => put(
+                    &t,
+                    msgs::TfMessage {
+                        transforms: vec![transform],
+                    }
+                    .to_cdr(),
+                ),
+                Err(e) => r.on(&e),
+            }
+        })
+        .await?,
+    );
+    let (t, r) = (tf, refusals);
+    subs.push(
+        node.subscribe::<pb::ControllerTelemetry, _>(&keys.controller_telemetry(), move |m, _| {
+            match frames::fingertip_transforms(&m) {
+                Ok(tf) if !tf.transforms.is_empty() => put(&t, tf.to_cdr()),
+                Ok(_) => {}
+                Err(e) => r.on(&e),
+            }
+        })
+        .await?,
+    );
+    Ok(subs)
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
@@ -240,6 +345,12 @@ async fn main() -> anyhow::Result<()> {
             }
         })
     });
+
+    let _frames = if cli.no_frames {
+        Vec::new()
+    } else {
+        frames(&node, &cli.ros_namespace).await?
+    };
 
     println!(
         "handsync ros2: hand {}: ROS {} (zenoh key {state_key}) → {}; {} → ROS {command_topic} (zenoh key {command_key}); joints {}",
