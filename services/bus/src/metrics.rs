@@ -22,6 +22,47 @@ const REQUEST_TIMEOUT: Duration = Duration::from_secs(5);
 /// Content type of the text exposition format.
 pub const CONTENT_TYPE: &str = "text/plain; version=0.0.4; charset=utf-8";
 
+/// Messages a service refused after the bus accepted them (a value its mapping cannot use):
+/// each counted on a [`Counter`], logged at most once a second with how many were refused
+/// since the last warning, so a flood of them costs a log line a second.
+#[derive(Debug)]
+pub struct RefusalCounter {
+    label: &'static str,
+    counter: Counter,
+    last_log: Mutex<(Option<Instant>, u64)>,
+}
+
+impl RefusalCounter {
+    /// Refusals counted on `counter`, logged with `label` (what was refused, or where).
+    pub fn new(counter: Counter, label: &'static str) -> Self {
+        Self {
+            label,
+            counter,
+            last_log: Mutex::new((None, 0)),
+        }
+    }
+
+    /// Counts one refusal for reason `why`; logs it unless the last warning is under 1 s old.
+    pub fn on(&self, why: &dyn std::fmt::Display) {
+        self.counter.inc();
+        let Ok(mut g) = self.last_log.lock() else {
+            return;
+        };
+        let now = Instant::now();
+        g.1 += 1;
+        if g.0
+            .is_none_or(|t| now.duration_since(t) >= Duration::from_secs(1))
+        {
+            tracing::warn!(
+                refused = g.1,
+                "{}: dropped: {why} (and any others since the last warning)",
+                self.label
+            );
+            *g = (Some(now), 0);
+        }
+    }
+}
+
 /// A monotonically increasing counter registered with a [`MetricsRegistry`].
 #[derive(Debug, Clone)]
 pub struct Counter(Arc<AtomicU64>);

@@ -9,47 +9,20 @@
 
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use foxglove::{Channel, ChannelBuilder, Context, RawChannel};
-use handsync_bus::metrics::Counter;
+use handsync_bus::metrics::RefusalCounter;
 use handsync_bus::{BusMessage, Node, TypedSubscriber};
 use handsync_foxglove::channels::{self, Passthrough, SCENE_TOPIC, Source, TF_TOPIC};
 use handsync_foxglove::{MapResult, Throttle, frames, scene};
 use handsync_proto::v1 as pb;
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
-
-/// Refusals by the mapping: counted, logged at most once a second with the count since.
-struct Refusals {
-    counter: Counter,
-    last_log: Mutex<(Option<Instant>, u64)>,
-}
-
-impl Refusals {
-    fn on(&self, topic: &str, e: &handsync_foxglove::MapError) {
-        self.counter.inc();
-        let Ok(mut g) = self.last_log.lock() else {
-            return;
-        };
-        let now = Instant::now();
-        g.1 += 1;
-        if g.0
-            .is_none_or(|t| now.duration_since(t) >= Duration::from_secs(1))
-        {
-            tracing::warn!(
-                topic,
-                refused = g.1,
-                "not drawn in the 3-D panel: {e} (and any others since the last warning)"
-            );
-            *g = (Some(now), 0);
-        }
-    }
-}
+use std::time::Instant;
 
 /// The derived channels and what feeds them.
 pub struct Bridge {
     ctx: Arc<Context>,
     tf: Channel<FrameTransforms>,
     scene: Channel<SceneUpdate>,
-    refusals: Refusals,
+    refusals: RefusalCounter,
     scene_hz: f64,
     channels: Vec<Passthrough>,
 }
@@ -68,13 +41,13 @@ impl Bridge {
             scene: ChannelBuilder::new(SCENE_TOPIC)
                 .context(ctx)
                 .build::<SceneUpdate>(),
-            refusals: Refusals {
-                counter: node.metrics().counter(
+            refusals: RefusalCounter::new(
+                node.metrics().counter(
                     "handsync_foxglove_refused_total",
                     "Valid handsync messages the 3-D mapping refused (NaN, missing field, unknown finger)",
                 )?,
-                last_log: Mutex::new((None, 0)),
-            },
+                "not drawn in the 3-D panel",
+            ),
             scene_hz,
             channels: channels::passthrough(node.keys()),
         }))
@@ -96,7 +69,7 @@ impl Bridge {
     fn emit<T: foxglove::Encode>(&self, ch: &Channel<T>, topic: &str, r: MapResult<T>) {
         match r {
             Ok(m) => ch.log(&m),
-            Err(e) => self.refusals.on(topic, &e),
+            Err(e) => self.refusals.on(&format_args!("{topic}: {e}")),
         }
     }
 

@@ -18,7 +18,7 @@
 use anyhow::Context as _;
 use clap::Parser;
 use handsync_bus::cli::{BusArgs, MetricsArgs, init_logging, shutdown_signal};
-use handsync_bus::metrics::Counter;
+use handsync_bus::metrics::RefusalCounter;
 use handsync_bus::{Node, Qos};
 use handsync_proto::v1 as pb;
 use handsync_ros2::msgs::{self, RosMessage as _};
@@ -72,45 +72,15 @@ struct Cli {
     instance: Option<String>,
 }
 
-/// Refusals of one direction: counted, logged at most once a second with the count since.
-struct Refusals {
-    direction: &'static str,
-    counter: Counter,
-    last_log: Mutex<(Option<Instant>, u64)>,
-}
-
-impl Refusals {
-    fn new(node: &Node, direction: &'static str) -> anyhow::Result<Self> {
-        let counter = node.metrics().counter_with(
-            "handsync_ros2_refused_total",
-            "Messages handsync-ros2 dropped: undecodable CDR, unknown joints, wrong sizes, NaN",
-            &[("direction", direction)],
-        )?;
-        Ok(Self {
-            direction,
-            counter,
-            last_log: Mutex::new((None, 0)),
-        })
-    }
-
-    fn on(&self, e: &dyn std::fmt::Display) {
-        self.counter.inc();
-        let Ok(mut g) = self.last_log.lock() else {
-            return;
-        };
-        let now = Instant::now();
-        g.1 += 1;
-        if g.0
-            .is_none_or(|t| now.duration_since(t) >= Duration::from_secs(1))
-        {
-            tracing::warn!(
-                direction = self.direction,
-                refused = g.1,
-                "dropped: {e} (and any others since the last warning)"
-            );
-            *g = (Some(now), 0);
-        }
-    }
+/// Refusals of one direction (`from_ros`, `to_ros`, `frames`), on
+/// `handsync_ros2_refused_total{direction}`.
+fn refusals(node: &Node, direction: &'static str) -> anyhow::Result<RefusalCounter> {
+    let counter = node.metrics().counter_with(
+        "handsync_ros2_refused_total",
+        "Messages handsync-ros2 dropped: undecodable CDR, unknown joints, wrong sizes, NaN",
+        &[("direction", direction)],
+    )?;
+    Ok(RefusalCounter::new(counter, direction))
 }
 
 /// The ROS-side publisher of effort commands and the time of the last handsync command.
@@ -171,7 +141,7 @@ async fn frames(
             ros_publisher(node, key, zenoh::qos::Priority::DataHigh).await?,
         ));
     }
-    let refusals = Arc::new(Refusals::new(node, "frames")?);
+    let refusals = Arc::new(refusals(node, "frames")?);
     let mut subs = Vec::new();
 
     let (t, r) = (tf.clone(), refusals.clone());
@@ -253,7 +223,7 @@ async fn main() -> anyhow::Result<()> {
         node.publisher::<pb::JointState>(&keys.joints_state(), Qos::Control)
             .await?,
     );
-    let state_refusals = Refusals::new(&node, "from_ros")?;
+    let state_refusals = refusals(&node, "from_ros")?;
     let m = map.clone();
     let out = states.clone();
     let _state_sub = node
@@ -294,7 +264,7 @@ async fn main() -> anyhow::Result<()> {
         last: Mutex::new(None),
         zeroed: std::sync::atomic::AtomicBool::new(false),
     });
-    let command_refusals = Refusals::new(&node, "to_ros")?;
+    let command_refusals = refusals(&node, "to_ros")?;
     let m = map.clone();
     let c = commands.clone();
     let _command_sub = node
