@@ -117,6 +117,14 @@ fn put(publisher: &zenoh::pubsub::Publisher<'static>, payload: Vec<u8>) {
     }
 }
 
+/// One transform on `/tf`.
+fn put_transform(tf: &zenoh::pubsub::Publisher<'static>, transform: msgs::TransformStamped) {
+    let m = msgs::TfMessage {
+        transforms: vec![transform],
+    };
+    put(tf, m.to_cdr());
+}
+
 /// Contacts → wrenches and `/tf`; object and fingertips → `/tf`. Keep the subscriptions.
 async fn frames(
     node: &Node,
@@ -152,13 +160,7 @@ async fn frames(
                     if let Some((_, p)) = wrenches.iter().find(|(f, _)| *f == finger) {
                         put(p, wrench.to_cdr());
                     }
-                    put(
-                        &t,
-                        msgs::TfMessage {
-                            transforms: vec![transform],
-                        }
-                        .to_cdr(),
-                    );
+                    put_transform(&t, transform);
                 }
                 Err(e) => r.on(&e),
             }
@@ -169,13 +171,7 @@ async fn frames(
     subs.push(
         node.subscribe::<pb::ObjectState, _>(&keys.object_state(), move |o, _| {
             match frames::object_transform(&o) {
-                Ok(transform) => put(
-                    &t,
-                    msgs::TfMessage {
-                        transforms: vec![transform],
-                    }
-                    .to_cdr(),
-                ),
+                Ok(transform) => put_transform(&t, transform),
                 Err(e) => r.on(&e),
             }
         })
