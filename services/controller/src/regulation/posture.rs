@@ -2,17 +2,16 @@
 //! task in the fingertip Jacobian's null space.
 //!
 //! A finger has n_j = 4 joints for a 3-D fingertip position, so for a full-rank J one joint
-//! direction moves no fingertip: n with J n = 0. A pseudo-inverse IK never chooses along n, so
-//! whatever the fingers drift into there stays: in the gravity poses of Fig. 8 the index
-//! reached its ready fingertip with the medial joint at 0.76 rad and the distal one at
-//! −0.32 rad, 0.09 rad past its lower limit, pressing against it with −0.5 N·m while Eq. 14's
-//! gradient wound that joint's gains up (the κ₃ outliers of Fig. 8).
+//! direction moves no fingertip: n with J n = 0. A pseudo-inverse IK never chooses along n,
+//! so nothing brings back a finger that reached its target with a joint pressed against its
+//! limit (Fig. 8's index did, its distal joint at −0.32 rad, when a replicate started from a
+//! hand fallen under gravity; docs/notes/2026-12-18-fig8-start-and-posture.md).
 //!
 //! ```text
 //! q̇_posture = −k N (q − q̄),   N = n nᵀ / (nᵀ n),   nₖ = (−1)ᵏ det J₋ₖ
 //! ```
 //! J₋ₖ is J without column k: the four signed 3 × 3 minors span the null space of a full-rank
-//! 3 × 4 matrix (Laplace expansion of the 4 × 4 matrix [Jᵢ; J] with a repeated row: 0), so
+//! 3 × 4 matrix (Laplace expansion of the 4 × 4 matrix [rᵢ; J], rᵢ a row of J, repeated: 0), so
 //! N is the exact projector onto it, J q̇_posture = 0, and the task velocity J q̇' is unchanged.
 //! q̄ is the middle of each joint's range (Liégeois' joint-limit avoidance; with the flexion
 //! joints' ranges alike it also spreads the flexion evenly, the uniform configuration Eq. 23
