@@ -654,16 +654,28 @@ async fn a_restarted_controller_is_followed_and_a_replayed_session_is_not() {
         t
     };
     let ctl = "simtest/ctl";
-    // Session A: sequence 1..=100 stamped 1e9 + seq ns.
+    // Session A: sequence 1..=100 stamped 1e9 + seq ns. Its last command has a torque of its
+    // own, and the test waits for it: had the sim seen only an early one of A (it reads the
+    // latest command once per period, and a loaded machine can starve it), B's sequence would
+    // continue A's session rather than start one.
+    let last_of = |seq: u64, last: u64, v: f64| if seq == last { v + 0.005 } else { v };
     for seq in 1..=100 {
-        put_stamped(&command, ctl, marked(0.01), seq, 1_000_000_000 + seq).await;
+        let v = last_of(seq, 100, 0.01);
+        put_stamped(&command, ctl, marked(v), seq, 1_000_000_000 + seq).await;
     }
-    assert!(applied(&mut states, 0.01).await, "session A applied");
+    assert!(
+        applied(&mut states, last_of(100, 100, 0.01)).await,
+        "session A applied"
+    );
     // Session B, a restarted controller: sequence from 1, stamped later.
     for seq in 1..=10 {
-        put_stamped(&command, ctl, marked(0.02), seq, 2_000_000_000 + seq).await;
+        let v = last_of(seq, 10, 0.02);
+        put_stamped(&command, ctl, marked(v), seq, 2_000_000_000 + seq).await;
     }
-    assert!(applied(&mut states, 0.02).await, "session B applied");
+    assert!(
+        applied(&mut states, last_of(10, 10, 0.02)).await,
+        "session B applied"
+    );
     // Session A replayed, with sequence numbers above B's: stale (one at a time: the sim
     // reads the latest command once per period).
     for seq in 101..=103 {
