@@ -42,6 +42,18 @@ impl Quat {
         y: 0.0,
         z: 0.0,
     };
+
+    /// Scaled to unit norm, if every component is finite and the norm not (near) zero.
+    pub fn normalized(&self) -> Option<Quat> {
+        let c = [self.w, self.x, self.y, self.z];
+        let n = c.iter().map(|v| v * v).sum::<f64>().sqrt();
+        (n.is_finite() && n > 1e-9).then(|| Quat {
+            w: self.w / n,
+            x: self.x / n,
+            y: self.y / n,
+            z: self.z / n,
+        })
+    }
 }
 
 #[cfg(feature = "model")]
@@ -187,5 +199,20 @@ mod tests {
         assert_eq!(Finger::named(Finger::Thumb as i32), Some(Finger::Thumb));
         assert_eq!(Finger::named(0), None);
         assert_eq!(Finger::named(-3), None);
+    }
+
+    #[test]
+    fn quaternions_are_normalised_or_refused() {
+        let q = Quat {
+            w: 2.0,
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        };
+        assert_eq!(q.normalized(), Some(Quat::IDENTITY));
+        let zero = Quat { w: 0.0, ..q };
+        assert_eq!(zero.normalized(), None);
+        let nan = Quat { x: f64::NAN, ..q };
+        assert_eq!(nan.normalized(), None);
     }
 }

@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 const HELD_SINK: f64 = 0.02;
 
 /// Telemetry samples (all, ACTIVE) since `from`, from the observer's per-mode counts.
-fn samples_since(obs: &Observer, from: &std::collections::BTreeMap<i32, u64>) -> (u64, u64) {
+pub fn samples_since(obs: &Observer, from: &std::collections::BTreeMap<i32, u64>) -> (u64, u64) {
     let s = obs.seen.lock().unwrap();
     let active = pb::ControlMode::Active as i32;
     let total = s.telemetry_modes.values().sum::<u64>() - from.values().sum::<u64>();
@@ -39,7 +39,7 @@ fn object_z(obs: &Observer) -> Option<(f64, f64)> {
 }
 
 /// The controller ACTIVE in at least 80 % of `total` telemetry samples (at least 100 of them).
-fn mostly_active(what: &str, total: u64, active: u64) -> Result<(), String> {
+pub fn mostly_active(what: &str, total: u64, active: u64) -> Result<(), String> {
     if total < 100 {
         Err(format!(
             "{what}: controller telemetry stalled ({total} samples)"

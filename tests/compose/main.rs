@@ -189,25 +189,22 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
     };
     tokio::time::sleep(Duration::from_secs(3)).await;
     step(&stack, "controller holds without the planner", &["controller", "sim"], async {
-        let s = obs.seen.lock().unwrap();
-        let during = |m: pb::ControlMode| {
-            let k = m as i32;
-            s.telemetry_modes.get(&k).copied().unwrap_or(0) - modes_at_stop.get(&k).copied().unwrap_or(0)
+        let (total, active) = faults::samples_since(&obs, &modes_at_stop);
+        let (safe, new_plans) = {
+            let s = obs.seen.lock().unwrap();
+            let k = pb::ControlMode::SafeStop as i32;
+            let safe = s.telemetry_modes.get(&k).copied().unwrap_or(0)
+                - modes_at_stop.get(&k).copied().unwrap_or(0);
+            (safe, s.plans - plans_at_stop)
         };
-        let (active, safe) = (during(pb::ControlMode::Active), during(pb::ControlMode::SafeStop));
-        let total: u64 = s.telemetry_modes.values().sum::<u64>() - modes_at_stop.values().sum::<u64>();
-        let new_plans = s.plans - plans_at_stop;
         eprintln!(
             "compose test: 3 s with the planner down: {total} telemetry samples, {active} ACTIVE, {safe} SAFE_STOP, {new_plans} plans"
         );
         // The controller keeps its law (ACTIVE) on the last plan, or on its built-in approach
         // when no plan was ever accepted; SAFE_STOP samples here are joint-state gaps of the
         // plant on a loaded machine, not the planner's absence, and must stay rare.
-        if total < 100 {
-            Err(format!("controller telemetry stalled: {total} samples in 3 s"))
-        } else if (active as f64) < 0.8 * total as f64 {
-            Err(format!("controller not ACTIVE with the planner down: {active} of {total} samples"))
-        } else if new_plans > 0 {
+        faults::mostly_active("the planner down", total, active)?;
+        if new_plans > 0 {
             Err(format!("{new_plans} plans arrived from a stopped planner"))
         } else {
             Ok(())

@@ -28,6 +28,8 @@ mod config;
 #[cfg(feature = "wire")]
 mod error;
 #[cfg(feature = "wire")]
+mod frames;
+#[cfg(feature = "wire")]
 mod keys;
 mod latency;
 #[cfg(feature = "wire")]
@@ -60,6 +62,9 @@ pub use wire::*;
 #[cfg(feature = "wire")]
 mod wire {
     pub use crate::error::{BusError, BusResult};
+    pub use crate::frames::{
+        OBJECT_FRAME, PALM_FRAME, contact_frame, fingertip_frame, frame_or_palm,
+    };
     pub use crate::keys::{
         FINGERS, Keys, ROOT, check_part, finger_chunk, is_command_key, message_type_of,
         parse_finger, segmenter,

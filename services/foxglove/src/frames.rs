@@ -63,17 +63,14 @@ fn unit_rotation(q: Option<&pb::Quat>) -> MapResult<Quaternion> {
             what: "orientation".into(),
         });
     }
-    let n = c.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if n < 1e-9 {
-        return Err(MapError::Degenerate {
-            what: "orientation".into(),
-        });
-    }
+    let u = q.normalized().ok_or_else(|| MapError::Degenerate {
+        what: "orientation".into(),
+    })?;
     Ok(Quaternion {
-        x: q.x / n,
-        y: q.y / n,
-        z: q.z / n,
-        w: q.w / n,
+        x: u.x,
+        y: u.y,
+        z: u.z,
+        w: u.w,
     })
 }
 

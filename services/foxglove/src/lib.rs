@@ -32,16 +32,7 @@ pub use throttle::Throttle;
 
 use handsync_proto::v1 as pb;
 
-/// The frame every handsync vector is expressed in unless a message names another: the palm.
-pub const PALM_FRAME: &str = "palm";
-/// The object's frame (child of the frame its [`pb::ObjectState`] names).
-pub const OBJECT_FRAME: &str = "object";
-
-/// The frame of one fingertip: `fingertip_index`, `fingertip_middle`, `fingertip_ring`,
-/// `fingertip_thumb`.
-pub fn fingertip_frame(finger: pb::Finger) -> String {
-    format!("fingertip_{}", handsync_bus::finger_chunk(finger))
-}
+pub use handsync_bus::{OBJECT_FRAME, PALM_FRAME, fingertip_frame};
 
 /// A header stamp (nanoseconds, wall or sim clock) as a Foxglove timestamp; `None` when the
 /// header or its stamp is absent (Foxglove then uses the receive time).
@@ -78,9 +69,5 @@ pub(crate) fn vec3(v: Option<&pb::Vec3>, what: impl Fn() -> String) -> MapResult
 
 /// `frame`, or the palm when it is empty.
 pub(crate) fn frame_or_palm(frame: &str) -> String {
-    if frame.is_empty() {
-        PALM_FRAME.to_string()
-    } else {
-        frame.to_string()
-    }
+    handsync_bus::frame_or_palm(frame).to_string()
 }

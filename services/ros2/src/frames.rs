@@ -16,33 +16,17 @@ use crate::error::MapError;
 use crate::msgs::{Header, Quaternion, TfMessage, Time, TransformStamped, Vector3, WrenchStamped};
 use handsync_proto::v1 as pb;
 
-/// The root frame: the palm.
-pub const PALM_FRAME: &str = "palm";
-/// The object's frame.
-pub const OBJECT_FRAME: &str = "object";
-
-/// `fingertip_<finger>`.
-pub fn fingertip_frame(finger: pb::Finger) -> String {
-    format!("fingertip_{}", handsync_bus::finger_chunk(finger))
-}
-
-/// `contact_<finger>`.
-pub fn contact_frame(finger: pb::Finger) -> String {
-    format!("contact_{}", handsync_bus::finger_chunk(finger))
-}
+pub use handsync_bus::{OBJECT_FRAME, PALM_FRAME, contact_frame, fingertip_frame};
 
 fn header(h: Option<&pb::Header>, frame: &str) -> Header {
     Header {
         stamp: Time::from_ns(h.map_or(0, |h| h.stamp_ns)),
-        frame_id: if frame.is_empty() { PALM_FRAME } else { frame }.to_string(),
+        frame_id: handsync_bus::frame_or_palm(frame).to_string(),
     }
 }
 
 fn finger(v: i32) -> Result<pb::Finger, MapError> {
-    match pb::Finger::try_from(v) {
-        Ok(f) if f != pb::Finger::Unspecified => Ok(f),
-        _ => Err(MapError::UnknownFinger(v)),
-    }
+    pb::Finger::named(v).ok_or(MapError::UnknownFinger(v))
 }
 
 fn vector(v: Option<&pb::Vec3>, what: &'static str) -> Result<Vector3, MapError> {
@@ -110,19 +94,18 @@ pub fn object_transform(o: &pb::ObjectState) -> Result<TransformStamped, MapErro
             value: parts[index],
         });
     }
-    let norm = parts.iter().map(|x| x * x).sum::<f64>().sqrt();
-    if norm < 1e-9 {
-        return Err(MapError::Missing("orientation (zero quaternion)"));
-    }
+    let u = q
+        .normalized()
+        .ok_or(MapError::Missing("orientation (zero quaternion)"))?;
     Ok(TransformStamped {
         header: header(o.header.as_ref(), &o.frame),
         child_frame_id: OBJECT_FRAME.to_string(),
         translation,
         rotation: Quaternion {
-            x: q.x / norm,
-            y: q.y / norm,
-            z: q.z / norm,
-            w: q.w / norm,
+            x: u.x,
+            y: u.y,
+            z: u.z,
+            w: u.w,
         },
     })
 }

@@ -101,12 +101,14 @@ async fn ros_publisher(
     node: &Node,
     key: String,
     priority: zenoh::qos::Priority,
+    express: bool,
 ) -> anyhow::Result<zenoh::pubsub::Publisher<'static>> {
     node.session()
         .declare_publisher(key.clone())
         .encoding(zenoh::bytes::Encoding::APPLICATION_CDR)
         .congestion_control(zenoh::qos::CongestionControl::Drop)
         .priority(priority)
+        .express(express)
         .await
         .map_err(|e| anyhow::anyhow!("declaring the publisher on {key}: {e}"))
 }
@@ -137,6 +139,7 @@ async fn frames(
             node,
             handsync_ros2::topic_key(namespace, handsync_ros2::TF_TOPIC)?,
             zenoh::qos::Priority::DataHigh,
+            false,
         )
         .await?,
     );
@@ -146,7 +149,7 @@ async fn frames(
         let key = handsync_ros2::topic_key(namespace, &topic)?;
         wrenches.push((
             f,
-            ros_publisher(node, key, zenoh::qos::Priority::DataHigh).await?,
+            ros_publisher(node, key, zenoh::qos::Priority::DataHigh, false).await?,
         ));
     }
     let refusals = Arc::new(refusals(node, "frames")?);
@@ -246,15 +249,13 @@ async fn main() -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("subscribing to {state_key}: {e}"))?;
 
     // handsync → ROS: torque commands.
-    let publisher = node
-        .session()
-        .declare_publisher(command_key.clone())
-        .encoding(zenoh::bytes::Encoding::APPLICATION_CDR)
-        .congestion_control(zenoh::qos::CongestionControl::Drop)
-        .priority(zenoh::qos::Priority::RealTime)
-        .express(true)
-        .await
-        .map_err(|e| anyhow::anyhow!("declaring the publisher on {command_key}: {e}"))?;
+    let publisher = ros_publisher(
+        &node,
+        command_key.clone(),
+        zenoh::qos::Priority::RealTime,
+        true,
+    )
+    .await?;
     let commands = Arc::new(CommandOut {
         publisher,
         last: Mutex::new(None),
