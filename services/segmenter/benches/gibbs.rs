@@ -59,6 +59,7 @@ fn settings(dim: usize, l: usize, iterations: usize) -> SamplerSettings {
             dim as f64 + 2.0,
             1.0,
         )),
+        emission: Default::default(),
     }
 }
 

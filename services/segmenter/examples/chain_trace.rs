@@ -42,6 +42,7 @@ fn main() {
             16.0 + nu_extra,
             1.0,
         )),
+        emission: Default::default(),
     };
     let mut sm = StickyHdpHmm::new(&obs, &s).unwrap();
     sm.start(trial_rng(0, 0)).unwrap();

@@ -2,7 +2,8 @@
 //! Appendix D and Section VII-D).
 //!
 //! * [`StickyHdpHmm`]: the weak-limit sticky HDP-HMM blocked Gibbs sampler (Fox et al. 2011,
-//!   the paper's ref. \[53\]) with full-covariance Gaussian emissions under an NIW prior;
+//!   the paper's ref. \[53\]) with full-covariance Gaussian emissions under an NIW prior, or
+//!   switching VAR(r) emissions under an MNIW prior (the sticky HDP-AR-HMM, [`EmissionModel`]);
 //! * [`run_trial`] / [`run_protocol`]: the paper's protocol of many independent trials, the
 //!   best by joint log-likelihood kept;
 //! * [`hamming_error`]: accuracy against known labels after optimal label matching;
@@ -35,16 +36,18 @@ pub use demo::synthetic::{
 pub use error::{Result, SegmenterError};
 pub use hamming::{hamming_error, match_labels, max_weight_assignment};
 pub use hmm::kernel::Isa;
-pub use hmm::known_hmm::GaussianHmm;
+pub use hmm::known_hmm::{GaussianHmm, SwitchingVar};
+pub use hmm::mniw::{ArSample, MniwPrior, sample_mniw_posterior};
 pub use hmm::niw::{GaussianSample, sample_niw_posterior};
 pub use hmm::observations::Observations;
 pub use hmm::protocol::{Progress, ProtocolOutcome, ProtocolSettings, run_protocol, select_best};
 pub use hmm::sampler::{
     ChainRng, MAX_SAMPLER_BYTES, MAX_SAMPLES_X_DIM, StickyHdpHmm, SweepStats, check_size,
-    memory_estimate, trial_rng,
+    check_size_for, memory_estimate, memory_estimate_for, trial_rng,
 };
 pub use hmm::settings::{
-    ConcentrationPriors, Concentrations, EmissionPrior, NiwPrior, SamplerSettings,
+    ConcentrationPriors, Concentrations, EmissionModel, EmissionPrior, MAX_AR_ORDER, NiwPrior,
+    SamplerSettings,
 };
 pub use hmm::trial::{TrialResult, TrialRunner, run_trial};
 pub use outcome::JobOutcome;

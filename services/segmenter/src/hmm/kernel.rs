@@ -1,5 +1,5 @@
-//! The sampler's hot loops: Gaussian log-likelihoods of every state at every step, the
-//! backward message recursion, and the sufficient statistics.
+//! The sampler's hot loops: Gaussian (or autoregressive-Gaussian) log-likelihoods of every
+//! state at every step, the backward message recursion, and the sufficient statistics.
 //!
 //! Each loop is written once as an `#[inline(always)]` body and instantiated for the portable
 //! target and, chosen at run time, for AVX2+FMA and AVX-512 (x86-64). Every output element is
@@ -99,12 +99,19 @@ pub(crate) struct StateGaussians<'a> {
     pub b: &'a [f64],
     /// −(d/2) ln 2π + ln det R_k, L.
     pub log_const: &'a [f64],
+    /// m: regressors per step after the d observed values (autoregressive emissions: the
+    /// stacked lags ȳ_t, m = r·d; 0 for Gaussian emissions).
+    pub lags: usize,
+    /// −G_k = −R_k A_k, L × d × m (empty when m = 0).
+    pub neg_g: &'a [f64],
 }
 
-/// Log-likelihoods `ll[t·L + k] = ln N(y_t; μ_k, Σ_k) = c_k − ½‖R_k y_t − b_k‖²`, their row
-/// maxima and the shifted likelihoods `lik[t·L + k] = exp(ll − max_t)`, for the padded
-/// timeline `y_dm` (dimension-major, `d × tp`, `tp` a multiple of [`STEP_BLOCK`]).
-/// Work: L × tp × d(d+3)/2 fused multiply-adds.
+/// Log-likelihoods `ll[t·L + k] = c_k − ½‖R_k y_t − G_k ȳ_t − b_k‖²` (Gaussian emissions:
+/// m = 0, ln N(y_t; μ_k, Σ_k) with b_k = R_k μ_k; autoregressive: b_k = 0,
+/// ln N(y_t; A_k ȳ_t, Σ_k)), their row maxima and the shifted likelihoods
+/// `lik[t·L + k] = exp(ll − max_t)`, for the padded timeline `y_dm` (dimension-major,
+/// `(d + m) × tp`: rows 0..d the observations, rows d..d+m the lags; `tp` a multiple of
+/// [`STEP_BLOCK`]). Work: L × tp × (d(d+3)/2 + d·m) fused multiply-adds.
 pub(crate) fn log_likelihoods(
     isa: Isa,
     g: &StateGaussians<'_>,
@@ -140,7 +147,7 @@ fn loglik_body<const B: usize>(
     lik: &mut [f64],
     row_max: &mut [f64],
 ) {
-    let (d, l) = (g.d, g.l);
+    let (d, l, m) = (g.d, g.l, g.lags);
     let mut t0 = 0;
     while t0 < tp {
         let mut mx = [f64::NEG_INFINITY; B];
@@ -155,6 +162,15 @@ fn loglik_body<const B: usize>(
                     let yj = &y_dm[j * tp + t0..j * tp + t0 + B];
                     for t in 0..B {
                         z[t] = c.mul_add(yj[t], z[t]);
+                    }
+                }
+                if m > 0 {
+                    let lag_row = &g.neg_g[(k * d + i) * m..(k * d + i + 1) * m];
+                    for (j, &c) in lag_row.iter().enumerate() {
+                        let xj = &y_dm[(d + j) * tp + t0..(d + j) * tp + t0 + B];
+                        for t in 0..B {
+                            z[t] = c.mul_add(xj[t], z[t]);
+                        }
                     }
                 }
                 for t in 0..B {

@@ -1,4 +1,5 @@
-//! Data sampled from a known Gaussian HMM (synthetic; for tests and benchmarks).
+//! Data sampled from a known Gaussian HMM or switching vector autoregression (synthetic; for
+//! tests and benchmarks).
 
 use rand::Rng;
 use rand_distr::StandardNormal;
@@ -111,6 +112,108 @@ impl GaussianHmm {
             let c = &self.chol[state];
             for i in 0..d {
                 let mut s = self.means[state][i];
+                for j in 0..=i {
+                    s += c[i * d + j] * xi[j];
+                }
+                y.push(s);
+            }
+            labels.push(state);
+        }
+        (y, labels)
+    }
+}
+
+/// A switching vector autoregression with known parameters (the generative model of the sticky
+/// HDP-AR-HMM): y_t = Σ_{j=1..r} A_j⁽ᶻᵗ⁾ y_{t−j} + e_t, e_t ~ N(0, Σ_{z_t}), lags before the
+/// start of a sequence zero. To sample labelled synthetic sequences whose states differ in
+/// dynamics, not in level.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwitchingVar {
+    /// Dimension d.
+    pub dim: usize,
+    /// Lags r.
+    pub order: usize,
+    /// Per state, A = \[A_1 … A_r\] (d × r·d, row-major).
+    pub coefficients: Vec<Vec<f64>>,
+    /// Per state, the Cholesky factor of Σ (d × d, lower, row-major).
+    pub noise_chol: Vec<Vec<f64>>,
+    /// Transition matrix, rows summing to 1.
+    pub transition: Vec<Vec<f64>>,
+}
+
+impl SwitchingVar {
+    /// A "dance" in the plane after the honeybee benchmark of Fox et al.: three 2-D VAR(1)
+    /// states, all of mean zero and isotropic noise of standard deviation `noise_sd`, that
+    /// differ only in how the signal moves: turning left (0.99 × rotation by +0.3 rad per
+    /// step), turning right (the same, −0.3 rad; the same stationary covariance as the left
+    /// turn, so no Gaussian emission separates the two), and a waggle (y₁ persistent at 0.97,
+    /// y₂ flipping sign, −0.8). Self-transition probability `stay`, the rest uniform.
+    pub fn dance(noise_sd: f64, stay: f64) -> Self {
+        let rot = |theta: f64, rho: f64| {
+            let (s, c) = theta.sin_cos();
+            vec![rho * c, -rho * s, rho * s, rho * c]
+        };
+        let coefficients = vec![rot(0.3, 0.99), rot(-0.3, 0.99), vec![0.97, 0.0, 0.0, -0.8]];
+        let noise_chol = vec![vec![noise_sd, 0.0, 0.0, noise_sd]; 3];
+        let stay = if stay.is_finite() {
+            stay.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let off = (1.0 - stay) / 2.0;
+        let transition = (0..3)
+            .map(|i| (0..3).map(|j| if i == j { stay } else { off }).collect())
+            .collect();
+        Self {
+            dim: 2,
+            order: 1,
+            coefficients,
+            noise_chol,
+            transition,
+        }
+    }
+
+    /// Number of states.
+    pub fn num_states(&self) -> usize {
+        self.coefficients.len()
+    }
+
+    /// Samples `len` steps (first state uniform, lags before the start zero): the row-major
+    /// observations and the true labels.
+    pub fn sample<R: Rng + ?Sized>(&self, len: usize, rng: &mut R) -> (Vec<f64>, Vec<usize>) {
+        let (k, d, r) = (self.num_states(), self.dim, self.order);
+        if k == 0 || d == 0 {
+            return (Vec::new(), Vec::new());
+        }
+        let mut y = Vec::with_capacity(len * d);
+        let mut labels = Vec::with_capacity(len);
+        let mut state = rng.random_range(0..k);
+        let mut xi = vec![0.0; d];
+        for t in 0..len {
+            if t > 0 {
+                let u: f64 = rng.random();
+                let mut acc = 0.0;
+                let row = &self.transition[state];
+                state = k - 1;
+                for (j, p) in row.iter().enumerate() {
+                    acc += p;
+                    if u < acc {
+                        state = j;
+                        break;
+                    }
+                }
+            }
+            for v in xi.iter_mut() {
+                *v = rng.sample(StandardNormal);
+            }
+            let (a, c) = (&self.coefficients[state], &self.noise_chol[state]);
+            for i in 0..d {
+                let mut s = 0.0;
+                for lag in 1..=r.min(t) {
+                    for j in 0..d {
+                        s += a[i * r * d + (lag - 1) * d + j] * y[(t - lag) * d + j];
+                    }
+                }
                 for j in 0..=i {
                     s += c[i * d + j] * xi[j];
                 }

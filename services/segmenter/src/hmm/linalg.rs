@@ -71,6 +71,18 @@ pub fn solve_lower_in_place(l: &[f64], x: &mut [f64], d: usize) {
     }
 }
 
+/// Solves `lᵀ x = rhs` in place for lower-triangular `l` (back substitution with the upper
+/// triangular `lᵀ`; equivalently `x` solves the row-vector system `xᵀ l = rhsᵀ`).
+pub fn solve_lower_transpose_in_place(l: &[f64], x: &mut [f64], d: usize) {
+    for i in (0..d).rev() {
+        let mut s = x[i];
+        for k in i + 1..d {
+            s -= l[k * d + i] * x[k];
+        }
+        x[i] = s / l[i * d + i];
+    }
+}
+
 /// `out = l v` for lower-triangular `l`.
 pub fn lower_times_vector(l: &[f64], v: &[f64], out: &mut [f64], d: usize) {
     for i in 0..d {
@@ -134,6 +146,14 @@ mod tests {
         lower_times_vector(&l, &x, &mut lx, d);
         for (p, q) in lx.iter().zip(&rhs) {
             assert!((p - q).abs() < 1e-12);
+        }
+        let mut x = vec![0.3, 1.0, -0.7];
+        let rhs = x.clone();
+        solve_lower_transpose_in_place(&l, &mut x, d);
+        let lt = transpose(&l, d);
+        for i in 0..d {
+            let v: f64 = (0..d).map(|k| lt[i * d + k] * x[k]).sum();
+            assert!((v - rhs[i]).abs() < 1e-12);
         }
         // aᵀ b with a upper = lᵀ, b = li: lᵀᵀ li = l li = I.
         let u = transpose(&l, d);

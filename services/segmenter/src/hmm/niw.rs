@@ -69,29 +69,14 @@ pub(crate) fn sample_posterior<R: Rng + ?Sized>(
             s.psi[j * d + i] = v;
         }
     }
-    linalg::cholesky_in_place(&mut s.psi, d).map_err(|p| {
-        SegmenterError::Numerical(format!(
-            "NIW posterior scale lost positive definiteness at pivot {p} (n = {n})"
-        ))
-    })?;
-    let log_det_psi: f64 = (0..d).map(|i| 2.0 * s.psi[i * d + i].ln()).sum();
-    linalg::invert_lower(&s.psi, &mut s.linv, d);
-    s.bartlett.iter_mut().for_each(|v| *v = 0.0);
-    for i in 0..d {
-        let dof = nu_n - d as f64 + 1.0 + i as f64;
-        let chi2 = Gamma::new(0.5 * dof, 2.0)
-            .map_err(|e| SegmenterError::Numerical(format!("chi-square({dof}): {e}")))?
-            .sample(rng);
-        s.bartlett[i * d + i] = chi2.sqrt().max(f64::MIN_POSITIVE);
-        for j in i + 1..d {
-            s.bartlett[i * d + j] = StandardNormal.sample(rng);
-        }
-    }
-    linalg::upper_transpose_times_lower(&s.bartlett, &s.linv, r, d);
-    let mut log_const = -(d as f64) * HALF_LN_2PI;
-    for i in 0..d {
-        log_const += r[i * d + i].ln();
-    }
+    let (log_const, log_det_psi) =
+        inverse_wishart_precision_factor(&mut s.psi, nu_n, d, rng, &mut s.linv, &mut s.bartlett, r)
+            .map_err(|e| match e {
+                SegmenterError::Numerical(m) => {
+                    SegmenterError::Numerical(format!("NIW posterior scale {m} (n = {n})"))
+                }
+                e => e,
+            })?;
     for m in mean.iter_mut() {
         *m = StandardNormal.sample(rng);
     }
@@ -99,6 +84,43 @@ pub(crate) fn sample_posterior<R: Rng + ?Sized>(
     let scale = 1.0 / kappa_n.sqrt();
     for i in 0..d {
         mean[i] = s.mu_n[i] + scale * mean[i];
+    }
+    Ok((log_const, log_det_psi))
+}
+
+/// Draws Σ ~ IW(Ψ, ν) as its lower-triangular precision factor R (Σ⁻¹ = RᵀR) by the Bartlett
+/// construction of the module documentation. `psi` (d × d, lower triangle read) is overwritten
+/// by its Cholesky factor; `linv` and `bartlett` are d × d scratch. Returns the Gaussian
+/// log-normaliser −(d/2) ln 2π + Σ ln R_ii and ln|Ψ|.
+pub(crate) fn inverse_wishart_precision_factor<R: Rng + ?Sized>(
+    psi: &mut [f64],
+    nu: f64,
+    d: usize,
+    rng: &mut R,
+    linv: &mut [f64],
+    bartlett: &mut [f64],
+    r: &mut [f64],
+) -> Result<(f64, f64)> {
+    linalg::cholesky_in_place(psi, d).map_err(|p| {
+        SegmenterError::Numerical(format!("lost positive definiteness at pivot {p}"))
+    })?;
+    let log_det_psi: f64 = (0..d).map(|i| 2.0 * psi[i * d + i].ln()).sum();
+    linalg::invert_lower(psi, linv, d);
+    bartlett.iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..d {
+        let dof = nu - d as f64 + 1.0 + i as f64;
+        let chi2 = Gamma::new(0.5 * dof, 2.0)
+            .map_err(|e| SegmenterError::Numerical(format!("chi-square({dof}): {e}")))?
+            .sample(rng);
+        bartlett[i * d + i] = chi2.sqrt().max(f64::MIN_POSITIVE);
+        for j in i + 1..d {
+            bartlett[i * d + j] = StandardNormal.sample(rng);
+        }
+    }
+    linalg::upper_transpose_times_lower(bartlett, linv, r, d);
+    let mut log_const = -(d as f64) * HALF_LN_2PI;
+    for i in 0..d {
+        log_const += r[i * d + i].ln();
     }
     Ok((log_const, log_det_psi))
 }

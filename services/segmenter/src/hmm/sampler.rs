@@ -1,15 +1,20 @@
 //! The blocked Gibbs sampler of the weak-limit sticky HDP-HMM with Gaussian (NIW) emissions
-//! over several sequences sharing one model (Fox et al. 2011, appendix, Algorithm 3).
+//! over several sequences sharing one model (Fox et al. 2011, appendix, Algorithm 3), or with
+//! switching VAR(r) emissions under an MNIW prior (the sticky HDP-AR-HMM, Fox et al.; see
+//! [`super::mniw`] and [`EmissionModel`]): the same sweep, with the stacked lags as extra
+//! regressors in the likelihood kernel and the statistics, the first r steps of each
+//! sequence conditioned on (emission likelihood 1 for every state, no statistics).
 //!
 //! Lifecycle: [`StickyHdpHmm::new`] allocates every buffer once for the data and settings;
 //! [`StickyHdpHmm::start`] (re)starts a chain from a seed, drawing β, π and θ from their
 //! priors; each [`StickyHdpHmm::step`] is one sweep:
 //! 1. log-likelihoods of all L states at all steps (Cholesky precision factors, computed once
-//!    per state per sweep; L × T × d(d+3)/2 work),
+//!    per state per sweep; L × T × d(d+3)/2 work, plus L × T × d·r·d for VAR(r)),
 //! 2. per sequence, scaled backward messages and forward sampling of z (blocked),
 //! 3. transition counts n_jk and emission sufficient statistics,
 //! 4. table counts m_jk, overrides w_j, concentrations, β, π_j, π₀,
-//! 5. every state's (μ_k, Σ_k) from its NIW posterior.
+//! 5. every state's (μ_k, Σ_k) from its NIW posterior (VAR(r): (A_k, Σ_k) from its MNIW
+//!    posterior).
 //!
 //! No step allocates. Given the same data, settings and seed the chain is bit-for-bit
 //! reproducible (see [`crate::Isa`] for why the vector paths do not change bits).
@@ -18,9 +23,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::kernel::{self, Isa, STEP_BLOCK, SequenceLikelihoods, StateGaussians};
+use super::mniw::{self, MniwPrior, MniwScratch};
 use super::niw::{self, NiwScratch};
 use super::observations::Observations;
-use super::settings::{EmissionPrior, NiwPrior, SamplerSettings};
+use super::settings::{EmissionModel, EmissionPrior, NiwPrior, SamplerSettings};
 use super::sticky::Transitions;
 use crate::error::{Result, SegmenterError, invalid};
 
@@ -29,25 +35,47 @@ pub const MAX_SAMPLES_X_DIM: usize = 4 << 20;
 /// Most memory one sampler (one trial's chain) may allocate, by [`memory_estimate`]: 1 GiB.
 pub const MAX_SAMPLER_BYTES: u64 = 1 << 30;
 
-/// Bytes a [`StickyHdpHmm`] allocates for `samples` steps (all sequences) of dimension `dim`
-/// with `truncation` states: the data twice (d·T), log-likelihoods and likelihoods (T·L each),
-/// emission parameters and sufficient statistics (L·d² twice, L·d thrice), transitions (≈ 4·L²),
-/// labels and scratch. Computed in u128 and saturated, so absurd sizes cannot overflow it.
+/// Bytes a [`StickyHdpHmm`] with Gaussian emissions allocates for `samples` steps (all
+/// sequences) of dimension `dim` with `truncation` states: the data twice (d·T),
+/// log-likelihoods and likelihoods (T·L each), emission parameters and sufficient statistics
+/// (L·d² twice, L·d thrice), transitions (≈ 4·L²), labels and scratch. Computed in u128 and
+/// saturated, so absurd sizes cannot overflow it. [`memory_estimate_for`] covers every
+/// emission model.
 pub fn memory_estimate(samples: usize, dim: usize, truncation: usize) -> u64 {
+    memory_estimate_for(samples, dim, truncation, EmissionModel::Gaussian)
+}
+
+/// [`memory_estimate`] for any emission model: VAR(r) stores the data with its r lags
+/// (p = d(r + 1) values per step, twice), statistics of x_t = \[y_t; ȳ_t\] (L·p², L·p), the
+/// coefficients (L·d·r·d) and one more label per step.
+pub fn memory_estimate_for(
+    samples: usize,
+    dim: usize,
+    truncation: usize,
+    emission: EmissionModel,
+) -> u64 {
     let (t, d, l) = (samples as u128, dim as u128, truncation as u128);
+    let r = emission.order() as u128;
+    let m = |a: u128, b: u128| a.saturating_mul(b);
+    let (lags, p) = (m(r, d), m(r.saturating_add(1), d));
     let block = STEP_BLOCK as u128;
     let tp = t.div_ceil(block).saturating_mul(block);
-    let m = |a: u128, b: u128| a.saturating_mul(b);
     let words = [
-        m(m(2, d), tp),
+        m(m(2, p), tp),
         m(m(2, tp), l),
         tp,
         t,
-        m(m(m(2, l), d), d),
-        m(m(3, l), d),
+        if r > 0 { t } else { 0 },
+        m(m(l, d), d),
+        m(m(l, p), p),
+        m(m(2, l), d),
+        m(l, p),
+        m(m(l, d), lags),
         m(m(4, l), l),
         m(8, l),
         m(m(4, d), d),
+        m(lags, lags),
+        m(m(2, d), lags),
     ]
     .into_iter()
     .fold(0u128, u128::saturating_add);
@@ -56,14 +84,25 @@ pub fn memory_estimate(samples: usize, dim: usize, truncation: usize) -> u64 {
 
 /// Refuses, before anything is allocated, data of more than [`MAX_SAMPLES_X_DIM`] values or a
 /// sampler needing more than [`MAX_SAMPLER_BYTES`] ([`memory_estimate`]). Returns the estimate.
+/// Gaussian emissions; [`check_size_for`] covers every emission model.
 pub fn check_size(samples: usize, dim: usize, truncation: usize) -> Result<u64> {
+    check_size_for(samples, dim, truncation, EmissionModel::Gaussian)
+}
+
+/// [`check_size`] for any emission model ([`memory_estimate_for`]).
+pub fn check_size_for(
+    samples: usize,
+    dim: usize,
+    truncation: usize,
+    emission: EmissionModel,
+) -> Result<u64> {
     let values = samples.saturating_mul(dim);
     if values > MAX_SAMPLES_X_DIM {
         return Err(SegmenterError::TooLarge(format!(
             "{samples} samples × dim {dim} = {values} values, at most {MAX_SAMPLES_X_DIM}"
         )));
     }
-    let bytes = memory_estimate(samples, dim, truncation);
+    let bytes = memory_estimate_for(samples, dim, truncation, emission);
     if bytes > MAX_SAMPLER_BYTES {
         return Err(SegmenterError::TooLarge(format!(
             "{samples} samples, dim {dim}, truncation {truncation}: the sampler would need ≈ {} MiB, at most {} MiB",
@@ -120,14 +159,28 @@ pub struct StickyHdpHmm {
     /// NIW prior in the centred coordinates the sampler works in, and ln|Ψ₀|.
     prior: NiwPrior,
     log_det_psi0: f64,
+    /// Autoregressive emissions: r (0 for Gaussian), m = r·d lag values per step, the width
+    /// p = d + m of a statistics row x_t = \[y_t; ȳ_t\], and the MNIW prior (S₀ = Ψ₀).
+    order: usize,
+    m: usize,
+    p: usize,
+    mniw_prior: MniwPrior,
     /// Start of each sequence in the concatenated timeline, plus the total at the end.
     offsets: Vec<usize>,
     tp: usize,
+    /// (d + m) × tp, dimension-major: the observations, then their lags (zero before a
+    /// sequence's start).
     y_dm: Vec<f64>,
+    /// Rows x_t (p wide) of the steps that enter the statistics: every step for Gaussian
+    /// emissions, all but the first r of each sequence for VAR(r).
     y_rm: Vec<f64>,
+    /// The labels of those rows (VAR(r) only; Gaussian statistics read `z`).
+    z_stats: Vec<usize>,
     means: Vec<f64>,
     r: Vec<f64>,
     b: Vec<f64>,
+    /// −R_k A_k per state (L × d × m; VAR(r) only).
+    neg_g: Vec<f64>,
     log_const: Vec<f64>,
     ll: Vec<f64>,
     lik: Vec<f64>,
@@ -142,6 +195,7 @@ pub struct StickyHdpHmm {
     msg_new: Vec<f64>,
     trans: Transitions,
     niw: NiwScratch,
+    mniw: MniwScratch,
     rng: ChainRng,
     iteration: usize,
 }
@@ -157,7 +211,7 @@ impl StickyHdpHmm {
     pub fn with_isa(data: &Observations, settings: &SamplerSettings, isa: Isa) -> Result<Self> {
         let d = data.dim();
         settings.validate(d)?;
-        check_size(data.total_len(), d, settings.truncation)?;
+        check_size_for(data.total_len(), d, settings.truncation, settings.emission)?;
         if !isa.supported() {
             return Err(invalid(
                 "isa",
@@ -201,15 +255,31 @@ impl StickyHdpHmm {
         }
         offsets.push(total);
         let tp = total.div_ceil(STEP_BLOCK) * STEP_BLOCK;
-        let mut y_dm = vec![0.0; d * tp];
-        let mut y_rm = vec![0.0; d * total];
+        let order = settings.emission.order();
+        let (m, p) = (order * d, (order + 1) * d);
+        let conditioned: usize = (0..data.num_sequences())
+            .map(|s| data.len_of(s).min(order))
+            .sum();
+        let rows = total - conditioned;
+        let mut y_dm = vec![0.0; p * tp];
+        let mut y_rm = vec![0.0; p * rows];
         let mut t = 0;
+        let mut row = 0;
         for seq in data.sequences() {
-            for row in seq.chunks_exact(d) {
-                for i in 0..d {
-                    let v = row[i] - mean[i];
-                    y_dm[i * tp + t] = v;
-                    y_rm[t * d + i] = v;
+            for u in 0..seq.len() / d {
+                // Lag j of step u (j = 0: the observation itself).
+                for j in 0..=order.min(u) {
+                    for i in 0..d {
+                        y_dm[(j * d + i) * tp + t] = seq[(u - j) * d + i] - mean[i];
+                    }
+                }
+                if u >= order {
+                    for j in 0..=order {
+                        for i in 0..d {
+                            y_rm[row * p + j * d + i] = seq[(u - j) * d + i] - mean[i];
+                        }
+                    }
+                    row += 1;
                 }
                 t += 1;
             }
@@ -220,29 +290,36 @@ impl StickyHdpHmm {
             d,
             l,
             settings: settings.clone(),
+            mniw_prior: MniwPrior::from_niw(&prior),
             prior,
             log_det_psi0,
+            order,
+            m,
+            p,
             offsets,
             tp,
             y_dm,
             y_rm,
+            z_stats: vec![0; if order > 0 { rows } else { 0 }],
             means: vec![0.0; l * d],
             r: vec![0.0; l * d * d],
             b: vec![0.0; l * d],
+            neg_g: vec![0.0; l * d * m],
             log_const: vec![0.0; l],
             ll: vec![0.0; tp * l],
             lik: vec![0.0; tp * l],
             row_max: vec![0.0; tp],
             z: vec![0; total],
             counts: vec![0.0; l],
-            sum: vec![0.0; l * d],
-            sum_sq: vec![0.0; l * d * d],
+            sum: vec![0.0; l * p],
+            sum_sq: vec![0.0; l * p * p],
             used: vec![false; l],
             probs: vec![0.0; l],
             msg: vec![0.0; trans.lp],
             msg_new: vec![0.0; trans.lp],
             trans,
             niw: NiwScratch::new(d),
+            mniw: MniwScratch::new(d, m),
             rng: trial_rng(0, 0),
             iteration: 0,
         })
@@ -272,6 +349,8 @@ impl StickyHdpHmm {
                 r: &self.r,
                 b: &self.b,
                 log_const: &self.log_const,
+                lags: self.m,
+                neg_g: &self.neg_g,
             };
             kernel::log_likelihoods(
                 self.isa,
@@ -282,6 +361,19 @@ impl StickyHdpHmm {
                 &mut self.lik,
                 &mut self.row_max,
             );
+        }
+        // VAR(r): the first r steps of a sequence are conditioned on (no lags): likelihood 1.
+        for s in 0..self.offsets.len() - 1 {
+            let (a, e) = (self.offsets[s], self.offsets[s + 1]);
+            for t in a..e.min(a + self.order) {
+                self.ll[t * l..(t + 1) * l]
+                    .iter_mut()
+                    .for_each(|v| *v = 0.0);
+                self.lik[t * l..(t + 1) * l]
+                    .iter_mut()
+                    .for_each(|v| *v = 1.0);
+                self.row_max[t] = 0.0;
+            }
         }
         let mut joint = 0.0;
         let mut marginal = 0.0;
@@ -350,10 +442,23 @@ impl StickyHdpHmm {
         let z = &self.z;
         self.trans
             .count((0..offsets.len() - 1).map(|s| &z[offsets[s]..offsets[s + 1]]));
+        let labels = if self.order == 0 {
+            &self.z[..]
+        } else {
+            let mut row = 0;
+            for s in 0..self.offsets.len() - 1 {
+                let (a, e) = (self.offsets[s], self.offsets[s + 1]);
+                for t in (a + self.order).min(e)..e {
+                    self.z_stats[row] = self.z[t];
+                    row += 1;
+                }
+            }
+            &self.z_stats[..]
+        };
         kernel::sufficient_statistics(
             self.isa,
-            d,
-            &self.z,
+            self.p,
+            labels,
             &self.y_rm,
             &mut self.counts,
             &mut self.sum,
@@ -378,11 +483,39 @@ impl StickyHdpHmm {
         })
     }
 
-    /// Draws every state's emission from its NIW posterior; returns ln p(y | z) with the
-    /// emission parameters integrated out.
+    /// Draws every state's emission from its NIW (VAR(r): MNIW) posterior; returns ln p(y | z)
+    /// with the emission parameters integrated out.
     fn sample_emissions(&mut self) -> Result<f64> {
         let d = self.d;
         let mut log_marginal = 0.0;
+        if self.order > 0 {
+            let (m, p) = (self.m, self.p);
+            for k in 0..self.l {
+                let draw = mniw::sample_posterior(
+                    &self.mniw_prior,
+                    d,
+                    m,
+                    self.counts[k],
+                    &self.sum_sq[k * p * p..(k + 1) * p * p],
+                    &mut self.rng,
+                    &mut self.mniw,
+                    &mut self.r[k * d * d..(k + 1) * d * d],
+                    &mut self.neg_g[k * d * m..(k + 1) * d * m],
+                )?;
+                self.log_const[k] = draw.log_const;
+                if self.counts[k] > 0.0 {
+                    log_marginal += mniw::log_marginal(
+                        &self.mniw_prior,
+                        d,
+                        m,
+                        self.log_det_psi0,
+                        self.counts[k],
+                        &draw,
+                    );
+                }
+            }
+            return Ok(log_marginal);
+        }
         for k in 0..self.l {
             let mean = &mut self.means[k * d..(k + 1) * d];
             let r = &mut self.r[k * d * d..(k + 1) * d * d];
@@ -426,6 +559,11 @@ impl StickyHdpHmm {
     /// Start of each sequence in [`StickyHdpHmm::states`], plus the total length at the end.
     pub fn offsets(&self) -> &[usize] {
         &self.offsets
+    }
+
+    /// The emission model.
+    pub fn emission(&self) -> EmissionModel {
+        self.settings.emission
     }
 
     /// Truncation level L.
@@ -487,6 +625,7 @@ mod tests {
                 resample: None,
             },
             emission_prior: EmissionPrior::default(),
+            emission: EmissionModel::Gaussian,
         };
         (obs, settings)
     }
@@ -557,24 +696,115 @@ mod tests {
         }
     }
 
+    /// Kernel log-likelihoods of VAR(r) emissions against ln N(y_t − Σ_j A_j y_{t−j}; 0, Σ)
+    /// computed from A = R⁻¹G and R directly, and the marginal against a plain forward pass.
+    #[test]
+    fn autoregressive_marginal_matches_a_direct_forward_pass() {
+        for order in [1, 2] {
+            for isa in [Isa::Portable, Isa::detect()] {
+                let (obs, mut settings) = small(5);
+                settings.emission = EmissionModel::Autoregressive { order };
+                let mut s = StickyHdpHmm::with_isa(&obs, &settings, isa).unwrap();
+                s.start(trial_rng(2, 3)).unwrap();
+                s.step().unwrap();
+                let (l, d, m) = (s.l, s.d, s.m);
+                // A_k = R_k⁻¹ G_k, column by column.
+                let mut a = vec![0.0; l * d * m];
+                for k in 0..l {
+                    for c in 0..m {
+                        let mut col: Vec<f64> =
+                            (0..d).map(|i| -s.neg_g[(k * d + i) * m + c]).collect();
+                        super::super::linalg::solve_lower_in_place(
+                            &s.r[k * d * d..(k + 1) * d * d],
+                            &mut col,
+                            d,
+                        );
+                        for i in 0..d {
+                            a[(k * d + i) * m + c] = col[i];
+                        }
+                    }
+                }
+                // Centred observations, row-major, straight from the input.
+                let (mean, _) = obs.mean_and_variance();
+                let y: Vec<f64> = obs
+                    .sequences()
+                    .iter()
+                    .flat_map(|q| {
+                        q.chunks_exact(d)
+                            .flat_map(|r| r.iter().zip(&mean).map(|(v, c)| v - c))
+                    })
+                    .collect();
+                let pi = s.trans.pi.clone();
+                let pi0 = s.trans.pi0.clone();
+                let mut expected = 0.0;
+                for q in 0..s.offsets.len() - 1 {
+                    let (start, end) = (s.offsets[q], s.offsets[q + 1]);
+                    let lp = |t: usize, k: usize| {
+                        if t < start + order {
+                            return 0.0;
+                        }
+                        let e: Vec<f64> = (0..d)
+                            .map(|i| {
+                                let mut v = y[t * d + i];
+                                for lag in 1..=order {
+                                    for j in 0..d {
+                                        v -= a[(k * d + i) * m + (lag - 1) * d + j]
+                                            * y[(t - lag) * d + j];
+                                    }
+                                }
+                                v
+                            })
+                            .collect();
+                        gaussian_log_pdf(&e, &vec![0.0; d], &s.r[k * d * d..(k + 1) * d * d], d)
+                    };
+                    let mut alpha: Vec<f64> = (0..l).map(|k| pi0[k].ln() + lp(start, k)).collect();
+                    for t in start + 1..end {
+                        alpha = (0..l)
+                            .map(|k| {
+                                let terms: Vec<f64> =
+                                    (0..l).map(|j| alpha[j] + pi[j * l + k].ln()).collect();
+                                let mx = terms.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                                mx + terms.iter().map(|v| (v - mx).exp()).sum::<f64>().ln()
+                                    + lp(t, k)
+                            })
+                            .collect();
+                    }
+                    let mx = alpha.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                    expected += mx + alpha.iter().map(|v| (v - mx).exp()).sum::<f64>().ln();
+                }
+                let got = s.step().unwrap().marginal_log_likelihood;
+                assert!(
+                    (got - expected).abs() < 1e-8 * expected.abs(),
+                    "r = {order}, {isa:?}: {got} vs {expected}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn every_instruction_set_gives_the_same_chain() {
-        let (obs, settings) = small(4);
-        let mut runs = Vec::new();
-        for isa in [Isa::Portable, Isa::Avx2Fma, Isa::Avx512] {
-            if !isa.supported() {
-                continue;
+        for emission in [
+            EmissionModel::Gaussian,
+            EmissionModel::Autoregressive { order: 2 },
+        ] {
+            let (obs, mut settings) = small(4);
+            settings.emission = emission;
+            let mut runs = Vec::new();
+            for isa in [Isa::Portable, Isa::Avx2Fma, Isa::Avx512] {
+                if !isa.supported() {
+                    continue;
+                }
+                let mut s = StickyHdpHmm::with_isa(&obs, &settings, isa).unwrap();
+                s.start(trial_rng(5, 2)).unwrap();
+                let mut lls = Vec::new();
+                for _ in 0..8 {
+                    lls.push(s.step().unwrap().joint_log_likelihood.to_bits());
+                }
+                runs.push((lls, s.states().to_vec()));
             }
-            let mut s = StickyHdpHmm::with_isa(&obs, &settings, isa).unwrap();
-            s.start(trial_rng(5, 2)).unwrap();
-            let mut lls = Vec::new();
-            for _ in 0..8 {
-                lls.push(s.step().unwrap().joint_log_likelihood.to_bits());
+            for r in &runs[1..] {
+                assert_eq!(r, &runs[0], "{emission}");
             }
-            runs.push((lls, s.states().to_vec()));
-        }
-        for r in &runs[1..] {
-            assert_eq!(r, &runs[0]);
         }
     }
 }

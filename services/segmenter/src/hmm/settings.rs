@@ -1,4 +1,5 @@
-//! Settings of the sticky HDP-HMM and of its Gaussian emission prior.
+//! Settings of the sticky HDP-HMM: concentrations, the emission model (Gaussian or
+//! autoregressive) and its prior.
 
 use crate::error::{Result, invalid};
 
@@ -151,6 +152,92 @@ impl Default for EmissionPrior {
     }
 }
 
+/// Most lags an autoregressive emission may use ([`EmissionModel::Autoregressive`]).
+pub const MAX_AR_ORDER: usize = 2;
+
+/// What a state emits.
+///
+/// * `Gaussian`: y_t ~ N(μ_k, Σ_k) with a normal-inverse-Wishart prior (the sticky HDP-HMM).
+/// * `Autoregressive { order: r }`: switching vector autoregression, the sticky HDP-AR-HMM of
+///   Fox et al. (2009/2011, "Nonparametric Bayesian learning of switching linear dynamical
+///   systems"): y_t = Σ_{j=1..r} A_j⁽ᵏ⁾ y_{t−j} + e_t, e_t ~ N(0, Σ_k), with a
+///   matrix-normal inverse-Wishart prior on (A⁽ᵏ⁾ = \[A_1 … A_r\], Σ_k) (README Eq. 1–3,
+///   module `hmm::mniw`). States differ by how the signal moves rather than where it sits.
+///   1 ≤ r ≤ [`MAX_AR_ORDER`]. The first r steps of each sequence are conditioned on (their
+///   lags do not exist): they carry no emission likelihood and enter no statistics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum EmissionModel {
+    /// Full-covariance Gaussian emissions (the default).
+    #[default]
+    Gaussian,
+    /// Switching VAR(r) emissions.
+    Autoregressive {
+        /// r, the number of lags (1 ≤ r ≤ [`MAX_AR_ORDER`]).
+        order: usize,
+    },
+}
+
+impl EmissionModel {
+    /// Lags r (0 for Gaussian emissions).
+    pub fn order(self) -> usize {
+        match self {
+            EmissionModel::Gaussian => 0,
+            EmissionModel::Autoregressive { order } => order,
+        }
+    }
+
+    /// Refuses an autoregressive order outside 1..=[`MAX_AR_ORDER`].
+    pub fn validate(self) -> Result<()> {
+        match self {
+            EmissionModel::Gaussian => Ok(()),
+            EmissionModel::Autoregressive { order } if (1..=MAX_AR_ORDER).contains(&order) => {
+                Ok(())
+            }
+            EmissionModel::Autoregressive { order } => Err(invalid(
+                "emission",
+                format!("autoregressive order {order}: must be in 1..={MAX_AR_ORDER}"),
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for EmissionModel {
+    /// `gaussian` or `ar:R`, the form [`EmissionModel::from_str`](std::str::FromStr) reads.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EmissionModel::Gaussian => write!(f, "gaussian"),
+            EmissionModel::Autoregressive { order } => write!(f, "ar:{order}"),
+        }
+    }
+}
+
+impl std::str::FromStr for EmissionModel {
+    type Err = crate::error::SegmenterError;
+
+    /// Parses `gaussian` or `ar:R` (R in 1..=[`MAX_AR_ORDER`]).
+    fn from_str(s: &str) -> Result<Self> {
+        let model = match s.trim() {
+            "gaussian" => EmissionModel::Gaussian,
+            other => {
+                let order = other
+                    .strip_prefix("ar:")
+                    .and_then(|r| r.parse::<usize>().ok())
+                    .ok_or_else(|| {
+                        invalid(
+                            "emission",
+                            format!(
+                                "`{s}`: expected `gaussian` or `ar:R` (R = 1..={MAX_AR_ORDER})"
+                            ),
+                        )
+                    })?;
+                EmissionModel::Autoregressive { order }
+            }
+        };
+        model.validate()?;
+        Ok(model)
+    }
+}
+
 /// Settings of one sampler run (one trial).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SamplerSettings {
@@ -162,8 +249,12 @@ pub struct SamplerSettings {
     pub burn_in: usize,
     /// α, γ, κ and their optional priors.
     pub concentrations: Concentrations,
-    /// Gaussian emission prior.
+    /// Emission prior. For [`EmissionModel::Autoregressive`] it gives the matrix-normal
+    /// inverse-Wishart prior: Σ ~ IW(Ψ₀, ν₀) as here, A | Σ ~ MN(0, Σ, (κ₀I)⁻¹); μ₀ is unused.
     pub emission_prior: EmissionPrior,
+    /// Gaussian or autoregressive emissions (absent in older JSON: Gaussian).
+    #[serde(default)]
+    pub emission: EmissionModel,
 }
 
 impl Default for SamplerSettings {
@@ -181,6 +272,7 @@ impl Default for SamplerSettings {
                 resample: Some(ConcentrationPriors::default()),
             },
             emission_prior: EmissionPrior::default(),
+            emission: EmissionModel::Gaussian,
         }
     }
 }
@@ -196,6 +288,7 @@ fn positive(name: &'static str, v: f64) -> Result<()> {
 impl SamplerSettings {
     /// Checks every setting against its valid range for data of dimension `dim`.
     pub fn validate(&self, dim: usize) -> Result<()> {
+        self.emission.validate()?;
         if !(1..=1000).contains(&self.truncation) {
             return Err(invalid("truncation", "must be in 1..=1000"));
         }
