@@ -2,6 +2,7 @@
 //! as a client (e.g. `handsync lab finger-gaiting`) reads it back.
 
 use crate::error::{Result, SegmenterError};
+use crate::hmm::settings::EmissionModel;
 use crate::plan::TaskPlan;
 
 /// A finished job, as persisted under `<plans-dir>/<job_id>.json`.
@@ -27,6 +28,10 @@ pub struct JobOutcome {
     pub plan: Option<TaskPlan>,
     /// Clock of the first demonstration (Hz), for the plan's step indices.
     pub rate_hz: f64,
+    /// The emission model the job ran with (absent in outcomes from before the field:
+    /// Gaussian).
+    #[serde(default)]
+    pub emission: EmissionModel,
 }
 
 impl JobOutcome {

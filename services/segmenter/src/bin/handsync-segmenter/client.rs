@@ -149,15 +149,17 @@ pub async fn submit(session: &zenoh::Session, args: &SubmitArgs) -> anyhow::Resu
                 "num_states": r.num_states,
                 "log_likelihood": r.log_likelihood,
                 "hamming_error": r.hamming_error,
+                "emission": r.emission,
                 "state_sequences": seqs,
                 "plan_segments": r.plan.as_ref().map_or(0, |p| p.segments.len()),
             })
         );
     } else {
         println!(
-            "job {}: {}, states found: {}, joint log-lik {:.3}",
+            "job {}: {}, emission model {}, states found: {}, joint log-lik {:.3}",
             r.job_id,
             state_name(r.state),
+            r.emission,
             r.num_states,
             r.log_likelihood
         );

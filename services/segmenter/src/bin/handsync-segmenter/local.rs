@@ -7,8 +7,8 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, bail};
 use handsync_proto::v1 as pb;
 use handsync_segmenter::{
-    Demonstration, ProcessedDemonstration, Progress, SegmentSettings, SyntheticGaiting,
-    process_demonstration, run_protocol,
+    Demonstration, EmissionModel, ProcessedDemonstration, Progress, SegmentSettings,
+    SyntheticGaiting, process_demonstration, run_protocol,
 };
 
 use crate::outcome::{outcome, print_summary};
@@ -40,6 +40,11 @@ pub struct JobArgs {
     /// Job seed: trial i draws from ChaCha8(seed, stream i).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// What a state emits: `gaussian` (NIW prior), or `ar:1` / `ar:2`, switching VAR(r)
+    /// emissions with an MNIW prior (the sticky HDP-AR-HMM: states that differ by how ψ moves
+    /// rather than where it sits).
+    #[arg(long, default_value = "gaussian")]
+    pub emission: EmissionModel,
     /// Write the plan here (`segment`: the library's JSON; `submit`: handsync.v1.TaskPlan).
     #[arg(long)]
     pub plan: Option<PathBuf>,
@@ -57,6 +62,7 @@ impl JobArgs {
         s.protocol.seed = self.seed;
         s.sampler.iterations = self.iterations as usize;
         s.sampler.burn_in = s.sampler.iterations / 2;
+        s.sampler.emission = self.emission;
         s
     }
 

@@ -3,8 +3,8 @@
 
 use handsync_proto::v1 as pb;
 use handsync_segmenter::{
-    FINGERS, FingerRole, JobOutcome, TaskPlan, TrialResult, build_plan, hamming_error,
-    segment_sequences,
+    EmissionModel, FINGERS, FingerRole, JobOutcome, TaskPlan, TrialResult, build_plan,
+    hamming_error, segment_sequences,
 };
 
 use crate::wire::JobInput;
@@ -66,6 +66,7 @@ pub fn outcome(
             .as_ref()
             .and_then(|p| p.first())
             .map_or(0.0, |p| p.rate_hz),
+        emission: input.settings.sampler.emission,
     })
 }
 
@@ -87,7 +88,12 @@ const WIRE_FINGER: [pb::Finger; 4] = [
 
 /// The library plan as `handsync.v1.TaskPlan`: one `TaskSegment` per run of the first
 /// demonstration (the demonstrated order; indices at `rate_hz`), detached fingers' attractors per finger.
-pub fn plan_to_wire(plan: &TaskPlan, job_id: &str, rate_hz: f64) -> pb::TaskPlan {
+pub fn plan_to_wire(
+    plan: &TaskPlan,
+    job_id: &str,
+    rate_hz: f64,
+    emission: EmissionModel,
+) -> pb::TaskPlan {
     let mut segments = Vec::new();
     if let Some(runs) = plan.runs.first() {
         for run in runs {
@@ -134,6 +140,7 @@ pub fn plan_to_wire(plan: &TaskPlan, job_id: &str, rate_hz: f64) -> pb::TaskPlan
         segments,
         detached_attractors,
         source_job: job_id.to_string(),
+        emission: emission.to_string(),
     }
 }
 
@@ -157,15 +164,17 @@ pub fn result_to_wire(o: &JobOutcome) -> pb::SegmentationResult {
         plan: o
             .plan
             .as_ref()
-            .map(|p| plan_to_wire(p, &o.job_id, o.rate_hz)),
+            .map(|p| plan_to_wire(p, &o.job_id, o.rate_hz, o.emission)),
         hamming_error: o.hamming.unwrap_or(-1.0),
+        emission: o.emission.to_string(),
     }
 }
 
 /// What `segment` and `submit` print.
 pub fn print_summary(o: &JobOutcome) {
     println!(
-        "states found: {} (states used incl. short-lived: {}); best trial {} of {} (joint log-lik {:.3})",
+        "emission model: {}; states found: {} (states used incl. short-lived: {}); best trial {} of {} (joint log-lik {:.3})",
+        o.emission,
         o.num_states,
         o.states_used,
         o.best_trial,

@@ -10,7 +10,7 @@
 
 use handsync_proto::v1 as pb;
 use handsync_segmenter::{
-    EmissionPrior, Observations, PSI_DIM, ProcessedDemonstration, SegmentSettings,
+    EmissionModel, EmissionPrior, Observations, PSI_DIM, ProcessedDemonstration, SegmentSettings,
 };
 
 /// Values per kinematics row: object-frame positions (12), velocities (12), the object twist
@@ -42,6 +42,7 @@ pub fn settings_from(s: Option<&pb::SegmentationSettings>) -> Result<SegmentSett
             out.sampler.iterations = s.iterations as usize;
         }
         out.protocol.seed = s.seed;
+        out.sampler.emission = emission_from(s)?;
         let c = &mut out.sampler.concentrations;
         for (name, v, slot) in [
             ("alpha", s.alpha, &mut c.alpha),
@@ -70,9 +71,39 @@ pub fn settings_from(s: Option<&pb::SegmentationSettings>) -> Result<SegmentSett
     Ok(out)
 }
 
+/// The emission model of wire settings: unspecified (jobs from before the field) or GAUSSIAN
+/// is Gaussian and needs `ar_order = 0`; AUTOREGRESSIVE needs `ar_order` in 1..=2.
+pub fn emission_from(s: &pb::SegmentationSettings) -> Result<EmissionModel, String> {
+    let model = match pb::EmissionModel::try_from(s.emission) {
+        Ok(pb::EmissionModel::Unspecified | pb::EmissionModel::Gaussian) if s.ar_order == 0 => {
+            EmissionModel::Gaussian
+        }
+        Ok(pb::EmissionModel::Unspecified | pb::EmissionModel::Gaussian) => {
+            return Err(format!(
+                "settings.ar_order = {} needs emission = EMISSION_MODEL_AUTOREGRESSIVE",
+                s.ar_order
+            ));
+        }
+        Ok(pb::EmissionModel::Autoregressive) => EmissionModel::Autoregressive {
+            order: s.ar_order as usize,
+        },
+        Err(_) => return Err(format!("settings.emission = {}: unknown", s.emission)),
+    };
+    model
+        .validate()
+        .map_err(|e| format!("settings.ar_order: {e}"))?;
+    Ok(model)
+}
+
 /// Wire settings from library settings (for `submit`).
 pub fn settings_to(s: &SegmentSettings) -> pb::SegmentationSettings {
     let c = &s.sampler.concentrations;
+    let (emission, ar_order) = match s.sampler.emission {
+        EmissionModel::Gaussian => (pb::EmissionModel::Gaussian, 0),
+        EmissionModel::Autoregressive { order } => {
+            (pb::EmissionModel::Autoregressive, order as u32)
+        }
+    };
     pb::SegmentationSettings {
         truncation: s.sampler.truncation as u32,
         trials: s.protocol.trials,
@@ -81,6 +112,8 @@ pub fn settings_to(s: &SegmentSettings) -> pb::SegmentationSettings {
         alpha: c.alpha,
         gamma: c.gamma,
         kappa: c.kappa,
+        emission: emission as i32,
+        ar_order,
     }
 }
 
@@ -121,10 +154,11 @@ pub fn job_input(job: &pb::SegmentationJob) -> Result<JobInput, String> {
             .filter_map(|d| d.sequences.first())
             .map(|s| s.data.len())
             .fold(0, usize::saturating_add);
-        handsync_segmenter::check_size(
+        handsync_segmenter::check_size_for(
             values / first.dim as usize,
             first.dim as usize,
             settings.sampler.truncation,
+            settings.sampler.emission,
         )
         .map_err(|e| e.to_string())?;
     }
@@ -330,6 +364,46 @@ mod tests {
             },
         ] {
             assert!(settings_from(Some(&bad)).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn the_emission_model_crosses_the_wire() {
+        for model in [
+            EmissionModel::Gaussian,
+            EmissionModel::Autoregressive { order: 1 },
+            EmissionModel::Autoregressive { order: 2 },
+        ] {
+            let mut s = SegmentSettings::default();
+            s.sampler.emission = model;
+            let back = settings_from(Some(&settings_to(&s))).unwrap();
+            assert_eq!(back.sampler.emission, model);
+        }
+        // A job from before the field: Gaussian.
+        let old = settings_from(Some(&pb::SegmentationSettings::default())).unwrap();
+        assert_eq!(old.sampler.emission, EmissionModel::Gaussian);
+        for (emission, ar_order, why) in [
+            (
+                pb::EmissionModel::Autoregressive as i32,
+                0,
+                "must be in 1..=2",
+            ),
+            (
+                pb::EmissionModel::Autoregressive as i32,
+                3,
+                "must be in 1..=2",
+            ),
+            (pb::EmissionModel::Gaussian as i32, 1, "needs emission"),
+            (pb::EmissionModel::Unspecified as i32, 2, "needs emission"),
+            (7, 0, "unknown"),
+        ] {
+            let e = settings_from(Some(&pb::SegmentationSettings {
+                emission,
+                ar_order,
+                ..Default::default()
+            }))
+            .expect_err("refused");
+            assert!(e.contains(why), "{emission}/{ar_order}: {e}");
         }
     }
 
