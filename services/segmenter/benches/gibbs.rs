@@ -8,15 +8,17 @@
 //! `HANDSYNC_BENCH_DATA=<dir>` also writes the reference data set (`data.csv`: sequence, t,
 //! label, y0..y15) for the Python comparison in `bench/compare_hmmlearn.py`.
 //! `HANDSYNC_BENCH_QUICK=1` shortens every measurement; `HANDSYNC_BENCH_REFERENCE_ONLY=1` stops
-//! after the reference chains (for profiling).
+//! after the reference chains (for profiling); `HANDSYNC_BENCH_EMISSION_ONLY=1` runs only the
+//! comparison of emission models (Gaussian vs AR(1), AR(2) sweeps at the same T, d, L).
 
 use std::io::Write;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use handsync_segmenter::{
-    Concentrations, EmissionPrior, GaussianHmm, Isa, NiwPrior, Observations, ProtocolSettings,
-    SamplerSettings, StickyHdpHmm, hamming_error, run_protocol, trial_rng,
+    Concentrations, EmissionModel, EmissionPrior, GaussianHmm, Isa, NiwPrior, Observations,
+    ProtocolSettings, SamplerSettings, StickyHdpHmm, SwitchingVar, hamming_error, run_protocol,
+    trial_rng,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -147,11 +149,93 @@ fn time_chain(data: &Data, s: &SamplerSettings, isa: Isa, seed: u64) -> Timing {
     }
 }
 
+/// `sequences × len` steps of the switching VAR(1) "dance" (d = 2, 3 states of mean zero).
+fn dance_data(sequences: usize, len: usize, seed: u64) -> Data {
+    let truth = SwitchingVar::dance(0.5, 0.98);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut seqs, mut labels) = (Vec::new(), Vec::new());
+    for _ in 0..sequences {
+        let (y, z) = truth.sample(len, &mut rng);
+        seqs.push(y);
+        labels.push(z);
+    }
+    Data {
+        obs: Observations::new(2, seqs).expect("finite synthetic data"),
+        labels,
+    }
+}
+
+/// Sweep time of each emission model on the same data, T, d and L: thread-CPU median and p99
+/// over `sweeps` sweeps (the first 5 left out) of 3 seeds pooled, and the ratio to Gaussian.
+fn emission_comparison(quick: bool, isa: Isa) {
+    let sweeps = if quick { 20 } else { 200 };
+    let seeds = if quick { 1 } else { 3 };
+    println!(
+        "\n== emission models at the same size: thread-CPU ms per sweep, median / p99 over {seeds} seeds x {sweeps} sweeps =="
+    );
+    let shapes = [
+        (
+            "switching VAR(1) dance, 5 x 2000, d = 2, L = 20",
+            dance_data(5, 2000, 31),
+            2,
+        ),
+        (
+            "Gaussian-HMM reference, 5 x 2000, d = 16, L = 20",
+            reference_data(5, 2000, 16, 7),
+            16,
+        ),
+    ];
+    for (name, data, d) in &shapes {
+        println!("{name}:");
+        let mut gaussian_median = f64::NAN;
+        for emission in [
+            EmissionModel::Gaussian,
+            EmissionModel::Autoregressive { order: 1 },
+            EmissionModel::Autoregressive { order: 2 },
+        ] {
+            let mut s = settings(*d, 20, sweeps);
+            s.emission = emission;
+            let (mut medians, mut p99s) = (Vec::new(), Vec::new());
+            let mut hamming = Vec::new();
+            for seed in 0..seeds {
+                let t = time_chain(data, &s, isa, seed);
+                medians.push(t.cpu_median_ms);
+                p99s.push(t.cpu_p99_ms);
+                hamming.push(100.0 * t.hamming);
+            }
+            let mut sorted = medians.clone();
+            sorted.sort_by(f64::total_cmp);
+            let median = percentile(&sorted, 0.5);
+            if emission == EmissionModel::Gaussian {
+                gaussian_median = median;
+            }
+            let fmt = |v: &[f64]| {
+                v.iter()
+                    .map(|x| format!("{x:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            println!(
+                "  {:>8}: median {median:.3} ms (per seed {}), p99 {}; {:.2} x Gaussian; Hamming error {} %",
+                emission.to_string(),
+                fmt(&medians),
+                fmt(&p99s),
+                median / gaussian_median,
+                fmt(&hamming)
+            );
+        }
+    }
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; ignore arguments.
     let quick = std::env::var("HANDSYNC_BENCH_QUICK").is_ok();
     let isa = Isa::detect();
     println!("instruction set: {isa:?}");
+    if std::env::var("HANDSYNC_BENCH_EMISSION_ONLY").is_ok() {
+        emission_comparison(quick, isa);
+        return;
+    }
 
     let reference = reference_data(5, 2000, 16, 7);
     if let Ok(dir) = std::env::var("HANDSYNC_BENCH_DATA") {
@@ -202,6 +286,8 @@ fn main() {
     if std::env::var("HANDSYNC_BENCH_REFERENCE_ONLY").is_ok() {
         return;
     }
+
+    emission_comparison(quick, isa);
 
     println!("\n== instruction sets (reference shape, 40 sweeps, same seed) ==");
     let mut fingerprints = Vec::new();

@@ -3,13 +3,13 @@
 //! switching linear dynamical systems", NIPS 2009, and the sticky HDP-HMM paper's AR variant,
 //! Ann. Appl. Stat. 2011; conjugate update as in their appendix on the MNIW prior).
 //!
-//! Model of state k (README Eq. 1): y_t = A ȳ_t + e_t, e_t ~ N(0, Σ), with the stacked lags
+//! Model of state k: y_t = A ȳ_t + e_t, e_t ~ N(0, Σ), with the stacked lags
 //! ȳ_t = \[y_{t−1}; …; y_{t−r}\] ∈ ℝ^m, m = r·d, and A = \[A_1 … A_r\] (d × m).
 //!
-//! Prior (README Eq. 2): Σ ~ IW(S₀, ν₀), A | Σ ~ MN(M₀ = 0, Σ, K₀⁻¹) with K₀ = κ₀ I_m, i.e.
+//! Prior: Σ ~ IW(S₀, ν₀), A | Σ ~ MN(M₀ = 0, Σ, K₀⁻¹) with K₀ = κ₀ I_m, i.e.
 //! vec(A) ~ N(0, K₀⁻¹ ⊗ Σ).
 //!
-//! Posterior from the statistics of the steps assigned to k (README Eq. 3):
+//! Posterior from the statistics of the steps assigned to k:
 //! S_ȳȳ = Σ ȳ_t ȳ_tᵀ, S_yȳ = Σ y_t ȳ_tᵀ, S_yy = Σ y_t y_tᵀ, n steps:
 //! K_n = S_ȳȳ + K₀, M_n = S_yȳ K_n⁻¹, S_n = S₀ + S_yy − S_yȳ K_n⁻¹ S_yȳᵀ, ν_n = ν₀ + n;
 //! Σ ~ IW(S_n, ν_n), then A | Σ ~ MN(M_n, Σ, K_n⁻¹).

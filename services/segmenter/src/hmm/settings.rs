@@ -161,8 +161,8 @@ pub const MAX_AR_ORDER: usize = 2;
 /// * `Autoregressive { order: r }`: switching vector autoregression, the sticky HDP-AR-HMM of
 ///   Fox et al. (2009/2011, "Nonparametric Bayesian learning of switching linear dynamical
 ///   systems"): y_t = Σ_{j=1..r} A_j⁽ᵏ⁾ y_{t−j} + e_t, e_t ~ N(0, Σ_k), with a
-///   matrix-normal inverse-Wishart prior on (A⁽ᵏ⁾ = \[A_1 … A_r\], Σ_k) (README Eq. 1–3,
-///   module `hmm::mniw`). States differ by how the signal moves rather than where it sits.
+///   matrix-normal inverse-Wishart prior on (A⁽ᵏ⁾ = \[A_1 … A_r\], Σ_k) (the math: module
+///   `hmm::mniw`). States differ by how the signal moves rather than where it sits.
 ///   1 ≤ r ≤ [`MAX_AR_ORDER`]. The first r steps of each sequence are conditioned on (their
 ///   lags do not exist): they carry no emission likelihood and enter no statistics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
