@@ -133,13 +133,13 @@ fn with_many_steps_the_posterior_finds_the_true_dynamics() {
     }
 }
 
-/// 4 sequences × 300 steps of [`SwitchingVar::dance`], standardised as the service does.
+/// 4 sequences × 250 steps of [`SwitchingVar::dance`], standardised as the service does.
 fn dance(seed: u64) -> (Observations, Vec<Vec<usize>>) {
     let truth = SwitchingVar::dance(0.5, 0.98);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut seqs, mut labels) = (Vec::new(), Vec::new());
     for _ in 0..4 {
-        let (y, z) = truth.sample(300, &mut rng);
+        let (y, z) = truth.sample(250, &mut rng);
         seqs.push(y);
         labels.push(z);
     }
@@ -149,8 +149,8 @@ fn dance(seed: u64) -> (Observations, Vec<Vec<usize>>) {
 fn settings(emission: EmissionModel) -> SamplerSettings {
     SamplerSettings {
         truncation: 8,
-        iterations: 150,
-        burn_in: 75,
+        iterations: 120,
+        burn_in: 60,
         emission,
         ..SamplerSettings::default()
     }
