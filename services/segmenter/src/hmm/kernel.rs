@@ -418,6 +418,9 @@ fn stats_body(
         }
         let q = &mut sum_sq[k * d * d..(k + 1) * d * d];
         match d {
+            // 32, 48: VAR(1), VAR(2) statistics rows of 16-dim ψ.
+            48 => run_outer::<48>(run, q),
+            32 => run_outer::<32>(run, q),
             16 => run_outer::<16>(run, q),
             8 => run_outer::<8>(run, q),
             4 => run_outer::<4>(run, q),
@@ -464,7 +467,7 @@ mod tests {
         /// set, for dimensions with and without a fixed-size path.
         #[test]
         fn statistics_match_a_naive_sum(
-            d in prop::sample::select(vec![1usize, 3, 4, 8, 16]),
+            d in prop::sample::select(vec![1usize, 3, 4, 8, 16, 32, 48]),
             z in prop::collection::vec(0usize..3, 1..40),
             seed in 0u64..1000,
         ) {

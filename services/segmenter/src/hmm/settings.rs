@@ -202,7 +202,7 @@ impl EmissionModel {
 }
 
 impl std::fmt::Display for EmissionModel {
-    /// `gaussian` or `ar:R`, the form [`EmissionModel::from_str`](std::str::FromStr) reads.
+    /// `gaussian` or `ar:R`, the form its `FromStr` reads.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             EmissionModel::Gaussian => write!(f, "gaussian"),
