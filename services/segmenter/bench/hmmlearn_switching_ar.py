@@ -8,7 +8,8 @@ the true number of states K, on the sequences `examples/switching_ar.rs` writes.
 DATA.csv: header `sequence,t,label,y0,y1,...`, one row per step. Fits RESTARTS (default 5) random
 restarts, keeps the one of highest log-likelihood, decodes it (Viterbi) and prints one JSON line:
 {"hamming": error after optimal label matching (Hungarian), "states": distinct states in the
-Viterbi path, "k": K, "restarts": RESTARTS, "fit_s": total fit + decode time in seconds,
+Viterbi path, "k": K, "restarts": RESTARTS, "fit_s": total fit + decode wall time in seconds, "cpu_s": the same
+in process CPU time,
 "em_iterations": EM iterations of the kept restart, "hmmlearn": version}.
 """
 import json
@@ -45,6 +46,7 @@ def main():
     x, labels, lengths = load(path)
     best = None
     t0 = time.perf_counter()
+    c0 = time.process_time()
     for seed in range(restarts):
         model = hmm.GaussianHMM(n_components=k, covariance_type="full", n_iter=200,
                                 tol=1e-4, random_state=seed)
@@ -53,6 +55,7 @@ def main():
         if best is None or ll > best[0]:
             best = (ll, path_, len(model.monitor_.history))
     elapsed = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     ll, path_, iters = best
     print(json.dumps({
         "hamming": hamming(path_, labels),
@@ -60,6 +63,7 @@ def main():
         "k": k,
         "restarts": restarts,
         "fit_s": elapsed,
+        "cpu_s": cpu,
         "em_iterations": iters,
         "log_likelihood": float(ll),
         "hmmlearn": hmmlearn.__version__,

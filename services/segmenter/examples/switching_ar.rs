@@ -50,7 +50,7 @@ struct Row {
     /// States covering ≥ 1 % of the steps.
     found: Vec<usize>,
     hamming: Vec<f64>,
-    /// CPU ms per sweep (Rust) or s per fit (hmmlearn).
+    /// CPU ms per sweep (Rust) or CPU s per fit (hmmlearn).
     time: Vec<f64>,
 }
 
@@ -195,15 +195,16 @@ fn main() -> anyhow::Result<()> {
             let h = v["hamming"].as_f64().context("hamming")?;
             let states = v["states"].as_u64().context("states")? as usize;
             let fit = v["fit_s"].as_f64().context("fit_s")?;
+            let cpu = v["cpu_s"].as_f64().context("cpu_s")?;
             hmmlearn_version = v["hmmlearn"].as_str().unwrap_or("?").to_string();
             eprintln!(
-                "seed {seed}, hmmlearn: {states} states, Hamming error {:.2} %, {fit:.2} s",
+                "seed {seed}, hmmlearn: {states} states, Hamming error {:.2} %, {fit:.2} s wall, {cpu:.2} s CPU",
                 100.0 * h
             );
             baseline.used.push(states);
             baseline.found.push(states);
             baseline.hamming.push(h);
-            baseline.time.push(fit);
+            baseline.time.push(cpu);
         }
     }
 
@@ -231,7 +232,7 @@ fn main() -> anyhow::Result<()> {
         let (m, s) = mean_sd(&baseline.hamming);
         let (t, _) = mean_sd(&baseline.time);
         println!(
-            "| {} (hmmlearn {hmmlearn_version}, best of 5 EM restarts) | {} | {} | {:.2} ± {:.2} % | {:.2} s per fit (5 restarts + Viterbi) |",
+            "| {} (hmmlearn {hmmlearn_version}, best of 5 EM restarts) | {} | {} | {:.2} ± {:.2} % | {:.2} s CPU per fit (5 restarts + Viterbi) |",
             baseline.name,
             list(&baseline.used),
             list(&baseline.found),
