@@ -262,4 +262,12 @@ fn emission_models_parse_and_bad_orders_are_refused() {
     json.as_object_mut().unwrap().remove("emission");
     let back: SamplerSettings = serde_json::from_value(json).unwrap();
     assert_eq!(back.emission, EmissionModel::Gaussian);
+    // In JSON the model is the CLI's and the wire's string; a bad one is refused on reading.
+    let mut ar = SamplerSettings::default();
+    ar.emission = EmissionModel::Autoregressive { order: 2 };
+    let mut json = serde_json::to_value(&ar).unwrap();
+    assert_eq!(json["emission"], "ar:2");
+    assert_eq!(serde_json::from_value::<SamplerSettings>(json.clone()).unwrap(), ar);
+    json["emission"] = "ar:7".into();
+    assert!(serde_json::from_value::<SamplerSettings>(json).is_err());
 }

@@ -165,7 +165,11 @@ pub const MAX_AR_ORDER: usize = 2;
 ///   `hmm::mniw`). States differ by how the signal moves rather than where it sits.
 ///   1 ≤ r ≤ [`MAX_AR_ORDER`]. The first r steps of each sequence are conditioned on (their
 ///   lags do not exist): they carry no emission likelihood and enter no statistics.
+///
+/// In JSON (settings, outcomes) it is the string the CLI and the wire use: `"gaussian"` or
+/// `"ar:R"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(into = "String", try_from = "String")]
 pub enum EmissionModel {
     /// Full-covariance Gaussian emissions (the default).
     #[default]
@@ -208,6 +212,20 @@ impl std::fmt::Display for EmissionModel {
             EmissionModel::Gaussian => write!(f, "gaussian"),
             EmissionModel::Autoregressive { order } => write!(f, "ar:{order}"),
         }
+    }
+}
+
+impl From<EmissionModel> for String {
+    fn from(m: EmissionModel) -> String {
+        m.to_string()
+    }
+}
+
+impl TryFrom<String> for EmissionModel {
+    type Error = crate::error::SegmenterError;
+
+    fn try_from(s: String) -> Result<Self> {
+        s.parse()
     }
 }
 
