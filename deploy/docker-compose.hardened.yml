@@ -1,4 +1,4 @@
-# The hardened bus, on top of docker-compose.yml: mutual TLS links, user/password
+# The hardened bus, on top of docker-compose.yml: mutual TLS links (QUIC), user/password
 # authentication and access control (zenoh/hardened/router.json5: default deny, a publisher
 # allow-list per key family, each queryable served only by its owner). First generate test
 # secrets:
@@ -13,31 +13,35 @@ version: "2.4"
 services:
   router:
     command: ["--config", "/etc/handsync/zenoh/hardened/router.json5"]
+    # QUIC is UDP: the host's clients (lab, observer) reach the router at this port over UDP
+    # (the base file's TCP port then has no listener behind it).
+    ports:
+      - "${HANDSYNC_ROUTER_BIND:-127.0.0.1}:${HANDSYNC_ROUTER_PORT:-7447}:7447/udp"
     volumes:
       - ${HANDSYNC_SECRETS_DIR:-./secrets}/router:/etc/handsync/secrets:ro
   sim:
     volumes:
       - ${HANDSYNC_SECRETS_DIR:-./secrets}/sim:/etc/handsync/secrets:ro
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "quic/router:7447" }
   tactile:
     volumes:
       - ${HANDSYNC_SECRETS_DIR:-./secrets}/tactile:/etc/handsync/secrets:ro
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "quic/router:7447" }
   grasp:
     volumes:
       - ${HANDSYNC_SECRETS_DIR:-./secrets}/grasp:/etc/handsync/secrets:ro
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "quic/router:7447" }
   controller:
     volumes:
       - ${HANDSYNC_SECRETS_DIR:-./secrets}/controller:/etc/handsync/secrets:ro
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "quic/router:7447" }
   segmenter:
     volumes:
       - ${HANDSYNC_SECRETS_DIR:-./secrets}/segmenter:/etc/handsync/secrets:ro
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "quic/router:7447" }
   # The dashboard's identity may publish only its two operator commands (task goals, sim
   # disturbances), which it sends only with an operator token (HANDSYNC_MONITOR_TOKEN).
   monitor:
     volumes:
       - ${HANDSYNC_SECRETS_DIR:-./secrets}/monitor:/etc/handsync/secrets:ro
-    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "tls/router:7447" }
+    environment: { HANDSYNC_ZENOH_CONFIG: /etc/handsync/secrets/client.json5, HANDSYNC_ZENOH_CONNECT: "quic/router:7447" }

@@ -2,7 +2,8 @@
 //! gen-secrets.sh (a CA, one certificate, key and password per identity), the tracked
 //! router.json5 (only its secrets folder and port rewritten for the host), and client
 //! sessions opened the way every handsync binary opens them (`--zenoh-config <client file>`
-//! → `BusConfig::to_zenoh`).
+//! → `BusConfig::to_zenoh`). Its links are QUIC (`quic/`, mutual TLS inside), as deployed;
+//! one test runs the same router config on a `tls/` (TLS over TCP) endpoint.
 //!
 //! Checked, each test with a router of its own:
 //! - every key family of `Keys`: each identity puts on every key; only the key's owners'
@@ -14,9 +15,13 @@
 //!   sent no query; the real owners answer; only the lab may submit segmentation jobs;
 //! - a session with another identity's certificate and its own password matches no ACL
 //!   subject: nothing it sends arrives, nothing reaches it; no client certificate, a
-//!   certificate of another CA, a wrong password and plain TCP are refused.
+//!   certificate of another CA, a wrong password, plain TCP and a `tls/` link to the QUIC
+//!   router are refused; the same over TLS on TCP;
+//! - both directions of two links loaded as the 1 kHz streams load them (10 payloads of 3000
+//!   and 1200 bytes a millisecond each way): every payload that arrives is intact (over QUIC;
+//!   zenoh 1.10.2's TLS link corrupts them, eclipse-zenoh/zenoh#2557, an ignored test).
 //!
-//! Every wait is bounded. Needs zenohd (`make zenohd`: .deps/zenohd/bin/zenohd, or
+//! Every wait is bounded. Needs zenohd with QUIC (`make zenohd`: .deps/zenohd/bin/zenohd, or
 //! ZENOHD=path) and openssl; without them it prints SKIPPED (with HANDSYNC_REQUIRE_ZENOHD=1,
 //! as in CI, it fails instead).
 
@@ -43,6 +48,35 @@ const IDENTITIES: [&str; 8] = [
 
 /// The bound on any one step.
 const STEP: Duration = Duration::from_secs(10);
+
+/// The link the router listens on and the clients connect with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Link {
+    /// `quic/`: the hardened deployment's.
+    Quic,
+    /// `tls/`: TLS over TCP, the same certificates and ACL.
+    Tls,
+}
+
+impl Link {
+    fn scheme(self) -> &'static str {
+        match self {
+            Link::Quic => "quic",
+            Link::Tls => "tls",
+        }
+    }
+}
+
+/// A loopback port free for both TCP and UDP (QUIC listens on UDP; TCP is tried with it).
+fn free_tcp_udp_port() -> u16 {
+    for _ in 0..50 {
+        let port = free_port().unwrap();
+        if std::net::UdpSocket::bind(("127.0.0.1", port)).is_ok() {
+            return port;
+        }
+    }
+    panic!("no loopback port free for both TCP and UDP in 50 tries");
+}
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -78,12 +112,19 @@ async fn command_ok(what: &str, cmd: &mut Command) -> std::process::Output {
 struct Router {
     dir: PathBuf,
     port: u16,
+    link: Link,
     process: tokio::process::Child,
 }
 
 impl Router {
-    /// `None` (after printing SKIPPED) without zenohd or openssl.
+    /// The hardened router as deployed (QUIC); `None` (after printing SKIPPED) without zenohd
+    /// or openssl.
     async fn start(name: &str) -> Option<Router> {
+        Router::start_on(name, Link::Quic).await
+    }
+
+    /// The same on `link`.
+    async fn start_on(name: &str, link: Link) -> Option<Router> {
         let required = std::env::var("HANDSYNC_REQUIRE_ZENOHD").is_ok_and(|v| v == "1");
         let skip = |why: &str| {
             assert!(!required, "HANDSYNC_REQUIRE_ZENOHD=1 but {why}");
@@ -114,14 +155,17 @@ impl Router {
         )
         .await;
 
-        let port = free_port().unwrap();
-        let cfg = std::fs::read_to_string(repo().join("deploy/zenoh/hardened/router.json5"))
-            .unwrap()
+        let port = free_tcp_udp_port();
+        let tracked =
+            std::fs::read_to_string(repo().join("deploy/zenoh/hardened/router.json5")).unwrap();
+        let listen = "quic/0.0.0.0:7447";
+        assert!(tracked.contains(listen), "router.json5 listens on {listen}");
+        let cfg = tracked
             .replace(
                 "/etc/handsync/secrets",
                 dir.join("router").to_str().unwrap(),
             )
-            .replace("tls/0.0.0.0:7447", &format!("tls/127.0.0.1:{port}"));
+            .replace(listen, &format!("{}/127.0.0.1:{port}", link.scheme()));
         std::fs::write(dir.join("router.json5"), cfg).unwrap();
         let log = std::fs::File::create(dir.join("zenohd.log")).unwrap();
         let process = Command::new(&zenohd)
@@ -133,11 +177,20 @@ impl Router {
             .kill_on_drop(true)
             .spawn()
             .expect("start zenohd");
-        let mut router = Router { dir, port, process };
+        let mut router = Router {
+            dir,
+            port,
+            link,
+            process,
+        };
         // Wait for it: the observer's session, retried while the router starts.
         for _ in 0..50 {
             if let Some(status) = router.process.try_wait().unwrap() {
-                panic!("zenohd exited ({status}):\n{}", router.log());
+                panic!(
+                    "zenohd exited ({status}; one built without transport_quic? `make zenohd` \
+                     rebuilds it):\n{}",
+                    router.log()
+                );
             }
             if let Ok(s) = router.open("observer").await {
                 let _ = s.close().await;
@@ -145,7 +198,11 @@ impl Router {
             }
             tokio::time::sleep(Duration::from_millis(200)).await;
         }
-        panic!("no session with the router:\n{}", router.log());
+        panic!(
+            "no session with the router (a zenohd without transport_quic? `make zenohd` \
+             rebuilds it):\n{}",
+            router.log()
+        );
     }
 
     fn log(&self) -> String {
@@ -154,9 +211,17 @@ impl Router {
 
     /// `identity`'s generated client config, pointed at this router: its text.
     fn client_config(&self, identity: &str) -> String {
-        std::fs::read_to_string(self.dir.join(identity).join("client.json5"))
-            .unwrap()
-            .replace("tls/router:7447", &format!("tls/localhost:{}", self.port))
+        let generated =
+            std::fs::read_to_string(self.dir.join(identity).join("client.json5")).unwrap();
+        let connect = "quic/router:7447";
+        assert!(
+            generated.contains(connect),
+            "client.json5 connects to {connect}"
+        );
+        generated.replace(
+            connect,
+            &format!("{}/localhost:{}", self.link.scheme(), self.port),
+        )
     }
 
     /// A session of `identity` with its own certificate and password.
@@ -688,9 +753,22 @@ fn assert_refused(refused: &Option<String>, what: &str) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn borrowed_or_missing_certificates_are_refused() {
-    let Some(router) = Router::start("identities").await else {
+    refusals(Link::Quic).await;
+}
+
+/// The same router config on a `tls/` endpoint (TLS over TCP, as before QUIC): the same
+/// identities are refused. (Its links are not used under load: eclipse-zenoh/zenoh#2557.)
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn over_tls_on_tcp_borrowed_or_missing_certificates_are_refused() {
+    refusals(Link::Tls).await;
+}
+
+async fn refusals(link: Link) {
+    let Some(router) = Router::start_on(&format!("identities-{}", link.scheme()), link).await
+    else {
         return;
     };
+    eprintln!("router on {}/", link.scheme());
     let dir = router.dir.clone();
     let sim = router.open("sim").await.expect("sim session");
     let ctl = router.open("controller").await.expect("controller session");
@@ -819,6 +897,27 @@ async fn borrowed_or_missing_certificates_are_refused() {
     eprintln!("a plain-TCP client: refused with {refused:?}");
     assert_refused(&refused, "a plain-TCP client opened a session");
 
+    // The sim's own identity over the other link: the router listens on its one link only.
+    let other_link = match link {
+        Link::Quic => Link::Tls,
+        Link::Tls => Link::Quic,
+    };
+    let here = format!("{}/localhost:{}", link.scheme(), router.port);
+    assert!(sim_cfg.contains(&here));
+    let elsewhere = sim_cfg.replace(
+        &here,
+        &format!("{}/localhost:{}", other_link.scheme(), router.port),
+    );
+    let refused = router.open_text("other-link", &elsewhere).await.err();
+    eprintln!(
+        "the sim's identity over {}/: refused with {refused:?}",
+        other_link.scheme()
+    );
+    assert_refused(
+        &refused,
+        "a session over the link the router does not listen on",
+    );
+
     let mut all = vec![sim, ctl];
     all.extend(mismatched);
     router.stop(all).await;
@@ -842,7 +941,13 @@ fn is_patterned(b: &[u8]) -> bool {
 /// (received, not intact) of the payloads on `key` at `session`.
 type Tally = Arc<Mutex<(u64, u64)>>;
 
-async fn tally(session: &zenoh::Session, key: String) -> (zenoh::pubsub::Subscriber<()>, Tally) {
+/// Counts the payloads on `key` at `session`: intact means patterned and `len` bytes long
+/// (another key's payload, 3000 for 1200 bytes or the reverse, is not).
+async fn tally(
+    session: &zenoh::Session,
+    key: String,
+    len: usize,
+) -> (zenoh::pubsub::Subscriber<()>, Tally) {
     let t: Tally = Default::default();
     let c = t.clone();
     let sub = bounded(
@@ -851,8 +956,7 @@ async fn tally(session: &zenoh::Session, key: String) -> (zenoh::pubsub::Subscri
             let b = m.payload().to_bytes();
             let mut c = c.lock().unwrap();
             c.0 += 1;
-            // Corrupted, or another key's payload.
-            if !is_patterned(&b) {
+            if b.len() != len || !is_patterned(&b) {
                 c.1 += 1;
             }
         }),
@@ -862,31 +966,50 @@ async fn tally(session: &zenoh::Session, key: String) -> (zenoh::pubsub::Subscri
     (sub, t)
 }
 
-/// Both directions of two TLS links busy at once, as the 1 kHz joint states and torque
-/// commands (and the tactile frames and plans beside them) keep them: two sessions each put
-/// 10 payloads (3000 and 1200 bytes) per millisecond on one key and receive the other's;
-/// every payload must arrive intact on its own key. Ignored by default:
-/// with zenoh 1.10.2 the TLS link reads and writes one rustls stream from two tasks at once
-/// (an `UnsafeCell`, eclipse-zenoh/zenoh#2557), and under this load payloads arrive corrupted
-/// or on the wrong subscriber and processes abort (docs/reliability.md); this test's process
-/// died of SIGSEGV after 8–38 s in 3 of 3 runs, and passed 60 s twice over plain TCP. Run with
-/// `cargo test --test hardened_bus duplex -- --ignored --nocapture` (HANDSYNC_DUPLEX_SECS,
-/// default 30).
+/// Both directions of two links busy at once, as the 1 kHz joint states and torque commands
+/// (and the tactile frames and plans beside them) keep them: two sessions (the sim's and the
+/// controller's identities) each put 10 payloads (3000 and 1200 bytes) per millisecond on one
+/// key and receive the other's, for 15 s (HANDSYNC_DUPLEX_SECS). Every payload that arrives
+/// must be intact and on its own key, and at least a quarter of each direction's must
+/// arrive (the rest may be dropped by congestion control on a loaded machine).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn quic_links_carry_duplex_load_intact() {
+    duplex(Link::Quic, 15).await;
+}
+
+/// The same for 60 s (HANDSYNC_DUPLEX_SECS): `cargo test --test hardened_bus
+/// duplex_load_intact_long -- --ignored --nocapture`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "60 s; the 15 s form runs by default"]
+async fn quic_links_carry_duplex_load_intact_long() {
+    duplex(Link::Quic, 60).await;
+}
+
+/// The same over TLS on TCP, which fails: zenoh 1.10.2's TLS link reads and writes one rustls
+/// stream from two tasks at once (an `UnsafeCell`, eclipse-zenoh/zenoh#2557), and under this
+/// load payloads arrive corrupted or on the wrong subscriber and processes abort
+/// (docs/reliability.md: SIGSEGV of the test process after 8–38 s in 3 of 3 runs). Kept to
+/// check a zenoh upgrade: `cargo test --test hardened_bus tls_links -- --ignored --nocapture`.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "fails with zenoh 1.10.2's TLS link (eclipse-zenoh/zenoh#2557)"]
 async fn tls_links_carry_duplex_load_intact() {
-    let Some(router) = Router::start("duplex").await else {
+    duplex(Link::Tls, 30).await;
+}
+
+async fn duplex(link: Link, default_secs: u64) {
+    let Some(router) = Router::start_on(&format!("duplex-{}", link.scheme()), link).await else {
         return;
     };
     let secs: u64 = std::env::var("HANDSYNC_DUPLEX_SECS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(30);
+        .unwrap_or(default_secs);
+    let (state_len, command_len) = (3000, 1200);
     let k = Keys::new("left").unwrap();
     let sim = router.open("sim").await.expect("sim session");
     let ctl = router.open("controller").await.expect("controller session");
-    let (_sub1, at_ctl) = tally(&ctl, k.joints_state()).await;
-    let (_sub2, at_sim) = tally(&sim, k.joints_command()).await;
+    let (_sub1, at_ctl) = tally(&ctl, k.joints_state(), state_len).await;
+    let (_sub2, at_sim) = tally(&sim, k.joints_command(), command_len).await;
     tokio::time::sleep(Duration::from_millis(500)).await;
     let run = |s: zenoh::Session, key: String, len: usize| {
         tokio::spawn(async move {
@@ -905,8 +1028,9 @@ async fn tls_links_carry_duplex_load_intact() {
             (s, seq)
         })
     };
-    let a = run(sim, k.joints_state(), 3000);
-    let b = run(ctl, k.joints_command(), 1200);
+    let t0 = std::time::Instant::now();
+    let a = run(sim, k.joints_state(), state_len);
+    let b = run(ctl, k.joints_command(), command_len);
     let (sim, sent_states) = within(Duration::from_secs(secs + 30), a)
         .await
         .unwrap()
@@ -915,14 +1039,25 @@ async fn tls_links_carry_duplex_load_intact() {
         .await
         .unwrap()
         .unwrap();
+    let elapsed = t0.elapsed().as_secs_f64();
     tokio::time::sleep(Duration::from_millis(500)).await;
     let (got_states, bad_states) = *at_ctl.lock().unwrap();
     let (got_commands, bad_commands) = *at_sim.lock().unwrap();
     eprintln!(
-        "{secs} s over TLS: joint states sent {sent_states}, received {got_states}, corrupted \
-         {bad_states}; commands sent {sent_commands}, received {got_commands}, corrupted \
-         {bad_commands}"
+        "{secs} s ({elapsed:.1} s) over {}/: joint states sent {sent_states}, received \
+         {got_states}, not intact {bad_states}; commands sent {sent_commands}, received \
+         {got_commands}, not intact {bad_commands}",
+        link.scheme()
     );
-    assert_eq!(bad_states + bad_commands, 0, "corrupted payloads");
+    assert_eq!(
+        bad_states + bad_commands,
+        0,
+        "payloads corrupted or on the wrong key"
+    );
+    assert!(
+        got_states * 4 >= sent_states && got_commands * 4 >= sent_commands,
+        "less than a quarter arrived: states {got_states} of {sent_states}, commands \
+         {got_commands} of {sent_commands}"
+    );
     router.stop([sim, ctl]).await;
 }
