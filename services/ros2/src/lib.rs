@@ -26,7 +26,7 @@ pub mod mapping;
 pub mod msgs;
 
 pub use error::{CdrError, MapError};
-pub use mapping::{FingerOrder, JointMap};
+pub use mapping::{FingerOrder, JointMap, TorqueLimits};
 
 /// The ROS topic `allegro_hand_ros2`'s `joint_state_broadcaster` publishes on.
 pub const JOINT_STATES_TOPIC: &str = "/joint_states";

@@ -237,6 +237,27 @@ impl JointMap {
         })
     }
 
+    /// [`Self::command_to_ros`] with each torque first clamped into `limits` (handsync's
+    /// order); also the number of values clamped. Wrong sizes and NaN/∞ are refused, never
+    /// clamped.
+    pub fn command_to_ros_limited(
+        &self,
+        cmd: &pb::TorqueCommand,
+        limits: &TorqueLimits,
+    ) -> Result<(Float64MultiArray, usize), MapError> {
+        check16("torque", &cmd.torque)?;
+        let mut tau = cmd.torque.clone();
+        let clamped = limits.clamp(&mut tau);
+        Ok((
+            Float64MultiArray {
+                dim: Vec::new(),
+                data_offset: 0,
+                data: self.command.iter().map(|&i| tau[i]).collect(),
+            },
+            clamped,
+        ))
+    }
+
     /// The controller's command back in handsync's order (the tests' reference direction).
     pub fn command_from_ros(&self, cmd: &Float64MultiArray) -> Result<Vec<f64>, MapError> {
         check16("data", &cmd.data)?;
@@ -264,5 +285,61 @@ fn check16(what: &'static str, v: &[f64]) -> Result<(), MapError> {
             value: v[index],
         }),
         None => Ok(()),
+    }
+}
+
+/// Per-joint torque ranges (lower, upper; N·m) in handsync's order: what a command sent to the
+/// hand is clamped into, as the simulated plant clamps into its motors' `ctrlrange`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorqueLimits([(f64, f64); NUM_JOINTS]);
+
+impl TorqueLimits {
+    /// Limits from 16 ranges; each must be finite with `lower ≤ 0 ≤ upper` (zero torque is
+    /// always allowed: the watchdog sends it).
+    pub fn new(ranges: [(f64, f64); NUM_JOINTS]) -> Result<Self, MapError> {
+        if let Some((j, (lo, hi))) = ranges
+            .iter()
+            .enumerate()
+            .find(|(_, (lo, hi))| !(lo.is_finite() && hi.is_finite() && *lo <= 0.0 && 0.0 <= *hi))
+        {
+            return Err(MapError::Config(format!(
+                "torque range of joint {j}: [{lo}, {hi}] must be finite and hold 0"
+            )));
+        }
+        Ok(Self(ranges))
+    }
+
+    /// `|τ| ≤ limit` on every joint.
+    pub fn symmetric(limit: f64) -> Result<Self, MapError> {
+        Self::new([(-limit, limit); NUM_JOINTS])
+    }
+
+    /// These limits tightened to `|τ| ≤ max` (never widened).
+    pub fn capped(self, max: f64) -> Result<Self, MapError> {
+        if !(max.is_finite() && max >= 0.0) {
+            return Err(MapError::Config(format!(
+                "torque cap {max}: must be finite and ≥ 0"
+            )));
+        }
+        Ok(Self(self.0.map(|(lo, hi)| (lo.max(-max), hi.min(max)))))
+    }
+
+    /// The range of handsync joint `i`.
+    pub fn range(&self, i: usize) -> (f64, f64) {
+        self.0[i]
+    }
+
+    /// Clamps `tau` (handsync's order; at most 16 values are touched) into the ranges (a NaN
+    /// becomes 0); the number of values changed.
+    pub fn clamp(&self, tau: &mut [f64]) -> usize {
+        let mut n = 0;
+        for (t, &(lo, hi)) in tau.iter_mut().zip(&self.0) {
+            let c = if t.is_nan() { 0.0 } else { t.clamp(lo, hi) };
+            if c != *t {
+                *t = c;
+                n += 1;
+            }
+        }
+        n
     }
 }

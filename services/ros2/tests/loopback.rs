@@ -18,6 +18,8 @@ const LIMIT: Duration = Duration::from_secs(30);
 
 struct Setup<'a> {
     args: &'a [&'a str],
+    /// The torque limit the service must clamp to (|τ| ≤ it, every joint).
+    limit: f64,
     map: JointMap,
     state_key: &'a str,
     command_key: &'a str,
@@ -116,7 +118,9 @@ async fn run(setup: Setup<'_>, check_watchdog: bool) {
 
     // handsync → ROS.
     let commands = session.declare_subscriber(setup.command_key).await.unwrap();
-    let torque: Vec<f64> = (0..16).map(|i| 0.1 * (i as f64 + 1.0)).collect();
+    // -0.75 … 0.75: the ends lie beyond the hand's ±0.7 N·m (and more beyond a tighter
+    // --max-torque); the service clamps them.
+    let torque: Vec<f64> = (0..16).map(|i| 0.1 * i as f64 - 0.75).collect();
     let command = pb::TorqueCommand {
         torque: torque.clone(),
         mode: pb::ControlMode::Active as i32,
@@ -141,7 +145,7 @@ async fn run(setup: Setup<'_>, check_watchdog: bool) {
         .map
         .command_joints()
         .iter()
-        .map(|n| torque[setup.map.index_of(n).unwrap()])
+        .map(|n| torque[setup.map.index_of(n).unwrap()].clamp(-setup.limit, setup.limit))
         .collect();
     assert_eq!(out.data, expected);
     assert_ne!(out.data, torque, "the order was not changed at all");
@@ -172,6 +176,7 @@ async fn defaults_map_joint_states_and_commands_and_zero_a_stale_command() {
     run(
         Setup {
             args: &["--command-timeout-ms", "300"],
+            limit: 0.7,
             map: JointMap::new("", FingerOrder::ThumbFirst).unwrap(),
             state_key: "joint_states",
             command_key: "allegro_hand_effort_controller/commands",
@@ -206,7 +211,10 @@ async fn prefix_namespace_controller_finger_order_and_joint_order_options() {
                 "0",
                 "--command-joints",
                 &joints,
+                "--max-torque",
+                "0.25",
             ],
+            limit: 0.25,
             map: map.clone().with_command_joints(&reversed).unwrap(),
             state_key: "bot1/joint_states",
             command_key: "bot1/my_effort_controller/commands",

@@ -2,7 +2,7 @@
 
 use handsync_proto::v1 as pb;
 use handsync_ros2::msgs::{Float64MultiArray, JointState, Time};
-use handsync_ros2::{FingerOrder, JointMap, MapError, topic_key};
+use handsync_ros2::{FingerOrder, JointMap, MapError, TorqueLimits, topic_key};
 
 /// handsync joint `i` carries `i + offset` so that a misplaced value is visible.
 fn values(offset: f64) -> Vec<f64> {
@@ -246,4 +246,60 @@ fn frames_refuse_nan_missing_and_unknown_fingers() {
         ..Default::default()
     };
     assert!(frames::object_transform(&o).is_err());
+}
+
+#[test]
+fn torque_limits_clamp_before_the_reordering_and_never_widen() {
+    let m = JointMap::new("", FingerOrder::ThumbFirst).unwrap();
+    // Joint i's range [-(0.1 + i/100), 0.2 + i/100]: a value misplaced by the reordering would
+    // be clamped into another joint's range.
+    let ranges = std::array::from_fn(|i| (-(0.1 + i as f64 / 100.0), 0.2 + i as f64 / 100.0));
+    let limits = TorqueLimits::new(ranges).unwrap();
+    let mut torque = vec![0.0; 16];
+    torque[0] = 5.0; // index base: clamped to 0.2
+    torque[12] = -5.0; // thumb base: clamped to -0.22
+    torque[13] = f64::INFINITY; // refused, not clamped
+    let cmd = pb::TorqueCommand {
+        torque: torque.clone(),
+        ..Default::default()
+    };
+    assert!(matches!(
+        m.command_to_ros_limited(&cmd, &limits),
+        Err(MapError::NonFinite { index: 13, .. })
+    ));
+    torque[13] = 0.1; // inside thumb 1's range [-0.23, 0.33]
+    torque[15] = 0.35; // thumb 3: [-0.25, 0.35]: on the bound, kept
+    let cmd = pb::TorqueCommand {
+        torque,
+        ..Default::default()
+    };
+    let (out, clamped) = m.command_to_ros_limited(&cmd, &limits).unwrap();
+    assert_eq!(clamped, 2);
+    let back = m.command_from_ros(&out).unwrap();
+    let mut want = vec![0.0; 16];
+    want[0] = 0.2;
+    want[12] = -0.22;
+    want[13] = 0.1;
+    want[15] = 0.35;
+    assert_eq!(back, want);
+    // joint00 (the controller's first) is the thumb base.
+    assert_eq!(out.data[0], -0.22);
+
+    // Tightened, never widened.
+    let capped = limits.capped(0.15).unwrap();
+    assert_eq!(capped.range(0), (-0.1, 0.15));
+    assert_eq!(capped.range(15), (-0.15, 0.15));
+    assert_eq!(limits.capped(10.0).unwrap(), limits);
+    assert!(limits.capped(f64::NAN).is_err());
+    assert!(limits.capped(-1.0).is_err());
+
+    // A NaN given to clamp directly becomes zero torque; ranges must hold 0 and be finite.
+    let mut v = [f64::NAN, 1.0, -1.0];
+    assert_eq!(TorqueLimits::symmetric(0.7).unwrap().clamp(&mut v), 3);
+    assert_eq!(v, [0.0, 0.7, -0.7]);
+    assert!(TorqueLimits::symmetric(-0.1).is_err());
+    assert!(TorqueLimits::symmetric(f64::INFINITY).is_err());
+    let mut bad = ranges;
+    bad[3] = (0.1, 0.5);
+    assert!(TorqueLimits::new(bad).is_err());
 }

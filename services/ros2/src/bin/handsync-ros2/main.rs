@@ -9,7 +9,11 @@
 //!   telemetry's fingertips → `/tf` (`tf2_msgs/msg/TFMessage`), unless `--no-frames`;
 //! - no command for `--command-timeout-ms` → one zero-torque command to the controller (an
 //!   effort controller holds its last command forever; this stops a hand whose controller
-//!   died or whose bus dropped).
+//!   died or whose bus dropped);
+//! - every torque sent is clamped into the motors' limits of the hand model
+//!   (`models/hand/allegro_left.xml`, ±0.7 N·m), tightened by `--max-torque`: the plant-side
+//!   limits the simulator applies, on the way to a real hand (counted on
+//!   `handsync_ros2_clamped_total`).
 //!
 //! A payload that does not decode or a message the mapping refuses is counted
 //! (`handsync_ros2_refused_total{direction}`), logged at most once a second and dropped. See
@@ -22,7 +26,7 @@ use handsync_bus::metrics::RefusalCounter;
 use handsync_bus::{Node, Qos};
 use handsync_proto::v1 as pb;
 use handsync_ros2::msgs::{self, RosMessage as _};
-use handsync_ros2::{FingerOrder, JointMap, MapError};
+use handsync_ros2::{FingerOrder, JointMap, MapError, TorqueLimits};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use zenoh::Wait as _;
@@ -64,6 +68,11 @@ struct Cli {
     /// controller (0: never).
     #[arg(long, default_value_t = 100)]
     command_timeout_ms: u64,
+    /// Clamp every torque sent to the controller to |τ| ≤ this (N·m). It only tightens: the
+    /// motors' ranges of the hand model (models/hand/allegro_left.xml, ±0.7 N·m, the vendor's
+    /// limit) always apply.
+    #[arg(long)]
+    max_torque: Option<f64>,
     /// Do not publish the contact wrenches and `/tf`.
     #[arg(long)]
     no_frames: bool,
@@ -88,6 +97,45 @@ struct CommandOut {
     publisher: zenoh::pubsub::Publisher<'static>,
     last: Mutex<Option<Instant>>,
     zeroed: std::sync::atomic::AtomicBool,
+}
+
+/// The torque limits of the hand model's motors (handsync's joint order), tightened to
+/// `max` when given.
+fn torque_limits(max: Option<f64>) -> anyhow::Result<TorqueLimits> {
+    let model = handsync_hand::HandModel::allegro_left();
+    let mut ranges = [(0.0, 0.0); handsync_ros2::mapping::NUM_JOINTS];
+    for (f, finger) in handsync_hand::Finger::ALL.into_iter().enumerate() {
+        for (j, r) in model.torque_range(finger).into_iter().enumerate() {
+            ranges[f * handsync_ros2::mapping::JOINTS_PER_FINGER + j] = r;
+        }
+    }
+    let limits = TorqueLimits::new(ranges).context("the hand model's torque ranges")?;
+    match max {
+        Some(m) => limits.capped(m).context("--max-torque"),
+        None => Ok(limits),
+    }
+}
+
+/// Torques clamped on the way to ROS: counted, logged at most once a second.
+struct ClampCounter {
+    counter: handsync_bus::metrics::Counter,
+    last_log: Mutex<Option<Instant>>,
+}
+
+impl ClampCounter {
+    fn on(&self, values: usize) {
+        self.counter.add(values as u64);
+        let Ok(mut last) = self.last_log.lock() else {
+            return;
+        };
+        if last.is_none_or(|t| t.elapsed() >= Duration::from_secs(1)) {
+            tracing::warn!(
+                values,
+                "a torque command beyond the hand's limits: clamped (logged at most once a second)"
+            );
+            *last = Some(Instant::now());
+        }
+    }
 }
 
 impl CommandOut {
@@ -209,6 +257,7 @@ async fn main() -> anyhow::Result<()> {
             .context("--command-joints")?;
     }
     let map = Arc::new(map);
+    let limits = torque_limits(cli.max_torque)?;
     let state_key = handsync_ros2::topic_key(&cli.ros_namespace, &cli.joint_states_topic)?;
     let command_topic = handsync_ros2::commands_topic(&cli.controller_name)?;
     let command_key = handsync_ros2::topic_key(&cli.ros_namespace, &command_topic)?;
@@ -262,12 +311,22 @@ async fn main() -> anyhow::Result<()> {
         zeroed: std::sync::atomic::AtomicBool::new(false),
     });
     let command_refusals = refusals(&node, "to_ros")?;
+    let clamps = ClampCounter {
+        counter: node.metrics().counter(
+            "handsync_ros2_clamped_total",
+            "Torque values handsync-ros2 clamped into the hand's limits before sending them to ROS",
+        )?,
+        last_log: Mutex::new(None),
+    };
     let m = map.clone();
     let c = commands.clone();
     let _command_sub = node
         .subscribe::<pb::TorqueCommand, _>(&keys.joints_command(), move |cmd, _| {
-            match m.command_to_ros(&cmd) {
-                Ok(out) => {
+            match m.command_to_ros_limited(&cmd, &limits) {
+                Ok((out, clamped)) => {
+                    if clamped > 0 {
+                        clamps.on(clamped);
+                    }
                     if let Err(e) = c.send(&out) {
                         tracing::warn!("publishing the effort command: {e}");
                         return;
@@ -320,12 +379,22 @@ async fn main() -> anyhow::Result<()> {
     };
 
     println!(
-        "handsync ros2: hand {}: ROS {} (zenoh key {state_key}) → {}; {} → ROS {command_topic} (zenoh key {command_key}); joints {}",
+        "handsync ros2: hand {}: ROS {} (zenoh key {state_key}) → {}; {} → ROS {command_topic} (zenoh key {command_key}); joints {}; torques clamped to [{}, {}] N·m (joint 0){}",
         config.hand,
         cli.joint_states_topic,
         keys.joints_state(),
         keys.joints_command(),
-        map.command_joints().join(",")
+        map.command_joints().join(","),
+        limits.range(0).0,
+        limits.range(0).1,
+        if cli.command_timeout_ms > 0 {
+            format!(
+                "; zero torque after {} ms without a command",
+                cli.command_timeout_ms
+            )
+        } else {
+            "; no command timeout".to_string()
+        }
     );
     shutdown.await;
     if let Some(w) = watchdog {
