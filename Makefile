@@ -6,6 +6,8 @@
 # and a Python venv in .venv for the Python interop example and test.
 # Deployment (deploy/): zenohd 1.10.2 built once into .deps/zenohd (quick dev build, for the
 # compose test) and, for `make images`/`deploy-up`, optimised into .deps/zenohd-release.
+# ROS 2: zenoh-bridge-ros2dds 1.10.2 built once into .deps/ros2-bridge (dev build) and
+# CycloneDDS's Python binding in .deps/cyclonedds, for handsync-ros2's end-to-end test.
 #   make deploy-up / deploy-down   the compose stack (release binaries) on this machine
 #   make compose-test              the compose test (debug binaries of `cargo test`)
 
@@ -17,9 +19,12 @@ export HANDSYNC_PYTHON := $(abspath $(PY))
 ZENOHD_DIR ?= .deps/zenohd
 ZENOHD_RELEASE_DIR ?= .deps/zenohd-release
 export ZENOHD := $(abspath $(ZENOHD_DIR))/bin/zenohd
+CYCLONEDDS_VENV ?= .deps/cyclonedds
+CYCLONEDDS_PY := $(CYCLONEDDS_VENV)/bin/python
+export HANDSYNC_CYCLONEDDS_PYTHON := $(abspath $(CYCLONEDDS_PY))
 COMPOSE := docker-compose -p handsync -f deploy/docker-compose.yml
 
-.PHONY: demo test lint compose-test deploy-up deploy-down zenohd zenohd-release images setup setup-mujoco setup-libtorch setup-python setup-chromium build-release bench clean-deps
+.PHONY: demo test lint compose-test deploy-up deploy-down zenohd zenohd-release ros2-bridge images setup setup-mujoco setup-libtorch setup-python setup-chromium setup-cyclonedds build-release bench clean-deps
 
 setup: setup-mujoco setup-libtorch setup-python setup-chromium
 
@@ -36,6 +41,14 @@ $(PY): examples/python/requirements.txt
 
 setup-python: $(PY)
 
+# CycloneDDS's Python binding (pinned; its wheel carries libddsc) for the ROS 2 end-to-end test.
+$(CYCLONEDDS_PY): services/ros2/tests/fixtures/requirements.txt
+	$(PYTHON) -m venv $(CYCLONEDDS_VENV)
+	$(CYCLONEDDS_PY) -m pip install --quiet --disable-pip-version-check -r services/ros2/tests/fixtures/requirements.txt
+	@touch $(CYCLONEDDS_PY)
+
+setup-cyclonedds: $(CYCLONEDDS_PY)
+
 # Headless Chromium for the monitor's browser test (Debian's package; the test skips without it).
 setup-chromium:
 	@bash services/monitor/scripts/install-chromium.sh
@@ -49,6 +62,11 @@ demo: build-release
 zenohd:
 	@bash deploy/install-zenohd.sh $(ZENOHD_DIR)
 
+# zenoh's ROS 2 bridge (deploy/ros2/build-bridge.sh): built once, rebuilt when
+# deploy/ros2/bridge changes.
+ros2-bridge:
+	@bash deploy/ros2/build-bridge.sh
+
 # The deployed stack's router, optimised (≈ 10 min of CPU once): with the quick dev build the
 # router alone kept the 2-core test machine's CPUs saturated and the controller missed
 # hundreds of deadlines a second (deploy/README.md). The compose test keeps the dev build.
@@ -58,7 +76,7 @@ zenohd-release:
 # The compose test reuses the debug binaries `cargo test` built (a plain `cargo build` would
 # rebuild much of the tree: without dev-dependencies the features differ); it skips without
 # Docker.
-test: setup zenohd
+test: setup zenohd ros2-bridge setup-cyclonedds
 	cargo test --workspace --no-fail-fast
 	$(MAKE) --no-print-directory compose-test COMPOSE_REUSE_BINS=1
 

@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # Builds zenoh's standalone ROS 2 bridge, `zenoh-bridge-ros2dds`, at the zenoh version handsync
 # pins (1.10.2), into .deps/ros2-bridge/bin/. handsync-ros2 talks to ROS 2 through it (see
-# services/ros2/README.md). Not part of CI: a cold build compiles zenoh and CycloneDDS (C, via
-# the `cyclors` crate, which needs cmake and, for bindgen, libclang).
+# services/ros2/README.md). `make ros2-bridge` (part of `make test`, hence CI) runs it: the
+# end-to-end test services/ros2/tests/cyclonedds.rs runs the bridge. A cold build compiles
+# zenoh and CycloneDDS (C, via the `cyclors` crate, which needs cmake and, for bindgen,
+# libclang); it is cargo's dev profile without debug information, the versions pinned by
+# deploy/ros2/bridge/Cargo.lock. Idempotent: it rebuilds only when deploy/ros2/bridge changed
+# (a hash of its Cargo.toml, Cargo.lock and src/ kept beside the binary).
 #
 # Needs: cargo, a C/C++ compiler, python3 (for cmake and libclang from PyPI when the system has
 # none). Usage: deploy/ros2/build-bridge.sh   (env JOBS=N caps parallel jobs; BRIDGE_DEST=DIR
-# installs elsewhere)
+# installs elsewhere; KEEP_BUILD=1 keeps the build folder DEST/build, ~1 GB, for quick rebuilds)
 set -euo pipefail
 
 VERSION=1.10.2
@@ -15,8 +19,11 @@ DEST="${BRIDGE_DEST:-$ROOT/.deps/ros2-bridge}"
 TOOLS="$DEST/tools"      # a venv with cmake and libclang when the system lacks them
 mkdir -p "$DEST"
 
-if [[ -x "$DEST/bin/zenoh-bridge-ros2dds" ]] && "$DEST/bin/zenoh-bridge-ros2dds" --version 2>/dev/null | grep -q "$VERSION"; then
-    echo "zenoh-bridge-ros2dds $VERSION already in $DEST/bin"
+SRC="$ROOT/deploy/ros2/bridge"
+source_hash="$(cd "$SRC" && find Cargo.toml Cargo.lock src -type f | LC_ALL=C sort | xargs sha256sum | sha256sum | cut -d' ' -f1)"
+if [[ -x "$DEST/bin/zenoh-bridge-ros2dds" ]] && "$DEST/bin/zenoh-bridge-ros2dds" --version 2>/dev/null | grep -q "$VERSION" \
+    && [[ "$(cat "$DEST/source.sha256" 2>/dev/null)" == "$source_hash" ]]; then
+    echo "zenoh-bridge-ros2dds $VERSION already in $DEST/bin (deploy/ros2/bridge unchanged)"
     exit 0
 fi
 
@@ -47,7 +54,10 @@ echo "cmake: $(command -v cmake) ($(cmake --version | head -1)); LIBCLANG_PATH=$
 start=$(date +%s)
 # The upstream standalone bridge is not on crates.io; the plugin is. deploy/ros2/bridge is the
 # smallest program that runs it (zenoh runtime + the plugin linked statically).
-CARGO_PROFILE_DEV_DEBUG=0 cargo install --path "$ROOT/deploy/ros2/bridge" --debug --root "$DEST" \
-    --target-dir "${CARGO_TARGET_DIR:-$DEST/build}" ${JOBS:+--jobs "$JOBS"}
+rm -f "$DEST/source.sha256"
+CARGO_PROFILE_DEV_DEBUG=0 cargo install --path "$SRC" --locked --force --debug --root "$DEST" \
+    --target-dir "$DEST/build" ${JOBS:+--jobs "$JOBS"}
+echo "$source_hash" >"$DEST/source.sha256"
+[[ "${KEEP_BUILD:-0}" == 1 ]] || rm -rf "$DEST/build"
 echo "built in $(( $(date +%s) - start )) s: $DEST/bin/zenoh-bridge-ros2dds"
-"$DEST/bin/zenoh-bridge-ros2dds" --version || true
+"$DEST/bin/zenoh-bridge-ros2dds" --version

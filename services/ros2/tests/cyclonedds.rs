@@ -6,9 +6,15 @@
 //! becomes a torque command equal to its positions. The script checks each command against
 //! the state it answers (values and controller order) and measures the round trip.
 //!
+//! `handsync-ros2` runs as deployed: the hand's torque limits (±0.7 N·m: the echoed
+//! positions stay below 0.5) and the 100 ms command timeout (a zero command it may send in a
+//! pause is not a mismatch).
+//!
 //! Skipped, with a message, without the bridge (`HANDSYNC_ROS2_BRIDGE`, default
-//! `.deps/ros2-bridge/bin/zenoh-bridge-ros2dds`) or a Python with `cyclonedds`
-//! (`HANDSYNC_CYCLONEDDS_PYTHON`, default `python3`).
+//! `.deps/ros2-bridge/bin/zenoh-bridge-ros2dds`; `make ros2-bridge`) or a Python with
+//! `cyclonedds` (`HANDSYNC_CYCLONEDDS_PYTHON`, default `python3`; `make setup-cyclonedds`,
+//! which `make test` runs and exports); with `HANDSYNC_REQUIRE_ROS2_BRIDGE=1` (CI sets it)
+//! either missing is a failure instead.
 
 use handsync_bus::Keys;
 use handsync_bus::testing::{ServiceProcess, free_port, within};
@@ -53,9 +59,14 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_cyclonedds_driver_through_the_bridge_and_back() {
     let (Some(bridge), Some(py)) = (bridge(), python()) else {
-        eprintln!(
-            "SKIPPED: needs zenoh-bridge-ros2dds (deploy/ros2/build-bridge.sh or HANDSYNC_ROS2_BRIDGE) and a python with cyclonedds (HANDSYNC_CYCLONEDDS_PYTHON)"
+        let why = "needs zenoh-bridge-ros2dds (make ros2-bridge, or HANDSYNC_ROS2_BRIDGE) and a python with cyclonedds (make setup-cyclonedds, or HANDSYNC_CYCLONEDDS_PYTHON)";
+        assert!(
+            !std::env::var("HANDSYNC_REQUIRE_ROS2_BRIDGE").is_ok_and(|v| v == "1"),
+            "HANDSYNC_REQUIRE_ROS2_BRIDGE=1 but the test {why}: bridge {:?}, python {:?}",
+            bridge(),
+            python()
         );
+        eprintln!("SKIPPED: {why}");
         return;
     };
     // The bridge is the zenoh router (as deployed): handsync-ros2 and this test connect to it,
@@ -107,7 +118,7 @@ async fn a_cyclonedds_driver_through_the_bridge_and_back() {
     .unwrap();
     let mut cmd = ServiceProcess::command(env!("CARGO_BIN_EXE_handsync-ros2"));
     cmd.args(["--connect", &endpoint, "--hand", "left", "--instance", "t"])
-        .args(["--command-timeout-ms", "0", "--no-frames"]);
+        .arg("--no-frames");
     let mut svc = ServiceProcess::spawn(&mut cmd).unwrap();
     svc.wait_alive(&session, &keys, "ros2", "t", LIMIT)
         .await
