@@ -8,11 +8,16 @@
 #                            it needs (libmujoco for sim, libtorch for tactile, from .deps), the
 #                            models it reads
 #   handsync-zenohd:<tag>    FROM handsync-base: zenohd
+#   handsync-ros2-bridge:<tag>  FROM handsync-base: zenoh-bridge-ros2dds, when built
+#                            (make ros2-bridge; for docker-compose.ros2.yml)
 #
 # Usage: deploy/build-images.sh [--profile debug|release] [--tag TAG] [--zenohd PATH]
+#                               [--ros2-bridge PATH]
 #   --profile  which target/<profile>/handsync-* binaries to package (default: release if
 #              built, else debug; `make test` reuses the debug binaries it already built)
 #   --zenohd   the zenohd binary (default: $ZENOHD, else .deps/zenohd/bin/zenohd)
+#   --ros2-bridge  the zenoh-bridge-ros2dds binary (default: .deps/ros2-bridge/bin/...; its
+#              image is skipped when there is none)
 # Where images CAN be pulled, deploy/docker/service.Dockerfile builds the same images from
 # source FROM debian:bookworm-slim instead.
 set -euo pipefail
@@ -23,12 +28,14 @@ cd "$repo"
 profile=""
 tag="local"
 zenohd="${ZENOHD:-$repo/.deps/zenohd/bin/zenohd}"
+ros2_bridge="$repo/.deps/ros2-bridge/bin/zenoh-bridge-ros2dds"
 while [ $# -gt 0 ]; do
     case "$1" in
     --profile) profile="$2"; shift 2 ;;
     --tag) tag="$2"; shift 2 ;;
     --zenohd) zenohd="$2"; shift 2 ;;
-    -h | --help) sed -n '2,18p' "$0"; exit 0 ;;
+    --ros2-bridge) ros2_bridge="$2"; shift 2 ;;
+    -h | --help) sed -n '2,23p' "$0"; exit 0 ;;
     *) echo "build-images.sh: unknown argument $1" >&2; exit 2 ;;
     esac
 done
@@ -38,14 +45,15 @@ if [ -z "$profile" ]; then
 fi
 bindir="$target/$profile"
 prefix="${HANDSYNC_IMAGE_PREFIX:-handsync}"
-SERVICES=(sim tactile grasp controller segmenter monitor)
+SERVICES=(sim tactile grasp controller segmenter monitor ros2)
 
 command -v docker >/dev/null || { echo "build-images.sh: docker not found" >&2; exit 1; }
 [ -x "$zenohd" ] || { echo "build-images.sh: no zenohd at $zenohd (make zenohd)" >&2; exit 1; }
-[ -x "$bindir/handsync-sim" ] || {
+compgen -G "$bindir/handsync-*" >/dev/null || {
     echo "build-images.sh: no binaries in $bindir (cargo build --workspace --bins${profile:+ --$profile})" >&2
     exit 1
 }
+[ -x "$ros2_bridge" ] || ros2_bridge=""
 
 stage="$(mktemp -d "${TMPDIR:-/tmp}/handsync-images.XXXXXX")"
 trap 'rm -rf "$stage"' EXIT
@@ -60,7 +68,7 @@ mkdir -p "$base"/{etc,tmp,var/lib/handsync/plans,opt/handsync/bin,opt/handsync/l
 chmod 1777 "$base/tmp"
 is_system() { case "$1" in /lib/* | /lib64/* | /usr/lib/*) return 0 ;; *) return 1 ;; esac; }
 {
-    for b in "$bindir"/handsync-* "$zenohd"; do [ -x "$b" ] && [ -f "$b" ] && libs_of "$b"; done
+    for b in "$bindir"/handsync-* "$zenohd" $ros2_bridge; do [ -x "$b" ] && [ -f "$b" ] && libs_of "$b"; done
     # Loaded at run time by glibc (name service, DNS: the router's hostname in compose).
     ls /lib/x86_64-linux-gnu/libnss_{files,dns}.so.2 /lib/x86_64-linux-gnu/libresolv.so.2 2>/dev/null || true
 } | sort -u | while read -r lib; do
@@ -112,6 +120,11 @@ EOF
 }
 
 image zenohd "$zenohd" '["/opt/handsync/bin/zenohd"]' '["--config", "/etc/handsync/zenoh/router.json5"]'
+if [ -n "$ros2_bridge" ]; then
+    image ros2-bridge "$ros2_bridge" '["/opt/handsync/bin/zenoh-bridge-ros2dds"]' '["-c", "/etc/handsync/ros2/bridge.json5"]'
+else
+    echo "skipped ros2-bridge: no zenoh-bridge-ros2dds (make ros2-bridge)"
+fi
 for svc in "${SERVICES[@]}"; do
     bin="$bindir/handsync-$svc"
     if [ ! -x "$bin" ]; then
