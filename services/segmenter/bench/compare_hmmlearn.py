@@ -18,7 +18,7 @@ from scipy.optimize import linear_sum_assignment
 
 
 def load(path):
-    raw = np.loadtxt(path, delimiter=",", skiprows=1)
+    raw = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     seq = raw[:, 0].astype(int)
     labels = raw[:, 2].astype(int)
     x = raw[:, 3:]

@@ -13,30 +13,17 @@ in process CPU time,
 "em_iterations": EM iterations of the kept restart, "hmmlearn": version}.
 """
 import json
+import os
 import sys
 import time
 
 import hmmlearn
 import numpy as np
 from hmmlearn import hmm
-from scipy.optimize import linear_sum_assignment
 
-
-def load(path):
-    raw = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    seq = raw[:, 0].astype(int)
-    labels = raw[:, 2].astype(int)
-    x = raw[:, 3:]
-    lengths = [int((seq == s).sum()) for s in np.unique(seq)]
-    return x, labels, lengths
-
-
-def hamming(inferred, truth):
-    k = max(inferred.max(), truth.max()) + 1
-    confusion = np.zeros((k, k))
-    np.add.at(confusion, (inferred, truth), 1)
-    rows, cols = linear_sum_assignment(-confusion)
-    return 1.0 - confusion[rows, cols].sum() / len(truth)
+# The CSV loader and the Hamming error are the benchmark baseline's (same folder).
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from compare_hmmlearn import hamming, load  # noqa: E402
 
 
 def main():

@@ -94,17 +94,7 @@ impl GaussianHmm {
         let mut xi = vec![0.0; d];
         for t in 0..len {
             if t > 0 {
-                let u: f64 = rng.random();
-                let mut acc = 0.0;
-                let row = &self.transition[state];
-                state = k - 1;
-                for (j, p) in row.iter().enumerate() {
-                    acc += p;
-                    if u < acc {
-                        state = j;
-                        break;
-                    }
-                }
+                state = next_state(&self.transition[state], rng);
             }
             for v in xi.iter_mut() {
                 *v = rng.sample(StandardNormal);
@@ -191,17 +181,7 @@ impl SwitchingVar {
         let mut xi = vec![0.0; d];
         for t in 0..len {
             if t > 0 {
-                let u: f64 = rng.random();
-                let mut acc = 0.0;
-                let row = &self.transition[state];
-                state = k - 1;
-                for (j, p) in row.iter().enumerate() {
-                    acc += p;
-                    if u < acc {
-                        state = j;
-                        break;
-                    }
-                }
+                state = next_state(&self.transition[state], rng);
             }
             for v in xi.iter_mut() {
                 *v = rng.sample(StandardNormal);
@@ -223,4 +203,18 @@ impl SwitchingVar {
         }
         (y, labels)
     }
+}
+
+/// One step of the Markov chain: the state drawn from `row` (the current state's transition
+/// probabilities; the last state takes what rounding leaves).
+fn next_state<R: Rng + ?Sized>(row: &[f64], rng: &mut R) -> usize {
+    let u: f64 = rng.random();
+    let mut acc = 0.0;
+    for (j, p) in row.iter().enumerate() {
+        acc += p;
+        if u < acc {
+            return j;
+        }
+    }
+    row.len() - 1
 }
