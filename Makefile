@@ -4,10 +4,12 @@
 # Set-up installs, inside the repository only: MuJoCo 3.17.0 (PyPI wheel) in .deps/mujoco,
 # libtorch 2.13.0 (PyPI torch wheel, CPU use, ~540 MB) in .deps/torch,
 # and a Python venv in .venv for the Python interop example and test.
-# Deployment (deploy/): zenohd 1.10.2 built once into .deps/zenohd (quick dev build, for the
-# compose test) and, for `make images`/`deploy-up`, optimised into .deps/zenohd-release.
+# Deployment (deploy/): zenohd 1.10.2 (tcp, tls and quic) built once into .deps/zenohd (quick
+# dev build, for the tests; ZENOHD_DIR moves it) and, for `make images`/`deploy-up`, optimised
+# into .deps/zenohd-release.
 #   make deploy-up / deploy-down   the compose stack (release binaries) on this machine
 #   make compose-test              the compose test (debug binaries of `cargo test`)
+#   make compose-test-hardened     the hardened stack (QUIC, mutual TLS, ACL) under load, 90 s
 
 PYTHON ?= python3
 VENV := .venv
@@ -18,8 +20,10 @@ ZENOHD_DIR ?= .deps/zenohd
 ZENOHD_RELEASE_DIR ?= .deps/zenohd-release
 export ZENOHD := $(abspath $(ZENOHD_DIR))/bin/zenohd
 COMPOSE := docker-compose -p handsync -f deploy/docker-compose.yml
+# The tag of the compose tests' images (never `local`, the deployed ones).
+TEST_IMAGE_TAG ?= test
 
-.PHONY: demo test lint compose-test deploy-up deploy-down zenohd zenohd-release images setup setup-mujoco setup-libtorch setup-python setup-chromium build-release bench clean-deps
+.PHONY: demo test lint compose-test compose-test-hardened deploy-up deploy-down zenohd zenohd-release images setup setup-mujoco setup-libtorch setup-python setup-chromium build-release bench clean-deps
 
 setup: setup-mujoco setup-libtorch setup-python setup-chromium
 
@@ -70,9 +74,19 @@ lint: setup-mujoco setup-libtorch
 compose-test: setup zenohd
 	@if docker info >/dev/null 2>&1; then \
 	  if [ -z "$(COMPOSE_REUSE_BINS)" ]; then cargo build --workspace --bins; fi && \
-	  bash deploy/build-images.sh --profile debug --tag test; \
+	  bash deploy/build-images.sh --profile debug --tag $(TEST_IMAGE_TAG); \
 	else echo "compose-test: no Docker engine: the test will say SKIPPED"; fi
-	HANDSYNC_IMAGE_TAG=test cargo test --workspace --test compose -- --ignored --nocapture
+	HANDSYNC_IMAGE_TAG=$(TEST_IMAGE_TAG) cargo test --workspace --test compose compose_stack -- --ignored --nocapture
+
+# The hardened stack (docker-compose.hardened.yml: QUIC links with mutual TLS, the ACL) with
+# the same debug images for 90 s (HANDSYNC_HARDENED_SECS): no service exits, no undecodable
+# payload, joint states and ACTIVE commands throughout. Not part of `make test`.
+compose-test-hardened: setup zenohd
+	@if docker info >/dev/null 2>&1; then \
+	  if [ -z "$(COMPOSE_REUSE_BINS)" ]; then cargo build --workspace --bins; fi && \
+	  bash deploy/build-images.sh --profile debug --tag $(TEST_IMAGE_TAG); \
+	else echo "compose-test-hardened: no Docker engine: the test will say SKIPPED"; fi
+	HANDSYNC_IMAGE_TAG=$(TEST_IMAGE_TAG) cargo test --workspace --test compose hardened_stack -- --ignored --nocapture
 
 images: build-release zenohd-release
 	ZENOHD=$(abspath $(ZENOHD_RELEASE_DIR))/bin/zenohd bash deploy/build-images.sh --profile release

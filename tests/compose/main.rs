@@ -13,6 +13,8 @@
 //! 6. everything comes down (also on failure). A failed step prints the logs of the services
 //!    it concerns and the router's.
 //!
+//! `hardened.rs`: the hardened stack (QUIC, mutual TLS, ACL) under its load for 90 s.
+//!
 //! Ignored in `cargo test`: it needs a Docker engine and the images; `make compose-test`
 //! builds them (reusing the debug binaries of `cargo test`) and runs it. Without a Docker
 //! engine it prints SKIPPED and passes.
@@ -21,6 +23,7 @@
 //! controller's tuning is tracked separately (services/controller/tests/sim_e2e.rs).
 
 mod faults;
+mod hardened;
 mod observer;
 mod stack;
 

@@ -37,6 +37,8 @@ pub struct Seen {
     /// Services with a liveliness token now (`alive/<service>/<instance>`), from the
     /// liveliness subscriber: (service, instance).
     pub alive: BTreeSet<(String, String)>,
+    /// The last health report of each service.
+    pub health: BTreeMap<String, pb::Health>,
 }
 
 /// The observer's session and subscriptions.
@@ -61,11 +63,25 @@ impl Observer {
             multicast_scouting: Some(false),
             ..Default::default()
         };
+        Observer::connect_with(layer, endpoint).await
+    }
+
+    /// Connects with the zenoh client config file `config` (the hardened bus's, with its
+    /// certificate and password), as the services do.
+    pub async fn connect_config(config: &std::path::Path) -> Result<Observer, String> {
+        let layer = BusLayer {
+            zenoh_config: Some(config.to_path_buf()),
+            ..Default::default()
+        };
+        Observer::connect_with(layer, &config.display().to_string()).await
+    }
+
+    async fn connect_with(layer: BusLayer, what: &str) -> Result<Observer, String> {
         let cfg = BusConfig::from_layers(BusLayer::default(), BusLayer::default(), layer)
             .map_err(|e| e.to_string())?;
         let node = Node::start(&cfg, "observer", "compose-test")
             .await
-            .map_err(|e| format!("observer client to {endpoint}: {e}"))?;
+            .map_err(|e| format!("observer client ({what}): {e}"))?;
         let keys = node.keys().clone();
         let seen = Arc::new(Mutex::new(Seen::default()));
         let mut subs = Vec::new();
@@ -134,6 +150,14 @@ impl Observer {
         subs.push(
             node.subscribe::<pb::ContactFrame, _>(&keys.debug_contact_all(), move |c, _| {
                 s.lock().unwrap().contacts.insert(c.finger, c.status);
+            })
+            .await
+            .map_err(|e| e.to_string())?,
+        );
+        let s = seen.clone();
+        subs.push(
+            node.subscribe::<pb::Health, _>(&keys.health_all(), move |h, _| {
+                s.lock().unwrap().health.insert(h.service.clone(), h);
             })
             .await
             .map_err(|e| e.to_string())?,

@@ -2,6 +2,7 @@
 //! project name and host port, brought down (with its volumes) when dropped, and the logs of
 //! a service that broke.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -53,7 +54,8 @@ pub fn missing_images(prefix: &str, tag: &str) -> Vec<String> {
 /// One compose project.
 pub struct Stack {
     project: String,
-    file: PathBuf,
+    files: Vec<PathBuf>,
+    env: Vec<(String, String)>,
     port: u16,
     monitor_port: u16,
     down: bool,
@@ -65,11 +67,35 @@ impl Stack {
     pub fn new(repo: &Path, port: u16, monitor_port: u16) -> Stack {
         Stack {
             project: format!("handsync-test-{}", std::process::id()),
-            file: repo.join("deploy/docker-compose.yml"),
+            files: vec![repo.join("deploy/docker-compose.yml")],
+            env: Vec::new(),
             port,
             monitor_port,
             down: false,
         }
+    }
+
+    /// The same with deploy/docker-compose.hardened.yml over it, its secrets (gen-secrets.sh)
+    /// in `secrets` (a project name of its own).
+    pub fn hardened(repo: &Path, port: u16, monitor_port: u16, secrets: &Path) -> Stack {
+        let mut s = Stack::new(repo, port, monitor_port);
+        s.project = format!("handsync-hardened-test-{}", std::process::id());
+        s.files
+            .push(repo.join("deploy/docker-compose.hardened.yml"));
+        s.env
+            .push(("HANDSYNC_SECRETS_DIR".into(), secrets.display().to_string()));
+        s
+    }
+
+    /// The same under the project name `<name>-<pid>`.
+    pub fn renamed(mut self, name: &str) -> Stack {
+        self.project = format!("{name}-{}", std::process::id());
+        self
+    }
+
+    /// The host port the router is published on.
+    pub fn port(&self) -> u16 {
+        self.port
     }
 
     /// The compose project name (its network is `<project>_default`).
@@ -89,13 +115,15 @@ impl Stack {
 
     fn command(&self, args: &[&str]) -> Command {
         let mut c = Command::new("docker-compose");
-        c.arg("--no-ansi")
-            .args(["-p", &self.project, "-f"])
-            .arg(&self.file)
-            .args(args)
+        c.arg("--no-ansi").args(["-p", &self.project]);
+        for f in &self.files {
+            c.arg("-f").arg(f);
+        }
+        c.args(args)
             .env("HANDSYNC_ROUTER_PORT", self.port.to_string())
             .env("HANDSYNC_MONITOR_PORT", self.monitor_port.to_string())
-            .env("RUST_LOG", "info");
+            .env("RUST_LOG", "info")
+            .envs(self.env.iter().map(|(k, v)| (k, v)));
         c
     }
 
@@ -134,6 +162,53 @@ impl Stack {
             }
         }
         text
+    }
+
+    /// Everything `service` logged.
+    pub fn full_log(&self, service: &str) -> Result<String, String> {
+        let o = self.compose(&["logs", "--no-color", service])?;
+        Ok(String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr))
+    }
+
+    /// Every container of the project: service → (status, exit code, restart count), from
+    /// two `docker` calls (docker-compose's own are slow on a loaded machine).
+    pub fn states(&self) -> Result<BTreeMap<String, (String, i64, i64)>, String> {
+        let label = format!("label=com.docker.compose.project={}", self.project);
+        let ids = Command::new("docker")
+            .args(["ps", "-aq", "--filter", &label])
+            .output()
+            .map_err(|e| format!("docker ps: {e}"))?;
+        let ids: Vec<String> = String::from_utf8_lossy(&ids.stdout)
+            .split_whitespace()
+            .map(String::from)
+            .collect();
+        if ids.is_empty() {
+            return Err(format!("no containers of {}", self.project));
+        }
+        let o = Command::new("docker")
+            .args([
+                "inspect",
+                "-f",
+                "{{index .Config.Labels \"com.docker.compose.service\"}} {{.State.Status}} \
+                 {{.State.ExitCode}} {{.RestartCount}}",
+            ])
+            .args(&ids)
+            .output()
+            .map_err(|e| format!("docker inspect: {e}"))?;
+        let mut out = BTreeMap::new();
+        for line in String::from_utf8_lossy(&o.stdout).lines() {
+            let v: Vec<&str> = line.split_whitespace().collect();
+            let bad = || format!("docker inspect: {line:?}");
+            match v[..] {
+                [svc, status, code, restarts] => {
+                    let code = code.parse().map_err(|_| bad())?;
+                    let restarts = restarts.parse().map_err(|_| bad())?;
+                    out.insert(svc.to_string(), (status.to_string(), code, restarts));
+                }
+                _ => return Err(bad()),
+            }
+        }
+        Ok(out)
     }
 
     /// The exit code of `service`'s (stopped) container, if docker tells.
