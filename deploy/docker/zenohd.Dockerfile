@@ -1,10 +1,11 @@
 # The zenoh router for machines that CAN pull images (without a registry: deploy/build-images.sh).
 #   docker build -f deploy/docker/zenohd.Dockerfile -t handsync-zenohd:local deploy/docker
-# zenohd 1.10.2 matches the workspace's zenoh 1.10; only the transports handsync uses.
+# zenohd 1.10.2 matches the workspace's zenoh 1.10; only the transports handsync uses (quic: the
+# hardened bus).
 ARG RUST_VERSION=1.95
 FROM rust:${RUST_VERSION}-bookworm AS build
 RUN cargo install zenohd --version =1.10.2 --locked --no-default-features \
-    --features zenoh/transport_tcp,zenoh/transport_tls,zenoh/auth_usrpwd --root /out
+    --features zenoh/transport_tcp,zenoh/transport_tls,zenoh/transport_quic,zenoh/auth_usrpwd --root /out
 
 FROM debian:bookworm-slim
 RUN useradd --system --uid 10001 handsync
