@@ -985,11 +985,13 @@ async fn quic_links_carry_duplex_load_intact_long() {
     duplex(Link::Quic, 60).await;
 }
 
-/// The same over TLS on TCP, which fails: zenoh 1.10.2's TLS link reads and writes one rustls
-/// stream from two tasks at once (an `UnsafeCell`, eclipse-zenoh/zenoh#2557), and under this
-/// load payloads arrive corrupted or on the wrong subscriber and processes abort
-/// (docs/reliability.md: SIGSEGV of the test process after 8–38 s in 3 of 3 runs). Kept to
-/// check a zenoh upgrade: `cargo test --test hardened_bus tls_links -- --ignored --nocapture`.
+/// The same over TLS on TCP, which can fail: zenoh 1.10.2's TLS link reads and writes one
+/// rustls stream from two tasks at once (an `UnsafeCell`, eclipse-zenoh/zenoh#2557), and under
+/// this load payloads arrived corrupted or on the wrong subscriber and processes aborted
+/// (docs/reliability.md: SIGSEGV of the test process after 8–38 s in 3 of 3 runs on
+/// 2026-12-17; on 2026-12-18 one 30 s run passed, at 1.3–1.5 puts/ms instead of 10 on a loaded
+/// machine). Kept to check a zenoh upgrade: `cargo test --test hardened_bus tls_links --
+/// --ignored --nocapture`.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "fails with zenoh 1.10.2's TLS link (eclipse-zenoh/zenoh#2557)"]
 async fn tls_links_carry_duplex_load_intact() {
