@@ -267,7 +267,10 @@ fn emission_models_parse_and_bad_orders_are_refused() {
     ar.emission = EmissionModel::Autoregressive { order: 2 };
     let mut json = serde_json::to_value(&ar).unwrap();
     assert_eq!(json["emission"], "ar:2");
-    assert_eq!(serde_json::from_value::<SamplerSettings>(json.clone()).unwrap(), ar);
+    assert_eq!(
+        serde_json::from_value::<SamplerSettings>(json.clone()).unwrap(),
+        ar
+    );
     json["emission"] = "ar:7".into();
     assert!(serde_json::from_value::<SamplerSettings>(json).is_err());
 }
