@@ -19,7 +19,7 @@
 
 use crate::observer::Observer;
 use crate::stack::{self, SERVICES, Stack};
-use crate::{dashboard_frame, dashboard_is_live, repo, step};
+use crate::{controller_active, dashboard_shows_the_live_grasp, every_service_alive, repo, step};
 use handsync_proto::v1 as pb;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -135,50 +135,9 @@ async fn under_load(hardened: bool) {
         }
     })
     .await;
-    step(&stack, "every service alive", SERVICES, async {
-        obs.wait_alive(
-            "sim, tactile, grasp, controller, segmenter, monitor",
-            Duration::from_secs(60),
-            |a| SERVICES.iter().all(|s| a.contains(*s)),
-        )
-        .await
-    })
-    .await;
-    step(&stack, "controller ACTIVE", &["controller", "sim"], async {
-        obs.wait_for(
-            "ACTIVE telemetry and commands",
-            Duration::from_secs(30),
-            |s| {
-                s.last_mode
-                    .is_some_and(|(m, _)| m == pb::ControlMode::Active)
-                    && s.command_modes
-                        .get(&(pb::ControlMode::Active as i32))
-                        .is_some_and(|n| *n > 50)
-            },
-        )
-        .await
-    })
-    .await;
-    step(
-        &stack,
-        "dashboard shows the live grasp",
-        &["monitor"],
-        async {
-            let addr = stack.monitor_addr();
-            let t0 = Instant::now();
-            loop {
-                let seen = dashboard_frame(&addr).await;
-                match &seen {
-                    Ok(f) if dashboard_is_live(f) => return Ok(()),
-                    _ if t0.elapsed() > Duration::from_secs(20) => {
-                        return Err(format!("GET http://{addr}/api/frame: {seen:?}"));
-                    }
-                    _ => tokio::time::sleep(Duration::from_millis(500)).await,
-                }
-            }
-        },
-    )
-    .await;
+    every_service_alive(&stack, &obs).await;
+    controller_active(&stack, &obs).await;
+    dashboard_shows_the_live_grasp(&stack).await;
     eprintln!(
         "{name} compose test: up, alive, ACTIVE after {:.1} s (router at port {})",
         t_up.elapsed().as_secs_f64(),

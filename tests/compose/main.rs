@@ -97,15 +97,7 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
     .await;
 
     // 1. Liveliness of every service.
-    step(&stack, "every service alive", SERVICES, async {
-        obs.wait_alive(
-            "sim, tactile, grasp, controller, segmenter, monitor",
-            Duration::from_secs(60),
-            |a| SERVICES.iter().all(|s| a.contains(*s)),
-        )
-        .await
-    })
-    .await;
+    every_service_alive(&stack, &obs).await;
     eprintln!(
         "compose test: stack up and alive after {:.1} s",
         t_up.elapsed().as_secs_f64()
@@ -120,46 +112,13 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
         .await
     })
     .await;
-    step(&stack, "controller ACTIVE", &["controller", "sim"], async {
-        obs.wait_for(
-            "ACTIVE telemetry and commands",
-            Duration::from_secs(30),
-            |s| {
-                s.last_mode
-                    .is_some_and(|(m, _)| m == pb::ControlMode::Active)
-                    && s.command_modes
-                        .get(&(pb::ControlMode::Active as i32))
-                        .is_some_and(|n| *n > 50)
-            },
-        )
-        .await
-    })
-    .await;
+    controller_active(&stack, &obs).await;
     step(&stack, "grasp plans flow", &["grasp", "sim"], async {
         obs.wait_for("grasp plans", Duration::from_secs(30), |s| s.plans >= 5)
             .await
     })
     .await;
-    step(
-        &stack,
-        "dashboard shows the live grasp",
-        &["monitor"],
-        async {
-            let addr = stack.monitor_addr();
-            let t0 = Instant::now();
-            loop {
-                let seen = dashboard_frame(&addr).await;
-                match &seen {
-                    Ok(f) if dashboard_is_live(f) => return Ok(()),
-                    _ if t0.elapsed() > Duration::from_secs(20) => {
-                        return Err(format!("GET http://{addr}/api/frame: {seen:?}"));
-                    }
-                    _ => tokio::time::sleep(Duration::from_millis(500)).await,
-                }
-            }
-        },
-    )
-    .await;
+    dashboard_shows_the_live_grasp(&stack).await;
     // Let the grasp go on for a few seconds before disturbing it.
     tokio::time::sleep(Duration::from_secs(4)).await;
     eprintln!(
@@ -360,6 +319,62 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
         t_down.elapsed().as_secs_f64(),
         t_up.elapsed().as_secs_f64()
     );
+}
+
+/// Step: every service's liveliness token on the bus (60 s).
+async fn every_service_alive(stack: &Stack, obs: &Observer) {
+    step(stack, "every service alive", SERVICES, async {
+        obs.wait_alive(
+            "sim, tactile, grasp, controller, segmenter, monitor",
+            Duration::from_secs(60),
+            |a| SERVICES.iter().all(|s| a.contains(*s)),
+        )
+        .await
+    })
+    .await;
+}
+
+/// Step: the controller's telemetry ACTIVE and more than 50 ACTIVE commands (30 s).
+async fn controller_active(stack: &Stack, obs: &Observer) {
+    step(stack, "controller ACTIVE", &["controller", "sim"], async {
+        obs.wait_for(
+            "ACTIVE telemetry and commands",
+            Duration::from_secs(30),
+            |s| {
+                s.last_mode
+                    .is_some_and(|(m, _)| m == pb::ControlMode::Active)
+                    && s.command_modes
+                        .get(&(pb::ControlMode::Active as i32))
+                        .is_some_and(|n| *n > 50)
+            },
+        )
+        .await
+    })
+    .await;
+}
+
+/// Step: the dashboard (monitor container) serves a live frame (20 s).
+async fn dashboard_shows_the_live_grasp(stack: &Stack) {
+    step(
+        stack,
+        "dashboard shows the live grasp",
+        &["monitor"],
+        async {
+            let addr = stack.monitor_addr();
+            let t0 = Instant::now();
+            loop {
+                let seen = dashboard_frame(&addr).await;
+                match &seen {
+                    Ok(f) if dashboard_is_live(f) => return Ok(()),
+                    _ if t0.elapsed() > Duration::from_secs(20) => {
+                        return Err(format!("GET http://{addr}/api/frame: {seen:?}"));
+                    }
+                    _ => tokio::time::sleep(Duration::from_millis(500)).await,
+                }
+            }
+        },
+    )
+    .await;
 }
 
 /// `GET /api/frame` of the dashboard, as JSON (plain HTTP/1.0 over a socket; bounded).

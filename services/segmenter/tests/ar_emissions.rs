@@ -263,8 +263,10 @@ fn emission_models_parse_and_bad_orders_are_refused() {
     let back: SamplerSettings = serde_json::from_value(json).unwrap();
     assert_eq!(back.emission, EmissionModel::Gaussian);
     // In JSON the model is the CLI's and the wire's string; a bad one is refused on reading.
-    let mut ar = SamplerSettings::default();
-    ar.emission = EmissionModel::Autoregressive { order: 2 };
+    let ar = SamplerSettings {
+        emission: EmissionModel::Autoregressive { order: 2 },
+        ..SamplerSettings::default()
+    };
     let mut json = serde_json::to_value(&ar).unwrap();
     assert_eq!(json["emission"], "ar:2");
     assert_eq!(
