@@ -62,17 +62,12 @@ async fn plain_stack_over_tcp_runs_under_load() {
 
 async fn under_load(hardened: bool) {
     let name = if hardened { "hardened" } else { "plain" };
-    if let Some(why) = stack::unavailable() {
-        eprintln!("SKIPPED: the {name} compose test needs Docker: {why}");
+    if !stack::ready(
+        &format!("the {name} compose test"),
+        "make compose-test-hardened",
+    ) {
         return;
     }
-    let prefix = std::env::var("HANDSYNC_IMAGE_PREFIX").unwrap_or_else(|_| "handsync".into());
-    let tag = std::env::var("HANDSYNC_IMAGE_TAG").unwrap_or_else(|_| "local".into());
-    let missing = stack::missing_images(&prefix, &tag);
-    assert!(
-        missing.is_empty(),
-        "images missing: {missing:?}; build them with deploy/build-images.sh (make compose-test-hardened does)"
-    );
     let secs: u64 = std::env::var("HANDSYNC_HARDENED_SECS")
         .ok()
         .and_then(|v| v.parse().ok())

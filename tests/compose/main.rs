@@ -64,17 +64,9 @@ async fn step<T>(
 #[ignore = "needs a Docker engine and the images of deploy/build-images.sh: run `make compose-test`"]
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_plant() {
-    if let Some(why) = stack::unavailable() {
-        eprintln!("SKIPPED: the compose test needs Docker: {why}");
+    if !stack::ready("the compose test", "make compose-test") {
         return;
     }
-    let prefix = std::env::var("HANDSYNC_IMAGE_PREFIX").unwrap_or_else(|_| "handsync".into());
-    let tag = std::env::var("HANDSYNC_IMAGE_TAG").unwrap_or_else(|_| "local".into());
-    let missing = stack::missing_images(&prefix, &tag);
-    assert!(
-        missing.is_empty(),
-        "images missing: {missing:?}; build them with deploy/build-images.sh (make compose-test does)"
-    );
     let port = handsync_bus::testing::free_port().expect("a free port");
     let monitor_port = handsync_bus::testing::free_port().expect("a free port");
     let mut stack = Stack::new(&repo(), port, monitor_port);

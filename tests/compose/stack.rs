@@ -51,6 +51,24 @@ pub fn missing_images(prefix: &str, tag: &str) -> Vec<String> {
         .collect()
 }
 
+/// Whether a compose test can run: false, after printing SKIPPED, without a Docker engine;
+/// a failure naming `make_target` when the images (`HANDSYNC_IMAGE_PREFIX`,
+/// `HANDSYNC_IMAGE_TAG`) are missing.
+pub fn ready(what: &str, make_target: &str) -> bool {
+    if let Some(why) = unavailable() {
+        eprintln!("SKIPPED: {what} needs Docker: {why}");
+        return false;
+    }
+    let prefix = std::env::var("HANDSYNC_IMAGE_PREFIX").unwrap_or_else(|_| "handsync".into());
+    let tag = std::env::var("HANDSYNC_IMAGE_TAG").unwrap_or_else(|_| "local".into());
+    let missing = missing_images(&prefix, &tag);
+    assert!(
+        missing.is_empty(),
+        "images missing: {missing:?}; build them with deploy/build-images.sh ({make_target} does)"
+    );
+    true
+}
+
 /// One compose project.
 pub struct Stack {
     project: String,
