@@ -22,18 +22,18 @@ const REQUEST_TIMEOUT: Duration = Duration::from_secs(5);
 /// Content type of the text exposition format.
 pub const CONTENT_TYPE: &str = "text/plain; version=0.0.4; charset=utf-8";
 
-/// Messages a service refused after the bus accepted them (a value its mapping cannot use):
-/// each counted on a [`Counter`], logged at most once a second with how many were refused
+/// Events a service counts and warns about without flooding its log (values refused, values
+/// clamped): each counted on a [`Counter`], logged at most once a second with how many came
 /// since the last warning, so a flood of them costs a log line a second.
 #[derive(Debug)]
-pub struct RefusalCounter {
+pub struct CountedWarning {
     label: &'static str,
     counter: Counter,
     last_log: Mutex<(Option<Instant>, u64)>,
 }
 
-impl RefusalCounter {
-    /// Refusals counted on `counter`, logged with `label` (what was refused, or where).
+impl CountedWarning {
+    /// Events counted on `counter`, logged with `label` (what happened, or where).
     pub fn new(counter: Counter, label: &'static str) -> Self {
         Self {
             label,
@@ -42,24 +42,42 @@ impl RefusalCounter {
         }
     }
 
-    /// Counts one refusal for reason `why`; logs it unless the last warning is under 1 s old.
-    pub fn on(&self, why: &dyn std::fmt::Display) {
-        self.counter.inc();
+    /// Counts `n` events described by `what`; logs them unless the last warning is under 1 s
+    /// old.
+    pub fn on(&self, n: u64, what: &dyn std::fmt::Display) {
+        self.counter.add(n);
         let Ok(mut g) = self.last_log.lock() else {
             return;
         };
         let now = Instant::now();
-        g.1 += 1;
+        g.1 += n;
         if g.0
             .is_none_or(|t| now.duration_since(t) >= Duration::from_secs(1))
         {
             tracing::warn!(
-                refused = g.1,
-                "{}: dropped: {why} (and any others since the last warning)",
+                count = g.1,
+                "{}: {what} (and any others since the last warning)",
                 self.label
             );
             *g = (Some(now), 0);
         }
+    }
+}
+
+/// Messages a service refused after the bus accepted them (a value its mapping cannot use):
+/// a [`CountedWarning`] of one per message, logged as "dropped".
+#[derive(Debug)]
+pub struct RefusalCounter(CountedWarning);
+
+impl RefusalCounter {
+    /// Refusals counted on `counter`, logged with `label` (what was refused, or where).
+    pub fn new(counter: Counter, label: &'static str) -> Self {
+        Self(CountedWarning::new(counter, label))
+    }
+
+    /// Counts one refusal for reason `why`; logs it unless the last warning is under 1 s old.
+    pub fn on(&self, why: &dyn std::fmt::Display) {
+        self.0.on(1, &format_args!("dropped: {why}"));
     }
 }
 

@@ -22,7 +22,7 @@
 use anyhow::Context as _;
 use clap::Parser;
 use handsync_bus::cli::{BusArgs, MetricsArgs, init_logging, shutdown_signal};
-use handsync_bus::metrics::RefusalCounter;
+use handsync_bus::metrics::{CountedWarning, RefusalCounter};
 use handsync_bus::{Node, Qos};
 use handsync_proto::v1 as pb;
 use handsync_ros2::msgs::{self, RosMessage as _};
@@ -113,28 +113,6 @@ fn torque_limits(max: Option<f64>) -> anyhow::Result<TorqueLimits> {
     match max {
         Some(m) => limits.capped(m).context("--max-torque"),
         None => Ok(limits),
-    }
-}
-
-/// Torques clamped on the way to ROS: counted, logged at most once a second.
-struct ClampCounter {
-    counter: handsync_bus::metrics::Counter,
-    last_log: Mutex<Option<Instant>>,
-}
-
-impl ClampCounter {
-    fn on(&self, values: usize) {
-        self.counter.add(values as u64);
-        let Ok(mut last) = self.last_log.lock() else {
-            return;
-        };
-        if last.is_none_or(|t| t.elapsed() >= Duration::from_secs(1)) {
-            tracing::warn!(
-                values,
-                "a torque command beyond the hand's limits: clamped (logged at most once a second)"
-            );
-            *last = Some(Instant::now());
-        }
     }
 }
 
@@ -311,13 +289,13 @@ async fn main() -> anyhow::Result<()> {
         zeroed: std::sync::atomic::AtomicBool::new(false),
     });
     let command_refusals = refusals(&node, "to_ros")?;
-    let clamps = ClampCounter {
-        counter: node.metrics().counter(
+    let clamps = CountedWarning::new(
+        node.metrics().counter(
             "handsync_ros2_clamped_total",
             "Torque values handsync-ros2 clamped into the hand's limits before sending them to ROS",
         )?,
-        last_log: Mutex::new(None),
-    };
+        "a torque command beyond the hand's limits",
+    );
     let m = map.clone();
     let c = commands.clone();
     let _command_sub = node
@@ -325,7 +303,7 @@ async fn main() -> anyhow::Result<()> {
             match m.command_to_ros_limited(&cmd, &limits) {
                 Ok((out, clamped)) => {
                     if clamped > 0 {
-                        clamps.on(clamped);
+                        clamps.on(clamped as u64, &format_args!("{clamped} value(s) clamped"));
                     }
                     if let Err(e) = c.send(&out) {
                         tracing::warn!("publishing the effort command: {e}");
