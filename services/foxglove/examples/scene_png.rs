@@ -41,17 +41,12 @@ impl Transform {
         t: [0.0; 3],
         q: [0.0, 0.0, 0.0, 1.0],
     };
-    fn rotate(&self, v: V3) -> V3 {
+    fn rotation(&self) -> nalgebra::UnitQuaternion<f64> {
         let [x, y, z, w] = self.q;
-        // v + 2w (u × v) + 2 u × (u × v), u = (x, y, z)
-        let u = [x, y, z];
-        let c1 = cross(u, v);
-        let c2 = cross(u, c1);
-        [
-            v[0] + 2.0 * (w * c1[0] + c2[0]),
-            v[1] + 2.0 * (w * c1[1] + c2[1]),
-            v[2] + 2.0 * (w * c1[2] + c2[2]),
-        ]
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z))
+    }
+    fn rotate(&self, v: V3) -> V3 {
+        (self.rotation() * nalgebra::Vector3::from(v)).into()
     }
     fn apply(&self, v: V3) -> V3 {
         let r = self.rotate(v);
@@ -59,30 +54,12 @@ impl Transform {
     }
     /// self ∘ other (other first).
     fn then(&self, other: &Transform) -> Transform {
+        let q = (self.rotation() * other.rotation()).into_inner().coords;
         Transform {
             t: self.apply(other.t),
-            q: qmul(self.q, other.q),
+            q: [q.x, q.y, q.z, q.w],
         }
     }
-}
-
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn qmul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
-    let [ax, ay, az, aw] = a;
-    let [bx, by, bz, bw] = b;
-    [
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ]
 }
 
 fn v3(v: Option<foxglove::messages::Vector3>) -> V3 {
@@ -652,4 +629,29 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     draw(&seen, &out, &note)?;
     println!("wrote {out}");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Transform;
+
+    #[test]
+    fn transforms_rotate_translate_and_compose() {
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        // 90° about z, then 1 m along x.
+        let a = Transform {
+            t: [1.0, 0.0, 0.0],
+            q: [0.0, 0.0, h, h],
+        };
+        let p = a.apply([1.0, 0.0, 0.0]);
+        assert!((p[0] - 1.0).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12 && p[2].abs() < 1e-12);
+        // a ∘ a: 180° about z; the point goes through a twice.
+        let aa = a.then(&a);
+        let twice = a.apply(a.apply([1.0, 0.0, 0.0]));
+        let once = aa.apply([1.0, 0.0, 0.0]);
+        for k in 0..3 {
+            assert!((twice[k] - once[k]).abs() < 1e-12, "{twice:?} {once:?}");
+        }
+        assert!((aa.q[3]).abs() < 1e-12 && (aa.q[2].abs() - 1.0).abs() < 1e-12);
+    }
 }
