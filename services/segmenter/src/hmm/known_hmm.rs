@@ -84,32 +84,24 @@ impl GaussianHmm {
     /// Samples `len` steps (first state uniform): the row-major observations and the true
     /// labels.
     pub fn sample<R: Rng + ?Sized>(&self, len: usize, rng: &mut R) -> (Vec<f64>, Vec<usize>) {
-        let (k, d) = (self.num_states(), self.dim);
-        if k == 0 || d == 0 {
-            return (Vec::new(), Vec::new());
-        }
-        let mut y = Vec::with_capacity(len * d);
-        let mut labels = Vec::with_capacity(len);
-        let mut state = rng.random_range(0..k);
-        let mut xi = vec![0.0; d];
-        for t in 0..len {
-            if t > 0 {
-                state = next_state(&self.transition[state], rng);
-            }
-            for v in xi.iter_mut() {
-                *v = rng.sample(StandardNormal);
-            }
-            let c = &self.chol[state];
-            for i in 0..d {
-                let mut s = self.means[state][i];
-                for j in 0..=i {
-                    s += c[i * d + j] * xi[j];
+        let d = self.dim;
+        sample_chain(
+            self.num_states(),
+            &self.transition,
+            d,
+            len,
+            rng,
+            |state, _t, xi, y| {
+                let c = &self.chol[state];
+                for i in 0..d {
+                    let mut s = self.means[state][i];
+                    for j in 0..=i {
+                        s += c[i * d + j] * xi[j];
+                    }
+                    y.push(s);
                 }
-                y.push(s);
-            }
-            labels.push(state);
-        }
-        (y, labels)
+            },
+        )
     }
 }
 
@@ -171,38 +163,61 @@ impl SwitchingVar {
     /// Samples `len` steps (first state uniform, lags before the start zero): the row-major
     /// observations and the true labels.
     pub fn sample<R: Rng + ?Sized>(&self, len: usize, rng: &mut R) -> (Vec<f64>, Vec<usize>) {
-        let (k, d, r) = (self.num_states(), self.dim, self.order);
-        if k == 0 || d == 0 {
-            return (Vec::new(), Vec::new());
-        }
-        let mut y = Vec::with_capacity(len * d);
-        let mut labels = Vec::with_capacity(len);
-        let mut state = rng.random_range(0..k);
-        let mut xi = vec![0.0; d];
-        for t in 0..len {
-            if t > 0 {
-                state = next_state(&self.transition[state], rng);
-            }
-            for v in xi.iter_mut() {
-                *v = rng.sample(StandardNormal);
-            }
-            let (a, c) = (&self.coefficients[state], &self.noise_chol[state]);
-            for i in 0..d {
-                let mut s = 0.0;
-                for lag in 1..=r.min(t) {
-                    for j in 0..d {
-                        s += a[i * r * d + (lag - 1) * d + j] * y[(t - lag) * d + j];
+        let (d, r) = (self.dim, self.order);
+        sample_chain(
+            self.num_states(),
+            &self.transition,
+            d,
+            len,
+            rng,
+            |state, t, xi, y| {
+                let (a, c) = (&self.coefficients[state], &self.noise_chol[state]);
+                for i in 0..d {
+                    let mut s = 0.0;
+                    for lag in 1..=r.min(t) {
+                        for j in 0..d {
+                            s += a[i * r * d + (lag - 1) * d + j] * y[(t - lag) * d + j];
+                        }
                     }
+                    for j in 0..=i {
+                        s += c[i * d + j] * xi[j];
+                    }
+                    y.push(s);
                 }
-                for j in 0..=i {
-                    s += c[i * d + j] * xi[j];
-                }
-                y.push(s);
-            }
-            labels.push(state);
-        }
-        (y, labels)
+            },
+        )
     }
+}
+
+/// `len` steps of a Markov chain of k states with this transition matrix (first state uniform), each
+/// emitting d values: `emit(state, t, ξ, y)` pushes y_t onto y from ξ ~ N(0, I_d) (and the
+/// earlier y). The row-major observations and the labels; empty for no states or d = 0.
+fn sample_chain<R: Rng + ?Sized>(
+    k: usize,
+    transition: &[Vec<f64>],
+    d: usize,
+    len: usize,
+    rng: &mut R,
+    mut emit: impl FnMut(usize, usize, &[f64], &mut Vec<f64>),
+) -> (Vec<f64>, Vec<usize>) {
+    if k == 0 || d == 0 {
+        return (Vec::new(), Vec::new());
+    }
+    let mut y = Vec::with_capacity(len * d);
+    let mut labels = Vec::with_capacity(len);
+    let mut state = rng.random_range(0..k);
+    let mut xi = vec![0.0; d];
+    for t in 0..len {
+        if t > 0 {
+            state = next_state(&transition[state], rng);
+        }
+        for v in xi.iter_mut() {
+            *v = rng.sample(StandardNormal);
+        }
+        emit(state, t, &xi, &mut y);
+        labels.push(state);
+    }
+    (y, labels)
 }
 
 /// One step of the Markov chain: the state drawn from `row` (the current state's transition
