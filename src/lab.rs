@@ -66,6 +66,11 @@ pub struct LabArgs {
     /// In hand: δ of Eq. 17 (s); default the protocol's.
     #[arg(long)]
     pub delta: Option<f64>,
+    /// Cells (object, task, controller) run at once, each on its own isolated bus with its
+    /// own services; a cell's attempts stay in order. Lockstep trials wait for their own
+    /// services only, so their results do not depend on it (default 2).
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
     /// Also start the dashboard on the run's bus.
     #[arg(long)]
     pub monitor_http: Option<std::net::SocketAddr>,
@@ -183,6 +188,7 @@ fn options(a: &LabArgs, bus: &BusConfig) -> Result<LabOptions> {
         listen: bus.layer.listen.as_ref().and_then(|l| l.first().cloned()),
         monitor_http: a.monitor_http.map(|h| h.to_string()),
         progress_bar: std::io::stderr().is_terminal(),
+        jobs: a.jobs,
     })
 }
 
@@ -288,13 +294,7 @@ async fn run_lab(a: &LabArgs, bus: &BusConfig) -> Result<()> {
     }
     let outcome = run(options(a, bus)?).await?;
     println!("\n{}", outcome.table);
-    let walls: Vec<String> = outcome
-        .info
-        .wall_s
-        .iter()
-        .map(|(c, s)| format!("{} {:.1} min", c.name(), s / 60.0))
-        .collect();
-    println!("wall time: {}", walls.join(", "));
+    println!("wall time: {}", handsync_lab::report::wall_time(&outcome.info));
     println!(
         "report: {} (figure {}, every trial in {})",
         outcome.written.report.display(),

@@ -31,6 +31,7 @@ fn options(experiment: Experiment, out: &std::path::Path) -> LabOptions {
         listen: None,
         monitor_http: None,
         progress_bar: false,
+        jobs: 1,
     }
 }
 
@@ -98,4 +99,49 @@ async fn wrist_rotation_smoke_runs_end_to_end() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn in_hand_smoke_runs_end_to_end() {
     smoke(Experiment::InHand, "fig15.png").await;
+}
+
+/// `--jobs 2`: two cells at once, each on its own bus with its own services; both are judged
+/// and the results come back in the run's order (cuboid, then baseball), whichever ends first.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn two_cells_run_at_once_on_their_own_buses() {
+    let _one_at_a_time = SERIAL.lock().await;
+    if let Err(e) = Binaries::locate() {
+        eprintln!("SKIPPED: {e}");
+        return;
+    }
+    let out = std::env::temp_dir().join(format!("handsync-lab-smoke-jobs-{}", std::process::id()));
+    let opts = LabOptions {
+        objects: vec![LabObject::Cuboid, LabObject::Baseball],
+        warm_start: false,
+        jobs: 2,
+        ..options(Experiment::WristRotation, &out)
+    };
+    let outcome = within(Duration::from_secs(180), run(opts))
+        .await
+        .expect("the two cells end within 3 minutes")
+        .expect("the runner runs");
+    let objects: Vec<LabObject> = outcome.trials.iter().map(|t| t.object).collect();
+    assert_eq!(objects, [LabObject::Cuboid, LabObject::Baseball]);
+    for t in &outcome.trials {
+        eprintln!(
+            "{}: {} (max displacement {:.1} mm, {} force-closure plans, {:.1} s)",
+            t.object.scene(),
+            t.verdict,
+            t.max_displacement * 1e3,
+            t.force_closure_plans,
+            t.wall_s
+        );
+        assert!(
+            !matches!(t.verdict, Verdict::Aborted { .. }),
+            "{} was judged: {}",
+            t.object.scene(),
+            t.verdict
+        );
+        assert!(t.force_closure_plans > 0, "its own grasp service planned");
+    }
+    assert_eq!(outcome.info.jobs, 2);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("2 jobs at once"), "{report}");
+    let _ = std::fs::remove_dir_all(&out);
 }

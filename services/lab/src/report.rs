@@ -32,8 +32,13 @@ pub struct RunInfo {
     /// How the adaptive controller's gains start: "zero gains", "gains-left.json", with
     /// "warm start" when each trial carries on from its cell's previous one.
     pub adaptive_start: String,
-    /// Wall-clock seconds of the whole run, per controller.
-    pub wall_s: Vec<(Controller, f64)>,
+    /// Cells run at once (`--jobs`), each on its own bus.
+    pub jobs: usize,
+    /// Wall-clock seconds of the whole run.
+    pub wall_s: f64,
+    /// Per controller, the wall-clock seconds its cells took, summed (with several jobs they
+    /// overlap, so these add up to more than [`RunInfo::wall_s`]).
+    pub cell_wall_s: Vec<(Controller, f64)>,
 }
 
 /// The files written.
@@ -45,6 +50,25 @@ pub struct Written {
     pub figure: PathBuf,
     /// `trials.csv`.
     pub trials: PathBuf,
+}
+
+/// "12.3 min (2 jobs); cells' time: adaptive 10.1 min, passive-ds 13.0 min".
+pub fn wall_time(info: &RunInfo) -> String {
+    let cells: Vec<String> = info
+        .cell_wall_s
+        .iter()
+        .map(|(c, s)| format!("{} {:.1} min", c.name(), s / 60.0))
+        .collect();
+    format!(
+        "{:.1} min{}; cells' time: {}",
+        info.wall_s / 60.0,
+        if info.jobs > 1 {
+            format!(" ({} jobs at once)", info.jobs)
+        } else {
+            String::new()
+        },
+        cells.join(", ")
+    )
 }
 
 /// The Markdown table of the experiment (Table I or II).
@@ -140,12 +164,7 @@ fn report_md(info: &RunInfo, trials: &[TrialResult], fig: &str) -> String {
         );
     }
     out.push_str(&table(info, trials));
-    let walls: Vec<String> = info
-        .wall_s
-        .iter()
-        .map(|(c, s)| format!("{} {:.1} min", c.name(), s / 60.0))
-        .collect();
-    let _ = writeln!(out, "\nWall time: {}.\n", walls.join(", "));
+    let _ = writeln!(out, "\nWall time: {}.\n", wall_time(info));
     let _ = writeln!(out, "![{fig}]({fig})\n");
     let _ = writeln!(
         out,

@@ -246,7 +246,7 @@ pub async fn learn(opts: &GaitingOptions) -> Result<LearnedPlan, RunError> {
             }
         }
     }
-    let (node, rendezvous) = super::lab_bus::open(&opts.hand, opts.listen.as_deref()).await?;
+    let (node, rendezvous) = super::lab_bus::open(&opts.hand, opts.listen.as_deref(), 0).await?;
     let recorder = Recorder::declare(&node).await?;
     let hand = HandModel::allegro_left();
     let t0 = Instant::now();
@@ -357,7 +357,7 @@ pub async fn execute(
     let bins = Binaries::locate()?;
     let logs = opts.out.join("logs");
     std::fs::create_dir_all(&logs).map_err(LabError::io(&logs))?;
-    let (node, rendezvous) = super::lab_bus::open(&opts.hand, opts.listen.as_deref()).await?;
+    let (node, rendezvous) = super::lab_bus::open(&opts.hand, opts.listen.as_deref(), 0).await?;
     let mut trials = Vec::new();
     for r in 0..replicates {
         let seed = opts.seed.wrapping_mul(1000).wrapping_add(u64::from(r));

@@ -6,9 +6,13 @@ use handsync_bus::{BusConfig, BusLayer, Mode, Node, NodeOptions, testing::free_p
 
 use super::error::RunError;
 
-/// Opens the runner's node (`lab/lab-<pid>`) on `listen`, or on a free loopback port; returns
-/// the node and the rendezvous.
-pub async fn open(hand: &str, listen: Option<&str>) -> Result<(Node, String), RunError> {
+/// Opens the runner's node of job `job` (`lab/lab-<pid>-<job>`) on `listen`, or on a free
+/// loopback port; returns the node and the rendezvous.
+pub async fn open(
+    hand: &str,
+    listen: Option<&str>,
+    job: usize,
+) -> Result<(Node, String), RunError> {
     let rendezvous = match listen {
         Some(l) => l.to_string(),
         None => format!("tcp/127.0.0.1:{}", free_port()?),
@@ -32,7 +36,7 @@ pub async fn open(hand: &str, listen: Option<&str>) -> Result<(Node, String), Ru
         session,
         hand,
         "lab",
-        &format!("lab-{}", std::process::id()),
+        &format!("lab-{}-{job}", std::process::id()),
         NodeOptions::default(),
     )
     .await?;

@@ -5,6 +5,7 @@
 //! judges the trial and stops everything.
 
 mod binaries;
+mod cell;
 mod error;
 pub mod gaiting;
 pub mod gaiting_run;

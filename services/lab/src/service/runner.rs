@@ -1,7 +1,10 @@
 //! `handsync lab <experiment>`: every object (and task) with every controller, attempts until
 //! the replicates succeeded or the attempts run out, the outputs rewritten after each cell.
 
+use std::collections::VecDeque;
 use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
 use handsync_bus::Qos;
@@ -9,15 +12,14 @@ use handsync_proto::v1 as pb;
 use tokio::process::Child;
 
 use super::binaries::Binaries;
+use super::cell::{Cell, CellContext, LabBus, run_cell};
 use super::error::RunError;
 use super::progress::Progress;
 use super::stack::{Stepping, stop_children};
-use super::trial_run::{Outputs, TrialSpec, run_trial};
-use crate::criteria::Verdict;
+use super::trial_run::Outputs;
 use crate::protocol::{Controller, Experiment, InHandTask, LabObject, Protocol};
 use crate::report::{self, RunInfo, Written};
 use crate::trial::TrialResult;
-use crate::variation::Variation;
 
 /// Everything `handsync lab` was asked for.
 #[derive(Debug, Clone)]
@@ -59,6 +61,9 @@ pub struct LabOptions {
     pub monitor_http: Option<String>,
     /// Draw the progress bar (a terminal); otherwise one line per trial.
     pub progress_bar: bool,
+    /// Cells run at once, each on its own isolated bus with its own services (≥ 1). A cell's
+    /// attempts stay in order (the warm start carries gains from one to the next).
+    pub jobs: usize,
 }
 
 /// What a run produced.
@@ -72,54 +77,6 @@ pub struct RunOutcome {
     pub written: Written,
     /// The results table.
     pub table: String,
-}
-
-/// The initial gains of an adaptive trial and where it keeps its final ones (`--warm-start`).
-fn gains_of(spec: TrialSpec, opts: &LabOptions, cell: &std::path::Path) -> TrialSpec {
-    if spec.controller != Controller::Adaptive {
-        return spec;
-    }
-    let (initial_gains, keep_gains) = if opts.warm_start {
-        let initial = if cell.exists() {
-            Some(cell.to_path_buf())
-        } else {
-            opts.initial_gains.clone()
-        };
-        (initial, Some(cell.to_path_buf()))
-    } else {
-        (opts.initial_gains.clone(), None)
-    };
-    TrialSpec {
-        initial_gains,
-        keep_gains,
-        ..spec
-    }
-}
-
-#[allow(clippy::too_many_arguments)] // one field of LabStatus each
-fn status(
-    opts: &LabOptions,
-    object: LabObject,
-    task: Option<InHandTask>,
-    controller: Controller,
-    attempt: u32,
-    successes: u32,
-    phase: &str,
-    verdict: &str,
-) -> pb::LabStatus {
-    pb::LabStatus {
-        header: None,
-        experiment: opts.experiment.name().into(),
-        object: object.scene().into(),
-        task: task.map_or(String::new(), |t| t.name().into()),
-        controller: controller.name().into(),
-        attempt,
-        successes,
-        replicates: opts.replicates,
-        max_attempts: opts.max_attempts,
-        phase: phase.into(),
-        verdict: verdict.into(),
-    }
 }
 
 /// Runs the experiment and writes its outputs under `opts.out`.
@@ -142,9 +99,25 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
             eprintln!("--record: no handsync binary beside the services; trials are not recorded");
         }
     }
-    let (node, rendezvous) = super::lab_bus::open(&opts.hand, opts.listen.as_deref()).await?;
-    let status_pub = node
-        .publisher::<pb::LabStatus>(&node.keys().lab_status(), Qos::Reliable)
+    if opts.jobs == 0 {
+        return Err(crate::LabError::Invalid("--jobs 0: need at least one".into()).into());
+    }
+    // One isolated bus per job; the first listens where the user asked (--listen).
+    let mut buses = Vec::with_capacity(opts.jobs);
+    for j in 0..opts.jobs {
+        let listen = if j == 0 { opts.listen.as_deref() } else { None };
+        let (node, rendezvous) = super::lab_bus::open(&opts.hand, listen, j).await?;
+        let outputs = Outputs::declare(&node).await?;
+        buses.push(LabBus {
+            node,
+            outputs,
+            rendezvous,
+        });
+    }
+    let first = &buses[0];
+    let status_pub = first
+        .node
+        .publisher::<pb::LabStatus>(&first.node.keys().lab_status(), Qos::Reliable)
         .await?;
     let (status_tx, mut status_rx) = tokio::sync::mpsc::channel::<pb::LabStatus>(64);
     let status_task = tokio::spawn(async move {
@@ -152,11 +125,10 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
             let _ = status_pub.put(m).await;
         }
     });
-    let outputs = Outputs::declare(&node).await?;
     let mut monitor: Vec<(&'static str, Child)> = vec![];
     if let (Some(http), Some(bin)) = (&opts.monitor_http, &bins.monitor) {
         let child = tokio::process::Command::new(bin)
-            .args(["--connect", &rendezvous, "--http", http])
+            .args(["--connect", &first.rendezvous, "--http", http])
             .stdout(std::process::Stdio::null())
             .kill_on_drop(true)
             .spawn()
@@ -167,26 +139,30 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
         monitor.push(("monitor", child));
         println!("handsync lab: dashboard at http://{http}/");
     }
-    println!(
-        "handsync lab {}: bus rendezvous {rendezvous} (watch: handsync --connect {rendezvous} bus echo 'handsync/{}/lab/status')",
-        opts.experiment, opts.hand
-    );
+    for (j, bus) in buses.iter().enumerate() {
+        let job = if opts.jobs > 1 {
+            format!(" (job {j})")
+        } else {
+            String::new()
+        };
+        println!(
+            "handsync lab {}{job}: bus rendezvous {} (watch: handsync --connect {} bus echo 'handsync/{}/lab/status')",
+            opts.experiment, bus.rendezvous, first.rendezvous, opts.hand
+        );
+    }
 
     let tasks: Vec<Option<InHandTask>> = match (&opts.tasks, opts.experiment) {
         (Some(t), Experiment::InHand) => t.iter().copied().map(Some).collect(),
         _ => opts.experiment.tasks(),
     };
-    let cells = (opts.objects.len() * tasks.len() * opts.controllers.len()) as u32;
+    let cells = Cell::all(&opts.controllers, &opts.objects, &tasks);
     let progress = Progress::new(
         opts.experiment.name(),
-        cells * opts.replicates,
+        cells.len() as u32 * opts.replicates,
         opts.progress_bar,
     );
-    let mut trials: Vec<TrialResult> = Vec::new();
-    let mut wall = Vec::new();
-    let mut done = 0u32;
-    // Ctrl-C or SIGTERM: the running trial stops its services, the run writes what it has.
-    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    // Ctrl-C or SIGTERM: the running trials stop their services, the run writes what it has.
+    let interrupted = std::sync::Arc::new(AtomicBool::new(false));
     let flag = interrupted.clone();
     let watcher = tokio::spawn(async move {
         let mut term =
@@ -195,7 +171,7 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
             _ = tokio::signal::ctrl_c() => {}
             _ = async { match term.as_mut() { Some(t) => { t.recv().await; } None => std::future::pending().await } } => {}
         }
-        flag.store(true, std::sync::atomic::Ordering::Relaxed);
+        flag.store(true, Ordering::Relaxed);
     });
     let mut info = RunInfo {
         experiment: opts.experiment,
@@ -216,134 +192,65 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
                 ""
             }
         ),
-        wall_s: vec![],
+        jobs: opts.jobs,
+        wall_s: 0.0,
+        cell_wall_s: vec![],
     };
-    for &controller in &opts.controllers {
-        let t_controller = Instant::now();
-        for &object in &opts.objects {
-            for &task in &tasks {
-                let mut successes = 0;
-                let mut attempt = 0;
-                let cell_gains = opts.out.join("gains").join(format!(
-                    "{}{}.json",
-                    object.scene(),
-                    task.map_or(String::new(), |t| format!("-{}", t.name()))
-                ));
-                // A warm start begins at the run's initial guess, not at an earlier run's.
-                let _ = std::fs::remove_file(&cell_gains);
-                while successes < opts.replicates
-                    && attempt < opts.max_attempts
-                    && !interrupted.load(std::sync::atomic::Ordering::Relaxed)
-                {
-                    attempt += 1;
-                    let spec = TrialSpec {
-                        experiment: opts.experiment,
-                        object,
-                        task,
-                        controller,
-                        attempt,
-                        variation: Variation::draw(
-                            opts.seed,
-                            opts.experiment,
-                            object,
-                            task,
-                            attempt,
-                            &opts.protocol,
-                        ),
-                        protocol: opts.protocol,
-                        stepping: opts.stepping,
-                        record: None,
-                        initial_gains: None,
-                        keep_gains: None,
-                    };
-                    let spec = gains_of(spec, &opts, &cell_gains);
-                    let spec = TrialSpec {
-                        record: opts
-                            .record
-                            .then(|| mcap.join(format!("{}.mcap", spec.slug()))),
-                        ..spec
-                    };
-                    let what = format!(
-                        "{} {}{} attempt {attempt} ({successes}/{} held)",
-                        controller.name(),
-                        object.scene(),
-                        task.map_or(String::new(), |t| format!(" {}", t.name())),
-                        opts.replicates
-                    );
-                    let mut last_status = Instant::now() - Duration::from_secs(5);
-                    let result = run_trial(
-                        &node,
-                        &outputs,
-                        &rendezvous,
-                        &bins,
-                        &spec,
-                        &logs,
-                        &interrupted,
-                        |phase| {
-                            progress.draw(done, &format!("{what} · {phase}"));
-                            if last_status.elapsed() > Duration::from_millis(200) {
-                                last_status = Instant::now();
-                                let m = status(
-                                    &opts, object, task, controller, attempt, successes, phase, "",
-                                );
-                                let _ = status_tx.try_send(m);
-                            }
-                        },
-                    )
-                    .await;
-                    let result = match result {
-                        Ok(r) => r,
-                        Err(e) => {
-                            progress.line(&format!("{what}: trial failed to run: {e}"));
-                            aborted(&spec, e.to_string())
-                        }
-                    };
-                    if result.succeeded() {
-                        successes += 1;
-                        done += 1;
-                    }
-                    progress.line(&format!(
-                        "{what}: {} (max displacement {:.1} mm{}, {:.1} s)",
-                        result.verdict,
-                        result.max_displacement * 1e3,
-                        if result.tracking_error_pct.is_finite() {
-                            format!(", error {:.1} %", result.tracking_error_pct)
-                        } else {
-                            String::new()
-                        },
-                        result.wall_s
-                    ));
-                    let _ = status_tx
-                        .send(status(
-                            &opts,
-                            object,
-                            task,
-                            controller,
-                            attempt,
-                            successes,
-                            "judged",
-                            &result.verdict.to_string(),
-                        ))
-                        .await;
-                    trials.push(result);
+    let started = Instant::now();
+    let done = AtomicU32::new(0);
+    let ctx = CellContext {
+        opts: &opts,
+        bins: &bins,
+        logs: &logs,
+        mcap: &mcap,
+        interrupted: &interrupted,
+        progress: &progress,
+        done: &done,
+        status: &status_tx,
+    };
+    // The cells wait in order; each job takes the next when its last is done. Results are
+    // kept in the run's order whatever order the jobs finish them in.
+    let queue = Mutex::new(cells.iter().copied().collect::<VecDeque<Cell>>());
+    let finished: Mutex<Vec<(Cell, Vec<TrialResult>, f64)>> = Mutex::new(Vec::new());
+    let write_error: Mutex<Option<RunError>> = Mutex::new(None);
+    let workers = buses.iter().enumerate().map(|(j, bus)| {
+        let (ctx, queue, finished, info, write_error) =
+            (&ctx, &queue, &finished, &info, &write_error);
+        async move {
+            loop {
+                let Some(cell) = queue.lock().expect("cell queue").pop_front() else {
+                    break;
+                };
+                if ctx.interrupted.load(Ordering::Relaxed) {
+                    break;
                 }
-                info.wall_s = wall
-                    .iter()
-                    .copied()
-                    .chain([(controller, t_controller.elapsed().as_secs_f64())])
-                    .collect();
-                report::write_all(&opts.out, &info, &trials)?;
+                let (trials, wall) =
+                    run_cell(ctx, bus, cell, (ctx.opts.jobs > 1).then_some(j)).await;
+                let mut f = finished.lock().expect("finished cells");
+                f.push((cell, trials, wall));
+                // Every finished cell rewrites the outputs, so an interrupted run keeps them.
+                let (info_now, all) = collect(info, &f, started);
+                if let Err(e) = report::write_all(&ctx.opts.out, &info_now, &all) {
+                    write_error.lock().expect("write error").get_or_insert(e.into());
+                }
             }
         }
-        wall.push((controller, t_controller.elapsed().as_secs_f64()));
-    }
-    info.wall_s = wall;
+    });
+    futures::future::join_all(workers).await;
     watcher.abort();
+    if let Some(e) = write_error.into_inner().expect("write error") {
+        return Err(e);
+    }
+    let finished = finished.into_inner().expect("finished cells");
+    let (info_now, trials) = collect(&info, &finished, started);
+    info = info_now;
     let written = report::write_all(&opts.out, &info, &trials)?;
     drop(status_tx);
     let _ = status_task.await;
     stop_children(&mut monitor, Duration::from_secs(3)).await;
-    let _ = node.stop().await;
+    for bus in buses {
+        let _ = bus.node.stop().await;
+    }
     let table = report::table(&info, &trials);
     Ok(RunOutcome {
         trials,
@@ -353,6 +260,37 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
     })
 }
 
-fn aborted(spec: &TrialSpec, why: String) -> TrialResult {
-    spec.unmeasured(Verdict::Aborted { why })
+/// The finished cells' trials in the run's order, and the run's wall times so far: in all,
+/// and per controller the sum of its cells' (with several jobs they overlap).
+fn collect(
+    info: &RunInfo,
+    finished: &[(Cell, Vec<TrialResult>, f64)],
+    started: Instant,
+) -> (RunInfo, Vec<TrialResult>) {
+    let mut sorted: Vec<&(Cell, Vec<TrialResult>, f64)> = finished.iter().collect();
+    sorted.sort_by_key(|(c, _, _)| c.order);
+    let trials = sorted
+        .iter()
+        .flat_map(|(_, t, _)| t.iter().cloned())
+        .collect();
+    let cell_wall_s = info
+        .controllers
+        .iter()
+        .map(|&c| {
+            let s = sorted
+                .iter()
+                .filter(|(cell, _, _)| cell.controller == c)
+                .map(|(_, _, w)| w)
+                .sum();
+            (c, s)
+        })
+        .collect();
+    (
+        RunInfo {
+            wall_s: started.elapsed().as_secs_f64(),
+            cell_wall_s,
+            ..info.clone()
+        },
+        trials,
+    )
 }
