@@ -25,29 +25,20 @@
 //! ZENOHD=path) and openssl; without them it prints SKIPPED (with HANDSYNC_REQUIRE_ZENOHD=1,
 //! as in CI, it fails instead).
 
-use handsync_bus::testing::{free_port, within};
-use handsync_bus::{BusConfig, BusLayer, Keys, segmenter, zenoh};
-use handsync_proto::v1::Finger;
+#[path = "support/hardened.rs"]
+mod hardened;
+
+use handsync_bus::testing::within;
+use handsync_bus::{Keys, segmenter, zenoh};
+use hardened::{
+    IDENTITIES, STEP, Zenohd, ask, assert_refused, bounded, client_config, counting,
+    foreign_certificate, free_tcp_udp_port, gen_secrets, key_owners, open_text, repo, rewrite,
+    serving, test_dir, tools,
+};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use tokio::process::Command;
-
-/// Every identity of gen-secrets.sh.
-const IDENTITIES: [&str; 8] = [
-    "sim",
-    "tactile",
-    "grasp",
-    "controller",
-    "segmenter",
-    "monitor",
-    "lab",
-    "observer",
-];
-
-/// The bound on any one step.
-const STEP: Duration = Duration::from_secs(10);
 
 /// The link the router listens on and the clients connect with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,53 +58,12 @@ impl Link {
     }
 }
 
-/// A loopback port free for both TCP and UDP (QUIC listens on UDP; TCP is tried with it).
-fn free_tcp_udp_port() -> u16 {
-    for _ in 0..50 {
-        let port = free_port().unwrap();
-        if std::net::UdpSocket::bind(("127.0.0.1", port)).is_ok() {
-            return port;
-        }
-    }
-    panic!("no loopback port free for both TCP and UDP in 50 tries");
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn zenohd() -> Option<PathBuf> {
-    let p = std::env::var_os("ZENOHD")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo().join(".deps/zenohd/bin/zenohd"));
-    p.is_file().then_some(p)
-}
-
-/// `fut`, or a panic naming `what` after [`STEP`].
-async fn bounded<T>(what: &str, fut: impl IntoFuture<Output = T>) -> T {
-    match within(STEP, fut.into_future()).await {
-        Ok(v) => v,
-        Err(e) => panic!("{what}: {e}"),
-    }
-}
-
-/// Runs `cmd` to completion within [`STEP`]; panics with its stderr unless it succeeded.
-async fn command_ok(what: &str, cmd: &mut Command) -> std::process::Output {
-    let out = bounded(what, cmd.output()).await.unwrap();
-    assert!(
-        out.status.success(),
-        "{what}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
 /// A zenohd with the hardened router.json5 and fresh secrets, on a port of its own.
 struct Router {
     dir: PathBuf,
     port: u16,
     link: Link,
-    process: tokio::process::Child,
+    zenohd: Zenohd,
 }
 
 impl Router {
@@ -125,101 +75,46 @@ impl Router {
 
     /// The same on `link`.
     async fn start_on(name: &str, link: Link) -> Option<Router> {
-        let required = std::env::var("HANDSYNC_REQUIRE_ZENOHD").is_ok_and(|v| v == "1");
-        let skip = |why: &str| {
-            assert!(!required, "HANDSYNC_REQUIRE_ZENOHD=1 but {why}");
-            eprintln!("SKIPPED: {why}");
-        };
-        let Some(zenohd) = zenohd() else {
-            skip("no zenohd (make zenohd, or ZENOHD=path)");
-            return None;
-        };
-        if std::process::Command::new("openssl")
-            .arg("version")
-            .output()
-            .is_err()
-        {
-            skip("no openssl to make the test certificates");
-            return None;
-        }
-        let dir =
-            std::env::temp_dir().join(format!("handsync-hardened-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        command_ok(
-            "gen-secrets.sh",
-            Command::new("bash")
-                .arg(repo().join("deploy/zenoh/hardened/gen-secrets.sh"))
-                .arg(&dir)
-                .arg(dir.join("%u")),
-        )
-        .await;
+        let zenohd = tools()?;
+        let dir = test_dir("hardened", name);
+        gen_secrets(&dir, &[]).await;
 
         let port = free_tcp_udp_port();
         let tracked =
             std::fs::read_to_string(repo().join("deploy/zenoh/hardened/router.json5")).unwrap();
-        let listen = "quic/0.0.0.0:7447";
-        assert!(tracked.contains(listen), "router.json5 listens on {listen}");
-        let cfg = tracked
-            .replace(
-                "/etc/handsync/secrets",
-                dir.join("router").to_str().unwrap(),
-            )
-            .replace(listen, &format!("{}/127.0.0.1:{port}", link.scheme()));
-        std::fs::write(dir.join("router.json5"), cfg).unwrap();
-        let log = std::fs::File::create(dir.join("zenohd.log")).unwrap();
-        let process = Command::new(&zenohd)
-            .arg("--config")
-            .arg(dir.join("router.json5"))
-            .env("RUST_LOG", "info")
-            .stdout(log.try_clone().unwrap())
-            .stderr(log)
-            .kill_on_drop(true)
-            .spawn()
-            .expect("start zenohd");
+        let cfg = rewrite(
+            &tracked,
+            "/etc/handsync/secrets",
+            dir.join("router").to_str().unwrap(),
+        );
+        let cfg = rewrite(
+            &cfg,
+            "quic/0.0.0.0:7447",
+            &format!("{}/127.0.0.1:{port}", link.scheme()),
+        );
         let mut router = Router {
+            zenohd: Zenohd::spawn(&zenohd, &dir, "router", &cfg),
             dir,
             port,
             link,
-            process,
         };
         // Wait for it: the observer's session, retried while the router starts.
-        for _ in 0..50 {
-            if let Some(status) = router.process.try_wait().unwrap() {
-                panic!(
-                    "zenohd exited ({status}; one built without transport_quic? `make zenohd` \
-                     rebuilds it):\n{}",
-                    router.log()
-                );
-            }
-            if let Ok(s) = router.open("observer").await {
-                let _ = s.close().await;
-                return Some(router);
-            }
-            tokio::time::sleep(Duration::from_millis(200)).await;
-        }
-        panic!(
-            "no session with the router (a zenohd without transport_quic? `make zenohd` \
-             rebuilds it):\n{}",
-            router.log()
-        );
+        router
+            .zenohd
+            .wait_up("observer", &router.client_config("observer"))
+            .await;
+        Some(router)
     }
 
     fn log(&self) -> String {
-        std::fs::read_to_string(self.dir.join("zenohd.log")).unwrap_or_default()
+        self.zenohd.log()
     }
 
     /// `identity`'s generated client config, pointed at this router: its text.
     fn client_config(&self, identity: &str) -> String {
-        let generated =
-            std::fs::read_to_string(self.dir.join(identity).join("client.json5")).unwrap();
-        let connect = "quic/router:7447";
-        assert!(
-            generated.contains(connect),
-            "client.json5 connects to {connect}"
-        );
-        generated.replace(
-            connect,
+        client_config(
+            &self.dir,
+            identity,
             &format!("{}/localhost:{}", self.link.scheme(), self.port),
         )
     }
@@ -232,20 +127,7 @@ impl Router {
 
     /// A session with the client config `text` (written as `name`).
     async fn open_text(&self, name: &str, text: &str) -> Result<zenoh::Session, String> {
-        let path = self.dir.join(format!("{name}-local.json5"));
-        std::fs::write(&path, text).map_err(|e| e.to_string())?;
-        let layer = BusLayer {
-            zenoh_config: Some(path),
-            ..Default::default()
-        };
-        let cfg = BusConfig::from_layers(BusLayer::default(), BusLayer::default(), layer)
-            .and_then(|c| c.to_zenoh())
-            .map_err(|e| e.to_string())?;
-        match within(STEP, async { zenoh::open(cfg).await }).await {
-            Ok(Ok(s)) => Ok(s),
-            Ok(Err(e)) => Err(e.to_string()),
-            Err(e) => Err(e.to_string()),
-        }
+        open_text(&self.dir, name, text).await
     }
 
     /// A session of every identity.
@@ -261,71 +143,13 @@ impl Router {
         out
     }
 
-    async fn stop(mut self, sessions: impl IntoIterator<Item = zenoh::Session>) {
+    async fn stop(self, sessions: impl IntoIterator<Item = zenoh::Session>) {
         for s in sessions {
             let _ = within(STEP, s.close().into_future()).await;
         }
-        let _ = within(STEP, self.process.kill()).await;
+        self.zenohd.kill().await;
         let _ = std::fs::remove_dir_all(&self.dir);
     }
-}
-
-/// What a subscriber received: payload → count.
-type Received = Arc<Mutex<BTreeMap<String, usize>>>;
-
-/// A subscriber on `key` in `session` counting payloads.
-async fn counting(
-    session: &zenoh::Session,
-    key: &str,
-) -> (zenoh::pubsub::Subscriber<()>, Received) {
-    let got: Received = Default::default();
-    let g = got.clone();
-    let sub = bounded(
-        "declare a subscriber",
-        session
-            .declare_subscriber(key.to_string())
-            .callback(move |s| {
-                let text = String::from_utf8_lossy(&s.payload().to_bytes()).to_string();
-                *g.lock().unwrap().entry(text).or_default() += 1;
-            }),
-    )
-    .await
-    .unwrap();
-    (sub, got)
-}
-
-/// Every key family of `Keys` (one concrete key each, hand `left`) with the identities the
-/// router lets publish it.
-fn key_owners() -> Vec<(String, Vec<&'static str>)> {
-    let k = Keys::new("left").unwrap();
-    let mut v: Vec<(String, Vec<&'static str>)> = vec![
-        (k.joints_state(), vec!["sim"]),
-        (k.joints_command(), vec!["controller"]),
-        (k.tactile_raw(Finger::Index), vec!["sim"]),
-        (k.contact(Finger::Thumb), vec!["tactile"]),
-        (k.debug_contact(Finger::Middle), vec!["sim"]),
-        (k.debug_teacher(), vec!["sim"]),
-        (k.object_state(), vec!["sim"]),
-        (k.grasp_plan(), vec!["grasp"]),
-        // A put, not a query, on the queryable's key.
-        (k.grasp_solve(), vec![]),
-        (k.task_goal(), vec!["monitor", "lab"]),
-        (k.task_plan(), vec![]),
-        (k.controller_telemetry(), vec!["controller"]),
-        (k.sim_disturbance(), vec!["monitor"]),
-        (k.sim_wrist(), vec!["lab"]),
-        (k.lab_status(), vec!["lab"]),
-        (k.bus_ping(), vec!["observer"]),
-        (k.bus_pong(), vec!["observer"]),
-        (segmenter::job_progress("j1").unwrap(), vec!["segmenter"]),
-        (segmenter::job_result("j1").unwrap(), vec![]),
-        (segmenter::jobs_submit(), vec![]),
-    ];
-    // Health: each service only its own (the host tools publish none).
-    for id in IDENTITIES.iter().filter(|i| **i != "observer") {
-        v.push((k.health(id, "t1").unwrap(), vec![*id]));
-    }
-    v
 }
 
 /// The test's payloads: `<sender> <key>`.
@@ -553,64 +377,6 @@ async fn wildcard_puts_reach_no_subscriber() {
         .await;
 }
 
-/// A queryable on `key` in `session` that counts the queries it gets and replies `answer`.
-async fn serving(
-    session: &zenoh::Session,
-    key: &str,
-    answer: &str,
-) -> (zenoh::query::Queryable<()>, Arc<Mutex<usize>>) {
-    let n = Arc::new(Mutex::new(0));
-    let c = n.clone();
-    let answer = answer.to_string();
-    let rt = tokio::runtime::Handle::current();
-    let declared = key.to_string();
-    let q = bounded(
-        "declare a queryable",
-        session
-            .declare_queryable(key.to_string())
-            .callback(move |q| {
-                *c.lock().unwrap() += 1;
-                // On its own key, as a worker does; a wildcard queryable on the query's.
-                let key = match declared.contains('*') {
-                    true => q.key_expr().to_string(),
-                    false => declared.clone(),
-                };
-                let answer = answer.clone();
-                rt.spawn(async move {
-                    let _ = within(STEP, q.reply(key, answer).into_future()).await;
-                });
-            }),
-    )
-    .await
-    .unwrap();
-    (q, n)
-}
-
-/// The replies (payloads) to one query of `key` from `session`.
-async fn ask(session: &zenoh::Session, key: &str) -> Vec<String> {
-    let replies = bounded(
-        "query",
-        session
-            .get(key.to_string())
-            .target(zenoh::query::QueryTarget::All)
-            .timeout(Duration::from_secs(2)),
-    )
-    .await
-    .unwrap();
-    let mut out = Vec::new();
-    while let Ok(Ok(r)) = within(STEP, replies.recv_async()).await {
-        match r.result() {
-            Ok(s) => out.push(String::from_utf8_lossy(&s.payload().to_bytes()).to_string()),
-            Err(e) => out.push(format!(
-                "error {}",
-                String::from_utf8_lossy(&e.payload().to_bytes())
-            )),
-        }
-    }
-    out.sort();
-    out
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn rogue_workers_and_solvers_are_sent_no_query() {
     let Some(router) = Router::start("queryables").await else {
@@ -742,15 +508,6 @@ async fn rogue_workers_and_solvers_are_sent_no_query() {
     router.stop(sessions.into_values().chain([seg2])).await;
 }
 
-/// A session the router refused (not one that failed on its own configuration).
-fn assert_refused(refused: &Option<String>, what: &str) {
-    match refused {
-        Some(e) if e.contains("Unable to connect") => {}
-        Some(e) => panic!("{what}: failed, but not at the router: {e}"),
-        None => panic!("{what} opened a session"),
-    }
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn borrowed_or_missing_certificates_are_refused() {
     refusals(Link::Quic).await;
@@ -846,28 +603,16 @@ async fn refusals(link: Link) {
     assert_refused(&refused, "a client without a certificate opened a session");
 
     // A certificate named "sim" from another CA (the sim's password): refused.
-    let other = dir.join("other-ca");
-    std::fs::create_dir_all(&other).unwrap();
-    command_ok(
-        "openssl",
-        Command::new("openssl")
-            .args(["req", "-x509", "-new", "-nodes", "-newkey", "ec"])
-            .args(["-pkeyopt", "ec_paramgen_curve:P-256", "-days", "1"])
-            .args(["-subj", "/CN=sim", "-addext", "extendedKeyUsage=clientAuth"])
-            .arg("-keyout")
-            .arg(other.join("client-key.pem"))
-            .arg("-out")
-            .arg(other.join("client.pem")),
-    )
-    .await;
+    let (other_cert, other_key) =
+        foreign_certificate(&dir.join("other-ca"), "sim", "clientAuth").await;
     let foreign = sim_cfg
         .replace(
             dir.join("sim/client.pem").to_str().unwrap(),
-            other.join("client.pem").to_str().unwrap(),
+            other_cert.to_str().unwrap(),
         )
         .replace(
             dir.join("sim/client-key.pem").to_str().unwrap(),
-            other.join("client-key.pem").to_str().unwrap(),
+            other_key.to_str().unwrap(),
         );
     assert_ne!(foreign, sim_cfg);
     let refused = router.open_text("other-ca", &foreign).await.err();
