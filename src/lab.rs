@@ -6,7 +6,7 @@ use handsync_bus::BusConfig;
 use handsync_lab::gaiting::{ExecutionSettings, Perturbation, plan_summary, table_iii};
 use handsync_lab::service::gaiting::{GaitingOptions, execute, learn};
 use handsync_lab::service::{LabOptions, Stepping, run};
-use handsync_lab::{Controller, Experiment, InHandTask, LabObject, Protocol};
+use handsync_lab::{Controller, Experiment, InHandTask, LabObject, Protocol, palm_axis};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -66,6 +66,13 @@ pub struct LabArgs {
     /// In hand: δ of Eq. 17 (s); default the protocol's.
     #[arg(long)]
     pub delta: Option<f64>,
+    /// In hand: the translation's direction, a signed palm axis (x, -x, y, -y, z, -z;
+    /// default the protocol's).
+    #[arg(long, allow_hyphen_values = true)]
+    pub translation_axis: Option<String>,
+    /// In hand: the rotations' axis, a signed palm axis (default the protocol's).
+    #[arg(long, allow_hyphen_values = true)]
+    pub rotation_axis: Option<String>,
     /// Cells (object, task, controller) run at once, each on its own isolated bus with its
     /// own services; a cell's attempts stay in order. Lockstep trials wait for their own
     /// services only, so their results do not depend on it (default 2).
@@ -181,6 +188,14 @@ fn options(a: &LabArgs, bus: &BusConfig) -> Result<LabOptions> {
                 object_gain: a.object_gain.unwrap_or(base.object_gain),
                 delta_s: a.delta.unwrap_or(base.delta_s),
                 release_after: a.release_after.unwrap_or(base.release_after),
+                translation_axis: match &a.translation_axis {
+                    Some(n) => palm_axis(n)?,
+                    None => base.translation_axis,
+                },
+                rotation_axis: match &a.rotation_axis {
+                    Some(n) => palm_axis(n)?,
+                    None => base.rotation_axis,
+                },
                 ..base
             }
         },

@@ -31,6 +31,6 @@ pub mod service;
 
 pub use criteria::{GraspCriteria, GraspJudge, Verdict};
 pub use error::LabError;
-pub use protocol::{Controller, Experiment, InHandTask, LabObject, Protocol};
+pub use protocol::{Controller, Experiment, InHandTask, LabObject, Protocol, palm_axis};
 pub use trial::{PoseSample, TrialResult};
 pub use variation::Variation;

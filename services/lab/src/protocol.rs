@@ -185,11 +185,37 @@ pub enum InHandTask {
     Rotate45,
 }
 
-/// Direction of the 20 mm translation, palm axes: along the palm's y (across the fingers).
+/// Default direction of the 20 mm translation, palm axes: along the palm's y (across the
+/// fingers).
 pub const TRANSLATION_AXIS: [f64; 3] = [0.0, 1.0, 0.0];
-/// Axis of the in-hand rotations, palm axes: the palm normal x, the line along which the
-/// thumb opposes the fingers.
+/// Default axis of the in-hand rotations, palm axes: the palm normal x, the line along which
+/// the thumb opposes the fingers.
 pub const ROTATION_AXIS: [f64; 3] = [1.0, 0.0, 0.0];
+
+/// The name of a signed palm axis (`+y`, `-x`, …), or its components when it is none.
+pub fn palm_axis_name(axis: &[f64; 3]) -> String {
+    for (i, n) in ["x", "y", "z"].iter().enumerate() {
+        if (axis[i].abs() - 1.0).abs() < 1e-9 {
+            return format!("{}{n}", if axis[i] > 0.0 { "+" } else { "-" });
+        }
+    }
+    format!("({:.3}, {:.3}, {:.3})", axis[0], axis[1], axis[2])
+}
+
+/// A signed palm axis from its name: `x`, `-x`, `y`, `-y`, `z`, `-z`.
+pub fn palm_axis(name: &str) -> Result<[f64; 3], LabError> {
+    let (sign, axis) = match name.strip_prefix('-') {
+        Some(a) => (-1.0, a),
+        None => (1.0, name.strip_prefix('+').unwrap_or(name)),
+    };
+    let i = ["x", "y", "z"]
+        .iter()
+        .position(|a| *a == axis)
+        .ok_or_else(|| unknown("palm axis", name, ["x", "-x", "y", "-y", "z", "-z"]))?;
+    let mut v = [0.0; 3];
+    v[i] = sign;
+    Ok(v)
+}
 
 /// The commanded motion of an in-hand task.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -236,19 +262,20 @@ impl InHandTask {
         }
     }
 
-    /// The commanded motion, relative to the object's pose when it starts.
-    pub fn motion(self) -> Motion {
+    /// The commanded motion, relative to the object's pose when it starts, along or about
+    /// the protocol's axes.
+    pub fn motion(self, protocol: &Protocol) -> Motion {
         match self {
             InHandTask::Translate20mm => Motion::Translation {
-                axis: TRANSLATION_AXIS,
+                axis: protocol.translation_axis,
                 distance: 0.020,
             },
             InHandTask::Rotate30 => Motion::Rotation {
-                axis: ROTATION_AXIS,
+                axis: protocol.rotation_axis,
                 angle: PI / 6.0,
             },
             InHandTask::Rotate45 => Motion::Rotation {
-                axis: ROTATION_AXIS,
+                axis: protocol.rotation_axis,
                 angle: PI / 4.0,
             },
         }
@@ -290,6 +317,10 @@ pub struct Protocol {
     /// In hand: δ of Eq. 17 (the grasp service's `--delta`, s): the attractors lead the
     /// contacts by G_iᵀ ζ̇_o^d δ.
     pub delta_s: f64,
+    /// In hand: the unit direction of the translation, palm frame.
+    pub translation_axis: [f64; 3],
+    /// In hand: the unit axis of the rotations, palm frame (right-handed).
+    pub rotation_axis: [f64; 3],
 }
 
 impl Protocol {
@@ -306,6 +337,8 @@ impl Protocol {
             steady_window_s: 0.5,
             object_gain: 2.0,
             delta_s: 3.0,
+            translation_axis: TRANSLATION_AXIS,
+            rotation_axis: ROTATION_AXIS,
         }
     }
 
@@ -348,6 +381,13 @@ impl Protocol {
         if all.iter().any(|v| !v.is_finite() || *v < 0.0) {
             return Err(LabError::Invalid(format!(
                 "protocol times must be finite and ≥ 0: {self:?}"
+            )));
+        }
+        let unit = |a: &[f64; 3]| (a.iter().map(|v| v * v).sum::<f64>().sqrt() - 1.0).abs() < 1e-9;
+        if !unit(&self.translation_axis) || !unit(&self.rotation_axis) {
+            return Err(LabError::Invalid(format!(
+                "the in-hand axes must be unit vectors: translation {:?}, rotation {:?}",
+                self.translation_axis, self.rotation_axis
             )));
         }
         if self.steady_window_s > self.manipulate_s || self.rotation_s <= 0.0 {
@@ -405,5 +445,34 @@ mod tests {
             ..Protocol::full()
         };
         assert!(bad.check().is_err());
+        let skew = Protocol {
+            translation_axis: [0.0, 0.5, 0.0],
+            ..Protocol::full()
+        };
+        assert!(skew.check().is_err(), "a non-unit axis is refused");
+    }
+
+    #[test]
+    fn palm_axes_by_name() {
+        assert_eq!(palm_axis("y").unwrap(), [0.0, 1.0, 0.0]);
+        assert_eq!(palm_axis("-y").unwrap(), [0.0, -1.0, 0.0]);
+        assert_eq!(palm_axis("+x").unwrap(), [1.0, 0.0, 0.0]);
+        assert_eq!(palm_axis("-z").unwrap(), [0.0, 0.0, -1.0]);
+        assert!(palm_axis("w").is_err());
+        assert!(palm_axis("--y").is_err());
+        for n in ["+x", "-x", "+y", "-y", "+z", "-z"] {
+            assert_eq!(palm_axis_name(&palm_axis(n).unwrap()), n);
+        }
+        let m = InHandTask::Translate20mm.motion(&Protocol {
+            translation_axis: [0.0, -1.0, 0.0],
+            ..Protocol::full()
+        });
+        assert_eq!(
+            m,
+            Motion::Translation {
+                axis: [0.0, -1.0, 0.0],
+                distance: 0.020
+            }
+        );
     }
 }

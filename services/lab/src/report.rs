@@ -160,7 +160,9 @@ fn report_md(info: &RunInfo, trials: &[TrialResult], fig: &str) -> String {
     if info.experiment == Experiment::InHand {
         let _ = writeln!(
             out,
-            "Error = 100 (commanded − achieved) / commanded: positive short of the target. Translation along the palm's y, rotations about the palm normal x.\n"
+            "Error = 100 (commanded − achieved) / commanded: positive short of the target. Translation along the palm's {} axis, rotations about its {} axis (x: the palm normal, y: across the fingers).\n",
+            crate::protocol::palm_axis_name(&p.translation_axis),
+            crate::protocol::palm_axis_name(&p.rotation_axis)
         );
     }
     out.push_str(&table(info, trials));

@@ -92,7 +92,7 @@ mod tests {
         };
         let r = pose(0.0, [0.05, 0.0, 0.03], q0);
         for task in InHandTask::ALL {
-            let m = task.motion();
+            let m = task.motion(&crate::Protocol::full());
             let (p, q) = target_pose(m, r.position, r.orientation);
             assert!(error_pct(m, &r, &pose(1.0, p, q)).abs() < 1e-9, "{task:?}");
             assert!((error_pct(m, &r, &r) - 100.0).abs() < 1e-9);
@@ -121,7 +121,7 @@ mod tests {
 
     #[test]
     fn steady_state_is_the_window_mean() {
-        let m = InHandTask::Translate20mm.motion();
+        let m = InHandTask::Translate20mm.motion(&crate::Protocol::full());
         let r = pose(0.0, [0.0; 3], [1.0, 0.0, 0.0, 0.0]);
         let s: Vec<PoseSample> = [0.0, 0.010, 0.018, 0.022]
             .iter()

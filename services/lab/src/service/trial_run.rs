@@ -167,7 +167,7 @@ async fn command(out: &Outputs, spec: &TrialSpec, reference: &PoseSample) -> Res
         }
         Some(task) => {
             let (p, q) =
-                tracking::target_pose(task.motion(), reference.position, reference.orientation);
+                tracking::target_pose(task.motion(&spec.protocol), reference.position, reference.orientation);
             out.goal
                 .put(pb::TaskGoal {
                     header: None,
@@ -337,7 +337,7 @@ pub async fn run_trial(
     };
     let (tracking_error_pct, error_profile) = match (spec.task, &reference) {
         (Some(task), Some(r)) => {
-            let m = task.motion();
+            let m = task.motion(&spec.protocol);
             let from = spec.protocol.manipulate_s - spec.protocol.steady_window_s;
             (
                 tracking::steady_state_error_pct(m, r, &motion, from),

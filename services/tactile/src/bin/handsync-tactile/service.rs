@@ -27,6 +27,12 @@ pub struct ServiceArgs {
     /// Instance name (health and liveliness).
     #[arg(long, default_value = "main")]
     instance: String,
+    /// libtorch intra-op threads for the network (1: one frame is a batch of one, which a
+    /// second thread does not speed up, and on a busy machine the threads' hand-offs made
+    /// the service fall behind the frames: it published a third of the contacts; see
+    /// services/tactile/README.md).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
 }
 
 /// Frames this service rejected itself (the typed subscriber already counts undecodable and
@@ -115,6 +121,10 @@ fn load_estimator(args: &ServiceArgs) -> anyhow::Result<ContactEstimator> {
 }
 
 pub async fn run(bus: handsync_bus::cli::BusArgs, args: ServiceArgs) -> anyhow::Result<()> {
+    if args.threads == 0 {
+        anyhow::bail!("--threads must be at least 1");
+    }
+    tch::set_num_threads(args.threads as i32);
     let mut estimator = load_estimator(&args)?;
     let config = bus.resolve()?;
     let node = Node::start(&config, "tactile", &args.instance).await?;
