@@ -7,7 +7,10 @@
 //!
 //! Also the ensembles of issue 19 (K = 3, 5 members of 2 × 200, stacked weights, one batched
 //! product per layer) and the shipped model `models/tactile/biotac_trial1.json` as saved, at
-//! batch 4 (the four fingers): the target is p50 ≤ 30 µs.
+//! batch 4 (the four fingers): the target is p50 ≤ 30 µs. With it, in the summary, the same
+//! network called on a tensor (the path before `predict_into` transformed and checked each
+//! reading on the CPU) and a 2 × 200 network with the l2-log-norm input transform, to show what
+//! the per-reading transform costs.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -15,7 +18,8 @@ use std::time::Instant;
 
 use criterion::{Criterion, criterion_group};
 use handsync_tactile::{
-    Architecture, ContactNormalNet, InputNormalization, NormalModel, SavedModel, TorchScriptModel,
+    Architecture, ContactNormalNet, InputNormalization, InputTransform, NormalModel, SavedModel,
+    TactileError, TorchScriptModel,
 };
 
 fn fixture() -> PathBuf {
@@ -47,6 +51,34 @@ fn shipped() -> Option<SavedModel> {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/tactile/biotac_trial1.json");
     SavedModel::load(&path).ok()
+}
+
+/// `predict_into` as it was before the input transform: the readings straight into a tensor,
+/// `forward` on it, the output copied out.
+struct TensorPath<'a>(&'a ContactNormalNet);
+
+impl NormalModel for TensorPath<'_> {
+    fn predict_into(&self, x: &[[f32; 19]], out: &mut [[f32; 3]]) -> Result<(), TactileError> {
+        let xs = tch::Tensor::from_slice(x.as_flattened()).view([x.len() as i64, 19]);
+        let y = tch::no_grad(|| self.0.forward(&xs)).contiguous();
+        let n = out.len() * 3;
+        y.f_copy_data(out.as_flattened_mut(), n)?;
+        if out.as_flattened().iter().any(|v| !v.is_finite()) {
+            return Err(TactileError::Invalid("not finite".into()));
+        }
+        Ok(())
+    }
+}
+
+/// A 2 × 200 network on the l2-log-norm transform (20 inputs; identity standardisation).
+fn l2_log_norm() -> ContactNormalNet {
+    let t = InputTransform::L2LogNorm;
+    let norm = InputNormalization {
+        transform: t,
+        mean: vec![0.0; t.features()],
+        std: vec![1.0; t.features()],
+    };
+    ContactNormalNet::new(Architecture::PAPER, &norm).expect("network")
 }
 
 fn inputs(batch: usize) -> Vec<[f32; 19]> {
@@ -156,13 +188,25 @@ fn summary() {
         );
     }
     match shipped() {
-        Some(m) => row(
-            &format!("biotac_trial1 {} (Rust)", m.metadata.architecture),
-            4,
-            percentiles(&m.net, 4, iters),
-        ),
+        Some(m) => {
+            row(
+                &format!("biotac_trial1 {} (Rust)", m.metadata.architecture),
+                4,
+                percentiles(&m.net, 4, iters),
+            );
+            row(
+                "biotac_trial1, tensor path (Rust)",
+                4,
+                percentiles(&TensorPath(&m.net), 4, iters),
+            );
+        }
         None => println!("(models/tactile/biotac_trial1.json did not load)"),
     }
+    row(
+        "2×200, l2-log-norm input (Rust)",
+        4,
+        percentiles(&l2_log_norm(), 4, iters),
+    );
     let Some(py) = python() else {
         println!("(no full-PyTorch Python: set HANDSYNC_TORCH_PYTHON to time PyTorch eager)");
         return;

@@ -9,6 +9,8 @@
 //!   Table IV protocol (75/25 random split × 20 folds, plus a blocked split) and saves the model.
 //! - [`TorchScriptModel`]: a module exported from PyTorch (`torch.jit.save`), loaded with
 //!   `tch::CModule`.
+//! - [`InputTransform`]: what of a reading the network sees (as is, or divided by its norm so a
+//!   firmer press of the same contact looks the same), saved with the model.
 //! - [`ContactEstimator`]: per-finger tare, contact detection, input checks and Eq. 28.
 //! - [`evaluate`]: a saved model's angle errors on any recording ([`ErrorSummary`]: mean, sd,
 //!   median, p90; [`Histogram`], drawn by `write_histogram_png` with the `plot` feature).
@@ -22,7 +24,9 @@ pub mod dataset;
 mod error;
 mod estimator;
 mod evaluation;
+mod fit_choices;
 mod frame;
+mod input_transform;
 mod metrics;
 mod model_file;
 mod network;
@@ -38,7 +42,9 @@ pub use estimator::{ContactEstimate, ContactEstimator, EstimatorConfig, Rejectio
 #[cfg(feature = "plot")]
 pub use evaluation::write_histogram_png;
 pub use evaluation::{ErrorSummary, Evaluation, Histogram, evaluate, quantile};
+pub use fit_choices::{Loss, Standardise};
 pub use frame::{ContactFrameEstimate, contact_frame_in_palm, contact_point_on_capsule};
+pub use input_transform::{InputTransform, MIN_NORM};
 pub use metrics::{MeanStd, angle_deg};
 pub use model_file::{ModelMetadata, SavedModel};
 pub use network::{Architecture, ContactNormalNet, NormalModel};

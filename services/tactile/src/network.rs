@@ -1,7 +1,8 @@
 //! The contact-normal network f_NN (Appendix C): fully connected, ReLU hidden layers, a linear
 //! 3-output layer normalised to unit length, n̂ᴮ = f_NN(ρ) / ‖f_NN(ρ)‖. The input normalisation
 //! (μ, σ) lives in the same VarStore as non-trainable variables, so one `.safetensors` file
-//! holds everything the network needs.
+//! holds everything the network needs but the per-sample [`InputTransform`] (a choice, not a
+//! tensor), which the metadata JSON records in its normalisation.
 //!
 //! An ensemble of K such networks ([`Architecture::members`] > 1) is stored stacked: layer k's
 //! weights are one (K × fan-in × fan-out) tensor, so a batch of readings goes through all K
@@ -12,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use tch::nn::{self, Module};
 use tch::{Device, Kind, Tensor};
 
+use crate::input_transform::InputTransform;
 use crate::normalization::InputNormalization;
 use crate::{ELECTRODE_COUNT, TactileError};
 
@@ -54,7 +56,8 @@ impl Architecture {
         }
     }
 
-    /// Trainable parameters (weights and biases) of all members.
+    /// Trainable parameters (weights and biases) of all members, on the 19 electrodes (one
+    /// more input per hidden neuron of the first layer with a log-norm transform).
     pub fn parameter_count(&self) -> usize {
         let mut n = 0;
         let mut fan_in = ELECTRODE_COUNT;
@@ -137,6 +140,7 @@ enum Layers {
 pub struct ContactNormalNet {
     vs: nn::VarStore,
     layers: Layers,
+    transform: InputTransform,
     mean: Tensor,
     std: Tensor,
     architecture: Architecture,
@@ -165,7 +169,8 @@ impl ContactNormalNet {
         let vs = nn::VarStore::new(Device::Cpu);
         let root = vs.root();
         let mut sizes = Vec::with_capacity(architecture.hidden_layers + 1);
-        let mut fan_in = ELECTRODE_COUNT as i64;
+        let features = normalization.transform.features() as i64;
+        let mut fan_in = features;
         for _ in 0..architecture.hidden_layers {
             sizes.push((fan_in, architecture.width as i64));
             fan_in = architecture.width as i64;
@@ -204,8 +209,8 @@ impl ContactNormalNet {
                     .collect(),
             )
         };
-        let mut mean = root.zeros_no_train("norm_mean", &[ELECTRODE_COUNT as i64]);
-        let mut std = root.ones_no_train("norm_std", &[ELECTRODE_COUNT as i64]);
+        let mut mean = root.zeros_no_train("norm_mean", &[features]);
+        let mut std = root.ones_no_train("norm_std", &[features]);
         tch::no_grad(|| {
             mean.copy_(&Tensor::from_slice(&normalization.mean));
             std.copy_(&Tensor::from_slice(&normalization.std));
@@ -213,6 +218,7 @@ impl ContactNormalNet {
         Ok(ContactNormalNet {
             vs,
             layers,
+            transform: normalization.transform,
             mean,
             std,
             architecture,
@@ -236,21 +242,33 @@ impl ContactNormalNet {
 
     /// The normalisation currently in the VarStore.
     pub fn normalization(&self) -> Result<InputNormalization, TactileError> {
+        let f = self.transform.features();
         let get = |t: &Tensor| -> Result<Vec<f32>, TactileError> {
-            let mut v = vec![0f32; ELECTRODE_COUNT];
-            t.f_copy_data(&mut v, ELECTRODE_COUNT)?;
+            let mut v = vec![0f32; f];
+            t.f_copy_data(&mut v, f)?;
             Ok(v)
         };
         Ok(InputNormalization {
+            transform: self.transform,
             mean: get(&self.mean)?,
             std: get(&self.std)?,
         })
     }
 
+    /// The per-sample input transform the network was trained with.
+    pub fn input_transform(&self) -> InputTransform {
+        self.transform
+    }
+
     /// Raw network output before unit normalisation, on an (n × 19) tensor of electrodes:
     /// (n × 3) for one network, (K × n × 3) for an ensemble of K.
     pub fn forward_raw(&self, xs: &Tensor) -> Tensor {
-        let mut h = (xs - &self.mean) / &self.std;
+        self.forward_features(&self.transform.apply_tensor(xs))
+    }
+
+    /// The same on already transformed inputs (n × [`InputTransform::features`]).
+    fn forward_features(&self, features: &Tensor) -> Tensor {
+        let mut h = (features - &self.mean) / &self.std;
         match &self.layers {
             Layers::Single(layers) => {
                 let last = layers.len() - 1;
@@ -291,7 +309,12 @@ impl ContactNormalNet {
     /// n̂ᴮ = f_NN(ρ)/‖f_NN(ρ)‖ on an (n × 19) tensor; for an ensemble, the members' unit
     /// normals averaged and re-normalised.
     pub fn forward(&self, xs: &Tensor) -> Tensor {
-        let y = self.forward_members(xs);
+        self.combine(self.forward_members(xs))
+    }
+
+    /// The members' unit normals → the network's: the identity for one network, the
+    /// re-normalised mean for an ensemble.
+    fn combine(&self, y: Tensor) -> Tensor {
         match &self.layers {
             Layers::Single(_) => y,
             Layers::Stacked(_) => unit_rows(&y.mean_dim([0i64].as_slice(), false, Kind::Float)),
@@ -363,7 +386,12 @@ impl NormalModel for ContactNormalNet {
         out: &mut [[f32; 3]],
     ) -> Result<(), TactileError> {
         check_batch(electrodes, out)?;
-        let y = tch::no_grad(|| self.forward(&input_tensor(electrodes)));
+        // the transform on the CPU, before libtorch: it checks every reading (a clear error for
+        // an all-zero or non-finite one) and costs no tensor operations
+        let features = self.transform.apply_rows(electrodes)?;
+        let f = self.transform.features() as i64;
+        let xs = Tensor::from_slice(&features).view([electrodes.len() as i64, f]);
+        let y = tch::no_grad(|| self.combine(unit_rows(&self.forward_features(&xs))));
         output_into(&y, out)
     }
 }

@@ -69,6 +69,10 @@ pub struct SplitReport {
     pub train_fold_means: MeanStd,
     /// The same on the test samples.
     pub test_fold_means: MeanStd,
+    /// Each fold's mean test error (°), in fold order: the folds are the same for every
+    /// choice, so two choices compare fold by fold (absent in older reports).
+    #[serde(default)]
+    pub test_fold_each: Vec<f64>,
     /// Test error of the best constant guess (the training set's mean normal), for scale.
     pub baseline_test: MeanStd,
 }
@@ -168,6 +172,7 @@ fn run_folds(
         test: MeanStd::of(&test_all),
         train_fold_means: MeanStd::of(&train_means),
         test_fold_means: MeanStd::of(&test_means),
+        test_fold_each: test_means,
         baseline_test: MeanStd::of(&baseline),
     })
 }
@@ -308,7 +313,8 @@ impl TrainReport {
         let f = &self.options.fit;
         s.push_str(&format!(
             "generalisation: weight decay {}, gain σ {}, drift σ {} (raw), noise σ {} (×σₑ), \
-             early stopping on the last {:.0} % of the training rows, re-tare per episode: {}\n\n",
+             early stopping on the last {:.0} % of the training rows, re-tare per episode: {}, \
+             input transform: {}, standardise: {}, loss: {}\n\n",
             f.weight_decay,
             f.gain_std,
             f.drift_std,
@@ -318,7 +324,10 @@ impl TrainReport {
                 "yes"
             } else {
                 "no"
-            }
+            },
+            f.input,
+            f.standardise,
+            f.loss
         ));
         s.push_str("split    hidden layers  neurons  training set abs. error  test set abs. error  (fold means: train / test)\n");
         for r in [&self.random, &self.blocked] {

@@ -8,7 +8,10 @@
 //! weight decay, and early stopping on a blocked validation split (the last, contiguous part of
 //! the training rows in time order: the weights of the epoch with the lowest validation error
 //! are kept). An ensemble ([`Architecture::members`] > 1) trains its members together, each on
-//! its own loss, on the same batches.
+//! its own loss, on the same batches. [`FitOptions::input`] picks the per-sample input
+//! transform (e.g. ρ/‖ρ‖₂, invariant to how hard the contact presses), applied after the
+//! augmentation and recorded in the network's normalisation; [`FitOptions::standardise`] and
+//! [`FitOptions::loss`] are training-only choices ([`crate::fit_choices`]).
 
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -16,6 +19,8 @@ use rand_chacha::ChaCha8Rng;
 use tch::{Kind, Tensor, nn, nn::OptimizerConfig};
 
 use crate::dataset::Sample;
+use crate::fit_choices::{Loss, Standardise};
+use crate::input_transform::InputTransform;
 use crate::metrics::angle_deg;
 use crate::network::{Architecture, ContactNormalNet, NormalModel};
 use crate::normalization::InputNormalization;
@@ -51,6 +56,16 @@ pub struct FitOptions {
     /// epoch with the lowest validation error are kept. 0: no validation, the last epoch's.
     #[serde(default)]
     pub validation_fraction: f64,
+    /// The per-sample input transform before the standardisation (absent in older reports:
+    /// [`InputTransform::Raw`]).
+    #[serde(default)]
+    pub input: InputTransform,
+    /// How σ of the standardisation is fitted (absent in older reports: per feature).
+    #[serde(default)]
+    pub standardise: Standardise,
+    /// The loss minimised (absent in older reports: the angle).
+    #[serde(default)]
+    pub loss: Loss,
 }
 
 impl Default for FitOptions {
@@ -65,6 +80,9 @@ impl Default for FitOptions {
             drift_std: 0.0,
             noise_std: 0.0,
             validation_fraction: 0.0,
+            input: InputTransform::Raw,
+            standardise: Standardise::PerFeature,
+            loss: Loss::Angle,
         }
     }
 }
@@ -76,17 +94,6 @@ fn tensors(samples: &[Sample]) -> (Tensor, Tensor) {
         crate::network::input_tensor(&x),
         Tensor::from_slice(&y).view([samples.len() as i64, 3]),
     )
-}
-
-/// Mean absolute angle (radians) between the rows of unit `pred` ((n × 3), or (K × n × 3) for
-/// an ensemble's members) and `target` (n × 3).
-fn angle_loss(pred: &Tensor, target: &Tensor) -> Tensor {
-    let target = target.expand_as(pred);
-    let dot = (pred * &target).sum_dim_intlist([-1i64].as_slice(), false, Kind::Float);
-    let cross = pred.linalg_cross(&target, -1);
-    let sin =
-        ((&cross * &cross).sum_dim_intlist([-1i64].as_slice(), false, Kind::Float) + 1e-12).sqrt();
-    sin.atan2(&dot).mean(Kind::Float)
 }
 
 /// `xb` with the augmentation of `options` (see [`FitOptions`]); `spread` is (1 × 19).
@@ -154,7 +161,16 @@ pub fn fit(
         )));
     }
     tch::manual_seed(options.seed as i64);
-    let normalization = InputNormalization::fit(train)?;
+    let mut normalization = InputNormalization::fit_transformed(train, options.input)?;
+    if options.standardise == Standardise::Global {
+        normalization = normalization.with_common_std();
+    }
+    // the noise augmentation's unit: each raw electrode's spread (before the transform)
+    let raw_spread = if options.input == InputTransform::Raw {
+        normalization.std.clone()
+    } else {
+        InputNormalization::fit(train)?.std
+    };
     let net = ContactNormalNet::new(architecture, &normalization)?;
     let mut best = if validation.is_empty() {
         None
@@ -170,7 +186,7 @@ pub fn fit(
     }
     .build(net.var_store(), options.learning_rate)?;
     let (x, y) = tensors(train);
-    let spread = Tensor::from_slice(&normalization.std).view([1, ELECTRODE_COUNT as i64]);
+    let spread = Tensor::from_slice(&raw_spread).view([1, ELECTRODE_COUNT as i64]);
     let mut order: Vec<i64> = (0..train.len() as i64).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     for epoch in 0..options.epochs {
@@ -182,7 +198,7 @@ pub fn fit(
             let idx = Tensor::from_slice(chunk);
             let xb = augment(&x.index_select(0, &idx), options, &spread);
             let yb = y.index_select(0, &idx);
-            let loss = angle_loss(&net.forward_members(&xb), &yb);
+            let loss = options.loss.of(&net.forward_members(&xb), &yb);
             opt.backward_step(&loss);
         }
         if let Some((best_error, best_net)) = best.as_mut() {

@@ -11,8 +11,8 @@ use handsync_tactile::dataset::{
     EpisodeOptions, LoadOptions, SyntheticOptions, load_csv, synthetic_dataset,
 };
 use handsync_tactile::{
-    Architecture, ELECTRODE_COUNT, FitOptions, SavedModel, TactileError, TrainOptions, TrainReport,
-    train_report,
+    Architecture, ELECTRODE_COUNT, FitOptions, InputTransform, Loss, SavedModel, Standardise,
+    TactileError, TrainOptions, TrainReport, train_report,
 };
 
 /// The shared BioTac recording: `$HANDSYNC_SHARED_DIR/data/biotac/trial1.csv`, by default
@@ -86,6 +86,19 @@ pub struct TrainArgs {
     /// Early stopping on the last (contiguous) fraction of the training rows, e.g. 0.15.
     #[arg(long, default_value_t = 0.0)]
     pub validation: f64,
+    /// Per-sample input transform before the standardisation: raw, l2 (ρ/‖ρ‖₂), l2-log-norm
+    /// (and ln‖ρ‖₂), l1, l1-log-norm, mean-residual (ρ − ρ̄), mean-residual-l2. Saved with the
+    /// model; the service and `eval` apply it the same way.
+    #[arg(long, default_value_t = InputTransform::Raw)]
+    pub input: InputTransform,
+    /// σ of the input standardisation: per-feature (each input to unit spread) or global (one
+    /// σ for all, keeping the electrodes' relative sizes). Training only; the file format is
+    /// the same.
+    #[arg(long, default_value_t = Standardise::PerFeature)]
+    pub standardise: Standardise,
+    /// Loss: angle (mean absolute angle, the reported metric) or cosine (mean 1 − cos).
+    #[arg(long, default_value_t = Loss::Angle)]
+    pub loss: Loss,
     /// Re-tare each contact episode by its first rows (recordings without resting rows).
     #[arg(long)]
     pub retare: bool,
@@ -178,6 +191,9 @@ pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome, TactileError> {
             drift_std: args.drift_std,
             noise_std: args.noise_std,
             validation_fraction: args.validation,
+            input: args.input,
+            standardise: args.standardise,
+            loss: args.loss,
         },
         progress: !args.quiet,
         retare: args.retare.then(EpisodeOptions::default),
