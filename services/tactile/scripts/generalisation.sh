@@ -6,7 +6,7 @@
 #   cargo build --release -p handsync-tactile
 #   services/tactile/scripts/generalisation.sh [CHOICE ...]     # from the repository root
 #
-# Runs one training at a time (20 s to 4 min each on the 2-core VM, ≈ 30 min in all, one
+# Runs one training at a time (20 s to 4 min each on the 2-core VM, ≈ 45 min in all, one
 # libtorch thread: `train --threads 1` is the default); prints a markdown table and keeps
 # each run's report under $OUT (default /tmp/tactile-generalisation). CHOICE names pick rows;
 # REUSE=1 builds the table from reports already under $OUT.
@@ -37,6 +37,21 @@ choices=(
   "ensemble-5|--members 5 --epochs 40"
   "ensemble-5-epochs-80|--members 5 --epochs 80"
   "ensemble-5-width-100-epochs-80|--members 5 --epochs 80 --width 100"
+  # per-sample input transforms (issue 19, part 2: invariance to how hard the plate presses),
+  # on the shipped settings (one 2 × 200 network, 80 epochs)
+  "input-l2|--members 1 --epochs 80 --input l2"
+  "input-l2-log-norm|--members 1 --epochs 80 --input l2-log-norm"
+  "input-l1|--members 1 --epochs 80 --input l1"
+  "input-l1-log-norm|--members 1 --epochs 80 --input l1-log-norm"
+  "input-mean-residual|--members 1 --epochs 80 --input mean-residual"
+  "input-mean-residual-l2|--members 1 --epochs 80 --input mean-residual-l2"
+  # training-only choices: one σ for all inputs; the cosine loss instead of the angle
+  "standardise-global|--members 1 --epochs 80 --standardise global"
+  "loss-cosine|--members 1 --epochs 80 --loss cosine"
+  # more fitting, the one direction that helped before: twice the epochs, a quarter the batch
+  "epochs-160|--members 1 --epochs 160"
+  "batch-32|--members 1 --epochs 80 --batch 32"
+  "epochs-320|--members 1 --epochs 320"
 )
 if [[ -n "${CHOICES_FILE:-}" ]]; then
   mapfile -t choices < "${CHOICES_FILE}"
