@@ -1,12 +1,19 @@
 //! The written success criteria (services/lab/README.md states them the same way).
 //!
 //! A trial succeeds when the object was **grasped** when the motion started (at least
-//! [`GraspCriteria::grasped_contacts`] fingertips on it at the reference), was **never
-//! dropped** (never farther than [`GraspCriteria::drop_bound_m`] from the reference, never
-//! fewer than [`GraspCriteria::held_contacts`] fingertips on it for longer than
-//! [`GraspCriteria::contact_loss_s`]), is **held to the end** (at least `held_contacts`
-//! fingertips on it in the last sample) and, in the wrist rotation, its **in-hand
-//! displacement** from the reference stayed below [`GraspCriteria::displacement_bound_m`].
+//! [`GraspCriteria::grasped_contacts`] fingertips on it at the reference, the thumb among them
+//! where [`GraspCriteria::thumb_opposes`]), was **never dropped** (never farther than
+//! [`GraspCriteria::drop_bound_m`] from the reference, never fewer than
+//! [`GraspCriteria::held_contacts`] fingertips on it, or none of them the thumb, for longer
+//! than [`GraspCriteria::contact_loss_s`]), is **held to the end** (the same in the last
+//! sample) and, in the wrist rotation, its **in-hand displacement** from the reference stayed
+//! below [`GraspCriteria::displacement_bound_m`].
+//!
+//! The thumb: every grasp of Sections VII-B and VII-C is a fingertip grasp with the thumb
+//! opposing the fingers. Without it the fingers only press the object against the palm: a
+//! cage, which holds it but through which no fingertip force closure exists and no Eq. 17
+//! attractor moves it (a tumbler that slipped so, thumb off it, scored ≈ 100 % error in Table
+//! II while counted as held).
 
 use std::fmt;
 
@@ -19,8 +26,11 @@ pub struct GraspCriteria {
     pub grasped_contacts: u8,
     /// Fingertips on the object for it to count as held.
     pub held_contacts: u8,
-    /// How long it may have fewer than `held_contacts` before it counts as dropped (s).
+    /// How long it may have fewer than `held_contacts` (or lose the thumb) before it counts as
+    /// dropped (s).
     pub contact_loss_s: f64,
+    /// The thumb must be one of the fingertips on it (opposition; see the module docs).
+    pub thumb_opposes: bool,
     /// Farther than this from the reference: dropped (m).
     pub drop_bound_m: f64,
     /// The in-hand displacement must stay below this (m); `None`: not judged (in hand, where
@@ -35,6 +45,7 @@ impl GraspCriteria {
             grasped_contacts: 2,
             held_contacts: 2,
             contact_loss_s: 0.2,
+            thumb_opposes: true,
             drop_bound_m: 0.040,
             displacement_bound_m: Some(0.015),
         }
@@ -55,10 +66,12 @@ impl GraspCriteria {
 pub enum Verdict {
     /// Success: held to the end (within the displacement bound where judged).
     Held,
-    /// Fewer fingertips than needed on it when the motion was to start.
+    /// Fewer fingertips than needed on it when the motion was to start, or not the thumb.
     NotGrasped {
         /// Fingertips on the object.
         contacts: u8,
+        /// The thumb among them.
+        thumb: bool,
     },
     /// Lost: at `t` s after the reference, for `why`.
     Dropped {
@@ -103,9 +116,11 @@ impl fmt::Display for Verdict {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Verdict::Held => f.write_str("held"),
-            Verdict::NotGrasped { contacts } => {
-                write!(f, "not grasped ({contacts} fingertips on it)")
-            }
+            Verdict::NotGrasped { contacts, thumb } => write!(
+                f,
+                "not grasped ({contacts} fingertips on it{})",
+                if *thumb { "" } else { ", not the thumb" }
+            ),
             Verdict::Dropped { t, why } => write!(f, "dropped at t = {t:.2} s ({why})"),
             Verdict::Displaced { max, bound } => write!(
                 f,
@@ -160,9 +175,12 @@ impl GraspJudge {
             Some(r) => r,
             None => {
                 self.reference = Some(s.position);
-                if s.contacts < self.criteria.grasped_contacts && self.dropped.is_none() {
+                if (s.contacts < self.criteria.grasped_contacts || !self.opposed(&s))
+                    && self.dropped.is_none()
+                {
                     self.dropped = Some(Verdict::NotGrasped {
                         contacts: s.contacts,
+                        thumb: s.thumb,
                     });
                 }
                 s.position
@@ -176,12 +194,12 @@ impl GraspJudge {
                     t: s.t,
                     why: format!("{:.0} mm from where it was held", d * 1e3),
                 });
-            } else if s.contacts < self.criteria.held_contacts {
+            } else if !self.holds(&s) {
                 let since = *self.loose_since.get_or_insert(s.t);
                 if s.t - since > self.criteria.contact_loss_s {
                     self.dropped = Some(Verdict::Dropped {
                         t: s.t,
-                        why: format!("{} fingertip(s) on it for {:.2} s", s.contacts, s.t - since),
+                        why: format!("{} for {:.2} s", Self::on_it(&s), s.t - since),
                     });
                 }
             } else {
@@ -189,6 +207,25 @@ impl GraspJudge {
             }
         }
         self.last = Some(s);
+    }
+
+    /// The thumb on it, where the criteria want it.
+    fn opposed(&self, s: &PoseSample) -> bool {
+        s.thumb || !self.criteria.thumb_opposes
+    }
+
+    /// Enough fingertips on it, the thumb among them where wanted.
+    fn holds(&self, s: &PoseSample) -> bool {
+        s.contacts >= self.criteria.held_contacts && self.opposed(s)
+    }
+
+    /// "3 fingertip(s) on it, not the thumb".
+    fn on_it(s: &PoseSample) -> String {
+        format!(
+            "{} fingertip(s) on it{}",
+            s.contacts,
+            if s.thumb { "" } else { ", not the thumb" }
+        )
     }
 
     /// Whether a reference was set.
@@ -229,10 +266,10 @@ impl GraspJudge {
                 why: "no object pose after the reference".into(),
             };
         };
-        if last.contacts < self.criteria.held_contacts {
+        if !self.holds(&last) {
             return Verdict::Dropped {
                 t: last.t,
-                why: format!("{} fingertip(s) on it at the end", last.contacts),
+                why: format!("{} at the end", Self::on_it(&last)),
             };
         }
         match self.criteria.displacement_bound_m {
@@ -276,7 +313,45 @@ mod tests {
             position: [x, 0.0, 0.0],
             orientation: [1.0, 0.0, 0.0, 0.0],
             contacts,
+            thumb: contacts > 0,
         }
+    }
+
+    #[test]
+    fn a_cage_without_the_thumb_is_no_grasp() {
+        let caged = |t: f64| PoseSample {
+            thumb: false,
+            ..at(t, 0.05, 3)
+        };
+        let mut never = GraspJudge::new(GraspCriteria::in_hand());
+        never.feed(caged(0.0));
+        assert_eq!(
+            never.verdict(),
+            Verdict::NotGrasped {
+                contacts: 3,
+                thumb: false
+            }
+        );
+        assert!(never.verdict().to_string().contains("not the thumb"));
+        let mut slipped = GraspJudge::new(GraspCriteria::in_hand());
+        slipped.feed(at(0.0, 0.05, 4));
+        for k in 1..40 {
+            slipped.feed(caged(k as f64 * 0.01));
+        }
+        assert_eq!(slipped.verdict().kind(), "dropped", "{}", slipped.verdict());
+        let mut brief = GraspJudge::new(GraspCriteria::in_hand());
+        brief.feed(at(0.0, 0.05, 4));
+        brief.feed(caged(0.1));
+        brief.feed(at(0.2, 0.05, 4));
+        assert_eq!(brief.verdict(), Verdict::Held, "a short lift of the thumb is not a drop");
+        let lenient = GraspCriteria {
+            thumb_opposes: false,
+            ..GraspCriteria::in_hand()
+        };
+        let mut cage_counts = GraspJudge::new(lenient);
+        cage_counts.feed(caged(0.0));
+        cage_counts.feed(caged(1.0));
+        assert_eq!(cage_counts.verdict(), Verdict::Held);
     }
 
     #[test]
@@ -331,6 +406,6 @@ mod tests {
         j.feed(at(0.0, f64::NAN, 4));
         assert_eq!(j.rejected(), 1);
         j.feed(at(0.0, 0.05, 1));
-        assert_eq!(j.verdict(), Verdict::NotGrasped { contacts: 1 });
+        assert_eq!(j.verdict(), Verdict::NotGrasped { contacts: 1, thumb: true });
     }
 }

@@ -81,6 +81,7 @@ mod tests {
             position: p,
             orientation: q,
             contacts: 4,
+            thumb: true,
         }
     }
 

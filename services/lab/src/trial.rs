@@ -18,6 +18,8 @@ pub struct PoseSample {
     pub orientation: [f64; 4],
     /// Fingertips in contact with the object.
     pub contacts: u8,
+    /// The thumb's fingertip among them (opposing the fingers).
+    pub thumb: bool,
 }
 
 impl PoseSample {

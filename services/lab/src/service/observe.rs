@@ -7,6 +7,9 @@ use handsync_proto::v1 as pb;
 
 use crate::trial::PoseSample;
 
+/// The thumb's slot in [`Observer`]'s contacts (the hand model's finger order).
+const THUMB: usize = handsync_hand::Finger::Thumb.index();
+
 /// A contact older than this (simulated s) no longer counts.
 const CONTACT_FRESH_S: f64 = 0.1;
 
@@ -41,11 +44,12 @@ impl Observer {
 
     /// Fingertips on the object at simulated time `t`.
     pub fn touching(&self, t: f64) -> u8 {
-        self.contacts
-            .iter()
-            .flatten()
-            .filter(|(on, at)| *on && (t - at).abs() <= CONTACT_FRESH_S)
-            .count() as u8
+        (0..4).filter(|&i| self.finger_touching(i, t)).count() as u8
+    }
+
+    /// Whether finger `i` (ff, mf, rf, th) touches the object at simulated time `t`.
+    fn finger_touching(&self, i: usize, t: f64) -> bool {
+        matches!(self.contacts[i], Some((true, at)) if (t - at).abs() <= CONTACT_FRESH_S)
     }
 
     /// The object sample of `m` (its time in simulated seconds since the plant started), or
@@ -67,6 +71,7 @@ impl Observer {
                 position: [p.x, p.y, p.z],
                 orientation: [q.w / n, q.x / n, q.y / n, q.z / n],
                 contacts: self.touching(t),
+                thumb: self.finger_touching(THUMB, t),
             })
         })();
         if sample.is_none() {
@@ -131,6 +136,7 @@ mod tests {
         let s = o.object(&good).expect("a palm-frame pose");
         assert_eq!(s.orientation, [1.0, 0.0, 0.0, 0.0]);
         assert_eq!(s.contacts, 2);
+        assert!(s.thumb, "the thumb is one of them");
         let world = pb::ObjectState {
             frame: "world".into(),
             ..good.clone()
