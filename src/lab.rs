@@ -309,7 +309,10 @@ async fn run_lab(a: &LabArgs, bus: &BusConfig) -> Result<()> {
     }
     let outcome = run(options(a, bus)?).await?;
     println!("\n{}", outcome.table);
-    println!("wall time: {}", handsync_lab::report::wall_time(&outcome.info));
+    println!(
+        "wall time: {}",
+        handsync_lab::report::wall_time(&outcome.info)
+    );
     println!(
         "report: {} (figure {}, every trial in {})",
         outcome.written.report.display(),

@@ -343,7 +343,11 @@ mod tests {
         brief.feed(at(0.0, 0.05, 4));
         brief.feed(caged(0.1));
         brief.feed(at(0.2, 0.05, 4));
-        assert_eq!(brief.verdict(), Verdict::Held, "a short lift of the thumb is not a drop");
+        assert_eq!(
+            brief.verdict(),
+            Verdict::Held,
+            "a short lift of the thumb is not a drop"
+        );
         let lenient = GraspCriteria {
             thumb_opposes: false,
             ..GraspCriteria::in_hand()
@@ -406,6 +410,12 @@ mod tests {
         j.feed(at(0.0, f64::NAN, 4));
         assert_eq!(j.rejected(), 1);
         j.feed(at(0.0, 0.05, 1));
-        assert_eq!(j.verdict(), Verdict::NotGrasped { contacts: 1, thumb: true });
+        assert_eq!(
+            j.verdict(),
+            Verdict::NotGrasped {
+                contacts: 1,
+                thumb: true
+            }
+        );
     }
 }

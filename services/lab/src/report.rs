@@ -140,7 +140,11 @@ fn report_md(info: &RunInfo, trials: &[TrialResult], fig: &str) -> String {
         out,
         "Success: ≥ {} fingertips on the object{} when the motion starts, never farther than {:.0} mm from there nor fewer than {} fingertips on it (or without the thumb) for more than {:.1} s, ≥ {} at the end{}.",
         c.grasped_contacts,
-        if c.thumb_opposes { ", the thumb among them" } else { "" },
+        if c.thumb_opposes {
+            ", the thumb among them"
+        } else {
+            ""
+        },
         c.drop_bound_m * 1e3,
         c.held_contacts,
         c.contact_loss_s,

@@ -59,7 +59,8 @@ impl Cell {
             "{} {}{}",
             self.controller.name(),
             self.object.scene(),
-            self.task.map_or(String::new(), |t| format!(" {}", t.name()))
+            self.task
+                .map_or(String::new(), |t| format!(" {}", t.name()))
         )
     }
 
@@ -68,7 +69,8 @@ impl Cell {
         out.join("gains").join(format!(
             "{}{}.json",
             self.object.scene(),
-            self.task.map_or(String::new(), |t| format!("-{}", t.name()))
+            self.task
+                .map_or(String::new(), |t| format!("-{}", t.name()))
         ))
     }
 }
@@ -213,8 +215,10 @@ pub async fn run_cell(
             ctx.logs,
             ctx.interrupted,
             |phase| {
-                ctx.progress
-                    .draw(ctx.done.load(Ordering::Relaxed), &format!("{what} · {phase}"));
+                ctx.progress.draw(
+                    ctx.done.load(Ordering::Relaxed),
+                    &format!("{what} · {phase}"),
+                );
                 if last_status.elapsed() > Duration::from_millis(200) {
                     last_status = Instant::now();
                     let m = status(opts, &cell, attempt, successes, phase, "");

@@ -231,7 +231,10 @@ pub async fn run(opts: LabOptions) -> Result<RunOutcome, RunError> {
                 // Every finished cell rewrites the outputs, so an interrupted run keeps them.
                 let (info_now, all) = collect(info, &f, started);
                 if let Err(e) = report::write_all(&ctx.opts.out, &info_now, &all) {
-                    write_error.lock().expect("write error").get_or_insert(e.into());
+                    write_error
+                        .lock()
+                        .expect("write error")
+                        .get_or_insert(e.into());
                 }
             }
         }

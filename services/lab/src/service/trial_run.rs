@@ -166,8 +166,11 @@ async fn command(out: &Outputs, spec: &TrialSpec, reference: &PoseSample) -> Res
                 .await?;
         }
         Some(task) => {
-            let (p, q) =
-                tracking::target_pose(task.motion(&spec.protocol), reference.position, reference.orientation);
+            let (p, q) = tracking::target_pose(
+                task.motion(&spec.protocol),
+                reference.position,
+                reference.orientation,
+            );
             out.goal
                 .put(pb::TaskGoal {
                     header: None,
