@@ -11,6 +11,9 @@
 //! after the reference chains (for profiling); `HANDSYNC_BENCH_EMISSION_ONLY=1` runs only the
 //! comparison of emission models (Gaussian vs AR(1), AR(2) sweeps at the same T, d, L).
 
+#[path = "../examples/support/cpu_time.rs"]
+mod cpu_time;
+
 use std::io::Write;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -22,6 +25,8 @@ use handsync_segmenter::{
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+
+use cpu_time::{process_cpu_s, thread_cpu_ms};
 
 struct Data {
     obs: Observations,
@@ -63,28 +68,6 @@ fn settings(dim: usize, l: usize, iterations: usize) -> SamplerSettings {
         )),
         emission: Default::default(),
     }
-}
-
-/// CPU time of the calling thread (immune to other processes sharing the cores).
-fn thread_cpu_ms() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid out-pointer; CLOCK_THREAD_CPUTIME_ID is always available on Linux.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
-}
-
-/// CPU time of the whole process (all threads).
-fn process_cpu_s() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: as in `thread_cpu_ms`.
-    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {

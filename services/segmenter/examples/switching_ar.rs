@@ -22,24 +22,17 @@ use std::process::Command;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+#[path = "support/cpu_time.rs"]
+mod cpu_time;
+
 use anyhow::{Context, bail};
+use cpu_time::process_cpu_s;
 use handsync_segmenter::{
     EmissionModel, Observations, ProtocolSettings, SamplerSettings, SwitchingVar, hamming_error,
     merge_minor_states, run_protocol,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-
-/// CPU time of the whole process (all threads), s.
-fn process_cpu_s() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid out-pointer; CLOCK_PROCESS_CPUTIME_ID is always available on Linux.
-    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
 
 /// One model's results over the seeds.
 #[derive(Default)]
@@ -63,6 +56,21 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
         0.0
     };
     (m, var.sqrt())
+}
+
+/// One line of the table: `row`'s name with `suffix`, its states, Hamming error and mean time.
+fn print_row(row: &Row, suffix: &str, time: impl Fn(f64) -> String) {
+    let (m, s) = mean_sd(&row.hamming);
+    let (t, _) = mean_sd(&row.time);
+    println!(
+        "| {}{suffix} | {} | {} | {:.2} ± {:.2} % | {} |",
+        row.name,
+        list(&row.used),
+        list(&row.found),
+        100.0 * m,
+        100.0 * s,
+        time(t)
+    );
 }
 
 fn list(v: &[usize]) -> String {
@@ -216,29 +224,13 @@ fn main() -> anyhow::Result<()> {
     );
     println!("|---|---|---|---|---|");
     for row in &rows {
-        let (m, s) = mean_sd(&row.hamming);
-        let (t, _) = mean_sd(&row.time);
-        println!(
-            "| {} | {} | {} | {:.2} ± {:.2} % | {:.3} ms CPU per sweep |",
-            row.name,
-            list(&row.used),
-            list(&row.found),
-            100.0 * m,
-            100.0 * s,
-            t
-        );
+        print_row(row, "", |t| format!("{t:.3} ms CPU per sweep"));
     }
     if python.is_some() {
-        let (m, s) = mean_sd(&baseline.hamming);
-        let (t, _) = mean_sd(&baseline.time);
-        println!(
-            "| {} (hmmlearn {hmmlearn_version}, best of 5 EM restarts) | {} | {} | {:.2} ± {:.2} % | {:.2} s CPU per fit (5 restarts + Viterbi) |",
-            baseline.name,
-            list(&baseline.used),
-            list(&baseline.found),
-            100.0 * m,
-            100.0 * s,
-            t
+        print_row(
+            &baseline,
+            &format!(" (hmmlearn {hmmlearn_version}, best of 5 EM restarts)"),
+            |t| format!("{t:.2} s CPU per fit (5 restarts + Viterbi)"),
         );
     } else {
         println!("\n(hmmlearn skipped: set HANDSYNC_PYTHON to a Python with hmmlearn)");
