@@ -286,3 +286,73 @@ async fn unreachable_task_goal_is_refused() {
     assert!(within_limits(&c));
     assert_eq!(p.stop().await, Some(0));
 }
+
+/// A task goal with a start stamp waits for the first joint state stamped at or after it:
+/// every state stamped before it is answered IDLE (no other plan: no object known), and the
+/// states after it turn the loop ACTIVE.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn scheduled_task_goal_starts_at_its_stamp() {
+    let mut p = Plant::start(&["--stale-periods", "200"]).await;
+    let goals = p
+        .node
+        .publisher::<pb::TaskGoal>(&p.keys.task_goal(), Qos::Reliable)
+        .await
+        .expect("goal publisher");
+    let q = pose();
+    let qd = [0.0; 16];
+    let tips = fingertips(&q);
+    within(WAIT, async {
+        loop {
+            let seq = p.publish_state(&q, &qd).await;
+            let answer = tokio::time::timeout(Duration::from_millis(20), p.commands.recv()).await;
+            if matches!(answer, Ok(Some((_, c))) if c.state_sequence == seq)
+                && goals.has_subscribers().await
+            {
+                return;
+            }
+        }
+    })
+    .await
+    .expect("discovery");
+    // The plant stamps its states with the wall clock.
+    let start = handsync_bus::wall_clock_ns() + 300_000_000;
+    let goal = pb::TaskGoal {
+        name: "later".into(),
+        start_stamp_ns: start,
+        fingers: (0..4)
+            .map(|i| pb::FingerAttractors {
+                finger: i as i32 + 1,
+                role: pb::FingerRole::Contributing as i32,
+                x1: vec![tips[i].into()],
+                x2: vec![[tips[i][0] + 0.01, tips[i][1], tips[i][2]].into()],
+            })
+            .collect(),
+        ..Default::default()
+    };
+    goals.put(goal).await.expect("scheduled goal");
+    let mut before = 0;
+    let active = within(WAIT, async {
+        loop {
+            let seq = p.publish_state(&q, &qd).await;
+            // Stamped no later than now.
+            let stamped_before_start = handsync_bus::wall_clock_ns() < start;
+            let c = p.command_where(WAIT, |c| c.state_sequence >= seq).await;
+            if stamped_before_start {
+                before += 1;
+                assert_eq!(
+                    c.mode,
+                    pb::ControlMode::Idle as i32,
+                    "the goal started before its stamp"
+                );
+            } else if c.mode == pb::ControlMode::Active as i32 {
+                return c;
+            }
+            tokio::time::sleep(Duration::from_millis(1)).await;
+        }
+    })
+    .await
+    .expect("the goal turns the loop ACTIVE after its stamp");
+    assert!(before > 20, "only {before} states before the start");
+    assert!(within_limits(&active));
+    assert_eq!(p.stop().await, Some(0));
+}

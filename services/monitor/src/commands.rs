@@ -126,6 +126,7 @@ pub fn parse_goal(body: &[u8]) -> MonitorResult<Command> {
         object_target_orientation: orientation,
         fingers: vec![],
         name: r.name,
+        start_stamp_ns: 0,
     };
     goal.validate().map_err(bad)?;
     Ok(Command::Goal(goal))

@@ -187,6 +187,7 @@ impl<K: FingerKinematics, C: FingerController, G: GravityCompensation> ControlLo
         t.output_clamps += clamps;
         t.plan_source = self.plan_source;
         t.state_sequence = state.sequence;
+        t.state_stamp_ns = state.stamp_ns;
         io.write_telemetry(&self.telemetry);
     }
 

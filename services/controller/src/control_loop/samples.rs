@@ -243,6 +243,8 @@ pub struct LoopTelemetry {
     pub plan_source: PlanSource,
     /// The joint state sequence last answered.
     pub state_sequence: u64,
+    /// The stamp of the joint state last answered (the hand's clock), ns.
+    pub state_stamp_ns: u64,
     /// The active plan's finger roles.
     pub roles: [FingerRole; FINGERS],
 }
@@ -265,6 +267,7 @@ impl Default for LoopTelemetry {
             output_clamps: 0,
             plan_source: PlanSource::None,
             state_sequence: 0,
+            state_stamp_ns: 0,
             roles: [FingerRole::Coupled; FINGERS],
         }
     }

@@ -102,6 +102,7 @@ pub fn task_goal(g: &GoalCommand) -> pb::TaskGoal {
         }),
         fingers,
         name: g.name.clone(),
+        start_stamp_ns: 0,
     }
 }
 

@@ -184,6 +184,7 @@ async fn command(out: &Outputs, spec: &TrialSpec, reference: &PoseSample) -> Res
                     }),
                     fingers: vec![],
                     name: task.name().into(),
+                    start_stamp_ns: 0,
                 })
                 .await?;
         }

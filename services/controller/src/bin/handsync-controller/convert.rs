@@ -155,5 +155,6 @@ pub fn telemetry(
         controller: controller.to_string(),
         adaptation: adaptation.to_string(),
         kappa_star: kappa_star.to_vec(),
+        state_stamp_ns: t.state_stamp_ns,
     }
 }

@@ -16,6 +16,7 @@ mod plan_fit;
 mod plans;
 mod publisher;
 mod repeat_log;
+mod scheduled_goal;
 mod telemetry;
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};

@@ -3,7 +3,8 @@
 //! approach until a plan arrives). Runs on zenoh's callback threads; the lock here is never
 //! taken by the loop. The joint state reaches the feed through a wait-free slot of its own:
 //! the state's path (which may run the cycle) only ever *tries* the feed's lock, and a state
-//! it could not hand over directly is still the one the next plan is completed from.
+//! it could not hand over directly is still the one the next plan is completed from. A task
+//! goal with a start stamp waits in [`ScheduledGoal`] until the first state at or after it.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -15,6 +16,7 @@ use handsync_proto::v1 as pb;
 use crate::convert;
 use crate::plan_fit::PlanFit;
 use crate::repeat_log::RepeatLog;
+use crate::scheduled_goal::ScheduledGoal;
 
 /// Everything that writes the loop's plan slot.
 pub struct Plans {
@@ -25,6 +27,10 @@ pub struct Plans {
     /// state, and the state's path no longer tries its lock.
     planned: AtomicBool,
     generation: AtomicU64,
+    /// A task goal waiting for its start stamp.
+    scheduled: ScheduledGoal,
+    /// The stamp of the latest joint state (the hand's clock), ns.
+    last_stamp_ns: AtomicU64,
     fit: PlanFit,
     grasp_log: RepeatLog,
     goal_log: RepeatLog,
@@ -55,6 +61,8 @@ impl Plans {
             state_in: Mutex::new(state_w),
             planned: AtomicBool::new(false),
             generation: AtomicU64::new(0),
+            scheduled: ScheduledGoal::new(),
+            last_stamp_ns: AtomicU64::new(0),
             fit,
             grasp_log: RepeatLog::new("grasp plan"),
             goal_log: RepeatLog::new("task goal"),
@@ -68,6 +76,14 @@ impl Plans {
     pub fn on_state(&self, state: &StateSample) {
         if let Ok(mut w) = self.state_in.lock() {
             w.write(*state);
+        }
+        self.last_stamp_ns.store(state.stamp_ns, Ordering::Release);
+        if let Some(goal) = self.scheduled.take_due(state.stamp_ns) {
+            // The feed is busy on a bus thread: the goal starts at the next state instead.
+            if !self.try_write(&goal) {
+                self.scheduled.hold(state.stamp_ns, goal);
+            }
+            return;
         }
         if self.planned.load(Ordering::Acquire) {
             return;
@@ -103,10 +119,19 @@ impl Plans {
         }
     }
 
-    /// A task goal.
+    /// A task goal: applied now, or held until its start stamp.
     pub fn on_task_goal(&self, m: &pb::TaskGoal) {
         let g = self.next_generation();
         match convert::task_goal(m, g).and_then(|p| self.fit.apply(p)) {
+            Ok(p) if m.start_stamp_ns > 0 => {
+                let now = self.last_stamp_ns.load(Ordering::Acquire);
+                if m.start_stamp_ns <= now {
+                    let late_ms = (now - m.start_stamp_ns) as f64 * 1e-6;
+                    tracing::warn!(generation = g, name = %m.name, late_ms, "task goal arrived after its start stamp: it starts at the next state");
+                }
+                let replaced = self.scheduled.hold(m.start_stamp_ns, p);
+                tracing::info!(generation = g, name = %m.name, start_stamp_ns = m.start_stamp_ns, replaced, "task goal held until its start stamp");
+            }
             Ok(p) => {
                 self.write(&p);
                 tracing::info!(generation = g, name = %m.name, "task goal applied");
@@ -131,6 +156,16 @@ impl Plans {
             let plan = g.current().on_plan(plan);
             self.hand_over(&mut g, Ok(Some(plan)));
         }
+    }
+
+    /// [`Plans::write`] on the state's path: never waits for the feed; false when it is busy.
+    fn try_write(&self, plan: &PlanInput) -> bool {
+        let Ok(mut g) = self.feed.try_lock() else {
+            return false;
+        };
+        let plan = g.current().on_plan(plan);
+        self.hand_over(&mut g, Ok(Some(plan)));
+        true
     }
 
     /// Writes the feed's plan, if it has one, into the loop's slot; logs why it has none.
