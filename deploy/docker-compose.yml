@@ -35,7 +35,13 @@ services:
   sim:
     <<: *service
     image: ${HANDSYNC_IMAGE_PREFIX:-handsync}-sim:${HANDSYNC_IMAGE_TAG:-local}
-    command: ["--scene", "${HANDSYNC_SCENE:-cuboid}"]
+    # --hold-hand: the hand kept at its start configuration until the controller's first
+    # ACTIVE command (as a hand's position servo holds it). The containers start side by side
+    # and that command comes 0.004-3 s after the sim's start on a loaded machine (`handsync
+    # demo`: 20-50 ms); without the hold the hand fell under gravity meanwhile, and from where
+    # it had fallen the grasp got no force-closure plan and lost the cuboid in some runs
+    # (docs/notes/2026-12-18-compose-hold.md).
+    command: ["--scene", "${HANDSYNC_SCENE:-cuboid}", "--hold-hand"]
 
   tactile:
     <<: *service
