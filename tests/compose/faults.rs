@@ -2,7 +2,8 @@
 //! system must do and the figures it is measured by.
 //!
 //! - **tactile killed** (SIGKILL): the controller stays ACTIVE on the plan it has, the object
-//!   stays held (checked when it was held at the kill), and the restarted tactile rejoins;
+//!   stays held (checked when it was held at the kill, judged as `handsync demo` judges the
+//!   grasp), and the restarted tactile rejoins;
 //! - **a container cut from the network** (`docker network disconnect`, the grasp planner):
 //!   its liveliness goes when the router's lease on it expires, the controller stays ACTIVE,
 //!   and reconnected it rejoins and plans again;
@@ -16,7 +17,7 @@ use handsync_proto::v1 as pb;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-/// How far the object may sink while a fault lasts and still count as held (m).
+/// How far the object may move in the hand while a fault lasts and still count as held (m).
 const HELD_SINK: f64 = 0.02;
 
 /// Telemetry samples (all, ACTIVE) since `from`, from the observer's per-mode counts.
@@ -31,11 +32,6 @@ pub fn samples_since(obs: &Observer, from: &std::collections::BTreeMap<i32, u64>
 
 fn modes(obs: &Observer) -> std::collections::BTreeMap<i32, u64> {
     obs.seen.lock().unwrap().telemetry_modes.clone()
-}
-
-/// The object's first and latest height (m).
-fn object_z(obs: &Observer) -> Option<(f64, f64)> {
-    obs.seen.lock().unwrap().object_z
 }
 
 /// The controller ACTIVE in at least 80 % of `total` telemetry samples (at least 100 of them).
@@ -53,9 +49,24 @@ pub fn mostly_active(what: &str, total: u64, active: u64) -> Result<(), String> 
     }
 }
 
-/// SIGKILL to the tactile service mid-grasp, 3 s without it, then started again.
+/// The grasp as the demo judges it: (held so far, displacement from the reference now (m),
+/// the judge's one-line summary).
+fn grasp_now(obs: &Observer) -> (bool, f64, String) {
+    let s = obs.seen.lock().unwrap();
+    (
+        s.grasp.held(),
+        s.grasp.judge.displacement(),
+        s.grasp.judge.summary(),
+    )
+}
+
+/// SIGKILL to the tactile service mid-grasp, 3 s without it, then started again. When the
+/// object was held at the kill (the sim had let go of it with every fingertip on it and the
+/// judge had not seen it dropped), it must still be held 3 s later and have moved less than
+/// [`HELD_SINK`] in the hand meanwhile.
 pub async fn tactile_killed(stack: &Stack, obs: &Observer) -> Result<String, String> {
-    let (z0, before) = (object_z(obs), modes(obs));
+    let before = modes(obs);
+    let (held_before, d_before, judged_before) = grasp_now(obs);
     stack.compose(&["kill", "tactile"])?;
     obs.wait_alive("tactile gone", Duration::from_secs(15), |a| {
         !a.contains("tactile")
@@ -64,28 +75,23 @@ pub async fn tactile_killed(stack: &Stack, obs: &Observer) -> Result<String, Str
     tokio::time::sleep(Duration::from_secs(3)).await;
     let (total, active) = samples_since(obs, &before);
     mostly_active("tactile killed", total, active)?;
-    let (Some((start, before_z)), Some((_, after_z))) = (z0, object_z(obs)) else {
-        return Err("no object pose from the sim".into());
-    };
-    // Held at the kill: near where the sim handed it over. The debug build's grasp in the
-    // realtime stack does not always hold (the compose test reports its quality, it does not
-    // assert it), and an object already gone says nothing about the fault.
-    let held_before = (before_z - start).abs() < HELD_SINK;
-    let sink = before_z - after_z;
-    if held_before && sink.abs() > HELD_SINK {
+    let (held_after, d_after, judged_after) = grasp_now(obs);
+    let moved = d_after - d_before;
+    if held_before && !(held_after && moved.abs() < HELD_SINK) {
         return Err(format!(
-            "the object moved {:.1} mm (height) while tactile was down (held: < {:.0} mm)",
-            sink * 1e3,
+            "held at the kill ({judged_before}), not 3 s later with tactile down ({judged_after}; moved {:.1} mm, held: < {:.0} mm)",
+            moved * 1e3,
             HELD_SINK * 1e3
         ));
     }
     let object = if held_before {
-        format!("object held (height changed {:.1} mm)", sink * 1e3)
-    } else {
         format!(
-            "the object was not held before the kill ({:.0} mm from where it was handed over): held not checked",
-            (before_z - start) * 1e3
+            "object held (in-hand displacement {:.1} mm at the kill, {:.1} mm 3 s later)",
+            d_before * 1e3,
+            d_after * 1e3
         )
+    } else {
+        format!("the object was not held at the kill ({judged_before}): hold not checked")
     };
     stack.compose(&["start", "tactile"])?;
     let back = obs

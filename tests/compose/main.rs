@@ -5,12 +5,15 @@
 //! 1. every service's liveliness shows on the bus;
 //! 2. the simulated hand grasps the cuboid: joint states, grasp plans (from the sim's contacts)
 //!    and ACTIVE torque commands flow, and the dashboard (monitor container) serves them live;
-//! 3. the grasp container is stopped mid-grasp: its liveliness goes, plans stop, and the
+//! 3. once the sim has let go of the cuboid with every fingertip on it, tactile is killed
+//!    (`faults.rs`): the controller stays ACTIVE, the object, when held at the kill, is still
+//!    held 3 s later (judged as `handsync demo` judges the grasp), tactile rejoins;
+//! 4. the grasp container is stopped mid-grasp: its liveliness goes, plans stop, and the
 //!    controller stays ACTIVE on the last plan; started again, it rejoins and plans flow again;
-//! 4. faults mid-grasp (`faults.rs`): tactile killed, the planner cut from the network, the
-//!    router restarted; each with what the stack must do and its figures printed;
-//! 5. the sim container is stopped: the controller's telemetry and commands go to SAFE_STOP;
-//! 6. everything comes down (also on failure). A failed step prints the logs of the services
+//! 5. more faults mid-grasp (`faults.rs`): the planner cut from the network, the router
+//!    restarted; each with what the stack must do and its figures printed;
+//! 6. the sim container is stopped: the controller's telemetry and commands go to SAFE_STOP;
+//! 7. everything comes down (also on failure). A failed step prints the logs of the services
 //!    it concerns and the router's.
 //!
 //! `hardened.rs`: the hardened stack (QUIC, mutual TLS, ACL) under its load for 90 s.
@@ -19,8 +22,9 @@
 //! builds them (reusing the debug binaries of `cargo test`) and runs it. Without a Docker
 //! engine it prints SKIPPED and passes.
 //!
-//! The quality of the grasp itself (contacts made, object held) is printed, not asserted: the
-//! controller's tuning is tracked separately (services/controller/tests/sim_e2e.rs).
+//! The quality of the grasp itself (contacts made, object held, in-hand displacement) is
+//! printed, not asserted, except that an object held when tactile is killed must stay held:
+//! the controller's tuning is tracked separately (services/controller/tests/sim_e2e.rs).
 
 mod faults;
 mod hardened;
@@ -111,15 +115,40 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
     })
     .await;
     dashboard_shows_the_live_grasp(&stack).await;
-    // Let the grasp go on for a few seconds before disturbing it.
-    tokio::time::sleep(Duration::from_secs(4)).await;
+    // The sim lets go of the cuboid once every fingertip is on it (at most 8 s of simulated
+    // time after the first ACTIVE command): the grasp's reference. Not a failure when it does
+    // not come (the grasp's quality is reported, not asserted); the tactile kill below then
+    // says the hold was not checked.
+    let let_go = obs
+        .wait_for(
+            "the sim letting go with every fingertip on the object",
+            Duration::from_secs(20),
+            |s| s.grasp.judge.started(),
+        )
+        .await;
+    // Let the hand hold it alone for a second before disturbing it.
+    tokio::time::sleep(Duration::from_secs(1)).await;
     eprintln!(
-        "compose test: grasp after {:.1} s: {}",
+        "compose test: grasp after {:.1} s ({}): {}",
         t_grasp.elapsed().as_secs_f64(),
+        match &let_go {
+            Ok(_) => "let go with every fingertip on it".to_string(),
+            Err(e) => e.clone(),
+        },
         obs.summary()
     );
 
-    // 3. The planner stops mid-grasp; the controller holds with the last plan.
+    // 3. Tactile killed while the object is held (issue 17, item 8): the hold is checked.
+    let r = step(
+        &stack,
+        "kill tactile",
+        &["tactile", "controller", "sim"],
+        async { faults::tactile_killed(&stack, &obs).await },
+    )
+    .await;
+    eprintln!("compose test: {r}");
+
+    // 4. The planner stops mid-grasp; the controller holds with the last plan.
     step(&stack, "stop grasp", &["grasp"], async {
         stack
             .compose(&["stop", "--timeout", "5", "grasp"])
@@ -185,12 +214,7 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
         obs.summary()
     );
 
-    // 4. Faults mid-grasp (issue 17, item 8).
-    let r = step(&stack, "kill tactile", &["tactile", "controller"], async {
-        faults::tactile_killed(&stack, &obs).await
-    })
-    .await;
-    eprintln!("compose test: {r}");
+    // 5. More faults mid-grasp (issue 17, item 8).
     let r = step(
         &stack,
         "cut grasp from the network",
@@ -205,7 +229,7 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
     .await;
     eprintln!("compose test: {r}");
 
-    // 5. The plant stops: the controller goes to SAFE_STOP.
+    // 6. The plant stops: the controller goes to SAFE_STOP.
     let safe_before = obs
         .seen
         .lock()
@@ -296,13 +320,14 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
             .map(|(p, _)| (p.status, p.eta, p.message.clone()));
         eprintln!("compose test: last grasp plan (status, η, message): {plan:?}");
         eprintln!(
-            "compose test: grasp quality (reported, not asserted): {touching} fingers in contact at the end, object z {:?}",
-            s.object_z
+            "compose test: grasp quality (reported, not asserted): {touching} fingers in contact at the end, object z {:?}, {}",
+            s.object_z,
+            s.grasp.judge.summary()
         );
     }
     eprintln!("compose test: final: {}", obs.summary());
 
-    // 6. Down.
+    // 7. Down.
     obs.close().await;
     let t_down = Instant::now();
     stack.down();

@@ -1,6 +1,7 @@
 //! What the test sees of the stack: a zenoh client on the host, connected to the router's
 //! published port, recording what the services expose on the bus (liveliness, controller
-//! telemetry and commands, grasp plans, joint and object states, ground-truth contacts).
+//! telemetry and commands, grasp plans, joint and object states, ground-truth contacts), and
+//! the grasp judged as `handsync demo` judges it.
 
 use handsync_bus::{BusConfig, BusLayer, Mode, Node, TypedSubscriber, zenoh};
 use handsync_proto::v1 as pb;
@@ -39,6 +40,50 @@ pub struct Seen {
     pub alive: BTreeSet<(String, String)>,
     /// The last health report of each service.
     pub health: BTreeMap<String, pb::Health>,
+    /// The grasp, judged from the object's pose and the ground-truth contacts.
+    pub grasp: Grasp,
+}
+
+/// The grasp judged with the lab's criteria of the wrist rotation, as `handsync demo` judges
+/// it (src/launcher.rs): the reference is the first object pose with every fingertip on it
+/// (when the sim lets go of it), then held or dropped and the in-hand displacement from there.
+#[derive(Debug)]
+pub struct Grasp {
+    observer: handsync_lab::service::Observer,
+    pub judge: handsync_lab::GraspJudge,
+    /// Simulated time of the reference (s).
+    pub reference_t: Option<f64>,
+}
+
+impl Default for Grasp {
+    fn default() -> Self {
+        Grasp {
+            observer: Default::default(),
+            judge: handsync_lab::GraspJudge::new(handsync_lab::GraspCriteria::wrist_rotation()),
+            reference_t: None,
+        }
+    }
+}
+
+impl Grasp {
+    fn object(&mut self, m: &pb::ObjectState) {
+        let Some(mut s) = self.observer.object(m) else {
+            return;
+        };
+        let t0 = match self.reference_t {
+            Some(t0) => t0,
+            None if s.contacts == 4 => *self.reference_t.insert(s.t),
+            None => return,
+        };
+        s.t -= t0;
+        self.judge.feed(s);
+    }
+
+    /// Held so far: the sim let go with every fingertip on it and the judge has not seen it
+    /// dropped.
+    pub fn held(&self) -> bool {
+        self.judge.started() && self.judge.lost().is_none()
+    }
 }
 
 /// The observer's session and subscriptions.
@@ -142,6 +187,7 @@ impl Observer {
                 let mut s = s.lock().unwrap();
                 let first = s.object_z.map_or(z, |(f, _)| f);
                 s.object_z = Some((first, z));
+                s.grasp.object(&o);
             })
             .await
             .map_err(|e| e.to_string())?,
@@ -149,7 +195,9 @@ impl Observer {
         let s = seen.clone();
         subs.push(
             node.subscribe::<pb::ContactFrame, _>(&keys.debug_contact_all(), move |c, _| {
-                s.lock().unwrap().contacts.insert(c.finger, c.status);
+                let mut s = s.lock().unwrap();
+                s.contacts.insert(c.finger, c.status);
+                s.grasp.observer.contact(&c);
             })
             .await
             .map_err(|e| e.to_string())?,
@@ -250,14 +298,15 @@ impl Observer {
                 .collect()
         };
         format!(
-            "telemetry {:?}, commands {:?}, plans {} {:?}, joint states {}, object z {:?}, contacts {:?}",
+            "telemetry {:?}, commands {:?}, plans {} {:?}, joint states {}, object z {:?}, contacts {:?}, {}",
             named(&s.telemetry_modes),
             named(&s.command_modes),
             s.plans,
             s.plan_status,
             s.joint_states,
             s.object_z,
-            s.contacts
+            s.contacts,
+            s.grasp.judge.summary()
         )
     }
 
