@@ -61,9 +61,10 @@ fn grasp_now(obs: &Observer) -> (bool, f64, String) {
 }
 
 /// SIGKILL to the tactile service mid-grasp, 3 s without it, then started again. When the
-/// object was held at the kill (the sim had let go of it with every fingertip on it and the
-/// judge had not seen it dropped), it must still be held 3 s later and have moved less than
-/// [`HELD_SINK`] in the hand meanwhile.
+/// object was held at the kill (`Grasp::held`: the sim had let go of it with every fingertip
+/// on it, the judge had not seen it dropped and it had stayed within 15 mm), it must still
+/// be held 3 s later (not dropped by the judge) and have moved less than [`HELD_SINK`] in the
+/// hand meanwhile.
 pub async fn tactile_killed(stack: &Stack, obs: &Observer) -> Result<String, String> {
     let before = modes(obs);
     let (held_before, d_before, judged_before) = grasp_now(obs);
@@ -75,7 +76,8 @@ pub async fn tactile_killed(stack: &Stack, obs: &Observer) -> Result<String, Str
     tokio::time::sleep(Duration::from_secs(3)).await;
     let (total, active) = samples_since(obs, &before);
     mostly_active("tactile killed", total, active)?;
-    let (held_after, d_after, judged_after) = grasp_now(obs);
+    let (_, d_after, judged_after) = grasp_now(obs);
+    let held_after = obs.seen.lock().unwrap().grasp.judge.lost().is_none();
     let moved = d_after - d_before;
     if held_before && !(held_after && moved.abs() < HELD_SINK) {
         return Err(format!(

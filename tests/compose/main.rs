@@ -126,8 +126,9 @@ async fn compose_stack_grasps_survives_planner_restart_and_safe_stops_without_pl
             |s| s.grasp.judge.started(),
         )
         .await;
-    // Let the hand hold it alone for a second before disturbing it.
-    tokio::time::sleep(Duration::from_secs(1)).await;
+    // Let the hand hold it alone for 2 s before disturbing it: a grasp that fails at the
+    // let-go shows it by then (it fell 0.3-0.5 s after it, or slid out within 2 s).
+    tokio::time::sleep(Duration::from_secs(2)).await;
     eprintln!(
         "compose test: grasp after {:.1} s ({}): {}",
         t_grasp.elapsed().as_secs_f64(),

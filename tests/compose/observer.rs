@@ -79,10 +79,16 @@ impl Grasp {
         self.judge.feed(s);
     }
 
-    /// Held so far: the sim let go with every fingertip on it and the judge has not seen it
-    /// dropped.
+    /// Held so far: the sim let go with every fingertip on it, the judge has not seen it
+    /// dropped, and it never moved as far as the criteria's in-hand displacement bound
+    /// (15 mm) from where it was let go: a grasp already sliding out is not held.
     pub fn held(&self) -> bool {
-        self.judge.started() && self.judge.lost().is_none()
+        let bound = self
+            .judge
+            .criteria()
+            .displacement_bound_m
+            .unwrap_or(f64::INFINITY);
+        self.judge.started() && self.judge.lost().is_none() && self.judge.max_displacement() < bound
     }
 }
 
