@@ -175,7 +175,9 @@ fn initial_gains(arg: Option<&str>) -> Result<Option<PathBuf>> {
             Ok(Some(p))
         }
         None => {
-            let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(TRAINED_GAINS);
+            let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../..")
+                .join(TRAINED_GAINS);
             Ok(p.exists().then_some(p))
         }
     }
@@ -423,7 +425,12 @@ async fn run_one(
     };
     let stamp_ns = |t0: f64, m: usize| ((t0 + start_of(m)) * 1e9).round() as u64;
     // The segment running `rel` simulated seconds after the ready segment started.
-    let segment_at = |rel: f64| (0..segments).rev().find(|&m| rel >= start_of(m)).unwrap_or(0);
+    let segment_at = |rel: f64| {
+        (0..segments)
+            .rev()
+            .find(|&m| rel >= start_of(m))
+            .unwrap_or(0)
+    };
     let run = async {
         loop {
             tokio::select! {
@@ -603,7 +610,10 @@ async fn main() -> Result<()> {
                 std::fs::copy(g, warm_dir.join(format!("gains-{pose}-authors.json")))
                     .with_context(|| format!("--initial-gains {}", g.display()))?;
             }
-            println!("replicate 0 of the authors' form starts from {}", g.display());
+            println!(
+                "replicate 0 of the authors' form starts from {}",
+                g.display()
+            );
         }
     }
     let started = std::time::Instant::now();
@@ -613,7 +623,17 @@ async fn main() -> Result<()> {
             for &controller in &opts.controllers {
                 let warm = (opts.warm_start && is_adaptive(controller))
                     .then(|| warm_dir.join(format!("gains-{pose}-{controller}.json")));
-                let run = run_one(&sim, &model, pose, controller, r, &way, &opts, warm.as_deref()).await?;
+                let run = run_one(
+                    &sim,
+                    &model,
+                    pose,
+                    controller,
+                    r,
+                    &way,
+                    &opts,
+                    warm.as_deref(),
+                )
+                .await?;
                 println!(
                     "replicate {r} pose {pose} {controller:>10}: RMSE x {:.2} y {:.2} z {:.2} mm, ready κ {:?}, box {} windup {} ({} samples)",
                     run.rmse_mm[0],
@@ -747,6 +767,7 @@ async fn main() -> Result<()> {
             summary.push((pose, controller, stats));
         }
     }
+    print_side_by_side(&opts, &runs);
     println!(
         "\nindex-finger κ at the end of the ready phase (mean ± sd over {} replicates; κ* {KAPPA_STAR:?}; within 10 %: replicates with every joint within 10 % of κ*)",
         opts.replicates
@@ -802,6 +823,56 @@ fn mean_error_mm(s: &Sample) -> f64 {
         .sum::<f64>()
         / 4.0
         * 1e3
+}
+
+/// Fig. 9 as one table: per pose and axis, each controller's RMSE (mean ± sd, mm) and, when
+/// the run has both, in how many replicates the authors' form tracked better than Passive-DS
+/// (same targets in a replicate).
+fn print_side_by_side(opts: &Opts, runs: &[Run]) {
+    let paired = ["authors", "passive-ds"]
+        .iter()
+        .all(|c| opts.controllers.contains(c));
+    let mut head = String::from("| pose | axis |");
+    for c in &opts.controllers {
+        head += &format!(" {c} |");
+    }
+    if paired {
+        head += " authors below Passive-DS |";
+    }
+    let columns = opts.controllers.len() + 2 + usize::from(paired);
+    println!(
+        "\nFig. 9, RMSE mm (mean ± sd over {} replicates)\n{head}",
+        opts.replicates
+    );
+    println!("|{}", "---|".repeat(columns));
+    for &pose in &opts.poses {
+        for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+            let of = |c: &str| -> Vec<&Run> {
+                runs.iter()
+                    .filter(|r| r.pose == pose && r.controller == c)
+                    .collect()
+            };
+            let mut row = format!("| {pose} | {axis} |");
+            for c in &opts.controllers {
+                let (m, sd) = mean_sd(of(c).iter().map(|r| r.rmse_mm[a]));
+                row += &format!(" {m:.2} ± {sd:.2} |");
+            }
+            if paired {
+                let pds = of("passive-ds");
+                let authors = of("authors");
+                let lower = authors
+                    .iter()
+                    .filter(|r| {
+                        pds.iter()
+                            .find(|p| p.replicate == r.replicate)
+                            .is_some_and(|p| r.rmse_mm[a] < p.rmse_mm[a])
+                    })
+                    .count();
+                row += &format!(" {lower} of {} |", authors.len());
+            }
+            println!("{row}");
+        }
+    }
 }
 
 fn mean_sd(v: impl Iterator<Item = f64>) -> (f64, f64) {

@@ -79,7 +79,10 @@ mod tests {
         let s = ScheduledGoal::new();
         s.hold(1_000, plan(1));
         assert!(s.hold(3_000, plan(2)));
-        assert!(s.take_due(1_500).is_none(), "the first goal's start no longer counts");
+        assert!(
+            s.take_due(1_500).is_none(),
+            "the first goal's start no longer counts"
+        );
         assert_eq!(s.take_due(3_000).map(|p| p.generation), Some(2));
     }
 
