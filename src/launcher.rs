@@ -344,29 +344,6 @@ async fn stop_all(running: &mut [Running], grace: Duration, report: &mut LaunchR
     }
 }
 
-/// The demo's grasp, judged with the lab's criteria (`handsync_lab::GraspCriteria`): the
-/// reference is the first object pose with every fingertip on it (when the sim lets go).
-struct DemoGrasp {
-    observer: handsync_lab::service::Observer,
-    judge: handsync_lab::GraspJudge,
-    reference_t: Option<f64>,
-}
-
-impl DemoGrasp {
-    fn object(&mut self, m: &handsync_proto::ObjectState) {
-        let Some(mut s) = self.observer.object(m) else {
-            return;
-        };
-        let t0 = match self.reference_t {
-            Some(t0) => t0,
-            None if s.contacts == 4 => *self.reference_t.insert(s.t),
-            None => return,
-        };
-        s.t -= t0;
-        self.judge.feed(s);
-    }
-}
-
 /// Subscriptions of the once-a-second status line.
 pub struct TelemetryPrint {
     _subs: Vec<zenoh::pubsub::Subscriber<()>>,
@@ -376,11 +353,8 @@ async fn print_telemetry(session: &zenoh::Session, keys: &Keys) -> Result<Teleme
     use handsync_proto::{ContactFrame, ControllerTelemetry, ObjectState};
     use prost::Message;
     use std::sync::{Arc, Mutex};
-    let grasp = Arc::new(Mutex::new(DemoGrasp {
-        observer: Default::default(),
-        judge: handsync_lab::GraspJudge::new(handsync_lab::GraspCriteria::wrist_rotation()),
-        reference_t: None,
-    }));
+    // The grasp judged with the lab's criteria, as the compose test judges it.
+    let grasp = Arc::new(Mutex::new(handsync_lab::service::HandOverGrasp::default()));
     let (g_obj, g_contact, g_print) = (grasp.clone(), grasp.clone(), grasp);
     let objects = session
         .declare_subscriber(keys.object_state())
@@ -400,7 +374,7 @@ async fn print_telemetry(session: &zenoh::Session, keys: &Keys) -> Result<Teleme
                 ContactFrame::decode(&*s.payload().to_bytes()),
                 g_contact.lock(),
             ) {
-                g.observer.contact(&m);
+                g.contact(&m);
             }
         })
         .await

@@ -61,7 +61,7 @@ fn grasp_now(obs: &Observer) -> (bool, f64, String) {
 }
 
 /// SIGKILL to the tactile service mid-grasp, 3 s without it, then started again. When the
-/// object was held at the kill (`Grasp::held`: the sim had let go of it with every fingertip
+/// object was held at the kill (`HandOverGrasp::held`: the sim had let go of it with every fingertip
 /// on it, the judge had not seen it dropped and it had stayed within 15 mm), it must still
 /// be held 3 s later (not dropped by the judge) and have moved less than [`HELD_SINK`] in the
 /// hand meanwhile.

@@ -41,55 +41,7 @@ pub struct Seen {
     /// The last health report of each service.
     pub health: BTreeMap<String, pb::Health>,
     /// The grasp, judged from the object's pose and the ground-truth contacts.
-    pub grasp: Grasp,
-}
-
-/// The grasp judged with the lab's criteria of the wrist rotation, as `handsync demo` judges
-/// it (src/launcher.rs): the reference is the first object pose with every fingertip on it
-/// (when the sim lets go of it), then held or dropped and the in-hand displacement from there.
-#[derive(Debug)]
-pub struct Grasp {
-    observer: handsync_lab::service::Observer,
-    pub judge: handsync_lab::GraspJudge,
-    /// Simulated time of the reference (s).
-    pub reference_t: Option<f64>,
-}
-
-impl Default for Grasp {
-    fn default() -> Self {
-        Grasp {
-            observer: Default::default(),
-            judge: handsync_lab::GraspJudge::new(handsync_lab::GraspCriteria::wrist_rotation()),
-            reference_t: None,
-        }
-    }
-}
-
-impl Grasp {
-    fn object(&mut self, m: &pb::ObjectState) {
-        let Some(mut s) = self.observer.object(m) else {
-            return;
-        };
-        let t0 = match self.reference_t {
-            Some(t0) => t0,
-            None if s.contacts == 4 => *self.reference_t.insert(s.t),
-            None => return,
-        };
-        s.t -= t0;
-        self.judge.feed(s);
-    }
-
-    /// Held so far: the sim let go with every fingertip on it, the judge has not seen it
-    /// dropped, and it never moved as far as the criteria's in-hand displacement bound
-    /// (15 mm) from where it was let go: a grasp already sliding out is not held.
-    pub fn held(&self) -> bool {
-        let bound = self
-            .judge
-            .criteria()
-            .displacement_bound_m
-            .unwrap_or(f64::INFINITY);
-        self.judge.started() && self.judge.lost().is_none() && self.judge.max_displacement() < bound
-    }
+    pub grasp: handsync_lab::service::HandOverGrasp,
 }
 
 /// The observer's session and subscriptions.
@@ -203,7 +155,7 @@ impl Observer {
             node.subscribe::<pb::ContactFrame, _>(&keys.debug_contact_all(), move |c, _| {
                 let mut s = s.lock().unwrap();
                 s.contacts.insert(c.finger, c.status);
-                s.grasp.observer.contact(&c);
+                s.grasp.contact(&c);
             })
             .await
             .map_err(|e| e.to_string())?,

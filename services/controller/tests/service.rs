@@ -5,8 +5,8 @@ mod support;
 
 use std::time::Duration;
 
-use handsync_bus::Qos;
 use handsync_bus::testing::within;
+use handsync_bus::{Qos, TypedPublisher};
 use handsync_proto::v1 as pb;
 use prost::Message;
 use support::plant::{Plant, WAIT, fingertips, pose, torque_limits};
@@ -211,6 +211,24 @@ async fn telemetry_is_published() {
     assert_eq!(p.stop().await, Some(0));
 }
 
+/// Publishes states until the controller answers one and the goal publisher has a
+/// subscriber: before that the first states may go unanswered, the first goal unheard.
+async fn goals_heard(p: &mut Plant, goals: &TypedPublisher<pb::TaskGoal>, q: &[f64; 16]) {
+    within(WAIT, async {
+        loop {
+            let seq = p.publish_state(q, &[0.0; 16]).await;
+            let answer = tokio::time::timeout(Duration::from_millis(20), p.commands.recv()).await;
+            if matches!(answer, Ok(Some((_, c))) if c.state_sequence == seq)
+                && goals.has_subscribers().await
+            {
+                return;
+            }
+        }
+    })
+    .await
+    .expect("discovery");
+}
+
 /// A task goal with an attractor 1 m from the hand (another frame or unit) is refused: the
 /// controller, which has no other plan (no object known), stays IDLE on it; the same goal
 /// with every attractor reachable turns it ACTIVE.
@@ -245,20 +263,7 @@ async fn unreachable_task_goal_is_refused() {
         ..Default::default()
     };
     let qd = [0.0; 16];
-    // Discovery: the first states may go unanswered, the first goal unheard.
-    within(WAIT, async {
-        loop {
-            let seq = p.publish_state(&q, &qd).await;
-            let answer = tokio::time::timeout(Duration::from_millis(20), p.commands.recv()).await;
-            if matches!(answer, Ok(Some((_, c))) if c.state_sequence == seq)
-                && goals.has_subscribers().await
-            {
-                return;
-            }
-        }
-    })
-    .await
-    .expect("discovery");
+    goals_heard(&mut p, &goals, &q).await;
     goals.put(goal(true)).await.expect("far goal");
     for _ in 0..300 {
         let seq = p.publish_state(&q, &qd).await;
@@ -301,19 +306,7 @@ async fn scheduled_task_goal_starts_at_its_stamp() {
     let q = pose();
     let qd = [0.0; 16];
     let tips = fingertips(&q);
-    within(WAIT, async {
-        loop {
-            let seq = p.publish_state(&q, &qd).await;
-            let answer = tokio::time::timeout(Duration::from_millis(20), p.commands.recv()).await;
-            if matches!(answer, Ok(Some((_, c))) if c.state_sequence == seq)
-                && goals.has_subscribers().await
-            {
-                return;
-            }
-        }
-    })
-    .await
-    .expect("discovery");
+    goals_heard(&mut p, &goals, &q).await;
     // The plant stamps its states with the wall clock.
     let start = handsync_bus::wall_clock_ns() + 300_000_000;
     let goal = pb::TaskGoal {

@@ -9,6 +9,7 @@ mod cell;
 mod error;
 pub mod gaiting;
 pub mod gaiting_run;
+mod hand_over_grasp;
 mod lab_bus;
 pub mod observe;
 mod progress;
@@ -18,6 +19,7 @@ mod trial_run;
 
 pub use binaries::Binaries;
 pub use error::RunError;
+pub use hand_over_grasp::HandOverGrasp;
 pub use observe::Observer;
 pub use runner::{LabOptions, RunOutcome, run};
 pub use stack::{Stepping, alive_names};

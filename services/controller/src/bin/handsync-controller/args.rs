@@ -93,8 +93,9 @@ pub struct Args {
     /// e_dz of the authors' form: ‖e‖ below it adapts nothing; default `AUTHORS_DEAD_ZONE`.
     #[arg(long, env = "HANDSYNC_ADAPTATION_DEAD_ZONE")]
     pub dead_zone: Option<f64>,
-    /// IK path of the adaptive controller.
-    #[arg(long, value_enum, default_value = "pinv")]
+    /// IK path of the adaptive controller (env `HANDSYNC_IK`, so `HANDSYNC_IK=qp handsync lab …`
+    /// reaches every controller the runner starts).
+    #[arg(long, value_enum, env = "HANDSYNC_IK", default_value = "pinv")]
     pub ik: IkArg,
     /// k (1/s) of the pinv IK's posture term in the fingertip Jacobian's null space (Eq. 23's
     /// w₂ term: joints drawn to the middle of their ranges); 0, the default, turns it off.

@@ -81,7 +81,7 @@ impl Plans {
         if let Some(goal) = self.scheduled.take_due(state.stamp_ns) {
             // The feed is busy on a bus thread: the goal starts at the next state instead.
             if !self.try_write(&goal) {
-                self.scheduled.hold(state.stamp_ns, goal);
+                self.scheduled.put_back(state.stamp_ns, goal);
             }
             return;
         }

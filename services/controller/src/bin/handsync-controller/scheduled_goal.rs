@@ -41,6 +41,18 @@ impl ScheduledGoal {
         replaced
     }
 
+    /// Gives back a goal taken by [`ScheduledGoal::take_due`] that could not start, due at
+    /// `start_ns`, unless a newer goal arrived meanwhile (that one wins).
+    pub fn put_back(&self, start_ns: u64, plan: PlanInput) {
+        let Ok(mut g) = self.goal.try_lock() else {
+            return;
+        };
+        if g.is_none() {
+            *g = Some(plan);
+            self.due_ns.store(start_ns.min(NONE - 1), Ordering::Release);
+        }
+    }
+
     /// On a joint state stamped `stamp_ns`: the goal now due, if any. Never waits: when the
     /// bus thread is holding a new goal at this moment, the next state takes it.
     pub fn take_due(&self, stamp_ns: u64) -> Option<PlanInput> {
@@ -84,6 +96,21 @@ mod tests {
             "the first goal's start no longer counts"
         );
         assert_eq!(s.take_due(3_000).map(|p| p.generation), Some(2));
+    }
+
+    #[test]
+    fn a_goal_put_back_waits_unless_a_newer_one_came() {
+        let s = ScheduledGoal::new();
+        s.hold(10, plan(1));
+        let taken = s.take_due(10).expect("due");
+        s.put_back(11, taken);
+        assert_eq!(s.take_due(11).map(|p| p.generation), Some(1));
+        s.hold(20, plan(2));
+        let taken = s.take_due(20).expect("due");
+        s.hold(30, plan(3));
+        s.put_back(21, taken);
+        assert!(s.take_due(25).is_none(), "the newer goal's start stands");
+        assert_eq!(s.take_due(30).map(|p| p.generation), Some(3));
     }
 
     #[test]
