@@ -178,7 +178,7 @@ fn initial_gains(arg: Option<&str>) -> Result<Option<PathBuf>> {
             let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
                 .join("../..")
                 .join(TRAINED_GAINS);
-            Ok(p.exists().then_some(p))
+            Ok(p.canonicalize().ok())
         }
     }
 }
