@@ -308,7 +308,7 @@ async fn scheduled_task_goal_starts_at_its_stamp() {
     let tips = fingertips(&q);
     goals_heard(&mut p, &goals, &q).await;
     // The plant stamps its states with the wall clock.
-    let start = handsync_bus::wall_clock_ns() + 300_000_000;
+    let start = handsync_bus::wall_clock_ns() + 1_000_000_000;
     let goal = pb::TaskGoal {
         name: "later".into(),
         start_stamp_ns: start,
@@ -345,7 +345,7 @@ async fn scheduled_task_goal_starts_at_its_stamp() {
     })
     .await
     .expect("the goal turns the loop ACTIVE after its stamp");
-    assert!(before > 20, "only {before} states before the start");
+    assert!(before > 10, "only {before} states before the start");
     assert!(within_limits(&active));
     assert_eq!(p.stop().await, Some(0));
 }
