@@ -260,12 +260,15 @@ struct Run {
 }
 
 /// Fingertip waypoints (palm frame) of one replicate: rest, ready, targets.
+/// Finger `f`'s fingertip (palm frame, m) at its four joint angles `q`.
+fn fingertip(model: &HandModel, f: Finger, q: &[f64]) -> [f64; 3] {
+    let p = model.fingertip_position(f, &SVector::<f64, 4>::from_column_slice(q));
+    [p.x, p.y, p.z]
+}
+
 fn waypoints(model: &HandModel, replicate: usize, opts: &Opts) -> Vec<[[f64; 3]; 4]> {
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed + replicate as u64);
-    let tip = |f: Finger, q: [f64; 4]| {
-        let p = model.fingertip_position(f, &SVector::<f64, 4>::from(q));
-        [p.x, p.y, p.z]
-    };
+    let tip = |f: Finger, q: [f64; 4]| fingertip(model, f, &q);
     let mut out = vec![Finger::ALL.map(|f| tip(f, REST[f.index()]))];
     for target in TARGETS {
         out.push(Finger::ALL.map(|f| {
@@ -457,9 +460,8 @@ async fn run_one(
                         let target = &way[seg + 1];
                         window_err.push(Finger::ALL.map(|f| {
                             let i = f.index();
-                            let q = SVector::<f64, 4>::from_column_slice(&st.position[i * 4..i * 4 + 4]);
-                            let p = model.fingertip_position(f, &q);
-                            [p.x - target[i][0], p.y - target[i][1], p.z - target[i][2]]
+                            let p = fingertip(model, f, &st.position[i * 4..i * 4 + 4]);
+                            [p[0] - target[i][0], p[1] - target[i][1], p[2] - target[i][2]]
                         }));
                     }
                 }

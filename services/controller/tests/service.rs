@@ -211,6 +211,37 @@ async fn telemetry_is_published() {
     assert_eq!(p.stop().await, Some(0));
 }
 
+/// The stand-in plant (relaxed watchdog, no object known) and a task-goal publisher.
+async fn plant_taking_goals() -> (Plant, TypedPublisher<pb::TaskGoal>) {
+    let p = Plant::start(&["--stale-periods", "200"]).await;
+    let goals = p
+        .node
+        .publisher::<pb::TaskGoal>(&p.keys.task_goal(), Qos::Reliable)
+        .await
+        .expect("goal publisher");
+    (p, goals)
+}
+
+/// Every finger from its fingertip to 1 cm further along x; `far_middle`: the middle finger's
+/// attractor 1 m from the hand instead.
+fn attractors(tips: &[[f64; 3]; 4], far_middle: bool) -> Vec<pb::FingerAttractors> {
+    (0..4)
+        .map(|i| pb::FingerAttractors {
+            finger: i as i32 + 1,
+            role: pb::FingerRole::Contributing as i32,
+            x1: vec![tips[i].into()],
+            x2: vec![
+                if far_middle && i == 1 {
+                    [1.0, 0.0, 0.0]
+                } else {
+                    [tips[i][0] + 0.01, tips[i][1], tips[i][2]]
+                }
+                .into(),
+            ],
+        })
+        .collect()
+}
+
 /// Publishes states until the controller answers one and the goal publisher has a
 /// subscriber: before that the first states may go unanswered, the first goal unheard.
 async fn goals_heard(p: &mut Plant, goals: &TypedPublisher<pb::TaskGoal>, q: &[f64; 16]) {
@@ -234,32 +265,13 @@ async fn goals_heard(p: &mut Plant, goals: &TypedPublisher<pb::TaskGoal>, q: &[f
 /// with every attractor reachable turns it ACTIVE.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn unreachable_task_goal_is_refused() {
-    let mut p = Plant::start(&["--stale-periods", "200"]).await;
-    let goals = p
-        .node
-        .publisher::<pb::TaskGoal>(&p.keys.task_goal(), Qos::Reliable)
-        .await
-        .expect("goal publisher");
+    let (mut p, goals) = plant_taking_goals().await;
     let q = pose();
     let tips = fingertips(&q);
     let goal = |far: bool| pb::TaskGoal {
         z_desired: 0.0,
         name: if far { "far" } else { "near" }.into(),
-        fingers: (0..4)
-            .map(|i| pb::FingerAttractors {
-                finger: i as i32 + 1,
-                role: pb::FingerRole::Contributing as i32,
-                x1: vec![tips[i].into()],
-                x2: vec![
-                    if far && i == 1 {
-                        [1.0, 0.0, 0.0]
-                    } else {
-                        [tips[i][0] + 0.01, tips[i][1], tips[i][2]]
-                    }
-                    .into(),
-                ],
-            })
-            .collect(),
+        fingers: attractors(&tips, far),
         ..Default::default()
     };
     let qd = [0.0; 16];
@@ -297,12 +309,7 @@ async fn unreachable_task_goal_is_refused() {
 /// states after it turn the loop ACTIVE.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn scheduled_task_goal_starts_at_its_stamp() {
-    let mut p = Plant::start(&["--stale-periods", "200"]).await;
-    let goals = p
-        .node
-        .publisher::<pb::TaskGoal>(&p.keys.task_goal(), Qos::Reliable)
-        .await
-        .expect("goal publisher");
+    let (mut p, goals) = plant_taking_goals().await;
     let q = pose();
     let qd = [0.0; 16];
     let tips = fingertips(&q);
@@ -312,14 +319,7 @@ async fn scheduled_task_goal_starts_at_its_stamp() {
     let goal = pb::TaskGoal {
         name: "later".into(),
         start_stamp_ns: start,
-        fingers: (0..4)
-            .map(|i| pb::FingerAttractors {
-                finger: i as i32 + 1,
-                role: pb::FingerRole::Contributing as i32,
-                x1: vec![tips[i].into()],
-                x2: vec![[tips[i][0] + 0.01, tips[i][1], tips[i][2]].into()],
-            })
-            .collect(),
+        fingers: attractors(&tips, false),
         ..Default::default()
     };
     goals.put(goal).await.expect("scheduled goal");
